@@ -1,0 +1,339 @@
+"""Regenerate the example model folders as a CAD user would export them.
+
+Each example is drawn here the way a designer would place it in CAD: joint anchor points with their
+axes, the two frames of every joint (turned about the axis by whatever the part's sketch gave),
+frames of interest, and simple solid shapes per link.  The script writes what a CAD export holds:
+``frames.csv`` (rounded like CAD output), ``meshes/*.stl`` (CAD origin, mm), ``dynamics.yaml``
+(mass properties of the shapes with a density, as CAD's mass-property tool reports them) and the
+spec.  Run ``python examples/generate.py`` from the repository root.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+HERE = Path(__file__).resolve().parent
+ALUMINIUM = 2.7e-6  # kg/mm^3
+STEEL = 7.85e-6  # kg/mm^3
+
+
+def _tidy(value: float, spec: str) -> str:
+    """A number as CAD prints it, without -0 or round-off dust such as 1e-13."""
+    text = format(0.0 if abs(value) < 1e-12 else value, spec)
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
+
+
+def rot(axis: str, deg: float) -> np.ndarray:
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    a, b = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
+    R = np.eye(4)
+    R[a, a], R[a, b], R[b, a], R[b, b] = c, -s, s, c
+    return R
+
+
+def trans(x: float, y: float, z: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def frame_at(origin, z, x_hint) -> np.ndarray:
+    """A frame with its origin, z axis along ``z`` and x as close to ``x_hint`` as possible."""
+    z = np.asarray(z, float) / np.linalg.norm(z)
+    x = np.asarray(x_hint, float) - np.dot(x_hint, z) * z
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = origin
+    return T
+
+
+def dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
+    """Classic Denavit-Hartenberg link transform (angles in degrees)."""
+    return rot("z", theta) @ trans(0, 0, d) @ trans(a, 0, 0) @ rot("x", alpha)
+
+
+def mdh(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
+    """Modified (Craig) Denavit-Hartenberg link transform (angles in degrees)."""
+    return rot("x", alpha) @ trans(a, 0, 0) @ rot("z", theta) @ trans(0, 0, d)
+
+
+class Example:
+    """Collects frames, shapes and the spec of one example, then writes its folder."""
+
+    def __init__(self, name: str, rotation: str, digits: int):
+        self.name = name
+        self.rotation = rotation  # "quaternion" or "matrix" columns in frames.csv
+        self.digits = digits
+        self.frames: dict[str, np.ndarray] = {}
+        self.shapes: dict[str, list[trimesh.Trimesh]] = {}
+        self.density: dict[str, float] = {}
+
+    def joint(self, i: int, j: int, T_world_anchor: np.ndarray, offset_deg: float = 0.0) -> None:
+        """The two frames of joint J_ij at an anchor; F_i_j_j turned ``offset_deg`` about z."""
+        self.frames[f"F_{i}_{j}_{i}"] = T_world_anchor
+        self.frames[f"F_{i}_{j}_{j}"] = T_world_anchor @ rot("z", offset_deg)
+
+    def frame(self, link: int, label: str, T: np.ndarray) -> None:
+        self.frames[f"F_{link}_{label}"] = T
+
+    def rod(self, link: str, p0, p1, radius: float, density: float = ALUMINIUM) -> None:
+        """A solid rod from p0 to p1; a ball where the two nearly coincide."""
+        p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+        if np.linalg.norm(p1 - p0) < 1.0:
+            mesh = trimesh.creation.icosphere(subdivisions=2, radius=radius)
+            mesh.apply_translation(p0)
+        else:
+            mesh = trimesh.creation.cylinder(radius=radius, segment=[p0, p1], sections=32)
+        self._add(link, mesh, density)
+
+    def box(self, link: str, center, size, density: float = ALUMINIUM) -> None:
+        self._add(link, trimesh.creation.box(extents=size, transform=trans(*center)), density)
+
+    def _add(self, link: str, mesh: trimesh.Trimesh, density: float) -> None:
+        self.shapes.setdefault(link, []).append(mesh)
+        self.density[link] = density
+
+    def write(self, spec: str, spec_file: str = "mechanism.yaml") -> None:
+        folder = HERE / self.name
+        if folder.exists():
+            shutil.rmtree(folder)
+        (folder / "meshes").mkdir(parents=True)
+        (folder / spec_file).write_text(spec.lstrip())
+        self._write_frames(folder / "frames.csv")
+        dynamics = [f"# Mass properties as the CAD's mass tool reports them (kg, mm, kg*mm^2),\n"
+                    f"# COM in the CAD origin, inertia about the COM in CAD axes."]
+        for link, parts in self.shapes.items():
+            mesh = trimesh.util.concatenate(parts)
+            mesh.export(folder / "meshes" / f"{link}.stl")
+            mass = mesh.volume * self.density[link]
+            inertia = mesh.moment_inertia * self.density[link]
+            com = mesh.center_mass
+            numbers = [inertia[0, 0], inertia[1, 1], inertia[2, 2],
+                       inertia[0, 1], inertia[0, 2], inertia[1, 2]]
+            dynamics.append(f"{link}:\n  mass: {mass:.6g}\n"
+                            f"  com: [{', '.join(_tidy(c, '.4f') for c in com)}]\n"
+                            f"  inertia: [{', '.join(_tidy(v, '.6g') for v in numbers)}]")
+        (folder / "dynamics.yaml").write_text("\n".join(dynamics) + "\n")
+
+    def _write_frames(self, path: Path) -> None:
+        header = ["frame", "x", "y", "z"]
+        header += (["qw", "qx", "qy", "qz"] if self.rotation == "quaternion"
+                   else [f"r{a}{b}" for a in (1, 2, 3) for b in (1, 2, 3)])
+        lines = [",".join(header)]
+        for name, T in self.frames.items():
+            if self.rotation == "quaternion":
+                rotation = trimesh.transformations.quaternion_from_matrix(T)  # w, x, y, z
+                rotation = rotation if rotation[0] >= 0 else -rotation
+            else:
+                rotation = T[:3, :3].ravel()
+            values = [*T[:3, 3], *rotation]
+            lines.append(",".join([name, *(_tidy(v, f".{self.digits}f") for v in values)]))
+        path.write_text("\n".join(lines) + "\n")
+
+
+def planar_2r() -> None:
+    """Two-link planar arm, 300 mm and 250 mm, on a base plate; rotations as quaternions."""
+    ex = Example("planar_2r", "quaternion", 6)
+    z0 = 80.0
+    ex.joint(1, 2, frame_at([0, 0, z0], [0, 0, 1], [1, 0, 0]), offset_deg=30)
+    ex.joint(2, 3, frame_at([300, 0, z0], [0, 0, 1], [0, 1, 0]), offset_deg=-45)
+    ex.frame(3, "tcp", frame_at([550, 0, z0], [0, 0, 1], [1, 0, 0]))
+    ex.box("base", [0, 0, 35], [160, 160, 70])
+    ex.rod("upper", [0, 0, z0], [300, 0, z0], 25)
+    ex.rod("fore", [300, 0, z0 + 30], [550, 0, z0 + 30], 18)
+    ex.write("""
+# Planar 2R arm: upper arm 300 mm, forearm 250 mm, both axes vertical.
+name: planar_2r
+units: {length: mm, angle: deg, mass: kg}
+links:
+  1: base
+  2: upper
+  3: fore
+joints:
+  1-2: {type: revolute, limits: [-160, 160], velocity: 180, effort: 30}
+  2-3: {type: revolute, limits: [-150, 150], velocity: 240, effort: 12}
+""")
+
+
+def scara() -> None:
+    """SCARA (RRPR) with a quill that strokes down; rotation matrices rounded to 6 decimals."""
+    ex = Example("scara", "matrix", 6)
+    down = [0, 0, -1]
+    ex.joint(1, 2, frame_at([0, 0, 400], [0, 0, 1], [1, 0, 0]), offset_deg=30)
+    ex.joint(2, 3, frame_at([325, 0, 420], [0, 0, 1], [1, 1, 0]), offset_deg=-60)
+    ex.joint(3, 4, frame_at([550, 0, 420], down, [1, 0, 0]), offset_deg=90)
+    ex.joint(4, 5, frame_at([550, 0, 200], down, [0, 1, 0]), offset_deg=15)
+    ex.frame(5, "tool", frame_at([550, 0, 150], down, [1, 0, 0]))
+    ex.frame(1, "mount", frame_at([0, 0, 0], [0, 0, 1], [1, 0, 0]))
+    ex.rod("base", [0, 0, 0], [0, 0, 400], 70, STEEL)
+    ex.rod("arm1", [0, 0, 405], [325, 0, 405], 40)
+    ex.rod("arm2", [325, 0, 435], [550, 0, 435], 30)
+    ex.rod("quill", [550, 0, 200], [550, 0, 640], 12, STEEL)
+    ex.rod("tool", [550, 0, 150], [550, 0, 200], 20)
+    ex.write("""
+# SCARA, 325 mm + 225 mm arms, 200 mm quill stroke (positive = down), tool roll.
+name: scara
+units: {length: mm, angle: deg, mass: kg}
+links:
+  1: base
+  2: arm1
+  3: arm2
+  4: quill
+  5: tool
+joints:
+  1-2: {type: revolute, limits: [-132, 132], velocity: 420, effort: 80}
+  2-3: {type: revolute, limits: [-150, 150], velocity: 720, effort: 40}
+  3-4: {type: prismatic, limits: [0, 200], velocity: 1100, effort: 200}
+  4-5: {type: revolute, limits: [-360, 360], velocity: 2000, effort: 5}
+tree: [1-2, 2-3, 3-4, 4-5]
+""")
+
+
+# Classic DH table of the 6R arm (theta offset at the CAD pose, d, a, alpha), mm and deg.
+ARM_6R_DH = [(0, 400, 25, -90), (-90, 0, 455, 0), (0, 0, 35, -90),
+             (0, 420, 0, 90), (0, 0, 0, -90), (0, 80, 0, 0)]
+ARM_6R_BASE = trans(1200, -350, 600) @ rot("z", 30)  # pedestal in the cell
+ARM_6R_TOOL = trans(0, 40, 160) @ rot("x", -20) @ rot("z", 45)  # angled gripper on the flange
+
+
+def arm_6r() -> None:
+    """6R industrial arm on a pedestal, frames turned about their axes arbitrarily."""
+    ex = Example("arm_6r", "matrix", 9)
+    rng = np.random.default_rng(6)
+    T = ARM_6R_BASE.copy()
+    anchors = []
+    for n, (theta, d, a, alpha) in enumerate(ARM_6R_DH):
+        shift = rng.uniform(-60, 60)  # CAD anchors sit at the bearings, anywhere on the axis
+        anchor = T @ trans(0, 0, shift) @ rot("z", rng.uniform(-180, 180))
+        ex.joint(n + 1, n + 2, anchor, offset_deg=rng.uniform(-180, 180))
+        anchors.append(anchor[:3, 3])
+        T = T @ dh(theta, d, a, alpha)
+    ex.frame(7, "flange", T)
+    ex.frame(7, "tool", T @ ARM_6R_TOOL)
+    ex.frame(1, "cell", np.eye(4))
+    names = ["pedestal", "turret", "lower_arm", "elbow", "forearm", "wrist", "flange"]
+    ex.rod(names[0], ARM_6R_BASE[:3, 3] - [0, 0, 600], ARM_6R_BASE[:3, 3], 150, STEEL)
+    points = [*anchors, T[:3, 3]]
+    for n in range(1, 7):
+        ex.rod(names[n], points[n - 1], points[n], 60 - 7 * n)
+    ex.write("""
+# 6R industrial arm (6 kg class) on a 600 mm pedestal, rotated 30 deg in the cell.
+name: arm_6r
+units: {length: mm, angle: deg, mass: kg}
+links: {1: pedestal, 2: turret, 3: lower_arm, 4: elbow, 5: forearm, 6: wrist, 7: flange}
+joints:
+  1-2: {type: revolute, limits: [-170, 170], velocity: 360, effort: 300}
+  2-3: {type: revolute, limits: [-190, 45], velocity: 300, effort: 300}
+  3-4: {type: revolute, limits: [-120, 156], velocity: 360, effort: 150}
+  4-5: {type: revolute, limits: [-185, 185], velocity: 380, effort: 40}
+  5-6: {type: revolute, limits: [-120, 120], velocity: 300, effort: 40}
+  6-7: {type: revolute, limits: [-350, 350], velocity: 600, effort: 20}
+tolerances: {position: 0.001, angle: 0.001}
+""")
+
+
+# Modified DH table of the 7-DoF arm (alpha, a, theta at the CAD pose, d), mm and deg.
+ARM_7DOF_MDH = [(0, 0, 0, 333), (-90, 0, 0, 0), (90, 0, 0, 316), (90, 82.5, -90, 0),
+                (-90, -82.5, 0, 384), (90, 0, 90, 0), (90, 88, 45, 0)]
+ARM_7DOF_FLANGE = trans(0, 0, 107) @ rot("z", -45)
+
+
+def arm_7dof() -> None:
+    """7-DoF collaborative arm of real proportions (modified DH), quaternions, 10 digits."""
+    ex = Example("arm_7dof", "quaternion", 10)
+    T = np.eye(4)
+    anchors = []
+    for n, (alpha, a, theta, d) in enumerate(ARM_7DOF_MDH):
+        axis = T @ mdh(alpha, a, theta, 0)  # joint n+1 turns about z of this frame
+        ex.joint(n + 1, n + 2, axis @ trans(0, 0, d), offset_deg=20 * n - 50)
+        anchors.append((axis @ trans(0, 0, d))[:3, 3])
+        T = axis @ trans(0, 0, d)
+    ex.frame(8, "flange", T @ ARM_7DOF_FLANGE)
+    ex.frame(8, "tcp", T @ ARM_7DOF_FLANGE @ trans(0, 0, 103.4))
+    names = ["base", "link1", "link2", "link3", "link4", "link5", "link6", "link7"]
+    ex.rod(names[0], [0, 0, 0], [0, 0, 140], 70)
+    points = [*anchors, (T @ ARM_7DOF_FLANGE)[:3, 3]]
+    for n in range(1, 8):
+        ex.rod(names[n], points[n - 1], points[n], 55 - 4 * n)
+    ex.write("""
+# 7-DoF collaborative arm (3 kg payload class), modified-DH proportions.
+name: arm_7dof
+units: {length: mm, angle: deg, mass: kg}
+links: {1: base, 2: link1, 3: link2, 4: link3, 5: link4, 6: link5, 7: link6, 8: link7}
+joints:
+  1-2: {type: revolute, limits: [-166, 166], velocity: 150, effort: 87}
+  2-3: {type: revolute, limits: [-101, 101], velocity: 150, effort: 87}
+  3-4: {type: revolute, limits: [-166, 166], velocity: 150, effort: 87}
+  4-5: {type: revolute, limits: [-86, 86], velocity: 150, effort: 87}
+  5-6: {type: revolute, limits: [-166, 166], velocity: 180, effort: 12}
+  6-7: {type: revolute, limits: [-91, 123], velocity: 180, effort: 12}
+  7-8: {type: revolute, limits: [-166, 166], velocity: 180, effort: 12}
+""")
+
+
+def screw_jack() -> None:
+    """Screw jack: a spindle with a 6 mm lead lifts, a swivel top plate turns freely on it."""
+    ex = Example("screw_jack", "quaternion", 6)
+    ex.joint(1, 2, frame_at([0, 0, 150], [0, 0, 1], [1, 0, 0]))
+    ex.joint(2, 3, frame_at([0, 0, 420], [0, 0, 1], [1, 0, 0]), offset_deg=90)
+    ex.frame(3, "top", frame_at([0, 0, 440], [0, 0, 1], [1, 0, 0]))
+    ex.rod("housing", [0, 0, 0], [0, 0, 150], 60, STEEL)
+    ex.rod("spindle", [0, 0, 60], [0, 0, 420], 16, STEEL)
+    ex.rod("top_plate", [0, 0, 420], [0, 0, 440], 50, STEEL)
+    ex.write("""
+# Screw jack: Tr32x6 spindle (lead 6 mm per turn), 60 mm of travel, swivel top plate.
+name: screw_jack
+units: {length: mm, angle: deg, mass: kg}
+links:
+  1: housing
+  2: spindle
+  3: top_plate
+joints:
+  1-2: {type: screw, lead: 6, limits: [0, 3600], velocity: 1800, effort: 25}
+  2-3: {type: revolute}
+""")
+
+
+def camera_rig() -> None:
+    """A camera dolly: planar cart, telescoping mast (cylindrical), ball head (spherical).
+    Its spec is a Python class, the paper's format."""
+    ex = Example("camera_rig", "quaternion", 6)
+    ex.joint(1, 2, frame_at([0, 0, 0], [0, 0, 1], [1, 0, 0]))
+    ex.joint(2, 3, frame_at([100, 0, 250], [0, 0, 1], [1, 0, 0]), offset_deg=45)
+    ex.joint(3, 4, frame_at([100, 0, 1500], [0, 0, 1], [1, 0, 0]))
+    ex.frame(4, "camera", frame_at([180, 0, 1560], [1, 0, 0], [0, -1, 0]))
+    ex.box("floor", [0, 0, -10], [2000, 2000, 20])
+    ex.box("cart", [0, 0, 125], [600, 400, 250])
+    ex.rod("mast", [100, 0, 250], [100, 0, 1500], 30)
+    ex.box("head", [150, 0, 1540], [160, 100, 80])
+    ex.write('''
+"""Camera dolly: a cart rolling on the floor, a telescoping mast, a ball head."""
+
+import cad2sim
+
+
+class CameraRig(cad2sim.MechanismSpec):
+    name = "camera_rig"
+    units = {"length": "mm", "angle": "deg", "mass": "kg"}
+    links = {1: "floor", 2: "cart", 3: "mast", 4: "head"}
+    joints = {
+        # cart on the floor: x, y in mm, heading in deg
+        (1, 2): {"type": "planar", "limits": [(-3000, 3000), (-3000, 3000), None]},
+        # mast: turns freely, telescopes 0..600 mm
+        (2, 3): {"type": "cylindrical", "limits": [None, (0, 600)]},
+        # ball head: pan, tilt, roll
+        (3, 4): {"type": "spherical", "limits": [(-180, 180), (-60, 60), (-30, 30)]},
+    }
+''', spec_file="mechanism.py")
+
+
+if __name__ == "__main__":
+    for make in (planar_2r, scara, arm_6r, arm_7dof, screw_jack, camera_rig):
+        make()
+        print(f"wrote examples/{make.__name__}")

@@ -1,0 +1,81 @@
+"""Read ``dynamics.yaml``: mass, COM and inertia per link, in the model's units, CAD axes."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.errors import Problem
+from cad2sim.io.spec_yaml import read_yaml
+from cad2sim.io.values import Reporter
+from cad2sim.model.model import Inertial, Link, frozen
+from cad2sim.units import Units
+
+FIELDS = ("mass", "com", "inertia")
+
+
+def read_dynamics(path: Path, label: str, units: Units,
+                  links: tuple[Link, ...]) -> tuple[dict[int, Inertial], list[Problem]]:
+    """Parse per-link mass properties; links may be keyed by number or by name."""
+    raw, problems = read_yaml(path, label)
+    if problems:
+        return {}, problems
+    r = Reporter(label)
+    if not isinstance(raw, Mapping):
+        r.add("", "expected a mapping of link -> {mass, com, inertia}")
+        return {}, r.problems
+    by_name = {link.name: link.index for link in links}
+    numbers = set(by_name.values())
+    out: dict[int, Inertial] = {}
+    for key, body in raw.items():
+        index = by_name.get(key, key if key in numbers else None)
+        if index is None or isinstance(key, bool):
+            known = ", ".join(f"{link.index} ({link.name})" for link in links)
+            r.add(f"link {key}", f"is not a link of the spec; links are {known}")
+            continue
+        if index in out:
+            r.add(f"link {key}", "is given twice (by number and by name)")
+            continue
+        inertial = _inertial(body, units, r, f"link {key}")
+        if inertial is not None:
+            out[index] = inertial
+    return out, r.problems
+
+
+def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial | None:
+    if not isinstance(body, Mapping):
+        r.add(where, f"expected {{mass, com, inertia}}, found {body!r}")
+        return None
+    r.unknown_keys(dict(body), FIELDS, where)
+    missing = [f for f in FIELDS if f not in body]
+    if missing:
+        r.add(where, f"missing {', '.join(missing)}")
+        return None
+    mass = r.number(body["mass"], where, "mass")
+    com = r.vector(body["com"], 3, where, "com")
+    inertia = r.vector(body["inertia"], 6, where, "inertia [ixx, iyy, izz, ixy, ixz, iyz]")
+    if mass is None or com is None or inertia is None:
+        return None
+    ixx, iyy, izz, ixy, ixz, iyz = inertia
+    I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    mass_unit = f"{units.mass}*{units.length}^2"
+    if mass <= 0:
+        r.add(where, f"mass must be positive, found {mass:g} {units.mass}")
+    principal = np.linalg.eigvalsh(I)
+    scale = max(float(np.abs(principal).max()), 1e-300)
+    if principal.min() <= 1e-12 * scale:
+        r.add(where, f"inertia must be positive definite; principal moments are "
+                     f"{', '.join(f'{p:.6g}' for p in principal)} {mass_unit}")
+    else:
+        a, b, c = principal
+        if a + b < c * (1 - 1e-9):
+            r.add(where, f"principal moments {a:.6g}, {b:.6g}, {c:.6g} {mass_unit} violate the "
+                         f"triangle inequality ({a:.6g} + {b:.6g} < {c:.6g}); no rigid body has them")
+    length = units.to_m
+    return Inertial(
+        mass=mass * units.to_kg,
+        com=frozen(np.array(com) * length),
+        inertia=frozen(I * units.to_kg * length**2),
+    )

@@ -1,0 +1,128 @@
+"""Load a model folder: find its files, run the readers, validate, and build the Model.
+
+A folder holds ``mechanism.yaml`` or ``mechanism.py`` (not both), ``frames.csv``, and optionally
+``dynamics.yaml`` and ``meshes/``.  Every problem in every file is collected before raising.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io.dynamics import read_dynamics
+from cad2sim.io.frames_csv import FrameRow, read_frames
+from cad2sim.io.meshes import find_meshes
+from cad2sim.io.spec import Spec, parse_spec
+from cad2sim.io.spec_python import read_python_spec
+from cad2sim.io.spec_yaml import read_yaml
+from cad2sim.model.model import Inertial, Model
+from cad2sim.validate import check_frames, check_tree
+
+SPEC_YAML = "mechanism.yaml"
+SPEC_PYTHON = "mechanism.py"
+FRAMES = "frames.csv"
+DYNAMICS = "dynamics.yaml"
+MESHES = "meshes"
+
+
+def load_model(folder: str | Path) -> Model:
+    """Read and validate the model folder; raise :class:`ModelError` listing every problem."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ModelError([Problem(str(folder), "", "is not a folder; a model is a folder with "
+                                                   f"{SPEC_YAML} (or {SPEC_PYTHON}) and {FRAMES}")])
+    raw, problems = _read_spec(folder)
+    spec, spec_problems = parse_spec(raw, _spec_label(folder)) if raw is not None else (None, [])
+    problems += spec_problems
+    if spec is None:
+        problems += _frames_file_problems(folder)
+        raise ModelError(problems)
+    sources = [folder / name for name in (SPEC_YAML, SPEC_PYTHON, FRAMES, DYNAMICS)
+               if (folder / name).is_file()]
+    rows: list[FrameRow] = []
+    if (folder / FRAMES).is_file():
+        rows, frame_problems = read_frames(folder / FRAMES, FRAMES, spec.units)
+        problems += frame_problems
+    else:
+        problems += _frames_file_problems(folder)
+    inertials: dict[int, Inertial] = {}
+    if (folder / DYNAMICS).is_file():
+        inertials, dynamics_problems = read_dynamics(folder / DYNAMICS, DYNAMICS, spec.units,
+                                                     spec.links)
+        problems += dynamics_problems
+    meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)
+    problems += mesh_problems
+    return _assemble(spec, _spec_label(folder), rows, FRAMES, problems, inertials, meshes,
+                     tuple(sources))
+
+
+def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
+    """Build a Model from memory: a spec mapping as in ``mechanism.yaml`` and frame poses.
+
+    Args:
+        spec: The same fields as ``mechanism.yaml``.
+        frames: Frame name -> (4, 4) pose at the zero configuration, lengths in the spec's units.
+    """
+    parsed, problems = parse_spec(spec, "spec")
+    if parsed is None:
+        raise ModelError(problems)
+    rows = []
+    for n, (name, pose) in enumerate(frames.items()):
+        T = np.array(pose, dtype=float)
+        if T.shape != (4, 4) or not np.isfinite(T).all():
+            problems.append(Problem("frames", name, f"expected a finite 4x4 pose, found shape "
+                                                    f"{T.shape}"))
+            continue
+        T[:3, 3] *= parsed.units.to_m
+        rows.append(FrameRow(name, T, n + 1))
+    return _assemble(parsed, "spec", rows, "frames", problems, {}, {}, ())
+
+
+def _assemble(spec: Spec, spec_label: str, rows: list[FrameRow], frames_label: str,
+              problems: list[Problem],
+              inertials: dict[int, Inertial], meshes: dict[int, Path],
+              sources: tuple[Path, ...]) -> Model:
+    frames, frame_problems = check_frames(rows, spec, frames_label)
+    tree, tree_problems = check_tree(spec, spec_label)
+    problems = problems + frame_problems + tree_problems
+    if problems:
+        raise ModelError(problems)
+    return Model(
+        name=spec.name,
+        units=spec.units,
+        links=spec.links,
+        joints=spec.joints,
+        tree=tree,
+        frames=frames,
+        inertials=inertials,
+        meshes=meshes,
+        tolerances=spec.tolerances,
+        sources=sources,
+    )
+
+
+def _spec_label(folder: Path) -> str:
+    return SPEC_PYTHON if (folder / SPEC_PYTHON).is_file() else SPEC_YAML
+
+
+def _read_spec(folder: Path) -> tuple[Any, list[Problem]]:
+    has_yaml = (folder / SPEC_YAML).is_file()
+    has_python = (folder / SPEC_PYTHON).is_file()
+    if has_yaml and has_python:
+        return None, [Problem(str(folder), "", f"has both {SPEC_YAML} and {SPEC_PYTHON}; keep "
+                                               f"exactly one spec")]
+    if has_yaml:
+        return read_yaml(folder / SPEC_YAML, SPEC_YAML)
+    if has_python:
+        return read_python_spec(folder / SPEC_PYTHON, SPEC_PYTHON)
+    return None, [Problem(str(folder), "", f"has no spec: expected {SPEC_YAML} or {SPEC_PYTHON}")]
+
+
+def _frames_file_problems(folder: Path) -> list[Problem]:
+    if (folder / FRAMES).is_file():
+        return []
+    return [Problem(str(folder), "", f"has no {FRAMES} (the frames exported from CAD)")]

@@ -1,0 +1,72 @@
+"""Read ``mechanism.py``: a Python module defining one :class:`MechanismSpec` subclass.
+
+This is the spec format of the original CAD-2-SIM paper.  Loading it **runs the module's code**,
+so only load models you trust.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import sys
+import traceback
+from pathlib import Path
+from typing import Any, ClassVar
+
+from cad2sim.errors import Problem
+
+
+class MechanismSpec:
+    """Base class of a Python mechanism spec; the class attributes mirror ``mechanism.yaml``.
+
+    Example::
+
+        class Scara(cad2sim.MechanismSpec):
+            name = "scara"
+            units = {"length": "mm", "angle": "deg"}
+            links = {1: "base", 2: "arm"}
+            joints = {(1, 2): {"type": "revolute", "limits": (-170, 170)}}
+    """
+
+    name: ClassVar[str]
+    units: ClassVar[dict[str, str]]
+    links: ClassVar[dict[int, str]]
+    joints: ClassVar[dict[Any, dict[str, Any]]]
+    tree: ClassVar[list[Any]]
+    tolerances: ClassVar[dict[str, float]]
+
+    FIELDS: ClassVar[tuple[str, ...]] = ("name", "units", "links", "joints", "tree", "tolerances")
+
+    @classmethod
+    def to_dict(cls) -> dict[str, Any]:
+        """The spec as the same plain mapping ``mechanism.yaml`` gives."""
+        return {f: getattr(cls, f) for f in cls.FIELDS if hasattr(cls, f)}
+
+
+def read_python_spec(path: Path, label: str) -> tuple[dict[str, Any] | None, list[Problem]]:
+    """Import ``path`` and return its one MechanismSpec subclass as a mapping."""
+    module_name = f"cad2sim_user_spec_{abs(hash(path.resolve()))}"
+    try:
+        loader_spec = importlib.util.spec_from_file_location(module_name, path)
+        if loader_spec is None or loader_spec.loader is None:
+            return None, [Problem(label, "", "cannot be imported as a Python module")]
+        module = importlib.util.module_from_spec(loader_spec)
+        sys.modules[module_name] = module
+        try:
+            loader_spec.loader.exec_module(module)
+        finally:
+            sys.modules.pop(module_name, None)
+    except Exception as error:  # noqa: BLE001 - user code may raise anything; report it
+        line = traceback.extract_tb(error.__traceback__)[-1].lineno if error.__traceback__ else None
+        where = f"line {line}" if line else ""
+        return None, [Problem(label, where, f"raised {type(error).__name__}: {error}")]
+    classes = [
+        obj for obj in vars(module).values()
+        if inspect.isclass(obj) and issubclass(obj, MechanismSpec) and obj is not MechanismSpec
+        and obj.__module__ == module_name
+    ]
+    if len(classes) != 1:
+        found = ", ".join(c.__name__ for c in classes) or "none"
+        return None, [Problem(label, "", f"expected exactly one subclass of "
+                                         f"cad2sim.MechanismSpec, found {found}")]
+    return classes[0].to_dict(), []

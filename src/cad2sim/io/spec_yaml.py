@@ -1,0 +1,50 @@
+"""Read ``mechanism.yaml`` (and other YAML inputs) safely, with line numbers in every error.
+
+Only plain YAML is accepted: a tag that would construct a Python object or run code is reported
+as an error and never executed.  Duplicate keys, which PyYAML silently overwrites, are errors too.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cad2sim.errors import Problem
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """A SafeLoader that rejects duplicate mapping keys."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} given twice (first on line {seen[key]})",
+                    key_node.start_mark,
+                )
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
+    """Parse a YAML file; on failure return ``None`` and a problem with the line number."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        return None, [Problem(label, "", f"cannot be read: {error}")]
+    try:
+        return yaml.load(text, Loader=_StrictLoader), []  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        message = (error.problem or str(error)).strip()
+        if "could not determine a constructor" in message:
+            message = f"{message}; tags that build Python objects are not allowed"
+        return None, [Problem(label, where, f"malformed YAML: {message}")]
+    except yaml.YAMLError as error:
+        return None, [Problem(label, "", f"malformed YAML: {error}")]

@@ -1,0 +1,45 @@
+"""Checked conversion of raw values (from YAML, Python specs or CSV cells) into floats.
+
+Each helper appends a :class:`Problem` and returns ``None`` instead of raising, so that one pass
+over a file reports everything wrong with it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cad2sim.errors import Problem
+
+
+class Reporter:
+    """Collects problems for one file."""
+
+    def __init__(self, file: str):
+        self.file = file
+        self.problems: list[Problem] = []
+
+    def add(self, where: str, message: str) -> None:
+        self.problems.append(Problem(self.file, where, message))
+
+    def number(self, value: object, where: str, what: str) -> float | None:
+        """``value`` as a finite float, or a problem naming ``what`` was expected."""
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.add(where, f"{what} must be a number, found {value!r}")
+            return None
+        if not math.isfinite(value):
+            self.add(where, f"{what} must be finite, found {value!r}")
+            return None
+        return float(value)
+
+    def vector(self, value: object, size: int, where: str, what: str) -> list[float] | None:
+        """``value`` as a list of ``size`` finite floats."""
+        if not isinstance(value, list | tuple) or len(value) != size:
+            self.add(where, f"{what} must be a list of {size} numbers, found {value!r}")
+            return None
+        numbers = [self.number(v, where, f"{what}[{n}]") for n, v in enumerate(value)]
+        return None if any(v is None for v in numbers) else [float(v) for v in numbers]  # type: ignore[arg-type]
+
+    def unknown_keys(self, mapping: dict, allowed: tuple[str, ...], where: str) -> None:
+        for key in mapping:
+            if key not in allowed:
+                self.add(where, f"unknown field {key!r}; expected one of: {', '.join(allowed)}")

@@ -1,0 +1,1 @@
+"""Kinematics computed from a validated model: constants once, then any batch of configurations."""

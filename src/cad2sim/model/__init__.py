@@ -1,0 +1,1 @@
+"""The validated, immutable description of a mechanism: links, joints, frames, tree, dynamics."""

@@ -1,0 +1,117 @@
+"""Joint types as one table: each type's variables and its motion J(q) as elementary motions.
+
+J(q) moves ``F_i_j_j`` relative to its zero pose along and about its own axes (method.md).  Every
+type is a product of elementary rotations/translations about coordinate axes, so one table drives
+both the matrix J(q) and the fast right-multiplication ``B @ J(q)`` used by the traversal.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from cad2sim.transforms import Array, identity
+
+X, Y, Z = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Motion:
+    """An elementary motion: rotate about (``"rot"``) or translate along (``"trans"``) ``axis`` by
+    ``scale * q[variable]``."""
+
+    kind: str
+    axis: int
+    variable: int
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class JointType:
+    """A joint type: the quantity of each variable and its motion given the type's parameters.
+
+    ``parameters`` names the required parameters (all lengths, SI) that ``motions`` takes.
+    """
+
+    name: str
+    quantities: tuple[str, ...]
+    motions: Callable[[Mapping[str, float]], tuple[Motion, ...]]
+    parameters: tuple[str, ...] = ()
+
+    @property
+    def dof(self) -> int:
+        return len(self.quantities)
+
+
+def _fixed(_: Mapping[str, float]) -> tuple[Motion, ...]:
+    return ()
+
+
+def _revolute(_: Mapping[str, float]) -> tuple[Motion, ...]:
+    return (Motion("rot", Z, 0),)
+
+
+def _prismatic(_: Mapping[str, float]) -> tuple[Motion, ...]:
+    return (Motion("trans", Z, 0),)
+
+
+def _screw(p: Mapping[str, float]) -> tuple[Motion, ...]:
+    return (Motion("rot", Z, 0), Motion("trans", Z, 0, p["lead"] / (2 * math.pi)))
+
+
+def _cylindrical(_: Mapping[str, float]) -> tuple[Motion, ...]:
+    return (Motion("rot", Z, 0), Motion("trans", Z, 1))
+
+
+def _spherical(_: Mapping[str, float]) -> tuple[Motion, ...]:
+    return (Motion("rot", Z, 0), Motion("rot", Y, 1), Motion("rot", X, 2))
+
+
+def _planar(_: Mapping[str, float]) -> tuple[Motion, ...]:
+    return (Motion("trans", X, 0), Motion("trans", Y, 1), Motion("rot", Z, 2))
+
+
+JOINT_TYPES: dict[str, JointType] = {
+    t.name: t
+    for t in (
+        JointType("fixed", (), _fixed),
+        JointType("revolute", ("angle",), _revolute),
+        JointType("prismatic", ("length",), _prismatic),
+        JointType("screw", ("angle",), _screw, ("lead",)),
+        JointType("cylindrical", ("angle", "length"), _cylindrical),
+        JointType("spherical", ("angle", "angle", "angle"), _spherical),
+        JointType("planar", ("length", "length", "angle"), _planar),
+    )
+}
+
+# Plane (a, b) of a rotation about each axis: column a turns towards column b.
+_ROTATION_PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}
+
+
+def apply_motions(B: Array, motions: tuple[Motion, ...], q: Array) -> Array:
+    """``B @ J(q)`` for a batch ``B`` (N, 4, 4) and joint variables ``q`` (N, dof), in place on B.
+
+    Right-multiplying by an elementary rotation mixes two columns; by a translation it adds a
+    multiple of one column to the last.  That is far cheaper than building J(q) and multiplying.
+    """
+    for m in motions:
+        value = q[:, m.variable] * m.scale if m.scale != 1.0 else q[:, m.variable]
+        if m.kind == "rot":
+            a, b = _ROTATION_PLANE[m.axis]
+            c = np.cos(value)[:, None]
+            s = np.sin(value)[:, None]
+            col_a = B[:, :, a].copy()
+            col_b = B[:, :, b]
+            B[:, :, a] = c * col_a + s * col_b
+            B[:, :, b] = c * col_b - s * col_a
+        else:
+            B[:, :, 3] += value[:, None] * B[:, :, m.axis]
+    return B
+
+
+def motion_matrix(motions: tuple[Motion, ...], q: Array) -> Array:
+    """J(q) as (N, 4, 4) matrices for joint variables ``q`` (N, dof)."""
+    return apply_motions(identity((q.shape[0],)), motions, q)

@@ -1,0 +1,147 @@
+"""The validated mechanism as plain immutable data, in SI units.
+
+Readers build a :class:`Model` once; kinematics and exporters only read it.  Arrays inside are
+read-only so that nobody can change a model behind the kinematics' back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.model.joints import JOINT_TYPES, JointType, Motion
+from cad2sim.model.naming import JointKey, joint_frame, joint_label, variable_name
+from cad2sim.transforms import Array
+from cad2sim.units import Units
+
+
+def frozen(array: Array) -> Array:
+    """A read-only float64 copy of ``array``."""
+    out = np.array(array, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class Link:
+    index: int
+    name: str
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One joint variable q_i_j[_k]: its joint, position k (0-based) and quantity."""
+
+    name: str
+    joint: JointKey
+    k: int
+    quantity: str  # "angle" (rad) or "length" (m)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """Joint J_ij between links i < j; limits, velocity and effort per variable, SI, or None."""
+
+    key: JointKey
+    type: str
+    name: str
+    parameters: dict[str, float] = field(default_factory=dict)
+    limits: tuple[tuple[float, float] | None, ...] = ()
+    velocity: tuple[float | None, ...] = ()
+    effort: tuple[float | None, ...] = ()
+
+    @property
+    def kind(self) -> JointType:
+        return JOINT_TYPES[self.type]
+
+    @property
+    def label(self) -> str:
+        return joint_label(self.key)
+
+    @property
+    def motions(self) -> tuple[Motion, ...]:
+        return self.kind.motions(self.parameters)
+
+    @property
+    def variables(self) -> tuple[Variable, ...]:
+        dof = self.kind.dof
+        return tuple(
+            Variable(variable_name(self.key, k + 1, dof), self.key, k, quantity)
+            for k, quantity in enumerate(self.kind.quantities)
+        )
+
+    def frame(self, link: int) -> str:
+        """Name of this joint's frame on ``link`` (one of its two links)."""
+        return joint_frame(self.key, link)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A frame fixed to ``link`` with its pose ``T_world_frame`` at the zero configuration."""
+
+    name: str
+    link: int
+    pose: Array  # (4, 4), meters
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass properties of a link at the zero configuration, in CAD (world) axes, SI."""
+
+    mass: float
+    com: Array  # (3,)
+    inertia: Array  # (3, 3) about the COM
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Frame-pair placement tolerances, SI."""
+
+    position: float = 1e-5  # m (0.01 mm)
+    angle: float = 1.745329251994e-4  # rad (0.01 deg)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A validated mechanism: everything the CAD and the spec say, in SI units."""
+
+    name: str
+    units: Units
+    links: tuple[Link, ...]
+    joints: tuple[Joint, ...]  # sorted by key
+    tree: tuple[JointKey, ...]  # the spanning tree's joints, sorted by child link
+    frames: tuple[Frame, ...]  # in the order the CAD export listed them
+    inertials: dict[int, Inertial] = field(default_factory=dict)
+    meshes: dict[int, Path] = field(default_factory=dict)
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    sources: tuple[Path, ...] = ()
+
+    @cached_property
+    def link(self) -> dict[int, Link]:
+        return {link.index: link for link in self.links}
+
+    @cached_property
+    def joint(self) -> dict[JointKey, Joint]:
+        return {j.key: j for j in self.joints}
+
+    @cached_property
+    def frame(self) -> dict[str, Frame]:
+        return {f.name: f for f in self.frames}
+
+    @cached_property
+    def parent(self) -> dict[int, JointKey]:
+        """The tree joint entering each non-base link."""
+        return {key[1]: key for key in self.tree}
+
+    @property
+    def cut_joints(self) -> tuple[JointKey, ...]:
+        tree = set(self.tree)
+        return tuple(j.key for j in self.joints if j.key not in tree)
+
+    @property
+    def variables(self) -> tuple[Variable, ...]:
+        """All joint variables in lexicographic (i, j, k) order: the configuration vector."""
+        return tuple(v for j in self.joints for v in j.variables)

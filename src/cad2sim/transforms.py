@@ -1,0 +1,125 @@
+"""Batched rigid transforms on ``(..., 4, 4)`` float64 arrays.
+
+Names follow the direction convention ``T_a_b``: the pose of frame b expressed in frame a, so
+``T_a_c = T_a_b @ T_b_c``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+def identity(batch: tuple[int, ...] = ()) -> Array:
+    """Identity transforms of shape ``batch + (4, 4)``."""
+    out = np.zeros((*batch, 4, 4))
+    out[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
+    return out
+
+
+def from_rt(R: ArrayLike, t: ArrayLike) -> Array:
+    """Homogeneous transform(s) from rotation(s) ``(..., 3, 3)`` and translation(s) ``(..., 3)``."""
+    R = np.asarray(R, dtype=float)
+    t = np.asarray(t, dtype=float)
+    out = identity(np.broadcast_shapes(R.shape[:-2], t.shape[:-1]))
+    out[..., :3, :3] = R
+    out[..., :3, 3] = t
+    return out
+
+
+def invert(T: ArrayLike) -> Array:
+    """Inverse of rigid transform(s), using R^T rather than a general matrix inverse."""
+    T = np.asarray(T, dtype=float)
+    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
+    return from_rt(Rt, -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3]))
+
+
+def rot(axis: int, angle: ArrayLike) -> Array:
+    """Rotation(s) by ``angle`` (rad) about coordinate axis 0, 1 or 2 (x, y, z)."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    a, b = [(1, 2), (2, 0), (0, 1)][axis]
+    out = identity(angle.shape)
+    out[..., a, a] = c
+    out[..., a, b] = -s
+    out[..., b, a] = s
+    out[..., b, b] = c
+    return out
+
+
+def trans(axis: int, distance: ArrayLike) -> Array:
+    """Translation(s) by ``distance`` (m) along coordinate axis 0, 1 or 2."""
+    distance = np.asarray(distance, dtype=float)
+    out = identity(distance.shape)
+    out[..., axis, 3] = distance
+    return out
+
+
+def times_constant(T: Array, C: Array, out: Array | None = None) -> Array:
+    """``T @ C`` for a batch ``T`` of shape (N, 4, 4) and one constant ``C`` (4, 4).
+
+    Written as a single (4N x 4) @ (4 x 4) matrix product, which BLAS does far faster than numpy's
+    batched matmul of many small matrices.
+    """
+    n = T.shape[0]
+    if out is None:
+        out = np.empty_like(T)
+    np.matmul(T.reshape(4 * n, 4), C, out=out.reshape(4 * n, 4))
+    return out
+
+
+def quat_to_matrix(q: ArrayLike) -> Array:
+    """Rotation matrices from quaternions ``(..., 4)`` ordered (w, x, y, z); normalises first."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def matrix_to_quat(R: ArrayLike) -> Array:
+    """Unit quaternions (w, x, y, z) with w >= 0 from one rotation matrix (3, 3)."""
+    R = np.asarray(R, dtype=float)
+    # The eigenvector of the symmetric 4x4 K matrix (Bar-Itzhack) is robust near every angle.
+    K = np.array(
+        [
+            [R[0, 0] + R[1, 1] + R[2, 2], R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]],
+            [R[2, 1] - R[1, 2], R[0, 0] - R[1, 1] - R[2, 2], R[0, 1] + R[1, 0], R[0, 2] + R[2, 0]],
+            [R[0, 2] - R[2, 0], R[0, 1] + R[1, 0], R[1, 1] - R[0, 0] - R[2, 2], R[1, 2] + R[2, 1]],
+            [R[1, 0] - R[0, 1], R[0, 2] + R[2, 0], R[1, 2] + R[2, 1], R[2, 2] - R[0, 0] - R[1, 1]],
+        ]
+    )
+    q = np.linalg.eigh(K)[1][:, -1]
+    return q if q[0] >= 0 else -q
+
+
+def nearest_rotation(M: ArrayLike) -> Array:
+    """The rotation matrix closest to ``M`` in the Frobenius norm (polar decomposition via SVD)."""
+    U, _, Vt = np.linalg.svd(np.asarray(M, dtype=float))
+    D = np.eye(3)
+    D[2, 2] = np.sign(np.linalg.det(U @ Vt))
+    return U @ D @ Vt
+
+
+def rotation_angle(R: ArrayLike) -> Array:
+    """Angle (rad) of rotation(s) ``(..., 3, 3)``, accurate for small angles too."""
+    R = np.asarray(R, dtype=float)
+    skew = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                     R[..., 1, 0] - R[..., 0, 1]], -1)
+    trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    return np.arctan2(np.linalg.norm(skew, axis=-1) / 2.0, (trace - 1.0) / 2.0)
+
+
+def angle_between(u: ArrayLike, v: ArrayLike) -> Array:
+    """Angle (rad) between vectors ``(..., 3)``, accurate for nearly parallel ones."""
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
