@@ -106,25 +106,38 @@ class Example:
         (folder / "meshes").mkdir(parents=True)
         (folder / spec_file).write_text(spec.lstrip())
         self._write_frames(folder / "frames.csv")
-        dynamics = [f"# Mass properties as the CAD's mass tool reports them (kg, mm, kg*mm^2),\n"
-                    f"# COM in the CAD origin, inertia about the COM in CAD axes."]
+        dynamics = [
+            f"# Mass properties as the CAD's mass tool reports them (kg, mm, kg*mm^2),\n"
+            f"# COM in the CAD origin, inertia about the COM in CAD axes."
+        ]
         for link, parts in self.shapes.items():
             mesh = trimesh.util.concatenate(parts)
             mesh.export(folder / "meshes" / f"{link}.stl")
             mass = mesh.volume * self.density[link]
             inertia = mesh.moment_inertia * self.density[link]
             com = mesh.center_mass
-            numbers = [inertia[0, 0], inertia[1, 1], inertia[2, 2],
-                       inertia[0, 1], inertia[0, 2], inertia[1, 2]]
-            dynamics.append(f"{link}:\n  mass: {mass:.6g}\n"
-                            f"  com: [{', '.join(_tidy(c, '.4f') for c in com)}]\n"
-                            f"  inertia: [{', '.join(_tidy(v, '.6g') for v in numbers)}]")
+            numbers = [
+                inertia[0, 0],
+                inertia[1, 1],
+                inertia[2, 2],
+                inertia[0, 1],
+                inertia[0, 2],
+                inertia[1, 2],
+            ]
+            dynamics.append(
+                f"{link}:\n  mass: {mass:.6g}\n"
+                f"  com: [{', '.join(_tidy(c, '.4f') for c in com)}]\n"
+                f"  inertia: [{', '.join(_tidy(v, '.6g') for v in numbers)}]"
+            )
         (folder / "dynamics.yaml").write_text("\n".join(dynamics) + "\n")
 
     def _write_frames(self, path: Path) -> None:
         header = ["frame", "x", "y", "z"]
-        header += (["qw", "qx", "qy", "qz"] if self.rotation == "quaternion"
-                   else [f"r{a}{b}" for a in (1, 2, 3) for b in (1, 2, 3)])
+        header += (
+            ["qw", "qx", "qy", "qz"]
+            if self.rotation == "quaternion"
+            else [f"r{a}{b}" for a in (1, 2, 3) for b in (1, 2, 3)]
+        )
         lines = [",".join(header)]
         for name, T in self.frames.items():
             if self.rotation == "quaternion":
@@ -196,8 +209,14 @@ tree: [1-2, 2-3, 3-4, 4-5]
 
 
 # Classic DH table of the 6R arm (theta offset at the CAD pose, d, a, alpha), mm and deg.
-ARM_6R_DH = [(0, 400, 25, -90), (-90, 0, 455, 0), (0, 0, 35, -90),
-             (0, 420, 0, 90), (0, 0, 0, -90), (0, 80, 0, 0)]
+ARM_6R_DH = [
+    (0, 400, 25, -90),
+    (-90, 0, 455, 0),
+    (0, 0, 35, -90),
+    (0, 420, 0, 90),
+    (0, 0, 0, -90),
+    (0, 80, 0, 0),
+]
 ARM_6R_BASE = trans(1200, -350, 600) @ rot("z", 30)  # pedestal in the cell
 ARM_6R_TOOL = trans(0, 40, 160) @ rot("x", -20) @ rot("z", 45)  # angled gripper on the flange
 
@@ -239,8 +258,15 @@ tolerances: {position: 0.001, angle: 0.001}
 
 
 # Modified DH table of the 7-DoF arm (alpha, a, theta at the CAD pose, d), mm and deg.
-ARM_7DOF_MDH = [(0, 0, 0, 333), (-90, 0, 0, 0), (90, 0, 0, 316), (90, 82.5, -90, 0),
-                (-90, -82.5, 0, 384), (90, 0, 90, 0), (90, 88, 45, 0)]
+ARM_7DOF_MDH = [
+    (0, 0, 0, 333),
+    (-90, 0, 0, 0),
+    (90, 0, 0, 316),
+    (90, 82.5, -90, 0),
+    (-90, -82.5, 0, 384),
+    (90, 0, 90, 0),
+    (90, 88, 45, 0),
+]
 ARM_7DOF_FLANGE = trans(0, 0, 107) @ rot("z", -45)
 
 
@@ -312,7 +338,8 @@ def camera_rig() -> None:
     ex.box("cart", [0, 0, 125], [600, 400, 250])
     ex.rod("mast", [100, 0, 250], [100, 0, 1500], 30)
     ex.box("head", [150, 0, 1540], [160, 100, 80])
-    ex.write('''
+    ex.write(
+        '''
 """Camera dolly: a cart rolling on the floor, a telescoping mast, a ball head."""
 
 import cad2sim
@@ -330,7 +357,9 @@ class CameraRig(cad2sim.MechanismSpec):
         # ball head: pan, tilt, roll
         (3, 4): {"type": "spherical", "limits": [(-180, 180), (-60, 60), (-30, 30)]},
     }
-''', spec_file="mechanism.py")
+''',
+        spec_file="mechanism.py",
+    )
 
 
 if __name__ == "__main__":

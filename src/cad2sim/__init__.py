@@ -1,9 +1,9 @@
 """cad2sim: mechanisms from CAD (two-frame convention) to validated kinematics and simulators.
 
-    >>> import cad2sim
-    >>> mech = cad2sim.load("examples/planar_2r")
-    >>> mech.coordinates
-    ['q_1_2', 'q_2_3']
+>>> import cad2sim
+>>> mech = cad2sim.load("examples/planar_2r")
+>>> mech.coordinates
+['q_1_2', 'q_2_3']
 """
 
 from collections.abc import Mapping

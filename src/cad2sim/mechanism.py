@@ -25,8 +25,10 @@ class Mechanism:
         self._tree = TreeKinematics(model)
 
     def __repr__(self) -> str:
-        return (f"<Mechanism {self.name!r}: {len(self.model.links)} links, "
-                f"{len(self.model.joints)} joints, {self.dof} dof>")
+        return (
+            f"<Mechanism {self.name!r}: {len(self.model.links)} links, "
+            f"{len(self.model.joints)} joints, {self.dof} dof>"
+        )
 
     @property
     def name(self) -> str:
@@ -59,8 +61,9 @@ class Mechanism:
         out.setflags(write=False)
         return out
 
-    def fk(self, q: Array | Iterable[float], frames: Iterable[str] | None = None
-           ) -> dict[str, Array]:
+    def fk(
+        self, q: Array | Iterable[float], frames: Iterable[str] | None = None
+    ) -> dict[str, Array]:
         """Frame poses ``T_world_frame`` for ``q`` of shape (dof,) or (N, dof).
 
         Args:
@@ -75,8 +78,10 @@ class Mechanism:
     def frame_pairs(self) -> list[PairDeviation]:
         """Placement quality of every joint's two frames at the zero configuration."""
         frame = self.model.frame
-        return [pair_deviation(j.key, frame[j.frame(j.key[0])].pose, frame[j.frame(j.key[1])].pose)
-                for j in self.model.joints]
+        return [
+            pair_deviation(j.key, frame[j.frame(j.key[0])].pose, frame[j.frame(j.key[1])].pose)
+            for j in self.model.joints
+        ]
 
 
 def load(folder: str | Path) -> Mechanism:

@@ -112,8 +112,9 @@ def nearest_rotation(M: ArrayLike) -> Array:
 def rotation_angle(R: ArrayLike) -> Array:
     """Angle (rad) of rotation(s) ``(..., 3, 3)``, accurate for small angles too."""
     R = np.asarray(R, dtype=float)
-    skew = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
-                     R[..., 1, 0] - R[..., 0, 1]], -1)
+    skew = np.stack(
+        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1
+    )
     trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
     return np.arctan2(np.linalg.norm(skew, axis=-1) / 2.0, (trace - 1.0) / 2.0)
 

@@ -47,8 +47,9 @@ def pair_deviation(joint: JointKey, T_world_a: Array, T_world_b: Array) -> PairD
     )
 
 
-def check_frames(rows: Sequence[FrameRow], spec: Spec, label: str) -> tuple[tuple[Frame, ...],
-                                                                            list[Problem]]:
+def check_frames(
+    rows: Sequence[FrameRow], spec: Spec, label: str
+) -> tuple[tuple[Frame, ...], list[Problem]]:
     """Name every frame by the two-frame rules, find its link, and check joint frame pairs."""
     problems: list[Problem] = []
     links = {link.index for link in spec.links}
@@ -58,56 +59,96 @@ def check_frames(rows: Sequence[FrameRow], spec: Spec, label: str) -> tuple[tupl
         where = f"line {row.line} ({row.name})"
         parsed = parse_frame_name(row.name)
         if parsed is None:
-            problems.append(Problem(label, where, "frame name follows no rule; expected "
-                                                  "F_i_j_i / F_i_j_j (joint frames) or F_k_<name> "
-                                                  "(frame of interest on link k)"))
+            problems.append(
+                Problem(
+                    label,
+                    where,
+                    "frame name follows no rule; expected "
+                    "F_i_j_i / F_i_j_j (joint frames) or F_k_<name> "
+                    "(frame of interest on link k)",
+                )
+            )
         elif isinstance(parsed, JointFrameName):
             key = (parsed.i, parsed.j)
             if parsed.i >= parsed.j:
-                problems.append(Problem(label, where, f"joint frames are written with i < j: "
-                                                      f"F_{parsed.j}_{parsed.i}_{parsed.k}"))
+                problems.append(
+                    Problem(
+                        label,
+                        where,
+                        f"joint frames are written with i < j: F_{parsed.j}_{parsed.i}_{parsed.k}",
+                    )
+                )
             elif parsed.k not in key:
-                problems.append(Problem(label, where, f"the last index names the link the frame is "
-                                                      f"fixed to and must be {parsed.i} or "
-                                                      f"{parsed.j}, found {parsed.k}"))
+                problems.append(
+                    Problem(
+                        label,
+                        where,
+                        f"the last index names the link the frame is "
+                        f"fixed to and must be {parsed.i} or "
+                        f"{parsed.j}, found {parsed.k}",
+                    )
+                )
             elif key not in joints:
-                problems.append(Problem(label, where, f"extra frame: the spec has no joint "
-                                                      f"{joint_label(key)}"))
+                problems.append(
+                    Problem(label, where, f"extra frame: the spec has no joint {joint_label(key)}")
+                )
             else:
                 frames.append(Frame(row.name, parsed.k, frozen(row.pose)))
         elif isinstance(parsed, InterestFrameName):
             if parsed.link not in links:
-                problems.append(Problem(label, where, f"refers to unknown link {parsed.link}; "
-                                                      f"links are {sorted(links)}"))
+                problems.append(
+                    Problem(
+                        label,
+                        where,
+                        f"refers to unknown link {parsed.link}; links are {sorted(links)}",
+                    )
+                )
             else:
                 frames.append(Frame(row.name, parsed.link, frozen(row.pose)))
     by_name = {f.name: f for f in frames}
     for joint in spec.joints:
         missing = [joint.frame(k) for k in joint.key if joint.frame(k) not in by_name]
         if missing:
-            problems.append(Problem(label, f"joint {joint.label}",
-                                    f"missing frame{'s' if len(missing) > 1 else ''} "
-                                    f"{' and '.join(missing)}"))
+            problems.append(
+                Problem(
+                    label,
+                    f"joint {joint.label}",
+                    f"missing frame{'s' if len(missing) > 1 else ''} {' and '.join(missing)}",
+                )
+            )
             continue
         problems += _pair_problems(joint, by_name, spec.tolerances, spec.units, label)
     return tuple(frames), problems
 
 
-def _pair_problems(joint: Joint, frames: dict[str, Frame], tol: Tolerances, units: Units,
-                   label: str) -> list[Problem]:
+def _pair_problems(
+    joint: Joint, frames: dict[str, Frame], tol: Tolerances, units: Units, label: str
+) -> list[Problem]:
     a, b = (joint.frame(k) for k in joint.key)
     dev = pair_deviation(joint.key, frames[a].pose, frames[b].pose)
     out = []
     where = f"joint {joint.label}"
     if dev.distance > tol.position:
-        out.append(Problem(label, where, f"origins of {a} and {b} are "
-                                         f"{dev.distance / units.to_m:.4g} {units.length} apart "
-                                         f"(tolerance {tol.position / units.to_m:g} {units.length})"))
+        out.append(
+            Problem(
+                label,
+                where,
+                f"origins of {a} and {b} are "
+                f"{dev.distance / units.to_m:.4g} {units.length} apart "
+                f"(tolerance {tol.position / units.to_m:g} {units.length})",
+            )
+        )
     if dev.axis_angle > tol.angle:
-        out.append(Problem(label, where, f"z axes of {a} and {b} differ by "
-                                         f"{dev.axis_angle / units.to_rad:.4g} {units.angle} "
-                                         f"(tolerance {tol.angle / units.to_rad:g} {units.angle}); "
-                                         f"they must be parallel and point the same way"))
+        out.append(
+            Problem(
+                label,
+                where,
+                f"z axes of {a} and {b} differ by "
+                f"{dev.axis_angle / units.to_rad:.4g} {units.angle} "
+                f"(tolerance {tol.angle / units.to_rad:g} {units.angle}); "
+                f"they must be parallel and point the same way",
+            )
+        )
     return out
 
 
@@ -120,17 +161,25 @@ def check_tree(spec: Spec, label: str) -> tuple[tuple[JointKey, ...], list[Probl
     if spec.tree is None:
         if len(keys) > len(links) - 1:
             loops = len(keys) - len(links) + 1
-            problems.append(Problem(label, "tree", f"the link graph has {len(keys)} joints for "
-                                                   f"{len(links)} links, so closed loops; give a "
-                                                   f"spanning tree (tree: [...] with "
-                                                   f"{len(links) - 1} joints, {loops} left out)"))
+            problems.append(
+                Problem(
+                    label,
+                    "tree",
+                    f"the link graph has {len(keys)} joints for "
+                    f"{len(links)} links, so closed loops; give a "
+                    f"spanning tree (tree: [...] with "
+                    f"{len(links) - 1} joints, {loops} left out)",
+                )
+            )
             return (), problems
         tree = list(keys)
     else:
         tree = []
         for key in spec.tree:
             if key not in keys:
-                problems.append(Problem(label, "tree", f"joint {joint_label(key)} is not in joints"))
+                problems.append(
+                    Problem(label, "tree", f"joint {joint_label(key)} is not in joints")
+                )
             elif key in tree:
                 problems.append(Problem(label, "tree", f"joint {joint_label(key)} is listed twice"))
             else:
@@ -139,9 +188,15 @@ def check_tree(spec: Spec, label: str) -> tuple[tuple[JointKey, ...], list[Probl
     if not problems and spec.tree is not None:
         cut = sorted(set(keys) - set(tree))
         if cut:
-            problems.append(Problem(label, "tree", f"joints {', '.join(map(joint_label, cut))} are "
-                                                   f"not in the tree (closed loops); closed loops "
-                                                   f"are not supported yet"))
+            problems.append(
+                Problem(
+                    label,
+                    "tree",
+                    f"joints {', '.join(map(joint_label, cut))} are "
+                    f"not in the tree (closed loops); closed loops "
+                    f"are not supported yet",
+                )
+            )
     return tuple(sorted(tree, key=lambda k: k[1])), problems
 
 
@@ -160,18 +215,28 @@ def _tree_shape(tree: list[JointKey], links: list[int], label: str, given: bool)
             if other == parent[node]:
                 continue
             if other in parent:
-                problems.append(Problem(label, "tree", f"{what} has a cycle through links "
-                                                       f"{node} and {other}"))
+                problems.append(
+                    Problem(label, "tree", f"{what} has a cycle through links {node} and {other}")
+                )
                 return problems
             parent[other] = node
             order.append(other)
             if other < node:
-                problems.append(Problem(label, "tree", f"not T-compatible: link {other}'s parent "
-                                                       f"in {what} is link {node}, which has a "
-                                                       f"larger number; renumber the links so "
-                                                       f"each is larger than its parent"))
+                problems.append(
+                    Problem(
+                        label,
+                        "tree",
+                        f"not T-compatible: link {other}'s parent "
+                        f"in {what} is link {node}, which has a "
+                        f"larger number; renumber the links so "
+                        f"each is larger than its parent",
+                    )
+                )
     unreached = [n for n in links if n not in parent]
     if unreached:
-        problems.append(Problem(label, "tree", f"{what} does not reach link(s) {unreached} from "
-                                               f"the base (link 1)"))
+        problems.append(
+            Problem(
+                label, "tree", f"{what} does not reach link(s) {unreached} from the base (link 1)"
+            )
+        )
     return problems

@@ -16,8 +16,9 @@ from cad2sim.units import Units
 FIELDS = ("mass", "com", "inertia")
 
 
-def read_dynamics(path: Path, label: str, units: Units,
-                  links: tuple[Link, ...]) -> tuple[dict[int, Inertial], list[Problem]]:
+def read_dynamics(
+    path: Path, label: str, units: Units, links: tuple[Link, ...]
+) -> tuple[dict[int, Inertial], list[Problem]]:
     """Parse per-link mass properties; links may be keyed by number or by name."""
     raw, problems = read_yaml(path, label)
     if problems:
@@ -66,13 +67,19 @@ def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial |
     principal = np.linalg.eigvalsh(I)
     scale = max(float(np.abs(principal).max()), 1e-300)
     if principal.min() <= 1e-12 * scale:
-        r.add(where, f"inertia must be positive definite; principal moments are "
-                     f"{', '.join(f'{p:.6g}' for p in principal)} {mass_unit}")
+        r.add(
+            where,
+            f"inertia must be positive definite; principal moments are "
+            f"{', '.join(f'{p:.6g}' for p in principal)} {mass_unit}",
+        )
     else:
         a, b, c = principal
         if a + b < c * (1 - 1e-9):
-            r.add(where, f"principal moments {a:.6g}, {b:.6g}, {c:.6g} {mass_unit} violate the "
-                         f"triangle inequality ({a:.6g} + {b:.6g} < {c:.6g}); no rigid body has them")
+            r.add(
+                where,
+                f"principal moments {a:.6g}, {b:.6g}, {c:.6g} {mass_unit} violate the "
+                f"triangle inequality ({a:.6g} + {b:.6g} < {c:.6g}); no rigid body has them",
+            )
     length = units.to_m
     return Inertial(
         mass=mass * units.to_kg,

@@ -39,33 +39,47 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
             lines = list(csv.reader(handle))
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         return [], [Problem(label, "", f"cannot be read: {error}")]
-    numbered = [(n + 1, [c.strip() for c in row]) for n, row in enumerate(lines)
-                if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+    numbered = [
+        (n + 1, [c.strip() for c in row])
+        for n, row in enumerate(lines)
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
     if not numbered:
         return [], [Problem(label, "", "is empty; expected a header row and one row per frame")]
     header_line, header = numbered[0]
     columns = [c.lower() for c in header]
     rotation = _rotation_columns(columns)
     if columns[:4] != ["frame", *POSITION] or rotation is None:
-        return [], [Problem(label, f"line {header_line}",
-                            "header must be frame,x,y,z followed by qw,qx,qy,qz or r11,...,r33; "
-                            f"found {','.join(header)}")]
+        return [], [
+            Problem(
+                label,
+                f"line {header_line}",
+                "header must be frame,x,y,z followed by qw,qx,qy,qz or r11,...,r33; "
+                f"found {','.join(header)}",
+            )
+        ]
     problems: list[Problem] = []
     rows: list[FrameRow] = []
     first_line: dict[str, int] = {}
     for line, cells in numbered[1:]:
         where = f"line {line}"
         if len(cells) != len(columns):
-            problems.append(Problem(label, where, f"expected {len(columns)} columns, "
-                                                  f"found {len(cells)}"))
+            problems.append(
+                Problem(label, where, f"expected {len(columns)} columns, found {len(cells)}")
+            )
             continue
         name = cells[0]
         values = _numbers(cells[1:], columns[1:], label, f"{where} ({name})", problems)
         if values is None:
             continue
         if name in first_line:
-            problems.append(Problem(label, f"{where}", f"frame {name} is listed twice "
-                                                       f"(first on line {first_line[name]})"))
+            problems.append(
+                Problem(
+                    label,
+                    f"{where}",
+                    f"frame {name} is listed twice (first on line {first_line[name]})",
+                )
+            )
             continue
         first_line[name] = line
         R = _rotation(values[3:], rotation, label, f"{where} ({name})", problems)
@@ -82,8 +96,9 @@ def _rotation_columns(columns: list[str]) -> str | None:
     return None
 
 
-def _numbers(cells: list[str], columns: list[str], label: str, where: str,
-             problems: list[Problem]) -> list[float] | None:
+def _numbers(
+    cells: list[str], columns: list[str], label: str, where: str, problems: list[Problem]
+) -> list[float] | None:
     values: list[float] = []
     bad = []
     for cell, column in zip(cells, columns, strict=True):
@@ -101,21 +116,34 @@ def _numbers(cells: list[str], columns: list[str], label: str, where: str,
     return values
 
 
-def _rotation(values: list[float], kind: str, label: str, where: str,
-              problems: list[Problem]) -> Array | None:
+def _rotation(
+    values: list[float], kind: str, label: str, where: str, problems: list[Problem]
+) -> Array | None:
     if kind == "quaternion":
         norm = float(np.linalg.norm(values))
         if abs(norm - 1.0) > ROTATION_TOLERANCE:
-            problems.append(Problem(label, where, f"quaternion has norm {norm:.6g}; expected a "
-                                                  f"unit quaternion (within {ROTATION_TOLERANCE})"))
+            problems.append(
+                Problem(
+                    label,
+                    where,
+                    f"quaternion has norm {norm:.6g}; expected a "
+                    f"unit quaternion (within {ROTATION_TOLERANCE})",
+                )
+            )
             return None
         return quat_to_matrix(values)
     M = np.array(values).reshape(3, 3)
     deviation = float(np.abs(M.T @ M - np.eye(3)).max())
     det = float(np.linalg.det(M))
     if deviation > ROTATION_TOLERANCE or det < 0:
-        problems.append(Problem(label, where, f"r11..r33 is not a rotation matrix: |R^T R - I| = "
-                                              f"{deviation:.3g} (tolerance {ROTATION_TOLERANCE}), "
-                                              f"det = {det:.6g} (expected 1)"))
+        problems.append(
+            Problem(
+                label,
+                where,
+                f"r11..r33 is not a rotation matrix: |R^T R - I| = "
+                f"{deviation:.3g} (tolerance {ROTATION_TOLERANCE}), "
+                f"det = {det:.6g} (expected 1)",
+            )
+        )
         return None
     return nearest_rotation(M)

@@ -12,8 +12,9 @@ from cad2sim.model.model import Link
 EXTENSIONS = (".stl", ".obj", ".ply")
 
 
-def find_meshes(folder: Path, label: str,
-                links: tuple[Link, ...]) -> tuple[dict[int, Path], list[Problem]]:
+def find_meshes(
+    folder: Path, label: str, links: tuple[Link, ...]
+) -> tuple[dict[int, Path], list[Problem]]:
     """Map link numbers to their mesh file; every file must belong to a link and be readable."""
     if not folder.is_dir():
         return {}, []
@@ -25,17 +26,28 @@ def find_meshes(folder: Path, label: str,
             continue
         where = f"{label}/{path.name}"
         if path.suffix.lower() not in EXTENSIONS:
-            problems.append(Problem(where, "", f"unsupported mesh type; expected "
-                                               f"{', '.join(EXTENSIONS)}"))
+            problems.append(
+                Problem(where, "", f"unsupported mesh type; expected {', '.join(EXTENSIONS)}")
+            )
             continue
         index = by_name.get(path.stem)
         if index is None:
-            problems.append(Problem(where, "", f"belongs to no link: the name must be a link's "
-                                               f"({', '.join(by_name)})"))
+            problems.append(
+                Problem(
+                    where,
+                    "",
+                    f"belongs to no link: the name must be a link's ({', '.join(by_name)})",
+                )
+            )
             continue
         if index in meshes:
-            problems.append(Problem(where, "", f"link {path.stem} already has "
-                                               f"{meshes[index].name}; one mesh per link"))
+            problems.append(
+                Problem(
+                    where,
+                    "",
+                    f"link {path.stem} already has {meshes[index].name}; one mesh per link",
+                )
+            )
             continue
         try:
             mesh = trimesh.load(path, force="mesh")

@@ -33,16 +33,27 @@ def load_model(folder: str | Path) -> Model:
     """Read and validate the model folder; raise :class:`ModelError` listing every problem."""
     folder = Path(folder)
     if not folder.is_dir():
-        raise ModelError([Problem(str(folder), "", "is not a folder; a model is a folder with "
-                                                   f"{SPEC_YAML} (or {SPEC_PYTHON}) and {FRAMES}")])
+        raise ModelError(
+            [
+                Problem(
+                    str(folder),
+                    "",
+                    "is not a folder; a model is a folder with "
+                    f"{SPEC_YAML} (or {SPEC_PYTHON}) and {FRAMES}",
+                )
+            ]
+        )
     raw, problems = _read_spec(folder)
     spec, spec_problems = parse_spec(raw, _spec_label(folder)) if raw is not None else (None, [])
     problems += spec_problems
     if spec is None:
         problems += _frames_file_problems(folder)
         raise ModelError(problems)
-    sources = [folder / name for name in (SPEC_YAML, SPEC_PYTHON, FRAMES, DYNAMICS)
-               if (folder / name).is_file()]
+    sources = [
+        folder / name
+        for name in (SPEC_YAML, SPEC_PYTHON, FRAMES, DYNAMICS)
+        if (folder / name).is_file()
+    ]
     rows: list[FrameRow] = []
     if (folder / FRAMES).is_file():
         rows, frame_problems = read_frames(folder / FRAMES, FRAMES, spec.units)
@@ -51,13 +62,15 @@ def load_model(folder: str | Path) -> Model:
         problems += _frames_file_problems(folder)
     inertials: dict[int, Inertial] = {}
     if (folder / DYNAMICS).is_file():
-        inertials, dynamics_problems = read_dynamics(folder / DYNAMICS, DYNAMICS, spec.units,
-                                                     spec.links)
+        inertials, dynamics_problems = read_dynamics(
+            folder / DYNAMICS, DYNAMICS, spec.units, spec.links
+        )
         problems += dynamics_problems
     meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)
     problems += mesh_problems
-    return _assemble(spec, _spec_label(folder), rows, FRAMES, problems, inertials, meshes,
-                     tuple(sources))
+    return _assemble(
+        spec, _spec_label(folder), rows, FRAMES, problems, inertials, meshes, tuple(sources)
+    )
 
 
 def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
@@ -74,18 +87,25 @@ def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
     for n, (name, pose) in enumerate(frames.items()):
         T = np.array(pose, dtype=float)
         if T.shape != (4, 4) or not np.isfinite(T).all():
-            problems.append(Problem("frames", name, f"expected a finite 4x4 pose, found shape "
-                                                    f"{T.shape}"))
+            problems.append(
+                Problem("frames", name, f"expected a finite 4x4 pose, found shape {T.shape}")
+            )
             continue
         T[:3, 3] *= parsed.units.to_m
         rows.append(FrameRow(name, T, n + 1))
     return _assemble(parsed, "spec", rows, "frames", problems, {}, {}, ())
 
 
-def _assemble(spec: Spec, spec_label: str, rows: list[FrameRow], frames_label: str,
-              problems: list[Problem],
-              inertials: dict[int, Inertial], meshes: dict[int, Path],
-              sources: tuple[Path, ...]) -> Model:
+def _assemble(
+    spec: Spec,
+    spec_label: str,
+    rows: list[FrameRow],
+    frames_label: str,
+    problems: list[Problem],
+    inertials: dict[int, Inertial],
+    meshes: dict[int, Path],
+    sources: tuple[Path, ...],
+) -> Model:
     frames, frame_problems = check_frames(rows, spec, frames_label)
     tree, tree_problems = check_tree(spec, spec_label)
     problems = problems + frame_problems + tree_problems
@@ -113,8 +133,11 @@ def _read_spec(folder: Path) -> tuple[Any, list[Problem]]:
     has_yaml = (folder / SPEC_YAML).is_file()
     has_python = (folder / SPEC_PYTHON).is_file()
     if has_yaml and has_python:
-        return None, [Problem(str(folder), "", f"has both {SPEC_YAML} and {SPEC_PYTHON}; keep "
-                                               f"exactly one spec")]
+        return None, [
+            Problem(
+                str(folder), "", f"has both {SPEC_YAML} and {SPEC_PYTHON}; keep exactly one spec"
+            )
+        ]
     if has_yaml:
         return read_yaml(folder / SPEC_YAML, SPEC_YAML)
     if has_python:

@@ -160,8 +160,14 @@ def _joint(key: JointKey, body: object, units: Units, r: Reporter, where: str) -
     )
 
 
-def _limits(value: object, factors: list[float], units: Units, quantities: tuple[str, ...],
-            r: Reporter, where: str) -> tuple[tuple[float, float] | None, ...]:
+def _limits(
+    value: object,
+    factors: list[float],
+    units: Units,
+    quantities: tuple[str, ...],
+    r: Reporter,
+    where: str,
+) -> tuple[tuple[float, float] | None, ...]:
     dof = len(factors)
     if value is None:
         return (None,) * dof
@@ -170,7 +176,9 @@ def _limits(value: object, factors: list[float], units: Units, quantities: tuple
         return ()
     pairs = [value] if dof == 1 else value
     if not isinstance(pairs, list | tuple) or len(pairs) != dof:
-        r.add(where, f"limits must be {dof} pairs [lower, upper] (one per variable), found {value!r}")
+        r.add(
+            where, f"limits must be {dof} pairs [lower, upper] (one per variable), found {value!r}"
+        )
         return (None,) * dof
     out: list[tuple[float, float] | None] = []
     for k, (pair, factor, quantity) in enumerate(zip(pairs, factors, quantities, strict=True)):
@@ -190,8 +198,9 @@ def _limits(value: object, factors: list[float], units: Units, quantities: tuple
     return tuple(out)
 
 
-def _per_variable(value: object, factors: list[float], r: Reporter, where: str,
-                  what: str) -> tuple[float | None, ...]:
+def _per_variable(
+    value: object, factors: list[float], r: Reporter, where: str, what: str
+) -> tuple[float | None, ...]:
     dof = len(factors)
     if value is None:
         return (None,) * dof

@@ -61,12 +61,18 @@ def read_python_spec(path: Path, label: str) -> tuple[dict[str, Any] | None, lis
         where = f"line {line}" if line else ""
         return None, [Problem(label, where, f"raised {type(error).__name__}: {error}")]
     classes = [
-        obj for obj in vars(module).values()
-        if inspect.isclass(obj) and issubclass(obj, MechanismSpec) and obj is not MechanismSpec
+        obj
+        for obj in vars(module).values()
+        if inspect.isclass(obj)
+        and issubclass(obj, MechanismSpec)
+        and obj is not MechanismSpec
         and obj.__module__ == module_name
     ]
     if len(classes) != 1:
         found = ", ".join(c.__name__ for c in classes) or "none"
-        return None, [Problem(label, "", f"expected exactly one subclass of "
-                                         f"cad2sim.MechanismSpec, found {found}")]
+        return None, [
+            Problem(
+                label, "", f"expected exactly one subclass of cad2sim.MechanismSpec, found {found}"
+            )
+        ]
     return classes[0].to_dict(), []

@@ -24,7 +24,9 @@ class _StrictLoader(yaml.SafeLoader):
             line = key_node.start_mark.line + 1
             if key in seen:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} given twice (first on line {seen[key]})",
+                    None,
+                    None,
+                    f"key {key!r} given twice (first on line {seen[key]})",
                     key_node.start_mark,
                 )
             seen[key] = line

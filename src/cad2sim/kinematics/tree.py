@@ -59,8 +59,9 @@ class TreeKinematics:
                 columns=slice(start, start + len(variables)),
             )
         self._frame_link = {f.name: f.link for f in model.frames}
-        self._frame_offset = {f.name: frozen(invert(entering[f.link]) @ f.pose)
-                              for f in model.frames}
+        self._frame_offset = {
+            f.name: frozen(invert(entering[f.link]) @ f.pose) for f in model.frames
+        }
 
     @property
     def dof(self) -> int:
@@ -110,14 +111,18 @@ class TreeKinematics:
         if single:
             Q = Q[None, :]
         if Q.ndim != 2 or Q.shape[1] != self.dof:
-            raise InputError(f"q must have shape ({self.dof},) or (N, {self.dof}) for the "
-                             f"variables {', '.join(self.variables)}; found {np.shape(q)}")
+            raise InputError(
+                f"q must have shape ({self.dof},) or (N, {self.dof}) for the "
+                f"variables {', '.join(self.variables)}; found {np.shape(q)}"
+            )
         return Q, single
 
     def _known(self, frames: Iterable[str]) -> list[str]:
         names = [frames] if isinstance(frames, str) else list(frames)
         unknown = [n for n in names if n not in self._frame_link]
         if unknown:
-            raise InputError(f"unknown frame(s) {', '.join(unknown)}; the model has "
-                             f"{', '.join(self._frame_link)}")
+            raise InputError(
+                f"unknown frame(s) {', '.join(unknown)}; the model has "
+                f"{', '.join(self._frame_link)}"
+            )
         return names

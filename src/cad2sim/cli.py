@@ -1,0 +1,298 @@
+"""The ``cad2sim`` command: thin, it parses, calls the API, prints, and maps errors to exit codes.
+
+Exit codes: 0 success, 2 the model is invalid (every problem printed), 1 any other failure
+(one line, never a traceback).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from collections.abc import Callable
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, TypeVar
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich import box
+from rich.markup import escape
+from rich.table import Table
+
+from cad2sim import __version__
+from cad2sim.errors import Cad2SimError, InputError, ModelError
+from cad2sim.mechanism import Mechanism, load
+from cad2sim.model.model import Joint
+from cad2sim.model.naming import JointFrameName, parse_frame_name
+from cad2sim.units import SI, Units
+from cad2sim.transforms import matrix_to_quat
+
+app = typer.Typer(
+    help="From CAD frames (two-frame convention) to validated forward kinematics.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+# Piped output is not cut at 80 columns: tables take the width they need.
+out = Console(highlight=False, width=None if sys.stdout.isatty() else 200)
+err = Console(stderr=True, highlight=False, width=None if sys.stderr.isatty() else 200)
+
+ModelArg = Annotated[Path, typer.Argument(help="Model folder (mechanism.yaml or .py, frames.csv).")]
+T = TypeVar("T")
+
+
+class UnitsChoice(str, Enum):
+    model = "model"
+    si = "si"
+
+
+def _run(action: Callable[[], T]) -> T:
+    """Run an action, turning cad2sim's errors into plain messages and exit codes."""
+    try:
+        return action()
+    except ModelError as error:
+        count = len(error.problems)
+        err.print(f"[bold red]error:[/] the model has {count} problem{'s' * (count != 1)}:")
+        for problem in error.problems:
+            err.print(f"  - {problem}", markup=False)
+        raise typer.Exit(2) from None
+    except (Cad2SimError, OSError) as error:
+        err.print("[bold red]error:[/] ", end="")
+        err.print(str(error), markup=False)
+        raise typer.Exit(1) from None
+
+
+def _version(value: bool) -> None:
+    if value:
+        out.print(f"cad2sim {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """cad2sim: check a CAD model's frames and compute its forward kinematics."""
+
+
+@app.command()
+def check(model: ModelArg) -> None:
+    """Validate a model and report links, joints, tree, coordinates and frame placement."""
+    mech = _run(lambda: load(model))
+    m = mech.model
+    u = m.units
+    out.print(
+        f"[bold]{m.name}[/]: {len(m.links)} links, {len(m.joints)} joints, "
+        f"{mech.dof} coordinates; units {u.length}, {u.angle}, {u.mass}"
+    )
+
+    links = Table(box=box.SIMPLE_HEAD, title="Links", title_justify="left")
+    for column in ("link", "name", "entered by", "frames", "mesh", f"mass [{u.mass}]"):
+        links.add_column(escape(column))
+    frames_on = {link.index: 0 for link in m.links}
+    for frame in m.frames:
+        frames_on[frame.link] += 1
+    for link in m.links:
+        key = m.parent.get(link.index)
+        inertial = m.inertials.get(link.index)
+        links.add_row(
+            str(link.index),
+            link.name,
+            "base" if key is None else f"J {key[0]}-{key[1]}",
+            str(frames_on[link.index]),
+            m.meshes[link.index].name if link.index in m.meshes else "-",
+            f"{inertial.mass / u.to_kg:.4g}" if inertial else "-",
+        )
+    out.print(links)
+
+    joints = Table(
+        box=box.SIMPLE_HEAD,
+        title=f"Joints and frame pairs (tolerance {m.tolerances.position / u.to_m:g} "
+        f"{u.length}, {m.tolerances.angle / u.to_rad:g} {u.angle})",
+        title_justify="left",
+    )
+    for column in (
+        "joint",
+        "name",
+        "type",
+        "variables",
+        "limits",
+        "in tree",
+        f"origin gap [{u.length}]",
+        f"z angle [{u.angle}]",
+        f"offset D [{u.angle}]",
+    ):
+        joints.add_column(escape(column))
+    tree = set(m.tree)
+    for joint, dev in zip(m.joints, mech.frame_pairs(), strict=True):
+        joints.add_row(
+            joint.label,
+            joint.name,
+            joint.type,
+            ", ".join(v.name for v in joint.variables) or "-",
+            _limits_text(joint, u),
+            "yes" if joint.key in tree else "cut",
+            _small(dev.distance / u.to_m),
+            _small(dev.axis_angle / u.to_rad),
+            f"{dev.offset / u.to_rad:.4g}",
+        )
+    out.print(joints)
+    out.print(f"tree: {', '.join(f'{i}-{j}' for i, j in m.tree)}")
+    out.print(f"coordinates: {', '.join(mech.coordinates)}")
+    interest = [f.name for f in m.frames if not _is_joint_frame(f.name)]
+    out.print(f"frames of interest: {', '.join(interest) or '-'}")
+    missing = [link.name for link in m.links if link.index not in m.meshes]
+    if missing:
+        out.print(f"links without a mesh: {', '.join(missing)}")
+    no_mass = [link.name for link in m.links if link.index not in m.inertials]
+    if no_mass:
+        out.print(f"links without dynamics: {', '.join(no_mass)}")
+    out.print("[green]ok[/]: every frame is named by the rules and every joint's frames agree")
+
+
+@app.command()
+def fk(
+    model: ModelArg,
+    q: Annotated[
+        str,
+        typer.Option(
+            "--q", help="Coordinates, space or comma separated, in the order 'check' lists them."
+        ),
+    ] = "",
+    units: Annotated[
+        UnitsChoice,
+        typer.Option(
+            help="Units of --q and of the printed positions: the model's (e.g. mm, deg) or SI."
+        ),
+    ] = UnitsChoice.model,
+    frames: Annotated[
+        str, typer.Option(help="Comma-separated frames to report (default all).")
+    ] = "",
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON with 4x4 poses.")] = False,
+) -> None:
+    """Poses of the frames at configuration --q (zero configuration when omitted)."""
+    mech = _run(lambda: load(model))
+    u = mech.model.units
+    si = units is UnitsChoice.si
+    factors = np.array([1.0 if si else u.factor(v.quantity) for v in mech.model.variables])
+    values = _run(lambda: _parse_q(q, mech, si))
+    wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
+    poses = _run(lambda: mech.fk(values * factors, frames=wanted))
+    length = 1.0 if si else u.to_m
+    length_unit = "m" if si else u.length
+    if as_json:
+        frames_json = {}
+        for name, T in poses.items():
+            P = T.copy()
+            P[:3, 3] /= length
+            frames_json[name] = [[_clean(v) for v in row] for row in P.tolist()]
+        document = {
+            "units": {"length": length_unit},
+            "q": dict(zip(mech.coordinates, (_clean(v) for v in values), strict=True)),
+            "frames": frames_json,
+        }
+        out.print(_json_text(document), markup=False)
+        return
+    table = Table(
+        box=box.SIMPLE_HEAD,
+        title=f"{mech.name} at q = ({_q_text(values, mech, si)})",
+        title_justify="left",
+    )
+    for column in (
+        "frame",
+        "link",
+        f"x [{length_unit}]",
+        f"y [{length_unit}]",
+        f"z [{length_unit}]",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+    ):
+        table.add_column(escape(column), justify="left" if column in ("frame", "link") else "right")
+    link_name = {link.index: link.name for link in mech.model.links}
+    for name, T in poses.items():
+        position = T[:3, 3] / length
+        quaternion = matrix_to_quat(T[:3, :3])
+        table.add_row(
+            name,
+            link_name[mech.model.frame[name].link],
+            *(f"{_clean(v):.6f}" for v in position),
+            *(f"{_clean(v):.6f}" for v in quaternion),
+        )
+    out.print(table)
+
+
+def _parse_q(text: str, mech: Mechanism, si: bool) -> np.ndarray:
+    items = [t for t in re.split(r"[\s,]+", text.strip()) if t]
+    if not items:
+        return np.zeros(mech.dof)
+    try:
+        values = np.array([float(t) for t in items])
+    except ValueError:
+        raise InputError(f"--q must be numbers, found {text!r}") from None
+    if len(values) != mech.dof or not np.isfinite(values).all():
+        raise InputError(
+            f"--q needs {mech.dof} finite values for {_q_names(mech, si)}; "
+            f"found {len(values)}: {text!r}"
+        )
+    return values
+
+
+def _unit(quantity: str, u: Units, si: bool) -> str:
+    return (SI.symbol(quantity)) if si else u.symbol(quantity)
+
+
+def _q_names(mech: Mechanism, si: bool) -> str:
+    return ", ".join(
+        f"{v.name} [{_unit(v.quantity, mech.model.units, si)}]" for v in mech.model.variables
+    )
+
+
+def _q_text(values: np.ndarray, mech: Mechanism, si: bool) -> str:
+    return ", ".join(
+        f"{value:g} {_unit(v.quantity, mech.model.units, si)}"
+        for value, v in zip(values, mech.model.variables, strict=True)
+    )
+
+
+def _limits_text(joint: Joint, u: Units) -> str:
+    parts = []
+    for limit, v in zip(joint.limits, joint.variables, strict=True):
+        if limit is None:
+            parts.append("free")
+        else:
+            f = u.factor(v.quantity)
+            parts.append(f"{limit[0] / f:g}..{limit[1] / f:g} {u.symbol(v.quantity)}")
+    return "; ".join(parts) or "-"
+
+
+def _is_joint_frame(name: str) -> bool:
+    return isinstance(parse_frame_name(name), JointFrameName)
+
+
+def _json_text(document: dict) -> str:
+    """Indented JSON with each matrix row on one line."""
+    text = json.dumps(document, indent=2)
+    return re.sub(
+        r"\[\s+([^\[\]{}]*?)\s+\]",
+        lambda m: "[" + ", ".join(x.strip() for x in m[1].split(",")) + "]",
+        text,
+    )
+
+
+def _small(value: float) -> str:
+    """A deviation, with CAD round-off below 1e-9 (model units) shown as 0."""
+    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
+
+
+def _clean(value: float) -> float:
+    """Round-off dust (|v| < 1e-12) and -0.0 printed as 0."""
+    return 0.0 if abs(value) < 1e-12 else float(value)
