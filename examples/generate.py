@@ -107,8 +107,8 @@ class Example:
         (folder / spec_file).write_text(spec.lstrip())
         self._write_frames(folder / "frames.csv")
         dynamics = [
-            f"# Mass properties as the CAD's mass tool reports them (kg, mm, kg*mm^2),\n"
-            f"# COM in the CAD origin, inertia about the COM in CAD axes."
+            "# Mass properties as the CAD's mass tool reports them (kg, mm, kg*mm^2),\n"
+            "# COM in the CAD origin, inertia about the COM in CAD axes."
         ]
         for link, parts in self.shapes.items():
             mesh = trimesh.util.concatenate(parts)

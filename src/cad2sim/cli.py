@@ -16,8 +16,8 @@ from typing import Annotated, TypeVar
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich import box
+from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
@@ -26,8 +26,8 @@ from cad2sim.errors import Cad2SimError, InputError, ModelError
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.model.model import Joint
 from cad2sim.model.naming import JointFrameName, parse_frame_name
-from cad2sim.units import SI, Units
 from cad2sim.transforms import matrix_to_quat
+from cad2sim.units import SI, Units
 
 app = typer.Typer(
     help="From CAD frames (two-frame convention) to validated forward kinematics.",

@@ -16,7 +16,7 @@ class Problem:
 
     Attributes:
         file: The file the problem is in (as given, usually relative to the model folder).
-        where: What inside the file: ``"joint 2-3"``, ``"frame F_2_tcp"``, ``"line 4"``; may be empty.
+        where: What inside the file (``"joint 2-3"``, ``"line 4 (F_2_tcp)"``); may be empty.
         message: Expected versus found, in the model's units where numbers are involved.
     """
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cad2sim.io.model_dir import load_model
 from cad2sim.kinematics.tree import TreeKinematics
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
@@ -85,7 +86,5 @@ class Mechanism:
 
 
 def load(folder: str | Path) -> Mechanism:
-    """Load and validate a model folder; raises :class:`cad2sim.ModelError` listing every problem."""
-    from cad2sim.io.model_dir import load_model
-
+    """Load and validate a model folder; raises :class:`cad2sim.ModelError` with every problem."""
     return Mechanism(load_model(folder))

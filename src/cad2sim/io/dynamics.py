@@ -60,11 +60,11 @@ def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial |
     if mass is None or com is None or inertia is None:
         return None
     ixx, iyy, izz, ixy, ixz, iyz = inertia
-    I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     mass_unit = f"{units.mass}*{units.length}^2"
     if mass <= 0:
         r.add(where, f"mass must be positive, found {mass:g} {units.mass}")
-    principal = np.linalg.eigvalsh(I)
+    principal = np.linalg.eigvalsh(tensor)
     scale = max(float(np.abs(principal).max()), 1e-300)
     if principal.min() <= 1e-12 * scale:
         r.add(
@@ -84,5 +84,5 @@ def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial |
     return Inertial(
         mass=mass * units.to_kg,
         com=frozen(np.array(com) * length),
-        inertia=frozen(I * units.to_kg * length**2),
+        inertia=frozen(tensor * units.to_kg * length**2),
     )

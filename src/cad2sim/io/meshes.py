@@ -51,7 +51,7 @@ def find_meshes(
             continue
         try:
             mesh = trimesh.load(path, force="mesh")
-        except Exception as error:  # noqa: BLE001 - trimesh raises many types for bad files
+        except Exception as error:
             problems.append(Problem(where, "", f"cannot be read as a mesh: {error}"))
             continue
         if len(getattr(mesh, "faces", ())) == 0:

@@ -56,7 +56,7 @@ def read_python_spec(path: Path, label: str) -> tuple[dict[str, Any] | None, lis
             loader_spec.loader.exec_module(module)
         finally:
             sys.modules.pop(module_name, None)
-    except Exception as error:  # noqa: BLE001 - user code may raise anything; report it
+    except Exception as error:
         line = traceback.extract_tb(error.__traceback__)[-1].lineno if error.__traceback__ else None
         where = f"line {line}" if line else ""
         return None, [Problem(label, where, f"raised {type(error).__name__}: {error}")]

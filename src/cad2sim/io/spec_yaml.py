@@ -40,7 +40,7 @@ def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
     except (OSError, UnicodeDecodeError) as error:
         return None, [Problem(label, "", f"cannot be read: {error}")]
     try:
-        return yaml.load(text, Loader=_StrictLoader), []  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_StrictLoader), []
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
