@@ -1,0 +1,58 @@
+"""Shared test helpers: example folders, editable copies of them, one tolerance helper."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLE_NAMES = sorted(p.name for p in EXAMPLES.iterdir() if (p / "frames.csv").is_file())
+
+
+def assert_poses_close(actual: np.ndarray, expected: np.ndarray, position: float = 1e-9,
+                       rotation: float = 1e-9) -> None:
+    """Poses (..., 4, 4) agree: translations within ``position`` m, rotations entrywise within
+    ``rotation``."""
+    actual, expected = np.asarray(actual), np.asarray(expected)
+    assert actual.shape == expected.shape
+    np.testing.assert_allclose(actual[..., :3, 3], expected[..., :3, 3], rtol=0, atol=position)
+    np.testing.assert_allclose(actual[..., :3, :3], expected[..., :3, :3], rtol=0, atol=rotation)
+    np.testing.assert_array_equal(actual[..., 3, :], np.broadcast_to([0, 0, 0, 1], actual[..., 3, :].shape))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)
+
+
+class EditableModel:
+    """A copy of an example folder whose files a test can break."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def text(self, name: str) -> str:
+        return (self.folder / name).read_text()
+
+    def write(self, name: str, text: str) -> None:
+        (self.folder / name).write_text(text)
+
+    def replace(self, name: str, old: str, new: str, count: int = 1) -> None:
+        text = self.text(name)
+        assert old in text, f"{old!r} not in {name}"
+        self.write(name, text.replace(old, new, count))
+
+
+@pytest.fixture
+def example_copy(tmp_path: Path):
+    """``example_copy("planar_2r")`` -> an EditableModel in a temporary folder."""
+
+    def make(name: str) -> EditableModel:
+        target = tmp_path / name
+        shutil.copytree(EXAMPLES / name, target)
+        return EditableModel(target)
+
+    return make
