@@ -88,6 +88,8 @@ def check_frames(
                         f"{parsed.j}, found {parsed.k}",
                     )
                 )
+            elif key in spec.unreadable_joints:
+                continue  # the spec's problem with this joint is reported already
             elif key not in joints:
                 problems.append(
                     Problem(label, where, f"extra frame: the spec has no joint {joint_label(key)}")
@@ -158,6 +160,8 @@ def check_tree(spec: Spec, label: str) -> tuple[tuple[JointKey, ...], list[Probl
     links = [link.index for link in spec.links]
     keys = [j.key for j in spec.joints]
     problems: list[Problem] = []
+    if spec.unreadable_joints:
+        return (), problems  # checking a tree against an incomplete joint list misleads
     if spec.tree is None:
         if len(keys) > len(links) - 1:
             loops = len(keys) - len(links) + 1

@@ -30,10 +30,14 @@ class Spec:
     joints: tuple[Joint, ...]
     tree: tuple[JointKey, ...] | None
     tolerances: Tolerances
+    # joints the spec names but that could not be read (already reported); their frames are
+    # not "extra" and the tree is not checked against an incomplete joint list
+    unreadable_joints: frozenset[JointKey] = frozenset()
 
 
 def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
-    """Check a raw spec mapping; return the spec (None if unusable) and every problem found."""
+    """Check a raw spec mapping; return every problem found and the spec, which is None only when
+    it lacks the links or joints needed to check the other files."""
     r = Reporter(file)
     if not isinstance(raw, Mapping):
         r.add("", f"expected a mapping with fields {', '.join(SPEC_FIELDS)}, found {raw!r}")
@@ -42,12 +46,12 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     name = _name(raw.get("name"), r)
     units = _units(raw.get("units", {}), r)
     links = _links(raw.get("links"), r)
-    joints = _joints(raw.get("joints"), {link.index for link in links}, units, r)
+    joints, unreadable = _joints(raw.get("joints"), {link.index for link in links}, units, r)
     tree = _tree(raw.get("tree"), r)
     tolerances = _tolerances(raw.get("tolerances", {}), units, r)
-    if r.problems:
+    if not links or not (joints or unreadable):
         return None, r.problems
-    return Spec(name, units, links, joints, tree, tolerances), []
+    return Spec(name, units, links, joints, tree, tolerances, frozenset(unreadable)), r.problems
 
 
 def _name(value: object, r: Reporter) -> str:
@@ -97,11 +101,13 @@ def _links(value: object, r: Reporter) -> tuple[Link, ...]:
     return tuple(sorted(links, key=lambda link: link.index))
 
 
-def _joints(value: object, links: set[int], units: Units, r: Reporter) -> tuple[Joint, ...]:
+def _joints(value: object, links: set[int], units: Units,
+            r: Reporter) -> tuple[tuple[Joint, ...], set[JointKey]]:
     if not isinstance(value, Mapping) or not value:
         r.add("joints", f"expected a mapping of 'i-j' -> {{type: ...}}, found {value!r}")
-        return ()
+        return (), set()
     joints: dict[JointKey, Joint] = {}
+    unreadable: set[JointKey] = set()
     for raw_key, body in value.items():
         key = parse_joint_key(raw_key)
         if key is None:
@@ -119,9 +125,11 @@ def _joints(value: object, links: set[int], units: Units, r: Reporter) -> tuple[
             r.add(where, "is given twice")
             continue
         joint = _joint(key, body, units, r, where)
-        if joint is not None:
+        if joint is None:
+            unreadable.add(key)
+        else:
             joints[key] = joint
-    return tuple(joints[k] for k in sorted(joints))
+    return tuple(joints[k] for k in sorted(joints)), unreadable
 
 
 def _joint(key: JointKey, body: object, units: Units, r: Reporter, where: str) -> Joint | None:
