@@ -12,15 +12,18 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 EXAMPLE_NAMES = sorted(p.name for p in EXAMPLES.iterdir() if (p / "frames.csv").is_file())
 
 
-def assert_poses_close(actual: np.ndarray, expected: np.ndarray, position: float = 1e-9,
-                       rotation: float = 1e-9) -> None:
+def assert_poses_close(
+    actual: np.ndarray, expected: np.ndarray, position: float = 1e-9, rotation: float = 1e-9
+) -> None:
     """Poses (..., 4, 4) agree: translations within ``position`` m, rotations entrywise within
     ``rotation``."""
     actual, expected = np.asarray(actual), np.asarray(expected)
     assert actual.shape == expected.shape
     np.testing.assert_allclose(actual[..., :3, 3], expected[..., :3, 3], rtol=0, atol=position)
     np.testing.assert_allclose(actual[..., :3, :3], expected[..., :3, :3], rtol=0, atol=rotation)
-    np.testing.assert_array_equal(actual[..., 3, :], np.broadcast_to([0, 0, 0, 1], actual[..., 3, :].shape))
+    np.testing.assert_array_equal(
+        actual[..., 3, :], np.broadcast_to([0, 0, 0, 1], actual[..., 3, :].shape)
+    )
 
 
 @pytest.fixture

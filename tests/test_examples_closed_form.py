@@ -24,12 +24,19 @@ def test_planar_2r_matches_method_md_worked_check(rng):
     t1, t2 = q.T
     a, b = 0.300, 0.250
     tcp = mech.fk(q, frames=["F_3_tcp"])["F_3_tcp"]
-    expected = np.stack([a * np.cos(t1) + b * np.cos(t1 + t2), a * np.sin(t1) + b * np.sin(t1 + t2),
-                         np.full_like(t1, 0.080)], -1)
+    expected = np.stack(
+        [
+            a * np.cos(t1) + b * np.cos(t1 + t2),
+            a * np.sin(t1) + b * np.sin(t1 + t2),
+            np.full_like(t1, 0.080),
+        ],
+        -1,
+    )
     np.testing.assert_allclose(tcp[:, :3, 3], expected, atol=1e-9)
     # the tool's x axis points along the forearm
-    np.testing.assert_allclose(tcp[:, :2, 0], np.stack([np.cos(t1 + t2), np.sin(t1 + t2)], -1),
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        tcp[:, :2, 0], np.stack([np.cos(t1 + t2), np.sin(t1 + t2)], -1), atol=1e-6
+    )
 
 
 def test_scara_tool_pose(rng):
@@ -54,32 +61,57 @@ def test_screw_jack_lifts_one_lead_per_turn(rng):
     np.testing.assert_allclose(top[:, 2, 3], 0.440 + 0.006 * q[:, 0] / (2 * np.pi), atol=1e-12)
     np.testing.assert_allclose(top[:, :2, 3], 0, atol=1e-12)
     turn = q[:, 0] + q[:, 1]
-    np.testing.assert_allclose(top[:, :2, 0], np.stack([np.cos(turn), np.sin(turn)], -1),
-                               atol=1e-9)
+    np.testing.assert_allclose(top[:, :2, 0], np.stack([np.cos(turn), np.sin(turn)], -1), atol=1e-9)
 
 
 def test_camera_rig_planar_cylindrical_spherical(rng):
     mech = cad2sim.load(EXAMPLES / "camera_rig")  # the mechanism.py example
-    assert mech.coordinates == ["q_1_2_1", "q_1_2_2", "q_1_2_3", "q_2_3_1", "q_2_3_2",
-                                "q_3_4_1", "q_3_4_2", "q_3_4_3"]
+    assert mech.coordinates == [
+        "q_1_2_1",
+        "q_1_2_2",
+        "q_1_2_3",
+        "q_2_3_1",
+        "q_2_3_2",
+        "q_3_4_1",
+        "q_3_4_2",
+        "q_3_4_3",
+    ]
     q = random_q(mech, rng, 300)
     x, y, heading, mast_turn, lift, pan, tilt, roll = q.T
     camera = mech.fk(q, frames=["F_4_camera"])["F_4_camera"]
 
     def rz(a):
         c, s = np.cos(a), np.sin(a)
-        return np.stack([np.stack([c, -s, 0 * a], -1), np.stack([s, c, 0 * a], -1),
-                         np.stack([0 * a, 0 * a, 1 + 0 * a], -1)], -2)
+        return np.stack(
+            [
+                np.stack([c, -s, 0 * a], -1),
+                np.stack([s, c, 0 * a], -1),
+                np.stack([0 * a, 0 * a, 1 + 0 * a], -1),
+            ],
+            -2,
+        )
 
     def ry(a):
         c, s = np.cos(a), np.sin(a)
-        return np.stack([np.stack([c, 0 * a, s], -1), np.stack([0 * a, 1 + 0 * a, 0 * a], -1),
-                         np.stack([-s, 0 * a, c], -1)], -2)
+        return np.stack(
+            [
+                np.stack([c, 0 * a, s], -1),
+                np.stack([0 * a, 1 + 0 * a, 0 * a], -1),
+                np.stack([-s, 0 * a, c], -1),
+            ],
+            -2,
+        )
 
     def rx(a):
         c, s = np.cos(a), np.sin(a)
-        return np.stack([np.stack([1 + 0 * a, 0 * a, 0 * a], -1), np.stack([0 * a, c, -s], -1),
-                         np.stack([0 * a, s, c], -1)], -2)
+        return np.stack(
+            [
+                np.stack([1 + 0 * a, 0 * a, 0 * a], -1),
+                np.stack([0 * a, c, -s], -1),
+                np.stack([0 * a, s, c], -1),
+            ],
+            -2,
+        )
 
     # The cart frame turns by heading; the mast frame is the cart's turned by 45 deg, then by
     # mast_turn; the head frame (no offset) carries the ball head's z-y-x rotation.
@@ -94,8 +126,9 @@ def test_camera_rig_planar_cylindrical_spherical(rng):
     np.testing.assert_allclose(camera[:, :3, :3], R_head @ R_cam0, atol=2e-6)
 
 
-@pytest.mark.parametrize("name", ["planar_2r", "scara", "arm_6r", "arm_7dof", "screw_jack",
-                                  "camera_rig"])
+@pytest.mark.parametrize(
+    "name", ["planar_2r", "scara", "arm_6r", "arm_7dof", "screw_jack", "camera_rig"]
+)
 def test_zero_configuration_reproduces_cad(name):
     mech = cad2sim.load(EXAMPLES / name)
     poses = mech.fk(np.zeros(mech.dof))

@@ -27,8 +27,14 @@ def tr(x: float, y: float, z: float) -> np.ndarray:
 
 # arm_6r as its datasheet gives it: classic DH (theta at the CAD pose, d, a, alpha), m and rad,
 # mounted on the pedestal at (1.2, -0.35, 0.6) m turned 30 deg, with an angled gripper.
-DH_6R = [(0, 0.400, 0.025, -90), (-90, 0, 0.455, 0), (0, 0, 0.035, -90), (0, 0.420, 0, 90),
-         (0, 0, 0, -90), (0, 0.080, 0, 0)]
+DH_6R = [
+    (0, 0.400, 0.025, -90),
+    (-90, 0, 0.455, 0),
+    (0, 0, 0.035, -90),
+    (0, 0.420, 0, 90),
+    (0, 0, 0, -90),
+    (0, 0.080, 0, 0),
+]
 BASE_6R = tr(1.2, -0.35, 0.6) @ rot(2, 30 * DEG)
 TOOL_6R = tr(0, 0.040, 0.160) @ rot(0, -20 * DEG) @ rot(2, 45 * DEG)
 
@@ -41,8 +47,15 @@ def fk_6r(q: np.ndarray) -> np.ndarray:
 
 
 # arm_7dof: modified DH (alpha, a, theta at the CAD pose, d), flange 107 mm, tcp 103.4 mm further.
-MDH_7 = [(0, 0, 0, 0.333), (-90, 0, 0, 0), (90, 0, 0, 0.316), (90, 0.0825, -90, 0),
-         (-90, -0.0825, 0, 0.384), (90, 0, 90, 0), (90, 0.088, 45, 0)]
+MDH_7 = [
+    (0, 0, 0, 0.333),
+    (-90, 0, 0, 0),
+    (90, 0, 0, 0.316),
+    (90, 0.0825, -90, 0),
+    (-90, -0.0825, 0, 0.384),
+    (90, 0, 90, 0),
+    (90, 0.088, 45, 0),
+]
 TCP_7 = tr(0, 0, 0.107) @ rot(2, -45 * DEG) @ tr(0, 0, 0.1034)
 
 

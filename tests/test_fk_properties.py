@@ -124,9 +124,14 @@ def test_fk_is_invariant_under_moving_the_cad_origin(tree):
     mech, frames, _ = make(parents, types, seed)
     T0 = random_pose(np.random.default_rng(seed + 2), scale=5.0)
     moved = cad2sim.build(
-        {"name": "moved", "links": {k.index: k.name for k in mech.model.links},
-         "joints": {j.label: {"type": j.type, **{p: v for p, v in j.parameters.items()}}
-                    for j in mech.model.joints}},
+        {
+            "name": "moved",
+            "links": {k.index: k.name for k in mech.model.links},
+            "joints": {
+                j.label: {"type": j.type, **{p: v for p, v in j.parameters.items()}}
+                for j in mech.model.joints
+            },
+        },
         {name: T0 @ pose for name, pose in frames.items()},
     )
     q = np.random.default_rng(seed + 3).uniform(-3, 3, (5, mech.dof))
@@ -145,7 +150,8 @@ def test_batch_single_and_subset_agree(tree):
     for n in range(len(q)):
         single = mech.fk(q[n])
         for name in batch:
-            np.testing.assert_array_equal(single[name], batch[name][n])
+            # equal up to round-off: BLAS may pick other kernels for other batch sizes
+            np.testing.assert_allclose(single[name], batch[name][n], rtol=0, atol=1e-14)
     chosen = mech.frames[-1]
     subset = mech.fk(q, frames=[chosen])
     assert list(subset) == [chosen]

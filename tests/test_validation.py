@@ -27,56 +27,125 @@ def assert_reported(folder, *expected: str) -> None:
 # (file, text to replace, replacement, expected message fragments)
 BROKEN_PLANAR_2R = {
     "frame name following no rule": (
-        FRAMES, "F_1_2_1,", "F_tool,", ["frames.csv: line 2 (F_tool): frame name follows no rule",
-                                         "joint 1-2: missing frame F_1_2_1"]),
+        FRAMES,
+        "F_1_2_1,",
+        "F_tool,",
+        [
+            "frames.csv: line 2 (F_tool): frame name follows no rule",
+            "joint 1-2: missing frame F_1_2_1",
+        ],
+    ),
     "joint frame on a link not of the joint": (
-        FRAMES, "F_1_2_1,", "F_1_2_3,", ["must be 1 or 2, found 3"]),
+        FRAMES,
+        "F_1_2_1,",
+        "F_1_2_3,",
+        ["must be 1 or 2, found 3"],
+    ),
     "joint frame with i > j": (FRAMES, "F_1_2_1,", "F_2_1_1,", ["written with i < j: F_1_2_1"]),
     "extra joint frame": (
-        FRAMES, "F_1_2_1,", ROW_121.replace("F_1_2_1", "F_1_3_1") + "\nF_1_2_1,",
-        ["line 2 (F_1_3_1): extra frame: the spec has no joint 1-3"]),
+        FRAMES,
+        "F_1_2_1,",
+        ROW_121.replace("F_1_2_1", "F_1_3_1") + "\nF_1_2_1,",
+        ["line 2 (F_1_3_1): extra frame: the spec has no joint 1-3"],
+    ),
     "frame of interest on an unknown link": (
-        FRAMES, "F_3_tcp,", "F_9_tcp,", ["(F_9_tcp): refers to unknown link 9"]),
+        FRAMES,
+        "F_3_tcp,",
+        "F_9_tcp,",
+        ["(F_9_tcp): refers to unknown link 9"],
+    ),
     "duplicate frame": (
-        FRAMES, "F_1_2_1,", ROW_121 + "\nF_1_2_1,", ["frame F_1_2_1 is listed twice (first on line 2)"]),
+        FRAMES,
+        "F_1_2_1,",
+        ROW_121 + "\nF_1_2_1,",
+        ["frame F_1_2_1 is listed twice (first on line 2)"],
+    ),
     "origins apart": (
-        FRAMES, "F_1_2_1,0.000000,0.000000,80.000000", "F_1_2_1,0.840000,0.000000,80.000000",
-        ["frames.csv: joint 1-2: origins of F_1_2_1 and F_1_2_2 are 0.84 mm apart "
-         "(tolerance 0.01 mm)"]),
+        FRAMES,
+        "F_1_2_1,0.000000,0.000000,80.000000",
+        "F_1_2_1,0.840000,0.000000,80.000000",
+        [
+            "frames.csv: joint 1-2: origins of F_1_2_1 and F_1_2_2 are 0.84 mm apart "
+            "(tolerance 0.01 mm)"
+        ],
+    ),
     "z axes opposite": (
-        FRAMES, ROW_121, ROW_121.replace("1.000000,0.000000,0.000000,0.000000",
-                                         "0.000000,1.000000,0.000000,0.000000"),
-        ["z axes of F_1_2_1 and F_1_2_2 differ by 180 deg"]),
+        FRAMES,
+        ROW_121,
+        ROW_121.replace(
+            "1.000000,0.000000,0.000000,0.000000", "0.000000,1.000000,0.000000,0.000000"
+        ),
+        ["z axes of F_1_2_1 and F_1_2_2 differ by 180 deg"],
+    ),
     "not a number": (FRAMES, "F_1_2_1,0.000000", "F_1_2_1,abc", ["x='abc' is not a number"]),
     "NaN": (FRAMES, "F_1_2_1,0.000000", "F_1_2_1,nan", ["x='nan' is not finite"]),
     "infinite": (FRAMES, "F_1_2_1,0.000000", "F_1_2_1,inf", ["x='inf' is not finite"]),
     "short row": (FRAMES, ROW_121, "F_1_2_1,0,0,80", ["line 2: expected 8 columns, found 4"]),
     "not a unit quaternion": (
-        FRAMES, ROW_121, ROW_121.replace("1.000000,0.000000,0.000000,0.000000", "2,0,0,0"),
-        ["quaternion has norm 2"]),
+        FRAMES,
+        ROW_121,
+        ROW_121.replace("1.000000,0.000000,0.000000,0.000000", "2,0,0,0"),
+        ["quaternion has norm 2"],
+    ),
     "bad header": (FRAMES, "frame,x,y,z,qw", "name,x,y,z,qw", ["line 1: header must be"]),
-    "unknown joint type": (SPEC, "1-2: {type: revolute", "1-2: {type: hinge",
-                           ["joint 1-2: type must be one of fixed, revolute"]),
-    "limits reversed": (SPEC, "limits: [-160, 160]", "limits: [160, -160]",
-                        ["joint 1-2: limits: lower 160 deg is above upper -160 deg"]),
-    "limit not a number": (SPEC, "limits: [-160, 160]", "limits: [-160, .nan]",
-                           ["limits[1] must be finite, found nan"]),
-    "bad units": (SPEC, "length: mm", "length: furlong",
-                  ["units.length: expected one of m|cm|mm|in, found 'furlong'"]),
-    "unknown spec field": (SPEC, "name: planar_2r", "name: planar_2r\ncolour: red",
-                           ["unknown field 'colour'"]),
+    "unknown joint type": (
+        SPEC,
+        "1-2: {type: revolute",
+        "1-2: {type: hinge",
+        ["joint 1-2: type must be one of fixed, revolute"],
+    ),
+    "limits reversed": (
+        SPEC,
+        "limits: [-160, 160]",
+        "limits: [160, -160]",
+        ["joint 1-2: limits: lower 160 deg is above upper -160 deg"],
+    ),
+    "limit not a number": (
+        SPEC,
+        "limits: [-160, 160]",
+        "limits: [-160, .nan]",
+        ["limits[1] must be finite, found nan"],
+    ),
+    "bad units": (
+        SPEC,
+        "length: mm",
+        "length: furlong",
+        ["units.length: expected one of m|cm|mm|in, found 'furlong'"],
+    ),
+    "unknown spec field": (
+        SPEC,
+        "name: planar_2r",
+        "name: planar_2r\ncolour: red",
+        ["unknown field 'colour'"],
+    ),
     "bad model name": (SPEC, "name: planar_2r", "name: planar 2r", ["name: expected letters"]),
-    "joint on unknown link": (SPEC, "2-3: {type", "2-4: {type",
-                              ["joint 2-4: refers to unknown link(s) [4]"]),
+    "joint on unknown link": (
+        SPEC,
+        "2-3: {type",
+        "2-4: {type",
+        ["joint 2-4: refers to unknown link(s) [4]"],
+    ),
     "joint written i > j": (SPEC, "2-3: {type", "3-2: {type", ["write joints with i < j"]),
     "links with a gap": (SPEC, "3: fore", "4: fore", ["numbered 1..3 without gaps"]),
-    "duplicate YAML key": (SPEC, "  2: upper", "  2: upper\n  2: fore",
-                           ["mechanism.yaml: line 7, column 3: malformed YAML: key 2 given twice"]),
+    "duplicate YAML key": (
+        SPEC,
+        "  2: upper",
+        "  2: upper\n  2: fore",
+        ["mechanism.yaml: line 7, column 3: malformed YAML: key 2 given twice"],
+    ),
     "malformed YAML": (SPEC, "links:", "links: [", ["mechanism.yaml: line"]),
-    "python tag in YAML": (SPEC, "name: planar_2r", "name: !!python/object/apply:os.system [ls]",
-                           ["tags that build Python objects are not allowed"]),
-    "missing screw lead": (SPEC, "1-2: {type: revolute", "1-2: {type: screw",
-                           ["a screw joint needs 'lead'"]),
+    "python tag in YAML": (
+        SPEC,
+        "name: planar_2r",
+        "name: !!python/object/apply:os.system [ls]",
+        ["tags that build Python objects are not allowed"],
+    ),
+    "missing screw lead": (
+        SPEC,
+        "1-2: {type: revolute",
+        "1-2: {type: screw",
+        ["a screw joint needs 'lead'"],
+    ),
     "negative mass": (DYNAMICS, "mass: 4.8384", "mass: -1", ["link base: mass must be positive"]),
     "dynamics for an unknown link": (DYNAMICS, "base:", "plinth:", ["link plinth: is not a link"]),
 }
@@ -90,11 +159,17 @@ def test_broken_model_is_reported(case, example_copy):
     assert_reported(model.folder, *expected)
 
 
-@pytest.mark.parametrize(("inertia", "message"), [
-    ("[1, 1, 5, 0, 0, 0]", "principal moments 1, 1, 5 kg*mm^2 violate the triangle inequality"),
-    ("[-1, 2, 2, 0, 0, 0]", "inertia must be positive definite; principal moments are -1, 2, 2"),
-    ("[1, 1, 1, 2, 0, 0]", "inertia must be positive definite"),
-])
+@pytest.mark.parametrize(
+    ("inertia", "message"),
+    [
+        ("[1, 1, 5, 0, 0, 0]", "principal moments 1, 1, 5 kg*mm^2 violate the triangle inequality"),
+        (
+            "[-1, 2, 2, 0, 0, 0]",
+            "inertia must be positive definite; principal moments are -1, 2, 2",
+        ),
+        ("[1, 1, 1, 2, 0, 0]", "inertia must be positive definite"),
+    ],
+)
 def test_inertia_must_be_physical(inertia, message, example_copy):
     model = example_copy("planar_2r")
     text = model.text(DYNAMICS)
@@ -132,32 +207,49 @@ def test_reflection_is_rejected(example_copy):
 def test_tree_with_unknown_joint_and_missing_link(example_copy):
     model = example_copy("scara")
     model.replace(SPEC, "tree: [1-2, 2-3, 3-4, 4-5]", "tree: [1-2, 2-3, 3-4, 4-6]")
-    assert_reported(model.folder, "tree: joint 4-6 is not in joints",
-                    "does not reach link(s) [5]")
+    assert_reported(model.folder, "tree: joint 4-6 is not in joints", "does not reach link(s) [5]")
 
 
 def test_tree_with_a_cycle(tmp_path):
-    spec = {"name": "loop", "links": {1: "a", 2: "b", 3: "c"},
-            "joints": {"1-2": {"type": "revolute"}, "2-3": {"type": "revolute"},
-                       "1-3": {"type": "revolute"}},
-            "tree": ["1-2", "2-3", "1-3"]}
+    spec = {
+        "name": "loop",
+        "links": {1: "a", 2: "b", 3: "c"},
+        "joints": {
+            "1-2": {"type": "revolute"},
+            "2-3": {"type": "revolute"},
+            "1-3": {"type": "revolute"},
+        },
+        "tree": ["1-2", "2-3", "1-3"],
+    }
     with pytest.raises(cad2sim.ModelError, match="has a cycle"):
         cad2sim.build(spec, _frames_for(spec))
 
 
 def test_link_graph_with_loops_but_no_tree():
-    spec = {"name": "loop", "links": {1: "a", 2: "b", 3: "c"},
-            "joints": {"1-2": {"type": "revolute"}, "2-3": {"type": "revolute"},
-                       "1-3": {"type": "revolute"}}}
+    spec = {
+        "name": "loop",
+        "links": {1: "a", 2: "b", 3: "c"},
+        "joints": {
+            "1-2": {"type": "revolute"},
+            "2-3": {"type": "revolute"},
+            "1-3": {"type": "revolute"},
+        },
+    }
     with pytest.raises(cad2sim.ModelError, match=r"closed loops; give a spanning tree"):
         cad2sim.build(spec, _frames_for(spec))
 
 
 def test_tree_not_t_compatible():
-    spec = {"name": "chain", "links": {1: "a", 2: "b", 3: "c"},
-            "joints": {"1-3": {"type": "revolute"}, "2-3": {"type": "revolute"}}}
-    with pytest.raises(cad2sim.ModelError, match=r"not T-compatible: link 2's parent in the link "
-                                                 r"graph is link 3"):
+    spec = {
+        "name": "chain",
+        "links": {1: "a", 2: "b", 3: "c"},
+        "joints": {"1-3": {"type": "revolute"}, "2-3": {"type": "revolute"}},
+    }
+    with pytest.raises(
+        cad2sim.ModelError,
+        match=r"not T-compatible: link 2's parent in the link "
+        r"graph is link 3",
+    ):
         cad2sim.build(spec, _frames_for(spec))
 
 
@@ -194,14 +286,17 @@ def test_python_spec_errors(example_copy):
 
 def test_stray_mesh(example_copy):
     model = example_copy("planar_2r")
-    (model.folder / "meshes" / "wheel.stl").write_bytes((model.folder / "meshes" / "base.stl")
-                                                        .read_bytes())
+    (model.folder / "meshes" / "wheel.stl").write_bytes(
+        (model.folder / "meshes" / "base.stl").read_bytes()
+    )
     assert_reported(model.folder, "meshes/wheel.stl: belongs to no link")
 
 
 def test_tolerances_are_configurable(example_copy):
     model = example_copy("planar_2r")
-    model.replace(FRAMES, "F_1_2_1,0.000000,0.000000,80.000000", "F_1_2_1,0.050000,0.000000,80.000000")
+    model.replace(
+        FRAMES, "F_1_2_1,0.000000,0.000000,80.000000", "F_1_2_1,0.050000,0.000000,80.000000"
+    )
     assert_reported(model.folder, "0.05 mm apart (tolerance 0.01 mm)")
     model.replace(SPEC, "units:", "tolerances: {position: 0.1}\nunits:")
     assert cad2sim.load(model.folder).name == "planar_2r"

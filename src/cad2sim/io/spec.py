@@ -101,8 +101,9 @@ def _links(value: object, r: Reporter) -> tuple[Link, ...]:
     return tuple(sorted(links, key=lambda link: link.index))
 
 
-def _joints(value: object, links: set[int], units: Units,
-            r: Reporter) -> tuple[tuple[Joint, ...], set[JointKey]]:
+def _joints(
+    value: object, links: set[int], units: Units, r: Reporter
+) -> tuple[tuple[Joint, ...], set[JointKey]]:
     if not isinstance(value, Mapping) or not value:
         r.add("joints", f"expected a mapping of 'i-j' -> {{type: ...}}, found {value!r}")
         return (), set()

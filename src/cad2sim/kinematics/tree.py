@@ -21,7 +21,7 @@ import numpy as np
 from cad2sim.errors import InputError
 from cad2sim.model.joints import Motion, apply_motions
 from cad2sim.model.model import Model, frozen
-from cad2sim.transforms import Array, identity, invert, times_constant
+from cad2sim.transforms import Array, identity, invert
 
 
 @dataclass(frozen=True)
@@ -31,12 +31,19 @@ class _Step:
     parent: int
     child: int
     K: Array  # (4, 4)
+    K_T: Array  # K transposed, for the configuration-last product
     motions: tuple[Motion, ...]
     columns: slice  # the joint's variables in q (contiguous: q is sorted by joint)
+    entering: str  # name of F_i_j_j
 
 
 class TreeKinematics:
-    """Batched forward kinematics of a model's spanning tree, in the full configuration vector."""
+    """Batched forward kinematics of a model's spanning tree, in the full configuration vector.
+
+    Internally a batch of poses is laid out configuration-last, (3, 4, N): the constant last row
+    is left out and every matrix entry is a contiguous run over the configurations, so products
+    with constants are single BLAS calls and joint motions are vector operations.
+    """
 
     def __init__(self, model: Model):
         self.model = model
@@ -51,16 +58,19 @@ class TreeKinematics:
             joint = model.joint[key]
             variables = joint.variables
             start = column[variables[0].name] if variables else 0
+            K = invert(entering[i]) @ entering[j]
             self._steps[j] = _Step(
                 parent=i,
                 child=j,
-                K=frozen(invert(entering[i]) @ entering[j]),
+                K=frozen(K),
+                K_T=frozen(K.T),
                 motions=joint.motions,
                 columns=slice(start, start + len(variables)),
+                entering=joint.frame(j),
             )
         self._frame_link = {f.name: f.link for f in model.frames}
-        self._frame_offset = {
-            f.name: frozen(invert(entering[f.link]) @ f.pose) for f in model.frames
+        self._offset_T = {
+            f.name: frozen((invert(entering[f.link]) @ f.pose).T) for f in model.frames
         }
 
     @property
@@ -70,38 +80,64 @@ class TreeKinematics:
     def fk(self, q: Array, frames: Iterable[str] | None = None) -> dict[str, Array]:
         """Poses ``T_world_frame`` for configurations ``q`` (dof,) or (N, dof), SI units.
 
-        Returns a dict frame name -> (4, 4), or (N, 4, 4) for a batch.  Only the links on the way
-        from the base to the requested frames are computed.
+        Returns a dict frame name -> (4, 4), or (N, 4, 4) for a batch.  Batched results are views
+        into one configuration-last block (numpy strides, no copy); ``np.ascontiguousarray`` gives
+        C order where a caller needs it.  Only the links on the way from the base to the requested
+        frames are computed.
         """
         Q, single = self._batch(q)
         names = list(self._frame_link) if frames is None else self._known(frames)
-        entering = self.entering_poses(Q, {self._frame_link[n] for n in names})
-        out = np.empty((len(names), Q.shape[0], 4, 4))
-        result = {}
-        for n, name in enumerate(names):
+        n = Q.shape[0]
+        block = np.empty((len(names), 4, 4, n))
+        block[:, 3, :3] = 0.0
+        block[:, 3, 3] = 1.0
+        slots = {name: block[k, :3] for k, name in enumerate(names)}
+        entering = self._traverse(Q, {self._frame_link[name] for name in names}, slots)
+        for name in names:
             link = self._frame_link[name]
             if link == 1:
-                out[n] = self._frame_offset[name]
-            else:
-                times_constant(entering[link], self._frame_offset[name], out=out[n])
-            result[name] = out[n, 0] if single else out[n]
-        return result
+                slots[name][...] = self._offset_T[name].T[:3, :, None]
+            elif name != self._steps[link].entering:  # entering frames are written already
+                np.matmul(self._offset_T[name], entering[link], out=slots[name])
+        return {
+            name: block[k, :, :, 0].copy() if single else block[k].transpose(2, 0, 1)
+            for k, name in enumerate(names)
+        }
 
-    def entering_poses(self, Q: Array, links: set[int]) -> dict[int, Array]:
-        """Poses of the entering frames E_j (N, 4, 4) of ``links`` and of all their ancestors
-        (the base's, the identity, is left out)."""
+    def _traverse(self, Q: Array, links: set[int], slots: dict[str, Array]) -> dict[int, Array]:
+        """Entering-frame poses (3, 4, N) of ``links`` and their ancestors, base to leaves; those
+        that are requested frames are computed straight into their output ``slots``."""
         needed = set()
         for link in links:
             while link not in needed and link != 1:
                 needed.add(link)
                 link = self._steps[link].parent
+        # Scratch buffers of links whose children are all done are reused: fewer fresh pages.
+        children = {link: 0 for link in needed}
+        for link in needed:
+            if self._steps[link].parent != 1:
+                children[self._steps[link].parent] += 1
+        spare: list[Array] = []
+        scratch: set[int] = set()
         poses: dict[int, Array] = {}
+        n = Q.shape[0]
         for child in sorted(needed):  # T-compatible numbering: parents come first
             step = self._steps[child]
+            P = slots.get(step.entering)
+            if P is None:
+                P = spare.pop() if spare else np.empty((3, 4, n))
+                scratch.add(child)
             if step.parent == 1:
-                P = np.repeat(step.K[None], Q.shape[0], axis=0)
+                P[...] = step.K[:3, :, None]
             else:
-                P = times_constant(poses[step.parent], step.K)
+                np.matmul(step.K_T, poses[step.parent], out=P)
+                children[step.parent] -= 1
+                if (
+                    children[step.parent] == 0
+                    and step.parent in scratch
+                    and step.parent not in links
+                ):
+                    spare.append(poses[step.parent])
             poses[child] = apply_motions(P, step.motions, Q[:, step.columns])
         return poses
 

@@ -91,27 +91,35 @@ JOINT_TYPES: dict[str, JointType] = {
 _ROTATION_PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}
 
 
-def apply_motions(B: Array, motions: tuple[Motion, ...], q: Array) -> Array:
-    """``B @ J(q)`` for a batch ``B`` (N, 4, 4) and joint variables ``q`` (N, dof), in place on B.
+def apply_motions(P: Array, motions: tuple[Motion, ...], q: Array) -> Array:
+    """``P @ J(q)`` in place, for poses laid out configuration-last and joint variables ``q``.
 
-    Right-multiplying by an elementary rotation mixes two columns; by a translation it adds a
-    multiple of one column to the last.  That is far cheaper than building J(q) and multiplying.
+    ``P`` has shape (rows, 4, N): row, column, configuration (rows is 3 when the constant last row
+    is left out); ``q`` is (N, dof).  Right-multiplying by an elementary rotation mixes two columns;
+    by a translation it adds a multiple of one column to the last.  With the configuration last,
+    each column is a contiguous block, so these are a few fast vector operations.
     """
+    s_a = np.empty(P.shape[::2])  # in-place arithmetic with two reused temporaries is about
+    s_b = np.empty(P.shape[::2])  # twice as fast as building new column arrays
     for m in motions:
         value = q[:, m.variable] * m.scale if m.scale != 1.0 else q[:, m.variable]
         if m.kind == "rot":
             a, b = _ROTATION_PLANE[m.axis]
-            c = np.cos(value)[:, None]
-            s = np.sin(value)[:, None]
-            col_a = B[:, :, a].copy()
-            col_b = B[:, :, b]
-            B[:, :, a] = c * col_a + s * col_b
-            B[:, :, b] = c * col_b - s * col_a
+            c, s = np.cos(value), np.sin(value)
+            col_a, col_b = P[:, a], P[:, b]
+            np.multiply(col_a, s, out=s_a)
+            np.multiply(col_b, s, out=s_b)
+            col_a *= c
+            col_a += s_b  # c·a + s·b
+            col_b *= c
+            col_b -= s_a  # c·b - s·a
         else:
-            B[:, :, 3] += value[:, None] * B[:, :, m.axis]
-    return B
+            np.multiply(P[:, m.axis], value, out=s_a)
+            P[:, 3] += s_a
+    return P
 
 
 def motion_matrix(motions: tuple[Motion, ...], q: Array) -> Array:
     """J(q) as (N, 4, 4) matrices for joint variables ``q`` (N, dof)."""
-    return apply_motions(identity((q.shape[0],)), motions, q)
+    P = np.repeat(identity()[:, :, None], q.shape[0], axis=2)
+    return apply_motions(P, motions, q).transpose(2, 0, 1)
