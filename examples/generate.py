@@ -362,7 +362,279 @@ class CameraRig(cad2sim.MechanismSpec):
     )
 
 
+def circles(p, r, q, s, side):
+    """Intersection of circles (p, r) and (q, s) in a plane (2D), on ``side`` of p -> q."""
+    p, q = np.asarray(p, float), np.asarray(q, float)
+    d = np.linalg.norm(q - p)
+    along = (r**2 - s**2 + d**2) / (2 * d)
+    unit = (q - p) / d
+    return p + along * unit + side * math.sqrt(r**2 - along**2) * np.array([-unit[1], unit[0]])
+
+
+def fourbar() -> None:
+    """Crank-rocker four-bar in a vertical plane (axes along y), one axis drawn reversed."""
+    ex = Example("fourbar", "quaternion", 12)
+    to3 = lambda p: np.array([p[0], 0.0, p[1]])  # noqa: E731 - plane (x, z) -> space
+    A, D = np.array([100.0, 200.0]), np.array([500.0, 200.0])  # ground pivots, 400 mm apart
+    B = A + 100 * np.array([math.cos(math.radians(60)), math.sin(math.radians(60))])
+    C = circles(B, 350, D, 300, 1.0)  # coupler 350 mm, rocker 300 mm, the upper assembly
+    y = [0, 1, 0]
+    ex.joint(1, 2, frame_at(to3(A), y, [1, 0, 0]), offset_deg=60)
+    ex.joint(2, 3, frame_at(to3(B), y, [0, 0, 1]), offset_deg=-20)
+    ex.joint(3, 4, frame_at(to3(C), y, [1, 0, 0]), offset_deg=35)
+    ex.joint(1, 4, frame_at(to3(D), [0, -1, 0], [0, 0, 1]), offset_deg=10)  # axis drawn along -y
+    tracer = B + 0.5 * (C - B) + 80 * np.array([-(C - B)[1], (C - B)[0]]) / 350
+    ex.frame(3, "tracer", frame_at(to3(tracer), y, [1, 0, 0]))
+    ex.frame(4, "output", frame_at(to3(D + 0.5 * (C - D)), y, to3(C - D)))
+    ex.box("ground", [300, 0, 100], [600, 60, 40], STEEL)
+    ex.rod("crank", to3(A), to3(B), 12)
+    ex.rod("coupler", to3(B), to3(C), 10)
+    ex.rod("rocker", to3(D), to3(C), 12)
+    ex.write("""
+# Crank-rocker four-bar (Grashof: 100 + 400 <= 350 + 300), in the vertical x-z plane.
+name: fourbar
+units: {length: mm, angle: deg, mass: kg}
+links: {1: ground, 2: crank, 3: coupler, 4: rocker}
+joints:
+  1-2: {type: revolute, velocity: 360, effort: 20}   # the crank turns fully
+  2-3: {type: revolute}
+  3-4: {type: revolute}
+  1-4: {type: revolute}
+tree: [1-2, 2-3, 1-4]      # 3-4 is the cut joint
+substructures:
+  - name: linkage
+    joints: [1-2, 2-3, 3-4, 1-4]
+    inputs: [q_1_2]
+    solver: auto           # or: fourbar (the closed form)
+""")
+
+
+def slider_crank() -> None:
+    """Single-cylinder engine: crank 50 mm, connecting rod 180 mm, piston on a vertical bore."""
+    ex = Example("slider_crank", "matrix", 12)
+    x = [1, 0, 0]
+    crank_angle = math.radians(30)  # drawn 30 deg after top dead centre
+    B = np.array([0.0, 50 * math.sin(crank_angle), 50 * math.cos(crank_angle)])
+    C = np.array([0.0, 0.0, B[2] + math.sqrt(180**2 - B[1] ** 2)])
+    ex.joint(1, 2, frame_at([0, 0, 0], x, [0, 0, 1]), offset_deg=0)
+    ex.joint(2, 3, frame_at(B, x, [0, 1, 0]), offset_deg=45)
+    ex.joint(3, 4, frame_at(C, x, [0, 0, 1]), offset_deg=-30)
+    ex.joint(1, 4, frame_at(C, [0, 0, 1], [1, 0, 0]), offset_deg=0)  # the bore, up
+    ex.frame(4, "crown", frame_at(C + [0, 0, 40], [0, 0, 1], [1, 0, 0]))
+    ex.frame(2, "counterweight", frame_at(-0.6 * B, x, [0, 0, 1]))
+    ex.box("block", [0, 0, -60], [120, 200, 40], STEEL)
+    ex.rod("crank", [-20, 0, 0], [-20, B[1], B[2]], 15, STEEL)
+    ex.rod("rod", B, C, 8, STEEL)
+    ex.rod("piston", C - [0, 0, 20], C + [0, 0, 40], 42)
+    ex.write(
+        """
+# Single-cylinder engine: 50 mm crank throw, 180 mm connecting rod, vertical bore.
+name: slider_crank
+units: {length: mm, angle: deg, mass: kg}
+links: {1: block, 2: crank, 3: rod, 4: piston}
+joints:
+  1-2: {type: revolute, velocity: 36000}
+  2-3: {type: revolute}
+  3-4: {type: revolute}
+  1-4: {type: prismatic, limits: [-120, 20]}
+tree: [1-2, 2-3, 1-4]
+substructures:
+  - {name: engine, joints: [1-2, 2-3, 3-4, 1-4], inputs: [q_1_2], solver: slider_crank}
+""",
+    )
+
+
+def palletizer() -> None:
+    """4-axis palletizing arm whose upper arm is a parallelogram that keeps the wrist level."""
+    ex = Example("palletizer", "quaternion", 12)
+    y = [0, 1, 0]
+    S = np.array([250.0, 0, 700])  # shoulder on the turret
+    E1 = S + [0, 0, 1100]  # elbow: the upper bar's pivot on the lower arm
+    E2 = E1 + [-150, 0, -120]  # the parallel rod's pivot on the lower arm
+    reach = np.array([1400.0, 0, 150])  # the upper arm, slightly rising
+    W1, W2 = E1 + reach, E2 + reach  # wrist plate pivots
+    flange = W1 + [150, 0, -300]
+    ex.joint(1, 2, frame_at([0, 0, 250], [0, 0, 1], [1, 0, 0]), offset_deg=15)
+    ex.joint(2, 3, frame_at(S, y, [0, 0, 1]), offset_deg=-90)
+    ex.joint(3, 4, frame_at(E1, y, [1, 0, 0]), offset_deg=12)
+    ex.joint(3, 6, frame_at(E2, y, [1, 0, 0]), offset_deg=-5)
+    ex.joint(4, 5, frame_at(W1, y, [0, 0, -1]), offset_deg=33)
+    ex.joint(5, 6, frame_at(W2, y, [0, 0, -1]), offset_deg=0)
+    ex.joint(5, 7, frame_at(flange, [0, 0, -1], [1, 0, 0]), offset_deg=0)
+    ex.frame(7, "tool", frame_at(flange + [0, 0, -250], [0, 0, -1], [1, 0, 0]))
+    ex.rod("base", [0, 0, 0], [0, 0, 250], 300, STEEL)
+    ex.box("turret", [150, 0, 450], [500, 400, 450], STEEL)
+    ex.rod("lower_arm", S, E1, 90)
+    ex.rod("upper_arm", E1, W1, 70)
+    ex.box("wrist", (W1 + W2) / 2 + [40, 0, -100], [200, 160, 400])
+    ex.rod("rod", E2, W2, 30, STEEL)
+    ex.rod("flange", flange, flange + [0, 0, -250], 60)
+    ex.write("""
+# Palletizing arm (4 axes, 2.9 m reach class). The upper arm is a parallelogram (upper bar 3-4-5,
+# parallel rod 3-6-5) that keeps the wrist plate's orientation, so the tool hangs level.
+name: palletizer
+units: {length: mm, angle: deg, mass: kg}
+links: {1: base, 2: turret, 3: lower_arm, 4: upper_arm, 5: wrist, 6: rod, 7: flange}
+joints:
+  1-2: {type: revolute, limits: [-180, 180], velocity: 105, effort: 9000}
+  2-3: {type: revolute, limits: [-40, 40], velocity: 107, effort: 9000}
+  3-4: {type: revolute, limits: [-45, 45], velocity: 114, effort: 7000}
+  3-6: {type: revolute}
+  4-5: {type: revolute}
+  5-6: {type: revolute}
+  5-7: {type: revolute, limits: [-350, 350], velocity: 292, effort: 1200}
+tree: [1-2, 2-3, 3-4, 3-6, 4-5, 5-7]
+substructures:
+  - name: upper_arm
+    joints: [3-4, 4-5, 5-6, 3-6]
+    inputs: [q_3_4]
+    solver: parallelogram
+""")
+
+
+# 3-RRR planar parallel platform: base pivots on a 300 mm circle, legs 200 + 200 mm, platform
+# pivots on an 80 mm circle.
+RRR_BASE, RRR_PLATFORM, RRR_LEG = 300.0, 80.0, (200.0, 200.0)
+
+
+def platform_3rrr() -> None:
+    """3-RRR planar parallel platform: three legs, two cut joints, three inputs."""
+    ex = Example("platform_3rrr", "quaternion", 12)
+    z = [0, 0, 1]
+    for leg in range(3):
+        angle = math.radians(90 + 120 * leg)
+        A = RRR_BASE * np.array([math.cos(angle), math.sin(angle)])
+        C = RRR_PLATFORM * np.array([math.cos(angle), math.sin(angle)])
+        B = circles(A, RRR_LEG[0], C, RRR_LEG[1], 1.0)
+        proximal, distal = 2 + leg, 5 + leg
+        ex.joint(1, proximal, frame_at([*A, 0], z, [1, 0, 0]), offset_deg=17 * leg)
+        ex.joint(proximal, distal, frame_at([*B, 0], z, [*(B - A), 0]))
+        ex.joint(distal, 8, frame_at([*C, 0], z, [1, 0, 0]), offset_deg=-25 * leg)
+        ex.rod(f"proximal{leg + 1}", [*A, 0], [*B, 0], 12)
+        ex.rod(f"distal{leg + 1}", [*B, 20], [*C, 20], 10)
+    ex.frame(8, "center", frame_at([0, 0, 30], z, [1, 0, 0]))
+    ex.box("base", [0, 0, -20], [700, 700, 20], STEEL)
+    ex.rod("platform", [0, 0, 20], [0, 0, 30], RRR_PLATFORM + 15)
+    ex.write("""
+# 3-RRR planar parallel platform: base pivots on a 300 mm circle, legs 200 + 200 mm, platform
+# pivots on an 80 mm circle. Three closed loops through the platform; the three base joints drive.
+name: platform_3rrr
+units: {length: mm, angle: deg, mass: kg}
+links: {1: base, 2: proximal1, 3: proximal2, 4: proximal3, 5: distal1, 6: distal2, 7: distal3,
+        8: platform}
+joints:
+  1-2: {type: revolute, limits: [-60, 60]}
+  1-3: {type: revolute, limits: [-60, 60]}
+  1-4: {type: revolute, limits: [-60, 60]}
+  2-5: {type: revolute}
+  3-6: {type: revolute}
+  4-7: {type: revolute}
+  5-8: {type: revolute}
+  6-8: {type: revolute}
+  7-8: {type: revolute}
+tree: [1-2, 1-3, 1-4, 2-5, 3-6, 4-7, 5-8]   # 6-8 and 7-8 are cut joints
+substructures:
+  - name: platform
+    joints: [1-2, 1-3, 1-4, 2-5, 3-6, 4-7, 5-8, 6-8, 7-8]
+    inputs: [q_1_2, q_1_3, q_1_4]
+    solver: auto
+""")
+
+
+def wiper() -> None:
+    """Windscreen-wiper four-bar whose spec (mechanism.py) brings its own solver: a plugin."""
+    ex = Example("wiper", "quaternion", 12)
+    z = [0, 0, 1]
+    A, D = np.array([0.0, 0.0]), np.array([450.0, 30.0])
+    B = A + 60 * np.array([1.0, 0.0])
+    C = circles(B, 430, D, 90, -1.0)
+    ex.joint(1, 2, frame_at([*A, 0], z, [1, 0, 0]))
+    ex.joint(2, 3, frame_at([*B, 10], z, [1, 0, 0]))
+    ex.joint(3, 4, frame_at([*C, 10], z, [1, 0, 0]))
+    ex.joint(1, 4, frame_at([*D, 10], z, [1, 0, 0]))
+    ex.frame(4, "blade_tip", frame_at([*(D + [0, 500]), 40], z, [0, 1, 0]))
+    ex.box("body", [225, 15, -20], [600, 150, 20], STEEL)
+    ex.rod("motor_crank", [*A, 0], [*B, 0], 8)
+    ex.rod("link", [*B, 10], [*C, 10], 6)
+    ex.rod("arm", [*D, 10], [*(D + [0, 500]), 40], 8)
+    ex.write(
+        '''
+"""Windscreen wiper drive: motor crank 60 mm, link 430 mm, wiper arm pivot 90 mm from the link.
+
+The spec brings its own loop solver (the paper's plugin mechanism): WiperSolver is a closed form
+written by the designer; cad2sim checks every answer it gives against the loop closure.
+"""
+
+import numpy as np
+
+import cad2sim
+
+
+class WiperSolver:
+    """The rocker angle from the crank angle by intersecting two circles (the designer's own)."""
+
+    name = "wiper_closed_form"
+
+    def __init__(self, loop):
+        anchor = {key: loop.frames[f"F_{key[0]}_{key[1]}_{key[1]}"][:2, 3]
+                  for key in [(1, 2), (2, 3), (3, 4), (1, 4)]}
+        self.A, self.B0, self.C0, self.D = (anchor[k] for k in [(1, 2), (2, 3), (3, 4), (1, 4)])
+        self.link = np.linalg.norm(self.C0 - self.B0)
+        self.arm = np.linalg.norm(self.C0 - self.D)
+        self.passive = loop.passive  # q_1_4, q_2_3, q_3_4
+
+    def solve(self, inputs):
+        crank = inputs[:, 0]
+        c, s = np.cos(crank), np.sin(crank)
+        r = self.B0 - self.A
+        B = self.A + np.column_stack([c * r[0] - s * r[1], s * r[0] + c * r[1]])
+        d_vec = self.D - B
+        d = np.linalg.norm(d_vec, axis=1)
+        along = (self.link**2 - self.arm**2 + d**2) / (2 * d)
+        height = np.sqrt(self.link**2 - along**2)
+        unit = d_vec / d[:, None]
+        C = B + along[:, None] * unit - height[:, None] * np.column_stack([-unit[:, 1], unit[:, 0]])
+        angle = lambda v: np.arctan2(v[..., 1], v[..., 0])  # noqa: E731
+        rocker = angle(C - self.D) - angle(self.C0 - self.D)
+        coupler = angle(C - B) - angle(self.C0 - self.B0)
+        values = {"q_1_4": rocker, "q_2_3": coupler - crank, "q_3_4": rocker - coupler}
+        return np.column_stack([values[name] for name in self.passive])
+
+
+class Wiper(cad2sim.MechanismSpec):
+    name = "wiper"
+    units = {"length": "mm", "angle": "deg", "mass": "kg"}
+    links = {1: "body", 2: "motor_crank", 3: "link", 4: "arm"}
+    joints = {
+        (1, 2): {"type": "revolute", "velocity": 270},
+        (2, 3): {"type": "revolute"},
+        (3, 4): {"type": "revolute"},
+        (1, 4): {"type": "revolute"},
+    }
+    tree = [(1, 2), (2, 3), (1, 4)]
+    substructures = [
+        {"name": "drive", "joints": [(1, 2), (2, 3), (3, 4), (1, 4)], "inputs": ["q_1_2"],
+         "solver": WiperSolver},
+    ]
+''',
+        spec_file="mechanism.py",
+    )
+
+
 if __name__ == "__main__":
-    for make in (planar_2r, scara, arm_6r, arm_7dof, screw_jack, camera_rig):
+    examples = (
+        planar_2r,
+        scara,
+        arm_6r,
+        arm_7dof,
+        screw_jack,
+        camera_rig,
+        fourbar,
+        slider_crank,
+        palletizer,
+        platform_3rrr,
+        wiper,
+    )
+    for make in examples:
         make()
         print(f"wrote examples/{make.__name__}")

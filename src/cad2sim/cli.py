@@ -62,10 +62,11 @@ def _run(action: Callable[[], T]) -> T:
         err.print("[bold red]error:[/] ", end="")
         err.print(str(error), markup=False)
         raise typer.Exit(1) from None
-    except Exception as error:  # noqa: BLE001 - a bug of ours: one line, not a traceback
+    except Exception as error:
         err.print("[bold red]internal error:[/] ", end="")
-        err.print(f"{type(error).__name__}: {error} (please report this with the model)",
-                  markup=False)
+        err.print(
+            f"{type(error).__name__}: {error} (please report this with the model)", markup=False
+        )
         raise typer.Exit(1) from None
 
 

@@ -8,7 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
+from cad2sim.errors import InputError
 from cad2sim.io.model_dir import load_model
+from cad2sim.kinematics.assembly import Assembly
+from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.tree import TreeKinematics
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
@@ -19,11 +22,14 @@ class Mechanism:
     """A mechanism loaded from CAD frames and a spec, ready for forward kinematics.
 
     Everything is SI: configurations in m and rad, poses as (4, 4) homogeneous matrices in meters.
+    ``q`` means the independent coordinates (:attr:`coordinates`); the full configuration vector,
+    passive variables of closed loops included, is :attr:`variables`.
     """
 
     def __init__(self, model: Model):
         self.model = model
         self._tree = TreeKinematics(model)
+        self._assembly = Assembly(model)
 
     def __repr__(self) -> str:
         return (
@@ -35,10 +41,15 @@ class Mechanism:
     def name(self) -> str:
         return self.model.name
 
-    @property
+    @cached_property
     def coordinates(self) -> list[str]:
         """Independent coordinates, lexicographic by (i, j, k): the columns of ``q``."""
-        return list(self._tree.variables)
+        return [v.name for v in self.model.coordinates]
+
+    @cached_property
+    def variables(self) -> list[str]:
+        """Every joint variable, lexicographic: the columns of :meth:`solve`'s result."""
+        return [v.name for v in self.model.variables]
 
     @property
     def dof(self) -> int:
@@ -52,37 +63,75 @@ class Mechanism:
     @cached_property
     def limits(self) -> Array:
         """(dof, 2) lower/upper limit of each coordinate, SI; ±inf where the spec gives none."""
-        out = np.full((self.dof, 2), [-np.inf, np.inf])
-        n = 0
-        for joint in self.model.joints:
-            for limit in joint.limits or (None,) * joint.kind.dof:
-                if limit is not None:
-                    out[n] = limit
-                n += 1
+        limit = {v.name: j.limits[v.k] for j in self.model.joints for v in j.variables}
+        out = np.array([limit[name] or (-np.inf, np.inf) for name in self.coordinates], float)
+        out = out.reshape(-1, 2)
         out.setflags(write=False)
         return out
 
+    def solve(self, q: Array | Iterable[float], on_failure: str = "raise") -> Array:
+        """The full configuration vector for coordinates ``q`` (dof,) or (N, dof).
+
+        Passive variables of closed loops are filled in by their substructure's solver.  A
+        configuration that cannot be assembled raises :class:`cad2sim.AssemblyError`, or, with
+        ``on_failure="nan"``, gets NaN passive variables.
+        """
+        Q, single = self._batch(q)
+        full = self._assembly.solve(Q, on_failure)
+        return full[0] if single else full
+
     def fk(
-        self, q: Array | Iterable[float], frames: Iterable[str] | None = None
+        self,
+        q: Array | Iterable[float],
+        frames: Iterable[str] | None = None,
+        on_failure: str = "raise",
     ) -> dict[str, Array]:
-        """Frame poses ``T_world_frame`` for ``q`` of shape (dof,) or (N, dof).
+        """Frame poses ``T_world_frame`` for coordinates ``q`` (dof,) or (N, dof).
 
         Args:
             q: Coordinates in the order of :attr:`coordinates`, SI (m, rad).
             frames: Only these frames (computing only the links they need); all when None.
+            on_failure: For closed loops: ``"raise"`` an AssemblyError, or ``"nan"`` poses.
 
         Returns:
             Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters.
         """
-        return self._tree.fk(np.asarray(q, dtype=float), frames)
+        Q, single = self._batch(q)
+        poses = self._tree.fk(self._assembly.solve(Q, on_failure), frames)
+        return {name: T[0] for name, T in poses.items()} if single else poses
+
+    def jacobian(self, q: Array | Iterable[float], frame: str) -> Array:
+        """Geometric Jacobian of ``frame``: (6, dof), or (N, 6, dof) for a batch.
+
+        Rows are the frame origin's linear velocity then the angular velocity, both in world
+        axes, per unit velocity of each coordinate; closed loops included (their passive
+        variables follow the inputs by the implicit function theorem).
+        """
+        Q, single = self._batch(q)
+        full = self._assembly.solve(Q)
+        J = frame_jacobian(self._tree, self._assembly, full, frame)
+        return J[0] if single else J
 
     def frame_pairs(self) -> list[PairDeviation]:
-        """Placement quality of every joint's two frames at the zero configuration."""
+        """Placement quality of every joint's two frames at the zero configuration (cut joints
+        included: their deviation is the CAD's loop-closure error)."""
         frame = self.model.frame
         return [
             pair_deviation(j.key, frame[j.frame(j.key[0])].pose, frame[j.frame(j.key[1])].pose)
             for j in self.model.joints
         ]
+
+    def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:
+        Q = np.asarray(q, dtype=float)
+        single = Q.ndim == 1
+        if single:
+            Q = Q[None, :]
+        if Q.ndim != 2 or Q.shape[1] != self.dof:
+            raise InputError(
+                f"q must have shape ({self.dof},) or (N, {self.dof}) for the coordinates "
+                f"{', '.join(self.coordinates)}; found {np.shape(q)}"
+            )
+        return Q, single
 
 
 def load(folder: str | Path) -> Mechanism:

@@ -14,7 +14,7 @@ import numpy as np
 from cad2sim.errors import Problem
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.spec import Spec
-from cad2sim.model.model import Frame, Joint, Tolerances, frozen
+from cad2sim.model.model import Frame, Joint, Substructure, Tolerances, frozen
 from cad2sim.model.naming import (
     InterestFrameName,
     JointFrameName,
@@ -189,18 +189,6 @@ def check_tree(spec: Spec, label: str) -> tuple[tuple[JointKey, ...], list[Probl
             else:
                 tree.append(key)
     problems += _tree_shape(tree, links, label, given=spec.tree is not None)
-    if not problems and spec.tree is not None:
-        cut = sorted(set(keys) - set(tree))
-        if cut:
-            problems.append(
-                Problem(
-                    label,
-                    "tree",
-                    f"joints {', '.join(map(joint_label, cut))} are "
-                    f"not in the tree (closed loops); closed loops "
-                    f"are not supported yet",
-                )
-            )
     return tuple(sorted(tree, key=lambda k: k[1])), problems
 
 
@@ -244,3 +232,109 @@ def _tree_shape(tree: list[JointKey], links: list[int], label: str, given: bool)
             )
         )
     return problems
+
+
+def tree_path(
+    tree: Sequence[JointKey], a: int, b: int
+) -> tuple[list[JointKey], list[JointKey], int]:
+    """The tree joints from the common ancestor of links a and b down to a, and down to b, and
+    that ancestor."""
+    parent = {j: (i, j) for i, j in tree}
+
+    def chain(link: int) -> list[int]:
+        out = [link]
+        while out[-1] in parent:
+            out.append(parent[out[-1]][0])
+        return out
+
+    up_a, up_b = chain(a), chain(b)
+    common = next(link for link in up_a if link in up_b)
+    to_a = [parent[link] for link in up_a[: up_a.index(common)]]
+    to_b = [parent[link] for link in up_b[: up_b.index(common)]]
+    return to_a, to_b, common
+
+
+def check_substructures(
+    spec: Spec, tree: tuple[JointKey, ...], label: str
+) -> tuple[tuple[Substructure, ...], list[Problem]]:
+    """Every cut joint in exactly one substructure, each substructure closing loops over its own
+    joints, its inputs among its tree joints' variables."""
+    problems: list[Problem] = []
+    joints = {j.key: j for j in spec.joints}
+    tree_set = set(tree)
+    owner: dict[JointKey, str] = {}
+    out: list[Substructure] = []
+    names: set[str] = set()
+
+    def report(where: str, message: str) -> None:
+        problems.append(Problem(label, where, message))
+
+    for s in spec.substructures:
+        where = f"substructure {s.name}"
+        if s.name in names:
+            report(where, "the name is used twice")
+        names.add(s.name)
+        unknown = [k for k in s.joints if k not in joints]
+        if unknown:
+            report(where, f"joints {_labels(unknown)} are not in joints")
+        keys = sorted({k for k in s.joints if k in joints})
+        for key in keys:
+            if key in owner:
+                report(where, f"joint {joint_label(key)} is already in substructure {owner[key]}")
+            owner.setdefault(key, s.name)
+        cuts = [k for k in keys if k not in tree_set]
+        if not cuts:
+            report(where, "holds no cut joint (a joint left out of the tree), so it closes no loop")
+            continue
+        on_loops: set[JointKey] = set()
+        roots = []
+        for cut in cuts:
+            to_a, to_b, common = tree_path(tree, *cut)
+            roots.append(common)
+            missing = [k for k in to_a + to_b if k not in keys]
+            if missing:
+                report(
+                    where,
+                    f"the loop of cut joint {joint_label(cut)} also runs through "
+                    f"{_labels(missing)}; list them in its joints",
+                )
+            on_loops.update(to_a + to_b)
+        stray = [k for k in keys if k in tree_set and k not in on_loops]
+        if stray:
+            report(where, f"joints {_labels(stray)} lie on none of its loops")
+        variables = {v.name: key for key in keys for v in joints[key].variables}
+        for name in s.inputs:
+            if name not in variables:
+                available = ", ".join(v for v, k in variables.items() if k in tree_set)
+                report(
+                    where, f"input {name} is not a variable of its joints; they have {available}"
+                )
+            elif variables[name] not in tree_set:
+                report(
+                    where,
+                    f"input {name} belongs to cut joint "
+                    f"{joint_label(variables[name])}; inputs must be variables of "
+                    f"tree joints (choose a spanning tree that keeps it)",
+                )
+        if len(set(s.inputs)) != len(s.inputs):
+            report(where, "an input is listed twice")
+        root = roots[0]
+        for other in roots[1:]:
+            root = tree_path(tree, root, other)[2]
+        passive = tuple(v for v in variables if v not in s.inputs)
+        out.append(
+            Substructure(s.name, tuple(keys), tuple(cuts), s.inputs, passive, s.solver, root)
+        )
+    for key in joints:
+        if key not in tree_set and key not in owner:
+            report(
+                "tree",
+                f"joint {joint_label(key)} is not in the tree, so it closes a loop, "
+                f"but it belongs to no substructure; add one listing the loop's "
+                f"joints and inputs",
+            )
+    return tuple(out), problems
+
+
+def _labels(keys: Sequence[JointKey]) -> str:
+    return ", ".join(map(joint_label, keys))

@@ -19,8 +19,8 @@ from cad2sim.io.meshes import find_meshes
 from cad2sim.io.spec import Spec, parse_spec
 from cad2sim.io.spec_python import read_python_spec
 from cad2sim.io.spec_yaml import read_yaml
-from cad2sim.model.model import Inertial, Model
-from cad2sim.validate import check_frames, check_tree
+from cad2sim.model.model import Inertial, Model, Substructure
+from cad2sim.validate import check_frames, check_substructures, check_tree
 
 SPEC_YAML = "mechanism.yaml"
 SPEC_PYTHON = "mechanism.py"
@@ -69,7 +69,15 @@ def load_model(folder: str | Path) -> Model:
     meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)
     problems += mesh_problems
     return _assemble(
-        spec, _spec_label(folder), rows, FRAMES, problems, inertials, meshes, tuple(sources)
+        spec,
+        _spec_label(folder),
+        rows,
+        FRAMES,
+        problems,
+        inertials=inertials,
+        meshes=meshes,
+        sources=tuple(sources),
+        folder=folder,
     )
 
 
@@ -93,7 +101,7 @@ def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
             continue
         T[:3, 3] *= parsed.units.to_m
         rows.append(FrameRow(name, T, n + 1))
-    return _assemble(parsed, "spec", rows, "frames", problems, {}, {}, ())
+    return _assemble(parsed, "spec", rows, "frames", problems)
 
 
 def _assemble(
@@ -102,12 +110,18 @@ def _assemble(
     rows: list[FrameRow],
     frames_label: str,
     problems: list[Problem],
-    inertials: dict[int, Inertial],
-    meshes: dict[int, Path],
-    sources: tuple[Path, ...],
+    **files: Any,
 ) -> Model:
+    """Run the cross-file checks, raise every problem found, or build the Model.
+
+    ``files`` are the optional parts read from a folder: inertials, meshes, sources, folder.
+    """
     frames, frame_problems = check_frames(rows, spec, frames_label)
     tree, tree_problems = check_tree(spec, spec_label)
+    substructures: tuple[Substructure, ...] = ()
+    if not tree_problems and not spec.unreadable_joints:
+        substructures, loop_problems = check_substructures(spec, tree, spec_label)
+        tree_problems += loop_problems
     problems = problems + frame_problems + tree_problems
     if problems:
         raise ModelError(problems)
@@ -118,10 +132,9 @@ def _assemble(
         joints=spec.joints,
         tree=tree,
         frames=frames,
-        inertials=inertials,
-        meshes=meshes,
         tolerances=spec.tolerances,
-        sources=sources,
+        substructures=substructures,
+        **files,
     )
 
 

@@ -16,8 +16,19 @@ from cad2sim.model.model import Joint, Link, Tolerances
 from cad2sim.model.naming import IDENTIFIER, JointKey, joint_label, parse_joint_key
 from cad2sim.units import DEFAULTS, KINDS, Units
 
-SPEC_FIELDS = ("name", "units", "links", "joints", "tree", "tolerances")
+SPEC_FIELDS = ("name", "units", "links", "joints", "tree", "tolerances", "substructures")
+SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "solver")
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
+
+
+@dataclass(frozen=True)
+class SubstructureSpec:
+    """A substructure as the spec gives it; checked against the tree in :mod:`cad2sim.validate`."""
+
+    name: str
+    joints: tuple[JointKey, ...]
+    inputs: tuple[str, ...]
+    solver: object  # "auto", a built-in name, "module:Class", or a class (mechanism.py)
 
 
 @dataclass(frozen=True)
@@ -33,6 +44,7 @@ class Spec:
     # joints the spec names but that could not be read (already reported); their frames are
     # not "extra" and the tree is not checked against an incomplete joint list
     unreadable_joints: frozenset[JointKey] = frozenset()
+    substructures: tuple[SubstructureSpec, ...] = ()
 
 
 def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
@@ -49,9 +61,12 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     joints, unreadable = _joints(raw.get("joints"), {link.index for link in links}, units, r)
     tree = _tree(raw.get("tree"), r)
     tolerances = _tolerances(raw.get("tolerances", {}), units, r)
+    substructures = _substructures(raw.get("substructures", []), r)
     if not links or not (joints or unreadable):
         return None, r.problems
-    return Spec(name, units, links, joints, tree, tolerances, frozenset(unreadable)), r.problems
+    return Spec(
+        name, units, links, joints, tree, tolerances, frozenset(unreadable), substructures
+    ), r.problems
 
 
 def _name(value: object, r: Reporter) -> str:
@@ -260,3 +275,47 @@ def _tolerances(value: object, units: Units, r: Reporter) -> Tolerances:
             elif number is not None:
                 out[field] = number * factor
     return Tolerances(**out)
+
+
+def _substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
+    if not isinstance(value, list | tuple):
+        r.add(
+            "substructures", f"expected a list of {{name, joints, inputs, solver}}, found {value!r}"
+        )
+        return ()
+    out: list[SubstructureSpec] = []
+    for n, body in enumerate(value):
+        where = f"substructures[{n}]"
+        if not isinstance(body, Mapping):
+            r.add(where, f"expected {{name, joints, inputs, solver}}, found {body!r}")
+            continue
+        r.unknown_keys(dict(body), SUBSTRUCTURE_FIELDS, where)
+        name = body.get("name")
+        if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
+            r.add(where, f"name must be letters, digits and _ only, found {name!r}")
+            continue
+        where = f"substructure {name}"
+        joints = []
+        for item in body.get("joints") or []:
+            key = parse_joint_key(item)
+            if key is None:
+                r.add(where, f"joints must be written 'i-j', found {item!r}")
+            else:
+                joints.append(key)
+        if not joints:
+            r.add(where, "needs 'joints': the joints of its loop(s), cut joints included")
+        inputs = body.get("inputs") or []
+        if not isinstance(inputs, list | tuple) or not all(isinstance(v, str) for v in inputs):
+            r.add(
+                where, f"inputs must be a list of variable names such as [q_1_2], found {inputs!r}"
+            )
+            inputs = []
+        solver = body.get("solver", "auto")
+        if not (isinstance(solver, str) or isinstance(solver, type)):
+            r.add(
+                where,
+                f"solver must be 'auto', a built-in solver's name, 'module:Class' or a "
+                f"class, found {solver!r}",
+            )
+        out.append(SubstructureSpec(name, tuple(joints), tuple(inputs), solver))
+    return tuple(out)

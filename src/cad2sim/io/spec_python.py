@@ -34,8 +34,17 @@ class MechanismSpec:
     joints: ClassVar[dict[Any, dict[str, Any]]]
     tree: ClassVar[list[Any]]
     tolerances: ClassVar[dict[str, float]]
+    substructures: ClassVar[list[dict[str, Any]]]
 
-    FIELDS: ClassVar[tuple[str, ...]] = ("name", "units", "links", "joints", "tree", "tolerances")
+    FIELDS: ClassVar[tuple[str, ...]] = (
+        "name",
+        "units",
+        "links",
+        "joints",
+        "tree",
+        "tolerances",
+        "substructures",
+    )
 
     @classmethod
     def to_dict(cls) -> dict[str, Any]:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cad2sim.errors import InputError
-from cad2sim.model.joints import Motion, apply_motions
+from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Model, frozen
 from cad2sim.transforms import Array, identity, invert
 
@@ -140,6 +140,27 @@ class TreeKinematics:
                     spare.append(poses[step.parent])
             poses[child] = apply_motions(P, step.motions, Q[:, step.columns])
         return poses
+
+    def world_twists(self, Q: Array, frame: str) -> tuple[Array, Array]:
+        """Pose (N, 4, 4) of ``frame`` and the spatial twists (variables, 6, N), world axes, of
+        every variable on the tree path to it (zero for the others)."""
+        (name,) = self._known([frame])
+        link = self._frame_link[name]
+        path = []
+        while link != 1:
+            path.append(self._steps[link])
+            link = self._steps[link].parent
+        n = Q.shape[0]
+        twists = np.zeros((self.dof, 6, n))
+        P = np.repeat(identity()[:3, :, None], n, axis=2)
+        for step in reversed(path):
+            P = np.matmul(step.K_T, P)
+            columns = tuple(range(step.columns.start, step.columns.stop))
+            apply_motions_recording(P, step.motions, Q[:, step.columns], columns, twists)
+        pose = np.zeros((n, 4, 4))
+        pose[:, :3] = np.matmul(self._offset_T[name], P).transpose(2, 0, 1)
+        pose[:, 3, 3] = 1.0
+        return pose, twists
 
     def _batch(self, q: Array) -> tuple[Array, bool]:
         Q = np.asarray(q, dtype=float)

@@ -119,6 +119,28 @@ def apply_motions(P: Array, motions: tuple[Motion, ...], q: Array) -> Array:
     return P
 
 
+def apply_motions_recording(
+    P: Array, motions: tuple[Motion, ...], q: Array, columns: tuple[int, ...], twists: Array
+) -> Array:
+    """:func:`apply_motions`, recording each variable's spatial twist.
+
+    Before each elementary motion, its axis and origin are read off the moving frame: a rotation
+    adds (v, ω) = (p × a, a) to its variable's twist, a translation (a, 0), times the motion's
+    scale (so a screw joint's one variable gets both).  ``twists`` is (variables, 6, N) in the
+    axes P is expressed in; ``columns`` gives the row of each of the joint's variables.
+    """
+    for m in motions:
+        axis = P[:, m.axis]
+        row = columns[m.variable]
+        if m.kind == "rot":
+            twists[row, 3:] += m.scale * axis
+            twists[row, :3] += m.scale * np.cross(P[:, 3], axis, axis=0)
+        else:
+            twists[row, :3] += m.scale * axis
+        apply_motions(P, (m,), q)
+    return P
+
+
 def motion_matrix(motions: tuple[Motion, ...], q: Array) -> Array:
     """J(q) as (N, 4, 4) matrices for joint variables ``q`` (N, dof)."""
     P = np.repeat(identity()[:, :, None], q.shape[0], axis=2)

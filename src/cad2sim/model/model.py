@@ -97,6 +97,29 @@ class Inertial:
 
 
 @dataclass(frozen=True)
+class Substructure:
+    """A parallel substructure: joints forming closed loops, solved as one complex joint.
+
+    Attributes:
+        name: As in the spec.
+        joints: Every joint of its loops, cut joints included, sorted.
+        cut_joints: Its joints outside the spanning tree (one per independent loop).
+        inputs: Its actuated variables (tree-joint variables), in the spec's order.
+        passive: Its other variables, cut joints' included, lexicographic.
+        solver: ``"auto"``, a built-in solver's name, ``"module:Class"``, or a solver class.
+        root: The link all its loops hang from in the tree (their common ancestor).
+    """
+
+    name: str
+    joints: tuple[JointKey, ...]
+    cut_joints: tuple[JointKey, ...]
+    inputs: tuple[str, ...]
+    passive: tuple[str, ...]
+    solver: object
+    root: int
+
+
+@dataclass(frozen=True)
 class Tolerances:
     """Frame-pair placement tolerances, SI."""
 
@@ -118,6 +141,8 @@ class Model:
     meshes: dict[int, Path] = field(default_factory=dict)
     tolerances: Tolerances = field(default_factory=Tolerances)
     sources: tuple[Path, ...] = ()
+    substructures: tuple[Substructure, ...] = ()
+    folder: Path | None = None  # the model folder, where plugin solver modules are looked up
 
     @cached_property
     def link(self) -> dict[int, Link]:
@@ -145,3 +170,9 @@ class Model:
     def variables(self) -> tuple[Variable, ...]:
         """All joint variables in lexicographic (i, j, k) order: the configuration vector."""
         return tuple(v for j in self.joints for v in j.variables)
+
+    @property
+    def coordinates(self) -> tuple[Variable, ...]:
+        """The independent variables: all but the substructures' passive ones, same order."""
+        passive = {name for s in self.substructures for name in s.passive}
+        return tuple(v for v in self.variables if v.name not in passive)

@@ -1,0 +1,133 @@
+"""Assembling a mechanism: from independent coordinates to the full configuration vector.
+
+Every substructure's solver fills in its passive variables; every answer is checked against the
+closure equations, so a plugin that does not close, or an input the mechanism cannot reach, is
+caught here and reported with the substructure, the inputs and the residual left.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cad2sim.errors import AssemblyError, ModelError, Problem
+from cad2sim.kinematics.loops.closure import LoopClosure, LoopSetupError
+from cad2sim.kinematics.loops.registry import BUILTIN, solver_class, solver_name
+from cad2sim.model.model import Model
+from cad2sim.transforms import Array
+
+ON_FAILURE = ("raise", "nan")
+
+
+class Assembly:
+    """The solvers of a model's substructures and the index maps between coordinate vectors."""
+
+    def __init__(self, model: Model):
+        self.model = model
+        names = [v.name for v in model.variables]
+        self.index = {name: n for n, name in enumerate(names)}
+        self.independent = np.array([self.index[v.name] for v in model.coordinates], dtype=int)
+        self.loops: list[tuple[LoopClosure, object, Array, Array]] = []
+        problems = []
+        label = model.sources[0].name if model.sources else "spec"
+        for sub in model.substructures:
+            try:
+                closure = LoopClosure(model, sub)
+                solver = solver_class(sub.solver, model.folder)(closure)
+            except LoopSetupError as error:
+                problems.append(Problem(label, f"substructure {sub.name}", str(error)))
+                continue
+            inputs = np.array([self.index[v] for v in sub.inputs], dtype=int)
+            passive = np.array([self.index[v] for v in sub.passive], dtype=int)
+            self.loops.append((closure, solver, inputs, passive))
+        if problems:
+            raise ModelError(problems)
+
+    def solve(self, q: Array, on_failure: str = "raise") -> Array:
+        """Full configuration vectors (N, variables) for independent coordinates q (N, dof)."""
+        if on_failure not in ON_FAILURE:
+            raise ValueError(f"on_failure must be one of {ON_FAILURE}, found {on_failure!r}")
+        full = np.zeros((q.shape[0], len(self.index)))
+        full[:, self.independent] = q
+        for closure, solver, inputs, passive in self.loops:
+            u = full[:, inputs]
+            x = np.asarray(solver.solve(u), dtype=float)  # type: ignore[attr-defined]
+            if x.shape != (len(u), len(passive)):
+                raise AssemblyError(
+                    f"solver {solver_name(solver)} of substructure "
+                    f"{closure.name} returned shape {x.shape}; expected "
+                    f"{(len(u), len(passive))} for {', '.join(closure.passive)}"
+                )
+            failed, residual = self._check(closure, u, x)
+            if failed.any():
+                if on_failure == "raise":
+                    raise AssemblyError(self._message(closure, solver, u, x, failed, residual))
+                x[failed] = np.nan
+            full[:, passive] = x
+        return full
+
+    def _check(self, closure: LoopClosure, u: Array, x: Array) -> tuple[Array, Array]:
+        """Rows that do not close within the CAD tolerances, and each row's worst residual
+        (m, rad) per cut joint: (N, cuts, 2)."""
+        local = np.zeros((len(u), len(closure.variables)))
+        local[:, closure.input_index] = u
+        local[:, closure.passive_index] = np.nan_to_num(x)
+        e = closure.residual(local).reshape(len(u), -1, 2, 3)
+        residual = np.linalg.norm(e, axis=3)
+        residual[~np.isfinite(x).all(axis=1)] = np.nan
+        tol = closure.tolerances
+        ok = (residual[:, :, 0] <= tol.position) & (residual[:, :, 1] <= tol.angle)
+        return ~ok.all(axis=1), residual
+
+    def _message(
+        self,
+        closure: LoopClosure,
+        solver: object,
+        u: Array,
+        x: Array,
+        failed: Array,
+        residual: Array,
+    ) -> str:
+        units = self.model.units
+        rows = np.flatnonzero(failed)
+        shown = []
+        for row in rows[:3]:
+            values = ", ".join(
+                self._value_text(name, value)
+                for name, value in zip(closure.inputs, u[row], strict=True)
+            )
+            if np.isfinite(x[row]).all():
+                worst = int(
+                    np.nanargmax(
+                        residual[row, :, 0] / closure.tolerances.position
+                        + residual[row, :, 1] / closure.tolerances.angle
+                    )
+                )
+                cut = closure.cut_joints[worst]
+                gap = residual[row, worst, 0] / units.to_m
+                angle = residual[row, worst, 1] / units.to_rad
+                left = (
+                    f"cut joint {cut[0]}-{cut[1]} left open by {gap:.3g} {units.length} and "
+                    f"{angle:.3g} {units.angle}"
+                )
+            else:
+                left = "no solution found"
+            shown.append(f"at {values}: {left}")
+        more = f" (and {len(rows) - 3} more configurations)" if len(rows) > 3 else ""
+        name = solver_name(solver)
+        if type(solver) not in BUILTIN.values() and np.isfinite(x[rows]).all():
+            return (
+                f"substructure {closure.name}: plugin solver {name} returned passive "
+                f"variables that do not close the loop {'; '.join(shown)}{more}"
+            )
+        return (
+            f"substructure {closure.name} cannot be assembled ({name} solver) "
+            f"{'; '.join(shown)}{more}"
+        )
+
+    def _value_text(self, name: str, value: float) -> str:
+        variable = self.model.variables[self.index[name]]
+        units = self.model.units
+        return (
+            f"{name} = {value / units.factor(variable.quantity):.6g} "
+            f"{units.symbol(variable.quantity)}"
+        )

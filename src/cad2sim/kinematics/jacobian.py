@@ -1,0 +1,48 @@
+"""Geometric Jacobians of frames, closed loops included.
+
+For the spanning tree, the column of a variable v is its spatial twist ξ_v = (v, ω) (world axes)
+turned into the velocity of the frame's origin p: (v + ω × p, ω).  In a closed loop the passive
+variables follow the inputs: with C the loop's independent closure equations, C_p dx_p + C_u du = 0
+gives dx_p/du = −C_p⁻¹ C_u (the implicit function theorem), so J = J_tree · dq/dq_independent.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cad2sim.kinematics.assembly import Assembly
+from cad2sim.kinematics.tree import TreeKinematics
+from cad2sim.transforms import Array
+
+
+def frame_jacobian(tree: TreeKinematics, assembly: Assembly, full: Array, frame: str) -> Array:
+    """(N, 6, dof) Jacobian of ``frame`` at full configurations ``full`` (N, variables)."""
+    pose, twists = tree.world_twists(full, frame)  # (N, 4, 4), (variables, 6, N)
+    p = pose[:, :3, 3].T  # (3, N)
+    v, w = twists[:, :3], twists[:, 3:]
+    linear = v + np.cross(w, p[None], axis=1)
+    J_full = np.concatenate([linear, w], axis=1).transpose(2, 1, 0)  # (N, 6, variables)
+    return J_full @ dependence(assembly, full)
+
+
+def dependence(assembly: Assembly, full: Array) -> Array:
+    """d(full configuration)/d(independent coordinates): (N, variables, dof)."""
+    n = full.shape[0]
+    S = np.zeros((n, len(assembly.index), len(assembly.independent)))
+    S[:, assembly.independent, np.arange(len(assembly.independent))] = 1.0
+    column_of = {int(index): k for k, index in enumerate(assembly.independent)}
+    for closure, _, inputs, passive in assembly.loops:
+        local = full[:, np.concatenate([inputs, passive])]
+        x = np.zeros((n, len(closure.variables)))
+        x[:, closure.input_index] = local[:, : len(inputs)]
+        x[:, closure.passive_index] = local[:, len(inputs) :]
+        _, J = closure.residual_and_jacobian(x)
+        C = np.einsum("ir,nij->nrj", closure.constraints, closure.weigh(J))
+        w = closure.column_weight
+        C_p = C[:, :, closure.passive_index]
+        C_u = C[:, :, closure.input_index]
+        dx = -np.linalg.solve(C_p, C_u)  # weighted units
+        dx = dx * w[closure.passive_index][:, None] / w[closure.input_index][None, :]
+        for k, index in enumerate(inputs):
+            S[:, passive, column_of[int(index)]] = dx[:, :, k]
+    return S

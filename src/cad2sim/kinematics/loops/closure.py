@@ -1,0 +1,259 @@
+"""The closure equations of one parallel substructure, with their Jacobian from the joint screws.
+
+For a cut joint J_ab the tree gives both of its frames.  The loop is closed when ``F_a_b_b`` sits
+where the joint would put it:
+
+    W = P_{F_a_b_a}(q) · D_ab · J_ab(q_ab)        E = W^-1 · P_{F_a_b_b}(q) = I
+
+The residual is e = (t_E, rotvec R_E) in W's axes: 3 lengths (m) and 3 angles (rad).  A variable
+v moving frames by the spatial twist ξ_v changes E, to first order, by the twist
+σ_v = ±Ad_{W^-1} ξ_v: + when v lies on the tree path to b, − when it lies on the path to a or is
+the cut joint's own variable.  At a closed configuration (E = I) σ_v is exactly de/dv, which is
+what Newton's method and the implicit-function Jacobian need.
+
+Poses are computed relative to the substructure's root link (the loops' common tree ancestor),
+laid out configuration-last, (3, 4, N), like the tree traversal.  This object is also what plugin
+solvers receive: its attributes describe the substructure at the zero configuration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
+from cad2sim.model.model import Joint, Model, Substructure, frozen
+from cad2sim.model.naming import JointKey
+from cad2sim.transforms import Array, identity, invert
+from cad2sim.validate import tree_path
+
+
+class LoopSetupError(ValueError):
+    """A substructure whose loops or solver cannot work; reported as a model problem."""
+
+
+@dataclass(frozen=True)
+class _Step:
+    parent: int
+    child: int
+    K_T: Array  # (4, 4): E_parent(0)^-1 · E_child(0), transposed
+    motions: tuple[Motion, ...]
+    columns: tuple[int, ...]  # local variable index of each of the joint's variables
+
+
+@dataclass(frozen=True)
+class _Cut:
+    key: JointKey
+    a: int
+    b: int
+    offset_a_T: Array  # E_a(0)^-1 · P_{F_a_b_a}(0) · D_ab, transposed
+    offset_b_T: Array  # E_b(0)^-1 · P_{F_a_b_b}(0), transposed
+    motions: tuple[Motion, ...]
+    columns: tuple[int, ...]
+    sign: Array  # (n_variables,): +1 on the path to b, -1 on the path to a, 0 elsewhere
+
+
+class LoopClosure:
+    """Closure residuals and Jacobians of one substructure, batched over configurations.
+
+    Attributes:
+        name: The substructure's name.
+        variables: Its joint variables, lexicographic: the columns of ``x`` below.
+        inputs, passive: Names of its input and passive variables.
+        input_index, passive_index: Their positions in ``variables``.
+        joints: Its joints (model objects, SI), cut joints included.
+        cut_joints: Keys of its cut joints.
+        frames: Pose at the zero configuration (world, m) of every frame of its joints.
+        length: A characteristic length of the loop (m), to weigh lengths against angles.
+    """
+
+    def __init__(self, model: Model, substructure: Substructure):
+        self.name = substructure.name
+        self.root = substructure.root
+        self.tolerances = model.tolerances
+        self.joints: tuple[Joint, ...] = tuple(model.joint[k] for k in substructure.joints)
+        self.cut_joints = substructure.cut_joints
+        self.variables = tuple(v.name for j in self.joints for v in j.variables)
+        self.inputs = substructure.inputs
+        self.passive = substructure.passive
+        self.input_index = np.array([self.variables.index(v) for v in self.inputs], dtype=int)
+        self.passive_index = np.array([self.variables.index(v) for v in self.passive], dtype=int)
+        self.frames = {j.frame(k): model.frame[j.frame(k)].pose for j in self.joints for k in j.key}
+        column = {name: n for n, name in enumerate(self.variables)}
+
+        def columns(joint: Joint) -> tuple[int, ...]:
+            return tuple(column[v.name] for v in joint.variables)
+
+        tree = [j.key for j in self.joints if j.key not in set(self.cut_joints)]
+        entering = {
+            self.root: model.frame[model.joint[model.parent[self.root]].frame(self.root)].pose
+            if self.root != 1
+            else identity()
+        }
+        for i, j in sorted(tree, key=lambda k: k[1]):
+            entering[j] = model.frame[model.joint[(i, j)].frame(j)].pose
+        self._steps = [
+            _Step(
+                i,
+                j,
+                frozen((invert(entering[i]) @ entering[j]).T),
+                model.joint[(i, j)].motions,
+                columns(model.joint[(i, j)]),
+            )
+            for i, j in sorted(tree, key=lambda k: k[1])
+        ]
+        self._cuts = []
+        for key in self.cut_joints:
+            a, b = key
+            joint = model.joint[key]
+            to_a, to_b, _ = tree_path(model.tree, a, b)
+            sign = np.zeros(len(self.variables))
+            for path, s in ((to_a, -1.0), (to_b, 1.0)):
+                for k in path:
+                    sign[list(columns(model.joint[k]))] = s
+            P_b = self.frames[joint.frame(b)]
+            self._cuts.append(
+                _Cut(
+                    key,
+                    a,
+                    b,
+                    offset_a_T=frozen((invert(entering[a]) @ P_b).T),  # P_a · D_ab = P_b at zero
+                    offset_b_T=frozen((invert(entering[b]) @ P_b).T),
+                    motions=joint.motions,
+                    columns=columns(joint),
+                    sign=frozen(sign),
+                )
+            )
+        anchors = np.array([T[:3, 3] for T in self.frames.values()])
+        self.length = float(max(np.ptp(anchors, axis=0).max(), 1e-3))
+        # Residual rows weighted so lengths count relative to the loop's size, like angles.
+        self.row_weight = frozen(np.tile([1 / self.length] * 3 + [1.0] * 3, len(self._cuts)))
+        self.column_weight = frozen(
+            np.array(
+                [
+                    self.length if v.quantity == "length" else 1.0
+                    for j in self.joints
+                    for v in j.variables
+                ]
+            )
+        )
+        self.constraints = self._independent_constraints(model.tolerances.angle)
+
+    def _independent_constraints(self, relative_tolerance: float) -> Array:
+        """Orthonormal basis U (6·cuts, r) of the closure equations that constrain the loop.
+
+        A planar loop written in space has 6 equations per cut joint but only 3 that constrain
+        anything; the others hold identically (up to CAD rounding).  The zero configuration's
+        weighted Jacobian tells them apart: directions whose singular value is below the CAD
+        angle tolerance, relative to the largest, are redundant.  The substructure's mobility is
+        then ``variables - r``, and its inputs must fix it.
+        """
+        _, J = self.residual_and_jacobian(np.zeros((1, len(self.variables))))
+        Jw = self.weigh(J)[0]
+        U, s, _ = np.linalg.svd(Jw)
+        rank = int((s > relative_tolerance * s[0]).sum()) if s.size and s[0] > 0 else 0
+        mobility = len(self.variables) - rank
+        if len(self.inputs) != mobility:
+            raise LoopSetupError(
+                f"its loops have {rank} independent closure equations for "
+                f"{len(self.variables)} variables, so {mobility} degree(s) of freedom, but "
+                f"{len(self.inputs)} input(s) ({', '.join(self.inputs) or 'none'}); give "
+                f"{mobility} input(s)"
+            )
+        basis = frozen(U[:, :rank])
+        A = (basis.T @ Jw)[:, self.passive_index]
+        s_passive = np.linalg.svd(A, compute_uv=False) if A.size else np.array([1.0])
+        if rank and s_passive.min() < relative_tolerance * s[0]:
+            raise LoopSetupError(
+                f"the inputs {', '.join(self.inputs)} do not determine the passive variables at "
+                f"the CAD configuration (a singular, dead-point pose); draw the CAD away from "
+                f"the singularity or choose other inputs"
+            )
+        return basis
+
+    def weigh(self, J: Array) -> Array:
+        """Residual Jacobian (N, rows, variables) in weighted units: rows by ``row_weight``,
+        length variables per loop size (``column_weight``)."""
+        return J * self.row_weight[:, None] * self.column_weight
+
+    def residual(self, x: Array) -> Array:
+        """Closure residuals (N, 6·cuts): per cut joint (t_E in m, rotvec R_E in rad)."""
+        return self._evaluate(x, with_jacobian=False)[0]
+
+    def residual_and_jacobian(self, x: Array) -> tuple[Array, Array]:
+        """Residuals (N, 6·cuts) and their derivatives (N, 6·cuts, variables) at ``x``
+        (N, variables); the derivatives are exact where the loops are closed."""
+        e, J = self._evaluate(x, with_jacobian=True)
+        assert J is not None
+        return e, J
+
+    def _evaluate(self, x: Array, with_jacobian: bool) -> tuple[Array, Array | None]:
+        n = x.shape[0]
+        poses: dict[int, Array] = {self.root: np.repeat(identity()[:3, :, None], n, axis=2)}
+        twists = np.zeros((len(self.variables), 6, n)) if with_jacobian else None
+        for step in self._steps:
+            P = np.matmul(step.K_T, poses[step.parent])
+            poses[step.child] = _move(P, step.motions, x, step.columns, twists)
+        residual = np.empty((6 * len(self._cuts), n))
+        jacobian = (
+            np.empty((6 * len(self._cuts), len(self.variables), n)) if with_jacobian else None
+        )
+        for c, cut in enumerate(self._cuts):
+            cut_twists = np.zeros_like(twists) if twists is not None else None
+            W = _move(
+                np.matmul(cut.offset_a_T, poses[cut.a]), cut.motions, x, cut.columns, cut_twists
+            )
+            P_b = np.matmul(cut.offset_b_T, poses[cut.b])
+            R_W, p_W = W[:, :3], W[:, 3]
+            # E = W^-1 P_b: R_E = R_W^T R_b, t_E = R_W^T (p_b - p_W); R_W[k] is row k, (3, N)
+            R_E = sum(R_W[k][:, None] * P_b[k, :3][None] for k in range(3))
+            d = P_b[:, 3] - p_W
+            residual[6 * c : 6 * c + 3] = sum(R_W[k] * d[k] for k in range(3))
+            residual[6 * c + 3 : 6 * c + 6] = rotation_vector(R_E)
+            if jacobian is not None and twists is not None and cut_twists is not None:
+                xi = twists * cut.sign[:, None, None] - cut_twists  # (variables, 6, N)
+                v, w = xi[:, :3], xi[:, 3:]
+                # σ = Ad_{W^-1} ξ = (R_W^T (v - p_W × ω), R_W^T ω)
+                v = v - _cross(p_W[None], w)
+                jacobian[6 * c : 6 * c + 3] = sum(R_W[k][:, None] * v[:, k][None] for k in range(3))
+                jacobian[6 * c + 3 : 6 * c + 6] = sum(
+                    R_W[k][:, None] * w[:, k][None] for k in range(3)
+                )
+        return residual.T, None if jacobian is None else jacobian.transpose(2, 0, 1)
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """Cross products along axis 1 of (..., 3, N) arrays, written out (faster than np.cross)."""
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
+
+
+def _move(
+    P: Array,
+    motions: tuple[Motion, ...],
+    x: Array,
+    columns: tuple[int, ...],
+    twists: Array | None,
+) -> Array:
+    """Apply a joint's motions to P (3, 4, N) in place, recording twists when asked."""
+    q = x[:, list(columns)]
+    if twists is None:
+        return apply_motions(P, motions, q)
+    return apply_motions_recording(P, motions, q, columns, twists)
+
+
+def rotation_vector(R: Array) -> Array:
+    """Rotation vectors (3, N) of rotations R (3, 3, N), accurate near zero angle."""
+    skew = np.stack([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    sin2 = np.linalg.norm(skew, axis=0)  # 2 sin(angle)
+    angle = np.arctan2(sin2, R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    small = angle < 1e-6
+    factor = np.where(small, 0.5 + angle**2 / 12.0, angle / np.where(small, 1.0, sin2))
+    return factor * skew
