@@ -311,7 +311,7 @@ def _substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
             )
             inputs = []
         solver = body.get("solver", "auto")
-        if not (isinstance(solver, str) or isinstance(solver, type)):
+        if not isinstance(solver, str | type):
             r.add(
                 where,
                 f"solver must be 'auto', a built-in solver's name, 'module:Class' or a "
