@@ -445,7 +445,7 @@ substructures:
 
 
 def palletizer() -> None:
-    """4-axis palletizing arm whose upper arm is a parallelogram that keeps the wrist level."""
+    """4-axis palletizing arm whose upper arm is a parallelogram carrying the wrist plate."""
     ex = Example("palletizer", "quaternion", 12)
     y = [0, 1, 0]
     S = np.array([250.0, 0, 700])  # shoulder on the turret
@@ -471,7 +471,7 @@ def palletizer() -> None:
     ex.rod("flange", flange, flange + [0, 0, -250], 60)
     ex.write("""
 # Palletizing arm (4 axes, 2.9 m reach class). The upper arm is a parallelogram (upper bar 3-4-5,
-# parallel rod 3-6-5) that keeps the wrist plate's orientation, so the tool hangs level.
+# parallel rod 3-6-5): whatever the upper arm does, the wrist plate keeps the lower arm's attitude.
 name: palletizer
 units: {length: mm, angle: deg, mass: kg}
 links: {1: base, 2: turret, 3: lower_arm, 4: upper_arm, 5: wrist, 6: rod, 7: flange}
@@ -523,9 +523,9 @@ units: {length: mm, angle: deg, mass: kg}
 links: {1: base, 2: proximal1, 3: proximal2, 4: proximal3, 5: distal1, 6: distal2, 7: distal3,
         8: platform}
 joints:
-  1-2: {type: revolute, limits: [-60, 60]}
-  1-3: {type: revolute, limits: [-60, 60]}
-  1-4: {type: revolute, limits: [-60, 60]}
+  1-2: {type: revolute, limits: [-30, 30]}
+  1-3: {type: revolute, limits: [-30, 30]}
+  1-4: {type: revolute, limits: [-30, 30]}
   2-5: {type: revolute}
   3-6: {type: revolute}
   4-7: {type: revolute}

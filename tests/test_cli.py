@@ -110,3 +110,32 @@ def test_installed_command_runs_without_traceback(tmp_path):
     )
     assert failed.returncode == 2
     assert "is not a folder" in failed.stderr and "Traceback" not in failed.stderr
+
+
+def test_check_lists_substructures():
+    result = run("check", str(EXAMPLES / "fourbar"))
+    assert result.exit_code == 0, result.output
+    row = next(line for line in result.output.splitlines() if line.strip().startswith("linkage"))
+    assert row.split()[:2] == ["linkage", "auto"]
+    assert "3-4" in row and "q_1_2" in row and "q_1_4, q_2_3, q_3_4" in row
+    cut = next(line for line in result.output.splitlines() if line.strip().startswith("3-4"))
+    assert " cut " in cut
+    assert "coordinates: q_1_2" in result.output
+
+
+def test_fk_of_a_looped_model_prints_the_passive_variables():
+    result = run("fk", str(EXAMPLES / "palletizer"), "--q", "0 0 -30 0", "--frames", "F_7_tool")
+    assert result.exit_code == 0, result.output
+    assert (
+        "passive (closed loops): q_3_6 = -30 deg, q_4_5 = 30 deg, q_5_6 = -30 deg" in result.output
+    )
+
+
+def test_unassemblable_configuration_is_one_line():
+    result = run("fk", str(EXAMPLES / "platform_3rrr"), "--q", "30 30 30")
+    assert result.exit_code == 1
+    assert result.output.startswith(
+        "error: substructure platform cannot be assembled (auto "
+        "solver) at q_1_2 = 30 deg, q_1_3 = 30 deg, q_1_4 = 30 deg"
+    )
+    assert len(result.output.strip().splitlines()) == 1

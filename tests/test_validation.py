@@ -311,3 +311,103 @@ def _frames_for(spec: dict) -> dict:
         frames[f"F_{i}_{j}_{i}"] = np.eye(4)
         frames[f"F_{i}_{j}_{j}"] = np.eye(4)
     return frames
+
+
+# --- closed loops -------------------------------------------------------------------------
+
+LOOP = "    joints: [1-2, 2-3, 3-4, 1-4]\n    inputs: [q_1_2]\n    solver: auto"
+BROKEN_FOURBAR = {
+    "cut joint in no substructure": (
+        "substructures:",
+        "unused:",
+        ["joint 3-4 is not in the tree, so it closes a loop, but it belongs to no substructure"],
+    ),
+    "substructure without its cut joint": (
+        "joints: [1-2, 2-3, 3-4, 1-4]",
+        "joints: [1-2, 2-3, 1-4]",
+        ["substructure linkage: holds no cut joint"],
+    ),
+    "loop joint left out": (
+        "joints: [1-2, 2-3, 3-4, 1-4]",
+        "joints: [1-2, 3-4, 1-4]",
+        ["substructure linkage: the loop of cut joint 3-4 also runs through 2-3"],
+    ),
+    "input not a variable of the loop": (
+        "inputs: [q_1_2]",
+        "inputs: [q_1_5]",
+        ["input q_1_5 is not a variable of its joints; they have q_1_2, q_1_4, q_2_3"],
+    ),
+    "input on the cut joint": (
+        "inputs: [q_1_2]",
+        "inputs: [q_3_4]",
+        ["input q_3_4 belongs to cut joint 3-4"],
+    ),
+    "too many inputs": (
+        "inputs: [q_1_2]",
+        "inputs: [q_1_2, q_1_4]",
+        [
+            "substructure linkage: its loops have 3 independent closure equations for 4 variables, "
+            "so 1 degree(s) of freedom, but 2 input(s) (q_1_2, q_1_4); give 1 input(s)"
+        ],
+    ),
+    "unknown solver": (
+        "solver: auto ",
+        "solver: magic ",
+        [
+            "substructure linkage: unknown solver 'magic'; available: auto, fourbar, parallelogram, "
+            "slider_crank"
+        ],
+    ),
+    "plugin module missing": (
+        "solver: auto ",
+        "solver: 'nowhere:Solver' ",
+        ["solver 'nowhere:Solver': cannot import nowhere: ModuleNotFoundError"],
+    ),
+    "cut joint frames apart at the CAD pose": (
+        None,
+        None,
+        ["joint 3-4: origins of F_3_4_3 and F_3_4_4 are"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN_FOURBAR))
+def test_broken_loop_is_reported(case, example_copy):
+    old, new, expected = BROKEN_FOURBAR[case]
+    model = example_copy("fourbar")
+    if old is None:  # move the rocker's end of the cut joint by 0.5 mm
+        rows = model.text(FRAMES).splitlines()
+        row = next(r for r in rows if r.startswith("F_3_4_4,"))
+        cells = row.split(",")
+        cells[1] = f"{float(cells[1]) + 0.5:.12f}"
+        model.replace(FRAMES, row, ",".join(cells))
+    else:
+        model.replace(SPEC, old, new)
+    assert_reported(model.folder, *expected)
+
+
+def test_singular_cad_pose_is_reported():
+    import numpy as np
+
+    # a four-bar drawn at a dead point: crank and coupler in line
+    frames = {}
+    points = {(1, 2): (0, 0), (2, 3): (0.1, 0), (3, 4): (0.4, 0), (1, 4): (0.4, 0.3)}
+    for (i, j), (x, y) in points.items():
+        T = np.eye(4)
+        T[:2, 3] = x, y
+        frames[f"F_{i}_{j}_{i}"] = frames[f"F_{i}_{j}_{j}"] = T
+    spec = {
+        "name": "dead",
+        "links": {1: "a", 2: "b", 3: "c", 4: "d"},
+        "joints": {k: {"type": "revolute"} for k in ("1-2", "2-3", "3-4", "1-4")},
+        "tree": ["1-2", "2-3", "1-4"],
+        "substructures": [
+            {"name": "leg", "joints": ["1-2", "2-3", "3-4", "1-4"], "inputs": ["q_1_4"]}
+        ],
+    }
+    with pytest.raises(
+        cad2sim.ModelError,
+        match=r"substructure leg: the inputs q_1_4 do not "
+        r"determine the passive variables",
+    ):
+        cad2sim.build(spec, frames)

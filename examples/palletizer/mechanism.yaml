@@ -1,5 +1,5 @@
 # Palletizing arm (4 axes, 2.9 m reach class). The upper arm is a parallelogram (upper bar 3-4-5,
-# parallel rod 3-6-5) that keeps the wrist plate's orientation, so the tool hangs level.
+# parallel rod 3-6-5): whatever the upper arm does, the wrist plate keeps the lower arm's attitude.
 name: palletizer
 units: {length: mm, angle: deg, mass: kg}
 links: {1: base, 2: turret, 3: lower_arm, 4: upper_arm, 5: wrist, 6: rod, 7: flange}

@@ -5,9 +5,9 @@ units: {length: mm, angle: deg, mass: kg}
 links: {1: base, 2: proximal1, 3: proximal2, 4: proximal3, 5: distal1, 6: distal2, 7: distal3,
         8: platform}
 joints:
-  1-2: {type: revolute, limits: [-60, 60]}
-  1-3: {type: revolute, limits: [-60, 60]}
-  1-4: {type: revolute, limits: [-60, 60]}
+  1-2: {type: revolute, limits: [-30, 30]}
+  1-3: {type: revolute, limits: [-30, 30]}
+  1-4: {type: revolute, limits: [-30, 30]}
   2-5: {type: revolute}
   3-6: {type: revolute}
   4-7: {type: revolute}

@@ -24,7 +24,7 @@ from rich.table import Table
 from cad2sim import __version__
 from cad2sim.errors import Cad2SimError, InputError, ModelError
 from cad2sim.mechanism import Mechanism, load
-from cad2sim.model.model import Joint
+from cad2sim.model.model import Joint, Variable
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.transforms import matrix_to_quat
 from cad2sim.units import SI, Units
@@ -151,6 +151,8 @@ def check(model: ModelArg) -> None:
         )
     out.print(joints)
     out.print(f"tree: {', '.join(f'{i}-{j}' for i, j in m.tree)}")
+    if m.substructures:
+        out.print(_substructure_table(mech))
     out.print(f"coordinates: {', '.join(mech.coordinates)}")
     interest = [f.name for f in m.frames if not _is_joint_frame(f.name)]
     out.print(f"frames of interest: {', '.join(interest) or '-'}")
@@ -187,10 +189,15 @@ def fk(
     mech = _run(lambda: load(model))
     u = mech.model.units
     si = units is UnitsChoice.si
-    factors = np.array([1.0 if si else u.factor(v.quantity) for v in mech.model.variables])
     values = _run(lambda: _parse_q(q, mech, si))
     wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
-    poses = _run(lambda: mech.fk(values * factors, frames=wanted))
+    full = _run(lambda: mech.solve(values * _factors(mech.model.coordinates, u, si)))
+    poses = _run(lambda: mech.fk(values * _factors(mech.model.coordinates, u, si), frames=wanted))
+    passive = [
+        (v, value / _factors((v,), u, si)[0])
+        for v, value in zip(mech.model.variables, full, strict=True)
+        if v.name not in mech.coordinates
+    ]
     length = 1.0 if si else u.to_m
     length_unit = "m" if si else u.length
     if as_json:
@@ -202,6 +209,7 @@ def fk(
         document = {
             "units": {"length": length_unit},
             "q": dict(zip(mech.coordinates, (_clean(v) for v in values), strict=True)),
+            "passive": {v.name: _clean(value) for v, value in passive},
             "frames": frames_json,
         }
         out.print(_json_text(document), markup=False)
@@ -234,6 +242,50 @@ def fk(
             *(f"{_clean(v):.6f}" for v in quaternion),
         )
     out.print(table)
+    if passive:
+        out.print(
+            "passive (closed loops): "
+            + ", ".join(
+                f"{v.name} = {value:.6g} {_unit(v.quantity, u, si)}" for v, value in passive
+            )
+        )
+
+
+def _substructure_table(mech: Mechanism) -> Table:
+    """Each closed-loop substructure: its joints, inputs, passive variables and how well its cut
+    joints close at the CAD configuration."""
+    m, u = mech.model, mech.model.units
+    deviation = {d.joint: d for d in mech.frame_pairs()}
+    table = Table(box=box.SIMPLE_HEAD, title="Substructures (closed loops)", title_justify="left")
+    for column in (
+        "name",
+        "solver",
+        "joints",
+        "cut joints",
+        "inputs",
+        "passive",
+        f"closure at CAD pose [{u.length}, {u.angle}]",
+    ):
+        table.add_column(escape(column))
+    for sub in m.substructures:
+        gap = max(deviation[k].distance for k in sub.cut_joints) / u.to_m
+        angle = max(deviation[k].axis_angle for k in sub.cut_joints) / u.to_rad
+        solver = sub.solver if isinstance(sub.solver, str) else sub.solver.__name__
+        table.add_row(
+            sub.name,
+            solver,
+            ", ".join(f"{i}-{j}" for i, j in sub.joints),
+            ", ".join(f"{i}-{j}" for i, j in sub.cut_joints),
+            ", ".join(sub.inputs),
+            ", ".join(sub.passive),
+            f"{_small(gap)}, {_small(angle)}",
+        )
+    return table
+
+
+def _factors(variables: tuple[Variable, ...], u: Units, si: bool) -> np.ndarray:
+    """SI factor of each variable's value as typed: 1 in SI, else the model's unit."""
+    return np.array([1.0 if si else u.factor(v.quantity) for v in variables])
 
 
 def _parse_q(text: str, mech: Mechanism, si: bool) -> np.ndarray:
@@ -258,14 +310,14 @@ def _unit(quantity: str, u: Units, si: bool) -> str:
 
 def _q_names(mech: Mechanism, si: bool) -> str:
     return ", ".join(
-        f"{v.name} [{_unit(v.quantity, mech.model.units, si)}]" for v in mech.model.variables
+        f"{v.name} [{_unit(v.quantity, mech.model.units, si)}]" for v in mech.model.coordinates
     )
 
 
 def _q_text(values: np.ndarray, mech: Mechanism, si: bool) -> str:
     return ", ".join(
         f"{value:g} {_unit(v.quantity, mech.model.units, si)}"
-        for value, v in zip(values, mech.model.variables, strict=True)
+        for value, v in zip(values, mech.model.coordinates, strict=True)
     )
 
 

@@ -107,6 +107,10 @@ class AutoSolver:
         if per_turn is not None:  # unlimited revolute input: periodic over one turn
             turns = np.floor((u + math.pi) / (2 * math.pi))
             u = u - 2 * math.pi * turns
+        elif self._input_quantities[0] == "angle" and self._input_limits[0] is None:
+            # a turn more or less is the same pose: move u into the traced range where it fits
+            shift = 2 * math.pi * np.ceil((grid[0] - u) / (2 * math.pi))
+            u = np.where((u + shift >= grid[0]) & (u + shift <= grid[-1]), u + shift, u)
         start = _hermite(grid, values, slopes, u)
         return start if turns is None else start + turns[:, None] * per_turn
 
