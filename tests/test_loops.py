@@ -283,7 +283,7 @@ def test_platform_3rrr_against_inverse_kinematics(rng):
                 [math.cos(angle + phi), math.sin(angle + phi)]
             )
 
-            def elbow(c):
+            def elbow(c, A=A):
                 d = np.linalg.norm(c - A)
                 along = (proximal**2 - distal**2 + d**2) / (2 * d)
                 unit = (c - A) / d

@@ -354,8 +354,8 @@ BROKEN_FOURBAR = {
         "solver: auto ",
         "solver: magic ",
         [
-            "substructure linkage: unknown solver 'magic'; available: auto, fourbar, parallelogram, "
-            "slider_crank"
+            "substructure linkage: unknown solver 'magic'; available: auto, fourbar, "
+            "parallelogram, slider_crank"
         ],
     ),
     "plugin module missing": (
