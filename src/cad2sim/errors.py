@@ -49,3 +49,7 @@ class AssemblyError(Cad2SimError):
 
 class InputError(Cad2SimError, ValueError):
     """An API call got arguments that do not fit the model (wrong size of q, unknown frame)."""
+
+
+class ExportError(Cad2SimError):
+    """A model cannot be written in the requested format (or its assets cannot be prepared)."""

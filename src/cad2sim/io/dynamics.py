@@ -1,4 +1,6 @@
-"""Read ``dynamics.yaml``: mass, COM and inertia per link, in the model's units, CAD axes."""
+"""Read ``dynamics.yaml``: per link either mass, COM and inertia (the model's units, CAD axes), or
+a ``density`` (always kg/m^3, as material tables give it) from which the exporters compute the
+mass properties of the link's closed mesh."""
 
 from __future__ import annotations
 
@@ -18,15 +20,16 @@ FIELDS = ("mass", "com", "inertia")
 
 def read_dynamics(
     path: Path, label: str, units: Units, links: tuple[Link, ...]
-) -> tuple[dict[int, Inertial], list[Problem]]:
-    """Parse per-link mass properties; links may be keyed by number or by name."""
+) -> tuple[dict[int, Inertial], dict[int, float], list[Problem]]:
+    """Parse per-link mass properties or densities; links may be keyed by number or by name."""
     raw, problems = read_yaml(path, label)
     if problems:
-        return {}, problems
+        return {}, {}, problems
     r = Reporter(label)
     if not isinstance(raw, Mapping):
-        r.add("", "expected a mapping of link -> {mass, com, inertia}")
-        return {}, r.problems
+        r.add("", "expected a mapping of link -> {mass, com, inertia} or {density}")
+        return {}, {}, r.problems
+    densities: dict[int, float] = {}
     by_name = {link.name: link.index for link in links}
     numbers = set(by_name.values())
     out: dict[int, Inertial] = {}
@@ -36,13 +39,32 @@ def read_dynamics(
             known = ", ".join(f"{link.index} ({link.name})" for link in links)
             r.add(f"link {key}", f"is not a link of the spec; links are {known}")
             continue
-        if index in out:
+        if index in out or index in densities:
             r.add(f"link {key}", "is given twice (by number and by name)")
+            continue
+        if isinstance(body, Mapping) and "density" in body:
+            density = _density(body, r, f"link {key}")
+            if density is not None:
+                densities[index] = density
             continue
         inertial = _inertial(body, units, r, f"link {key}")
         if inertial is not None:
             out[index] = inertial
-    return out, r.problems
+    return out, densities, r.problems
+
+
+def _density(body: Mapping, r: Reporter, where: str) -> float | None:
+    extra = [k for k in body if k != "density"]
+    if extra:
+        r.add(
+            where, f"give either density or mass/com/inertia, not both (found {', '.join(extra)})"
+        )
+        return None
+    density = r.number(body["density"], where, "density (kg/m^3)")
+    if density is not None and density <= 0:
+        r.add(where, f"density must be positive, found {density:g} kg/m^3")
+        return None
+    return density
 
 
 def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial | None:

@@ -61,8 +61,9 @@ def load_model(folder: str | Path) -> Model:
     else:
         problems += _frames_file_problems(folder)
     inertials: dict[int, Inertial] = {}
+    densities: dict[int, float] = {}
     if (folder / DYNAMICS).is_file():
-        inertials, dynamics_problems = read_dynamics(
+        inertials, densities, dynamics_problems = read_dynamics(
             folder / DYNAMICS, DYNAMICS, spec.units, spec.links
         )
         problems += dynamics_problems
@@ -75,6 +76,7 @@ def load_model(folder: str | Path) -> Model:
         FRAMES,
         problems,
         inertials=inertials,
+        densities=densities,
         meshes=meshes,
         sources=tuple(sources),
         folder=folder,

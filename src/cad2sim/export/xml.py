@@ -1,0 +1,51 @@
+"""One number formatter and small element-tree helpers shared by every XML exporter."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.transforms import Array
+
+DIGITS = 12  # significant digits: 1e-12 relative, far below every verification tolerance
+ZERO = 1e-12  # smaller magnitudes are written as 0 (no -0, no 1e-17 round-off dust)
+
+
+def number(value: float) -> str:
+    """A float as written to every file: 12 significant digits, no -0, no round-off dust."""
+    value = float(value)
+    if abs(value) < ZERO:
+        return "0"
+    text = f"{value:.{DIGITS}g}"
+    return text
+
+
+def numbers(values: Iterable[float]) -> str:
+    return " ".join(number(v) for v in values)
+
+
+def element(
+    parent: ET.Element | None, tag: str, text: str | None = None, **attributes: str
+) -> ET.Element:
+    """A new element (a child of ``parent`` when given) with string attributes and text."""
+    node = ET.Element(tag, attributes) if parent is None else ET.SubElement(parent, tag, attributes)
+    if text is not None:
+        node.text = text
+    return node
+
+
+def write(root: ET.Element, path: Path) -> None:
+    tree = ET.ElementTree(root)
+    ET.indent(tree, space="  ")
+    tree.write(path, encoding="utf-8", xml_declaration=True)
+
+
+def rpy(R: Array) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (fixed x-y-z axes, as URDF/SDF use) of a rotation matrix."""
+    pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
+    if np.hypot(R[0, 0], R[1, 0]) < 1e-10:  # gimbal lock: put all of the yaw into roll
+        return float(np.arctan2(-R[1, 2], R[1, 1])), pitch, 0.0
+    return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))
