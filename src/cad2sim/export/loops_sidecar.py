@@ -31,8 +31,8 @@ def write_sidecar(
                     "frame_in_a": [[float(number(v)) for v in row] for row in cut.T_a_frame[:3]],
                     "link_b": cut.body_b,
                     "frame_in_b": [[float(number(v)) for v in row] for row in cut.T_b_frame[:3]],
-                    "closed_when": "the two frames coincide up to the joint's own motion about/along "
-                    "their common z axis",
+                    "closed_when": "the two frames coincide up to the joint's own motion "
+                    "about/along their common z axis",
                 }
             )
         loops.append(

@@ -17,7 +17,7 @@ from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, EnginePoses
 
 
-class EngineMissing(Cad2SimError):
+class EngineMissingError(Cad2SimError):
     """The engine that reads a format is not installed."""
 
 
@@ -64,7 +64,7 @@ def verify(
                 raise Cad2SimError(f"no engine to verify {fmt}; verifiable: {', '.join(ENGINES)}")
             engine = ENGINES[fmt]
             if not engine.available():
-                raise EngineMissing(
+                raise EngineMissingError(
                     f"verifying {fmt} needs {engine.name}: pip install 'cad2sim[verify]'"
                 )
             result = export(mech, fmt, Path(tmp) / fmt)
