@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import InputError
+from cad2sim.export import ExportResult, export
 from cad2sim.io.model_dir import load_model
 from cad2sim.kinematics.assembly import Assembly
 from cad2sim.kinematics.jacobian import frame_jacobian
@@ -111,6 +112,11 @@ class Mechanism:
         full = self._assembly.solve(Q)
         J = frame_jacobian(self._tree, self._assembly, full, frame)
         return J[0] if single else J
+
+    def export(self, fmt: str, folder: str | Path) -> ExportResult:
+        """Write the mechanism as ``fmt`` (urdf, mjcf, ... or all) into ``folder``; see
+        :mod:`cad2sim.export`.  Nothing is left behind when it fails."""
+        return export(self, fmt, folder)
 
     def frame_pairs(self) -> list[PairDeviation]:
         """Placement quality of every joint's two frames at the zero configuration (cut joints

@@ -11,14 +11,17 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cad2sim.errors import ExportError
 from cad2sim.export.mjcf import write_mjcf
 from cad2sim.export.structure import Structure, build_structure
 from cad2sim.export.urdf import write_urdf
-from cad2sim.mechanism import Mechanism
 
-Writer = Callable[[Mechanism, Structure, Path, list[str]], Path]
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+
+Writer = Callable[["Mechanism", Structure, Path, list[str]], Path]
 FORMATS: dict[str, Writer] = {
     "urdf": write_urdf,
     "mjcf": write_mjcf,

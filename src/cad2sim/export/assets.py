@@ -8,7 +8,6 @@ matter and large enough for every engine to accept, with a warning.
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,8 +17,6 @@ import trimesh
 from cad2sim.errors import ExportError
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
-
-log = logging.getLogger(__name__)
 
 TINY_MASS = 1e-6  # kg, for links without dynamics
 TINY_INERTIA = 1e-12  # kg m^2 (principal moments of that placeholder)
@@ -99,10 +96,7 @@ def link_inertial(model: Model, link: int, T_world_body: Array) -> LinkInertial:
             )
         mesh = mesh_in_body(model, link, T_world_body)
         return mass_from_mesh(mesh, model.densities[link], f"meshes/{model.meshes[link].name}")
-    log.warning(
-        "link %s has no dynamics: exported with a placeholder mass of %g kg", name, TINY_MASS
-    )
-    return placeholder()
+    return placeholder()  # the exporters warn about it
 
 
 def write_mesh(model: Model, link: int, T_world_body: Array, folder: Path) -> Path:

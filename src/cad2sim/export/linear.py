@@ -7,9 +7,13 @@ linear when a line through the zero configuration reproduces it to 1e-12 everywh
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from cad2sim.mechanism import Mechanism
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+
 
 SAMPLES = 64
 EXACT = 1e-12

@@ -4,13 +4,16 @@ run time (the cut joint, its two frames in their links, inputs, passive joints, 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import yaml
 
 from cad2sim.export.structure import Structure
 from cad2sim.export.xml import number
-from cad2sim.mechanism import Mechanism
 from cad2sim.model.model import Substructure
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
 
 
 def write_sidecar(

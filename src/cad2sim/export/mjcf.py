@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,8 +20,10 @@ from cad2sim.errors import ExportError
 from cad2sim.export.assets import link_inertial, write_mesh
 from cad2sim.export.structure import Structure
 from cad2sim.export.xml import element, number, numbers, write
-from cad2sim.mechanism import Mechanism
 from cad2sim.transforms import Array, matrix_to_quat
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
 
 CONNECT_SPACING = 0.05  # m between the two connect points of a revolute cut joint
 

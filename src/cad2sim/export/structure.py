@@ -16,13 +16,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.mechanism import Mechanism
 from cad2sim.model.model import Joint
 from cad2sim.model.naming import InterestFrameName, JointKey, parse_frame_name
 from cad2sim.transforms import Array, identity, invert
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
 
 AXES = ("x", "y", "z")
 

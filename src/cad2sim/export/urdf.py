@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,8 +21,10 @@ from cad2sim.export.linear import linear_followers
 from cad2sim.export.loops_sidecar import write_sidecar
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, rpy, write
-from cad2sim.mechanism import Mechanism
 from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
 
 UNLIMITED_SLIDE = 1000.0  # m: URDF needs limits on prismatic joints; used when the spec has none
 

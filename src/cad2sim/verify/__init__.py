@@ -6,15 +6,18 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cad2sim.errors import Cad2SimError
 from cad2sim.export import export
 from cad2sim.export.structure import Structure, build_structure
-from cad2sim.mechanism import Mechanism
 from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, EnginePoses
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
 
 
 class EngineMissingError(Cad2SimError):

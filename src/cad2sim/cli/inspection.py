@@ -1,91 +1,33 @@
-"""The ``cad2sim`` command: thin, it parses, calls the API, prints, and maps errors to exit codes.
-
-Exit codes: 0 success, 2 the model is invalid (every problem printed), 1 any other failure
-(one line, never a traceback).
-"""
+"""``cad2sim check`` and ``cad2sim fk``: the model's report and its forward kinematics."""
 
 from __future__ import annotations
 
-import json
-import re
-import sys
-from collections.abc import Callable
-from enum import Enum
-from pathlib import Path
-from typing import Annotated, TypeVar
+from typing import Annotated
 
-import numpy as np
 import typer
 from rich import box
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from cad2sim import __version__
-from cad2sim.errors import Cad2SimError, InputError, ModelError
+from cad2sim.cli.app import (
+    ModelArg,
+    UnitsChoice,
+    _clean,
+    _factors,
+    _json_text,
+    _parse_q,
+    _q_text,
+    _run,
+    _small,
+    _unit,
+    app,
+    out,
+)
 from cad2sim.mechanism import Mechanism, load
-from cad2sim.model.model import Joint, Variable
+from cad2sim.model.model import Joint
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.transforms import matrix_to_quat
-from cad2sim.units import SI, Units
-
-app = typer.Typer(
-    help="From CAD frames (two-frame convention) to validated forward kinematics.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
-# Piped output is not cut at 80 columns: tables take the width they need.
-out = Console(highlight=False, width=None if sys.stdout.isatty() else 200)
-err = Console(stderr=True, highlight=False, width=None if sys.stderr.isatty() else 200)
-
-ModelArg = Annotated[Path, typer.Argument(help="Model folder (mechanism.yaml or .py, frames.csv).")]
-T = TypeVar("T")
-
-
-class UnitsChoice(str, Enum):
-    model = "model"
-    si = "si"
-
-
-def _run(action: Callable[[], T]) -> T:
-    """Run an action, turning cad2sim's errors into plain messages and exit codes."""
-    try:
-        return action()
-    except ModelError as error:
-        count = len(error.problems)
-        err.print(f"[bold red]error:[/] the model has {count} problem{'s' * (count != 1)}:")
-        for problem in error.problems:
-            err.print(f"  - {problem}", markup=False)
-        raise typer.Exit(2) from None
-    except (Cad2SimError, OSError) as error:
-        err.print("[bold red]error:[/] ", end="")
-        err.print(str(error), markup=False)
-        raise typer.Exit(1) from None
-    except Exception as error:
-        err.print("[bold red]internal error:[/] ", end="")
-        err.print(
-            f"{type(error).__name__}: {error} (please report this with the model)", markup=False
-        )
-        raise typer.Exit(1) from None
-
-
-def _version(value: bool) -> None:
-    if value:
-        out.print(f"cad2sim {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def main(
-    version: Annotated[
-        bool,
-        typer.Option(
-            "--version", callback=_version, is_eager=True, help="Print the version and exit."
-        ),
-    ] = False,
-) -> None:
-    """cad2sim: check a CAD model's frames and compute its forward kinematics."""
+from cad2sim.units import Units
 
 
 @app.command()
@@ -283,44 +225,6 @@ def _substructure_table(mech: Mechanism) -> Table:
     return table
 
 
-def _factors(variables: tuple[Variable, ...], u: Units, si: bool) -> np.ndarray:
-    """SI factor of each variable's value as typed: 1 in SI, else the model's unit."""
-    return np.array([1.0 if si else u.factor(v.quantity) for v in variables])
-
-
-def _parse_q(text: str, mech: Mechanism, si: bool) -> np.ndarray:
-    items = [t for t in re.split(r"[\s,]+", text.strip()) if t]
-    if not items:
-        return np.zeros(mech.dof)
-    try:
-        values = np.array([float(t) for t in items])
-    except ValueError:
-        raise InputError(f"--q must be numbers, found {text!r}") from None
-    if len(values) != mech.dof or not np.isfinite(values).all():
-        raise InputError(
-            f"--q needs {mech.dof} finite values for {_q_names(mech, si)}; "
-            f"found {len(values)}: {text!r}"
-        )
-    return values
-
-
-def _unit(quantity: str, u: Units, si: bool) -> str:
-    return (SI.symbol(quantity)) if si else u.symbol(quantity)
-
-
-def _q_names(mech: Mechanism, si: bool) -> str:
-    return ", ".join(
-        f"{v.name} [{_unit(v.quantity, mech.model.units, si)}]" for v in mech.model.coordinates
-    )
-
-
-def _q_text(values: np.ndarray, mech: Mechanism, si: bool) -> str:
-    return ", ".join(
-        f"{value:g} {_unit(v.quantity, mech.model.units, si)}"
-        for value, v in zip(values, mech.model.coordinates, strict=True)
-    )
-
-
 def _limits_text(joint: Joint, u: Units) -> str:
     parts = []
     for limit, v in zip(joint.limits, joint.variables, strict=True):
@@ -334,23 +238,3 @@ def _limits_text(joint: Joint, u: Units) -> str:
 
 def _is_joint_frame(name: str) -> bool:
     return isinstance(parse_frame_name(name), JointFrameName)
-
-
-def _json_text(document: dict) -> str:
-    """Indented JSON with each matrix row on one line."""
-    text = json.dumps(document, indent=2)
-    return re.sub(
-        r"\[\s+([^\[\]{}]*?)\s+\]",
-        lambda m: "[" + ", ".join(x.strip() for x in m[1].split(",")) + "]",
-        text,
-    )
-
-
-def _small(value: float) -> str:
-    """A deviation, with CAD round-off below 1e-9 (model units) shown as 0."""
-    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
-
-
-def _clean(value: float) -> float:
-    """Round-off dust (|v| < 1e-12) and -0.0 printed as 0."""
-    return 0.0 if abs(value) < 1e-12 else float(value)

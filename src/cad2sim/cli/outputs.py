@@ -1,0 +1,65 @@
+"""``cad2sim export`` and ``cad2sim verify``: writing the mechanism for other tools, and proving
+the written files in their engines."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich import box
+from rich.markup import escape
+from rich.table import Table
+
+from cad2sim.cli.app import ModelArg, _run, app, err, out
+from cad2sim.export import FORMATS
+from cad2sim.mechanism import load
+from cad2sim.verify import verify as verify_formats
+from cad2sim.verify.engines import ENGINES
+
+
+@app.command()
+def export(
+    model: ModelArg,
+    to: Annotated[str, typer.Option("--to", help=f"Format: {', '.join(FORMATS)} or all.")] = "all",
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
+        "out"
+    ),
+) -> None:
+    """Write the model for simulators (URDF, MJCF, ...) with its meshes, SI units."""
+    mech = _run(lambda: load(model))
+    with err.status(f"exporting {mech.name} as {to}"):
+        result = _run(lambda: mech.export(to, output))
+    for warning in result.warnings:
+        err.print(f"[yellow]warning:[/] {escape(warning)}")
+    for fmt, path in result.main.items():
+        out.print(f"{fmt}: {path}")
+    meshes = [p for p in result.files if p.parent.name == "meshes"]
+    if meshes:
+        out.print(f"meshes: {len(set(meshes))} files in {meshes[0].parent}")
+
+
+@app.command()
+def verify(
+    model: ModelArg,
+    to: Annotated[str, typer.Option("--to", help=f"Format: {', '.join(ENGINES)} or all.")] = "all",
+    n: Annotated[int, typer.Option("--n", help="Random configurations to compare.")] = 200,
+    tolerance: Annotated[float, typer.Option(help="Largest error accepted (m and rad).")] = 1e-9,
+) -> None:
+    """Export, load each file in its engine, and compare its FK with cad2sim's."""
+    mech = _run(lambda: load(model))
+    formats = list(ENGINES) if to == "all" else [to]
+    with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
+        checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
+    table = Table(box=box.SIMPLE_HEAD, title=f"{mech.name}: exports against cad2sim's FK",
+                  title_justify="left")
+    for column in ("format", "engine", "configurations", "worst position [m]",
+                   "worst rotation [rad]", "loop closure [m]", "result"):
+        table.add_column(escape(column))
+    for c in checks:
+        table.add_row(c.format, c.engine, str(c.configurations), f"{c.position:.2e}",
+                      f"{c.rotation:.2e}", "-" if c.closure is None else f"{c.closure:.2e}",
+                      "[green]pass[/]" if c.passed else f"[red]FAIL[/] (> {tolerance:g})")
+    out.print(table)
+    if not all(c.passed for c in checks):
+        raise typer.Exit(1)
