@@ -65,6 +65,10 @@ class Joint:
     def motions(self) -> tuple[Motion, ...]:
         return self.kind.motions(self.parameters)
 
+    def cut_joints_variables(self) -> tuple[str, ...]:
+        """Names of the cut joints' variables (no engine joint carries them)."""
+        return tuple(v.name for key in self.cut_joints for v in self.joint[key].variables)
+
     @property
     def variables(self) -> tuple[Variable, ...]:
         dof = self.kind.dof
@@ -166,6 +170,10 @@ class Model:
     def cut_joints(self) -> tuple[JointKey, ...]:
         tree = set(self.tree)
         return tuple(j.key for j in self.joints if j.key not in tree)
+
+    def cut_joints_variables(self) -> tuple[str, ...]:
+        """Names of the cut joints' variables (no engine joint carries them)."""
+        return tuple(v.name for key in self.cut_joints for v in self.joint[key].variables)
 
     @property
     def variables(self) -> tuple[Variable, ...]:
