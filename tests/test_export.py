@@ -18,7 +18,7 @@ from cad2sim.verify import verify
 from conftest import EXAMPLE_NAMES, EXAMPLES
 
 GOLDEN = os.path.join(os.path.dirname(__file__), "golden")
-FORMATS = ["urdf", "mjcf"]
+FORMATS = ["urdf", "mjcf", "sdf"]
 
 
 @pytest.mark.parametrize("example", EXAMPLE_NAMES)

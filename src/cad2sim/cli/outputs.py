@@ -51,15 +51,31 @@ def verify(
     formats = list(ENGINES) if to == "all" else [to]
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
         checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
-    table = Table(box=box.SIMPLE_HEAD, title=f"{mech.name}: exports against cad2sim's FK",
-                  title_justify="left")
-    for column in ("format", "engine", "configurations", "worst position [m]",
-                   "worst rotation [rad]", "loop closure [m]", "result"):
+    table = Table(
+        box=box.SIMPLE_HEAD,
+        title=f"{mech.name}: exports against cad2sim's FK",
+        title_justify="left",
+    )
+    for column in (
+        "format",
+        "engine",
+        "configurations",
+        "worst position [m]",
+        "worst rotation [rad]",
+        "loop closure [m]",
+        "result",
+    ):
         table.add_column(escape(column))
     for c in checks:
-        table.add_row(c.format, c.engine, str(c.configurations), f"{c.position:.2e}",
-                      f"{c.rotation:.2e}", "-" if c.closure is None else f"{c.closure:.2e}",
-                      "[green]pass[/]" if c.passed else f"[red]FAIL[/] (> {tolerance:g})")
+        table.add_row(
+            c.format,
+            c.engine,
+            str(c.configurations),
+            f"{c.position:.2e}",
+            f"{c.rotation:.2e}",
+            "-" if c.closure is None else f"{c.closure:.2e}",
+            "[green]pass[/]" if c.passed else f"[red]FAIL[/] (> {tolerance:g})",
+        )
     out.print(table)
     if not all(c.passed for c in checks):
         raise typer.Exit(1)

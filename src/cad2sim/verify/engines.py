@@ -100,4 +100,57 @@ class MuJoCo:
         return EnginePoses(out)
 
 
-ENGINES = {"urdf": Pinocchio, "mjcf": MuJoCo}
+class Drake:
+    name = "drake"
+
+    @staticmethod
+    def available() -> bool:
+        return importlib.util.find_spec("pydrake") is not None
+
+    @staticmethod
+    def poses(path: Path, structure: Structure, full: Array, variables: list[str]) -> EnginePoses:
+        import xml.etree.ElementTree as ET
+
+        from pydrake.multibody.parsing import Parser
+        from pydrake.multibody.plant import MultibodyPlant
+
+        from cad2sim.export.sdf import CUT_PREFIX
+
+        # Drake's MultibodyPlant takes trees only: load the file without its loop-closing joints
+        root = ET.parse(path).getroot()
+        model_node = root.find("model")
+        for joint in list(model_node.findall("joint")):
+            if joint.get("name", "").startswith(CUT_PREFIX):
+                model_node.remove(joint)
+        plant = MultibodyPlant(0.0)
+        parser = Parser(plant)
+        parser.SetStrictParsing()  # Drake's warnings about the file are errors
+        parser.package_map().PopulateFromFolder(str(path.parent))
+        tree_only = path.with_name(f".{path.stem}.tree.sdf")
+        ET.ElementTree(root).write(tree_only)
+        try:
+            parser.AddModels(str(tree_only))
+        finally:
+            tree_only.unlink()
+        plant.Finalize()
+        context = plant.CreateDefaultContext()
+        values = engine_values(structure, full, variables)
+        joints = {name: plant.GetJointByName(name) for name in values}
+        bodies = [b.name for b in structure.bodies if b.link is not None]
+        frames = {f.name: plant.GetFrameByName(f.name) for f in structure.frames}
+        out = {name: np.empty((len(full), 4, 4)) for name in [*bodies, *frames]}
+        for n in range(len(full)):
+            q = plant.GetPositions(context)
+            for name, joint in joints.items():
+                q[joint.position_start()] = values[name][n]
+            plant.SetPositions(context, q)
+            for name in bodies:
+                out[name][n] = plant.EvalBodyPoseInWorld(
+                    context, plant.GetBodyByName(name)
+                ).GetAsMatrix4()
+            for name, frame in frames.items():
+                out[name][n] = frame.CalcPoseInWorld(context).GetAsMatrix4()
+        return EnginePoses(out)
+
+
+ENGINES = {"urdf": Pinocchio, "mjcf": MuJoCo, "sdf": Drake}
