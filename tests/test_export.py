@@ -38,6 +38,8 @@ def test_every_example_reproduces_cad2sim_in_every_engine(example):
         ("scara", "mjcf", ".xml"),
         ("fourbar", "urdf", ".urdf"),
         ("fourbar", "mjcf", ".xml"),
+        ("scara", "sdf", ".sdf"),
+        ("fourbar", "sdf", ".sdf"),
     ],
 )
 def test_golden_files(example, fmt, suffix, tmp_path):
