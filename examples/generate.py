@@ -205,6 +205,7 @@ joints:
   3-4: {type: prismatic, limits: [0, 200], velocity: 1100, effort: 200}
   4-5: {type: revolute, limits: [-360, 360], velocity: 2000, effort: 5}
 tree: [1-2, 2-3, 3-4, 4-5]
+end_effectors: [F_5_tool]
 """)
 
 
@@ -254,6 +255,7 @@ joints:
   5-6: {type: revolute, limits: [-120, 120], velocity: 300, effort: 40}
   6-7: {type: revolute, limits: [-350, 350], velocity: 600, effort: 20}
 tolerances: {position: 0.001, angle: 0.001}
+end_effectors: [F_7_tool]
 """)
 
 
@@ -300,6 +302,7 @@ joints:
   5-6: {type: revolute, limits: [-166, 166], velocity: 180, effort: 12}
   6-7: {type: revolute, limits: [-91, 123], velocity: 180, effort: 12}
   7-8: {type: revolute, limits: [-166, 166], velocity: 180, effort: 12}
+end_effectors: [F_8_tcp]
 """)
 
 
@@ -489,6 +492,7 @@ substructures:
     joints: [3-4, 4-5, 5-6, 3-6]
     inputs: [q_3_4]
     solver: parallelogram
+end_effectors: [F_7_tool]
 """)
 
 

@@ -10,3 +10,4 @@ joints:
   5-6: {type: revolute, limits: [-120, 120], velocity: 300, effort: 40}
   6-7: {type: revolute, limits: [-350, 350], velocity: 600, effort: 20}
 tolerances: {position: 0.001, angle: 0.001}
+end_effectors: [F_7_tool]

@@ -10,3 +10,4 @@ joints:
   5-6: {type: revolute, limits: [-166, 166], velocity: 180, effort: 12}
   6-7: {type: revolute, limits: [-91, 123], velocity: 180, effort: 12}
   7-8: {type: revolute, limits: [-166, 166], velocity: 180, effort: 12}
+end_effectors: [F_8_tcp]

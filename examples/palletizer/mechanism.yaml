@@ -17,3 +17,4 @@ substructures:
     joints: [3-4, 4-5, 5-6, 3-6]
     inputs: [q_3_4]
     solver: parallelogram
+end_effectors: [F_7_tool]

@@ -13,3 +13,4 @@ joints:
   3-4: {type: prismatic, limits: [0, 200], velocity: 1100, effort: 200}
   4-5: {type: revolute, limits: [-360, 360], velocity: 2000, effort: 5}
 tree: [1-2, 2-3, 3-4, 4-5]
+end_effectors: [F_5_tool]

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from cad2sim.errors import ExportError
 from cad2sim.export.mjcf import write_mjcf
+from cad2sim.export.openrave import write_openrave
 from cad2sim.export.sdf import write_sdf
 from cad2sim.export.structure import Structure, build_structure
 from cad2sim.export.urdf import write_urdf
@@ -24,6 +25,7 @@ if TYPE_CHECKING:
 
 Writer = Callable[["Mechanism", Structure, Path, list[str]], Path]
 FORMATS: dict[str, Writer] = {
+    "openrave": write_openrave,
     "urdf": write_urdf,
     "mjcf": write_mjcf,
     "sdf": write_sdf,

@@ -20,6 +20,7 @@ from cad2sim.io.spec import Spec, parse_spec
 from cad2sim.io.spec_python import read_python_spec
 from cad2sim.io.spec_yaml import read_yaml
 from cad2sim.model.model import Inertial, Model, Substructure
+from cad2sim.model.naming import InterestFrameName, parse_frame_name
 from cad2sim.validate import check_frames, check_substructures, check_tree
 
 SPEC_YAML = "mechanism.yaml"
@@ -124,6 +125,16 @@ def _assemble(
     if not tree_problems and not spec.unreadable_joints:
         substructures, loop_problems = check_substructures(spec, tree, spec_label)
         tree_problems += loop_problems
+    names = {f.name for f in frames if isinstance(parse_frame_name(f.name), InterestFrameName)}
+    for effector in spec.end_effectors:
+        if effector.frame not in names:
+            frame_problems.append(
+                Problem(
+                    spec_label,
+                    f"end_effectors.{effector.frame}",
+                    "is not a frame of interest of the model",
+                )
+            )
     problems = problems + frame_problems + tree_problems
     if problems:
         raise ModelError(problems)
@@ -136,6 +147,7 @@ def _assemble(
         frames=frames,
         tolerances=spec.tolerances,
         substructures=substructures,
+        end_effectors=spec.end_effectors,
         **files,
     )
 

@@ -12,11 +12,20 @@ from dataclasses import dataclass
 from cad2sim.errors import Problem
 from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
-from cad2sim.model.model import Joint, Link, Tolerances
+from cad2sim.model.model import EndEffector, Joint, Link, Tolerances, frozen
 from cad2sim.model.naming import IDENTIFIER, JointKey, joint_label, parse_joint_key
 from cad2sim.units import DEFAULTS, KINDS, Units
 
-SPEC_FIELDS = ("name", "units", "links", "joints", "tree", "tolerances", "substructures")
+SPEC_FIELDS = (
+    "name",
+    "units",
+    "links",
+    "joints",
+    "tree",
+    "tolerances",
+    "substructures",
+    "end_effectors",
+)
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "solver")
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
 
@@ -45,6 +54,7 @@ class Spec:
     # not "extra" and the tree is not checked against an incomplete joint list
     unreadable_joints: frozenset[JointKey] = frozenset()
     substructures: tuple[SubstructureSpec, ...] = ()
+    end_effectors: tuple[EndEffector, ...] = ()
 
 
 def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
@@ -62,10 +72,19 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     tree = _tree(raw.get("tree"), r)
     tolerances = _tolerances(raw.get("tolerances", {}), units, r)
     substructures = _substructures(raw.get("substructures", []), r)
+    end_effectors = _end_effectors(raw.get("end_effectors", []), links, r)
     if not links or not (joints or unreadable):
         return None, r.problems
     return Spec(
-        name, units, links, joints, tree, tolerances, frozenset(unreadable), substructures
+        name,
+        units,
+        links,
+        joints,
+        tree,
+        tolerances,
+        frozenset(unreadable),
+        substructures,
+        end_effectors,
     ), r.problems
 
 
@@ -318,4 +337,40 @@ def _substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
                 f"class, found {solver!r}",
             )
         out.append(SubstructureSpec(name, tuple(joints), tuple(inputs), solver))
+    return tuple(out)
+
+
+def _end_effectors(value: object, links: tuple[Link, ...], r: Reporter) -> tuple[EndEffector, ...]:
+    """``[F_7_tool]`` or ``{F_7_tool: {base: 1, direction: [0, 0, 1]}}``: frames of interest that
+    are end-effectors (OpenRAVE manipulators), with the chain's base link and the approach
+    direction in the frame (default: base link 1, direction z)."""
+    entries = {name: {} for name in value} if isinstance(value, list | tuple) else value
+    if not isinstance(entries, Mapping):
+        r.add(
+            "end_effectors",
+            f"expected a list of frames or a mapping frame -> {{base, direction}}, found {value!r}",
+        )
+        return ()
+    by_name = {link.name: link.index for link in links}
+    out = []
+    for frame, body in entries.items():
+        where = f"end_effectors.{frame}"
+        body = body or {}
+        if not isinstance(body, Mapping):
+            r.add(where, f"expected {{base, direction}}, found {body!r}")
+            continue
+        r.unknown_keys(dict(body), ("base", "direction"), where)
+        base = body.get("base", 1)
+        base = by_name.get(base, base)
+        if base not in by_name.values():
+            r.add(where, f"base must be a link (number or name), found {body.get('base')!r}")
+            continue
+        direction = r.vector(body.get("direction", [0, 0, 1]), 3, where, "direction")
+        if direction is None:
+            continue
+        norm = sum(d * d for d in direction) ** 0.5
+        if norm == 0:
+            r.add(where, "direction must not be zero")
+            continue
+        out.append(EndEffector(str(frame), int(base), frozen([d / norm for d in direction])))
     return tuple(out)

@@ -36,6 +36,8 @@ class MechanismSpec:
     tolerances: ClassVar[dict[str, float]]
     substructures: ClassVar[list[dict[str, Any]]]
 
+    end_effectors: ClassVar[list[str] | dict[str, dict[str, Any]]]
+
     FIELDS: ClassVar[tuple[str, ...]] = (
         "name",
         "units",
@@ -44,6 +46,7 @@ class MechanismSpec:
         "tree",
         "tolerances",
         "substructures",
+        "end_effectors",
     )
 
     @classmethod

@@ -124,6 +124,16 @@ class Substructure:
 
 
 @dataclass(frozen=True)
+class EndEffector:
+    """A frame of interest that is a manipulator's tool: its chain starts at ``base``;
+    ``direction`` is the approach direction in the frame."""
+
+    frame: str
+    base: int
+    direction: Array
+
+
+@dataclass(frozen=True)
 class Tolerances:
     """Frame-pair placement tolerances, SI."""
 
@@ -147,6 +157,7 @@ class Model:
     tolerances: Tolerances = field(default_factory=Tolerances)
     sources: tuple[Path, ...] = ()
     substructures: tuple[Substructure, ...] = ()
+    end_effectors: tuple[EndEffector, ...] = ()
     folder: Path | None = None  # the model folder, where plugin solver modules are looked up
 
     @cached_property

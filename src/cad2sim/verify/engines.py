@@ -153,4 +153,27 @@ class Drake:
         return EnginePoses(out)
 
 
-ENGINES = {"urdf": Pinocchio, "mjcf": MuJoCo, "sdf": Drake}
+class OpenRaveReader:
+    """cad2sim's strict reader of OpenRAVE XML (OpenRAVE itself is not installable here)."""
+
+    name = "cad2sim strict OpenRAVE reader"
+
+    @staticmethod
+    def available() -> bool:
+        return True
+
+    @staticmethod
+    def poses(path: Path, structure: Structure, full: Array, variables: list[str]) -> EnginePoses:
+        from cad2sim.verify.openrave import read_openrave
+
+        robot = read_openrave(path)
+        values = engine_values(structure, full, variables)
+        active = {j.name: values[j.name] for j in robot.joints if j.active}
+        poses = robot.fk(active)
+        out = {name: np.asarray(T) for name, T in poses.items()}
+        for manipulator in robot.manipulators:  # end-effector frames: effector body · tool
+            out[manipulator.name] = poses[manipulator.effector] @ manipulator.tool
+        return EnginePoses(out)
+
+
+ENGINES = {"urdf": Pinocchio, "mjcf": MuJoCo, "sdf": Drake, "openrave": OpenRaveReader}

@@ -1,0 +1,162 @@
+"""Passive loop variables as explicit functions of their input, for formats with mimic equations.
+
+An exact line where the loop is linear (parallelograms, see :mod:`linear`); otherwise a fitted
+expression over the input's reachable range: a Fourier series when the input turns fully (plus
+the linear drift of passive angles that turn with it), a polynomial in the scaled input
+otherwise.  Each comes with its derivative and its largest error against cad2sim's solution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cad2sim.export.linear import linear_followers
+from cad2sim.export.xml import number
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+
+TARGET = 1e-11  # stop adding terms once the fit is this good (rad or m)
+MAX_TERMS = 40
+SAMPLES = 2048
+
+
+@dataclass(frozen=True)
+class Follower:
+    """A passive variable as ``position(u)`` with ``velocity(u)`` = d position / du."""
+
+    variable: str
+    input: str
+    position: str  # expression in the placeholder {u}
+    velocity: str
+    error: float  # largest deviation from cad2sim's solution over the range
+    exact: bool
+    range: tuple[float, float]
+
+
+def followers(mech: Mechanism) -> tuple[dict[str, Follower], list[str]]:
+    """Every passive variable of a single-input loop as an explicit function, and notes on what
+    could not be expressed."""
+    out: dict[str, Follower] = {}
+    notes: list[str] = []
+    linear = linear_followers(mech)
+    for sub in mech.model.substructures:
+        if len(sub.inputs) != 1:
+            notes.append(
+                f"substructure {sub.name} has {len(sub.inputs)} inputs; its passive "
+                f"joints cannot follow one input and are written without equations"
+            )
+            continue
+        (name,) = sub.inputs
+        u, full, periodic = _samples(mech, name)
+        for variable in sub.passive:
+            if variable in mech.model.cut_joints_variables():
+                continue
+            if variable in linear:
+                factor = linear[variable][1]
+                out[variable] = Follower(
+                    variable,
+                    name,
+                    f"{number(factor)}*{{u}}",
+                    number(factor),
+                    0.0,
+                    True,
+                    (u[0], u[-1]),
+                )
+                continue
+            x = full[:, mech.variables.index(variable)]
+            out[variable] = (_fourier if periodic else _polynomial)(variable, name, u, x)
+    return out, notes
+
+
+def _samples(mech: Mechanism, name: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Inputs over the reachable range around the CAD pose, the solution, and whether the input
+    turns fully (then the range is one turn)."""
+    column = mech.coordinates.index(name)
+    lower, upper = mech.limits[column]
+    limited = np.isfinite(lower) and np.isfinite(upper)
+    u = np.linspace(lower, upper, SAMPLES) if limited else np.linspace(-np.pi, np.pi, SAMPLES)
+    q = np.zeros((SAMPLES, mech.dof))
+    q[:, column] = u
+    full = mech.solve(q, on_failure="nan")
+    ok = np.isfinite(full).all(axis=1)
+    if ok.all():
+        return (
+            u,
+            full,
+            not limited and mech.model.variables[mech.variables.index(name)].quantity == "angle",
+        )
+    zero = int(np.argmin(np.abs(u)))
+    lo = hi = zero
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < SAMPLES - 1 and ok[hi + 1]:
+        hi += 1
+    return u[lo : hi + 1], full[lo : hi + 1], False
+
+
+def _fourier(variable: str, name: str, u: np.ndarray, x: np.ndarray) -> Follower:
+    drift = np.round((x[-1] - x[0]) / (2 * np.pi)) * 2 * np.pi / (u[-1] - u[0])
+    rest = x - drift * u
+    best = None
+    for terms in range(1, MAX_TERMS + 1):
+        columns = [np.ones_like(u)]
+        for k in range(1, terms + 1):
+            columns += [np.cos(k * u), np.sin(k * u)]
+        A = np.column_stack(columns)
+        coefficients = np.linalg.lstsq(A, rest, rcond=None)[0]
+        error = float(np.abs(A @ coefficients - rest).max())
+        best = (error, terms, coefficients)
+        if error < TARGET:
+            break
+    assert best is not None
+    error, terms, c = best
+    position = [f"{number(drift)}*{{u}}", number(c[0])]
+    velocity = [number(drift)]
+    for k in range(1, terms + 1):
+        a, b = c[2 * k - 1], c[2 * k]
+        position += [f"{number(a)}*cos({k}*{{u}})", f"{number(b)}*sin({k}*{{u}})"]
+        velocity += [f"{number(-k * a)}*sin({k}*{{u}})", f"{number(k * b)}*cos({k}*{{u}})"]
+    return Follower(
+        variable, name, _sum(position), _sum(velocity), error, False, (float(u[0]), float(u[-1]))
+    )
+
+
+def _polynomial(variable: str, name: str, u: np.ndarray, x: np.ndarray) -> Follower:
+    center, half = (u[0] + u[-1]) / 2, (u[-1] - u[0]) / 2
+    t = (u - center) / half
+    best = None
+    for degree in range(1, MAX_TERMS + 1):
+        coefficients = np.polynomial.polynomial.polyfit(t, x, degree)
+        error = float(np.abs(np.polynomial.polynomial.polyval(t, coefficients) - x).max())
+        if best is None or error < best[0]:
+            best = (error, coefficients)
+        if error < TARGET:
+            break
+    assert best is not None
+    error, c = best
+    scaled = f"(({{u}}-({number(center)}))/{number(half)})"
+    derivative = np.polynomial.polynomial.polyder(c) / half
+    return Follower(
+        variable,
+        name,
+        _horner(c, scaled),
+        _horner(derivative, scaled),
+        error,
+        False,
+        (float(u[0]), float(u[-1])),
+    )
+
+
+def _horner(c: np.ndarray, t: str) -> str:
+    text = number(c[-1])
+    for value in c[-2::-1]:
+        text = f"({text})*{t}+({number(value)})"
+    return text
+
+
+def _sum(terms: list[str]) -> str:
+    return "+".join(f"({t})" for t in terms)

@@ -1,0 +1,221 @@
+"""OpenRAVE XML robot (the paper's main output), written to the rules of openrave-format.md.
+
+One ``<Robot>`` holding one ``<KinBody>``: every ``<Body>`` (links root first in tree order, then
+the massless bodies inside multi-axis joints, then frames of interest) before any ``<Joint>``;
+meters; each body's pose at the zero configuration as one ``<Translation>`` and one
+``<RotationMat>``; always ``<Mass type="custom">``; ``<Geom type="trimesh">`` with the mesh
+converted to the body frame in meters.  Joints are hinges and sliders with both bodies,
+``<offsetfrom>`` the child and an explicit ``<axis>`` and ``<anchor>`` in the child frame, so the
+joint value is cad2sim's coordinate and zero is the CAD pose.  Fixed joints and frames of interest
+use OpenRAVE's static idiom (``enable="false"``, limits 0 0).  Closed loops: the spanning tree,
+passive joints ``enable="false"`` with ``mimic_pos``/``mimic_vel`` (exact where linear, fitted
+otherwise, with the fit's error reported), the cut joint replaced by ``<adjacent>``.  End-effector
+frames become ``<Manipulator>``s.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cad2sim.errors import ExportError
+from cad2sim.export.assets import LinkInertial, link_inertial, placeholder, write_mesh
+from cad2sim.export.fit import followers
+from cad2sim.export.structure import EngineJoint, Structure
+from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+
+# fparser's function names: a joint name inside one would corrupt OpenRAVE's textual substitution
+FUNCTIONS = (
+    "abs",
+    "acos",
+    "acosh",
+    "arg",
+    "asin",
+    "asinh",
+    "atan",
+    "atan2",
+    "atanh",
+    "cbrt",
+    "ceil",
+    "conj",
+    "cos",
+    "cosh",
+    "cot",
+    "csc",
+    "eval",
+    "exp",
+    "exp2",
+    "floor",
+    "hypot",
+    "if",
+    "imag",
+    "int",
+    "log",
+    "log10",
+    "log2",
+    "max",
+    "min",
+    "polar",
+    "pow",
+    "real",
+    "sec",
+    "sin",
+    "sinh",
+    "sqrt",
+    "tan",
+    "tanh",
+    "trunc",
+)
+
+
+def write_openrave(
+    mech: Mechanism, structure: Structure, folder: Path, warnings: list[str]
+) -> Path:
+    model = mech.model
+    robot = element(None, "Robot", name=model.name)
+    body_node = element(robot, "KinBody", name=model.name)
+    effectors = {e.frame: e for e in model.end_effectors}
+    _check_names(structure)
+    for body in structure.bodies:
+        node = element(body_node, "Body", name=body.name, type="dynamic")
+        _pose(node, body.T_world_body)
+        if body.link is not None and body.link in model.meshes:
+            path = write_mesh(model, body.link, body.T_world_body, folder / "meshes")
+            geom = element(node, "Geom", type="trimesh")
+            element(geom, "Render", f"meshes/{path.name}")
+            element(geom, "Data", f"meshes/{path.name}")
+        inertial = (
+            placeholder()
+            if body.link is None
+            else link_inertial(model, body.link, body.T_world_body)
+        )
+        if inertial.placeholder and body.link is not None:
+            warnings.append(f"link {body.name} has no dynamics: placeholder mass written")
+        _mass(node, inertial)
+    frames = [f for f in structure.frames if f.name not in effectors]
+    for frame in frames:  # frames of interest as dummy bodies, so that none is lost
+        node = element(body_node, "Body", name=frame.name, type="dynamic")
+        _pose(node, structure.body(frame.body).T_world_body @ frame.T_body_frame)
+        _mass(node, placeholder())
+    equations, notes = followers(mech)
+    warnings += notes
+    engine_name = {j.variable: j.name for j in structure.joints if j.mimics is None}
+    for joint in structure.joints:
+        _joint(body_node, joint, equations, engine_name, warnings)
+    for frame in frames:
+        node = element(body_node, "Joint", name=f"{frame.name}_fixed", type="hinge", enable="false")
+        element(node, "Body", frame.body)
+        element(node, "Body", frame.name)
+        element(node, "offsetfrom", frame.name)
+        element(node, "axis", "0 0 1")
+        element(node, "anchor", "0 0 0")
+        element(node, "limitsrad", "0 0")
+    for cut in structure.cuts:
+        element(body_node, "adjacent", f"{cut.body_a} {cut.body_b}")
+    for name, effector in effectors.items():
+        frame = next(f for f in structure.frames if f.name == name)
+        manipulator = element(robot, "Manipulator", name=name)
+        element(manipulator, "base", model.link[effector.base].name)
+        element(manipulator, "effector", frame.body)
+        _pose(manipulator, frame.T_body_frame)
+        element(manipulator, "direction", numbers(effector.direction))
+    path = folder / f"{model.name}.robot.xml"
+    write(robot, path)
+    return path
+
+
+def _joint(
+    parent: ET.Element,
+    joint: EngineJoint,
+    equations: dict,
+    engine_name: dict[str, str],
+    warnings: list[str],
+) -> None:
+    kind = "slider" if joint.kind == "prismatic" else "hinge"
+    attributes = {"name": joint.name, "type": kind}
+    limits = joint.limits
+    if joint.kind == "fixed":
+        attributes["enable"] = "false"
+        limits = (0.0, 0.0)
+    elif joint.mimics is not None:  # a screw's slide follows its hinge
+        attributes.update(
+            enable="false",
+            mimic_pos=f"{number(joint.multiplier)}*{joint.mimics}",
+            mimic_vel=f"|{joint.mimics} {number(joint.multiplier)}",
+        )
+        limits = None
+    elif joint.passive:
+        attributes["enable"] = "false"
+        follower = equations.get(joint.variable)
+        if follower is not None:
+            leader = engine_name[follower.input]
+            attributes["mimic_pos"] = follower.position.format(u=leader)
+            attributes["mimic_vel"] = f"|{leader} {follower.velocity.format(u=leader)}"
+            if not follower.exact:
+                warnings.append(
+                    f"passive joint {joint.name} follows {leader} by a fitted "
+                    f"expression, largest error {follower.error:.2g} "
+                    f"{'m' if joint.kind == 'prismatic' else 'rad'} over "
+                    f"{follower.range[0]:.4g}..{follower.range[1]:.4g}"
+                )
+        else:
+            warnings.append(
+                f"passive joint {joint.name} has no equation: OpenRAVE will not keep "
+                f"its loop closed"
+            )
+    if (
+        kind == "hinge"
+        and joint.kind != "fixed"
+        and (limits is None or not all(math.isfinite(v) for v in limits))
+        and joint.mimics is None
+    ):
+        attributes["circular"] = "true"
+        limits = None
+    node = element(parent, "Joint", **attributes)
+    element(node, "Body", joint.parent)
+    element(node, "Body", joint.child)
+    element(node, "offsetfrom", joint.child)
+    element(node, "axis", numbers(joint.axis))
+    if kind == "hinge":
+        element(node, "anchor", "0 0 0")
+    if limits is not None:
+        element(node, "limitsrad" if kind == "hinge" else "limits", numbers(limits))
+    if joint.velocity is not None:
+        element(node, "maxvel", number(joint.velocity))
+    if joint.effort is not None:
+        element(node, "maxtorque", number(joint.effort))
+
+
+def _check_names(structure: Structure) -> None:
+    clashes = [j.name for j in structure.joints if any(j.name.lower() in f for f in FUNCTIONS)]
+    if clashes:
+        raise ExportError(
+            f"joint names {', '.join(clashes)} occur inside function names of "
+            f"OpenRAVE's mimic equations; name them differently in the spec"
+        )
+    names = [b.name.lower() for b in structure.bodies] + [f.name.lower() for f in structure.frames]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ExportError(
+            f"OpenRAVE matches body names without case, and these collide: {', '.join(duplicates)}"
+        )
+
+
+def _pose(node: ET.Element, T: Array) -> None:
+    element(node, "Translation", numbers(T[:3, 3]))
+    element(node, "RotationMat", numbers(T[:3, :3].ravel()))
+
+
+def _mass(node: ET.Element, inertial: LinkInertial) -> None:
+    mass = element(node, "Mass", type="custom")
+    element(mass, "total", number(inertial.mass))
+    element(mass, "com", numbers(inertial.com))
+    element(mass, "inertia", numbers(np.asarray(inertial.inertia).ravel()))

@@ -1,0 +1,171 @@
+"""OpenRAVE export, checked by the strict reader (the rules of OpenRAVE's XML reader) whose FK is
+itself checked against pinocchio."""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import cad2sim
+from cad2sim.export.structure import build_structure
+from cad2sim.verify import verify
+from cad2sim.verify.engines import Pinocchio, engine_values
+from cad2sim.verify.openrave import OpenRaveFormatError, read_openrave
+from conftest import EXAMPLE_NAMES, EXAMPLES
+
+GOLDEN = os.path.join(os.path.dirname(__file__), "golden")
+EXPRESSIBLE = [e for e in EXAMPLE_NAMES if e != "platform_3rrr"]
+
+
+@pytest.mark.parametrize("example", EXPRESSIBLE)
+def test_every_example_reproduces_cad2sim(example):
+    (check,) = verify(cad2sim.load(EXAMPLES / example), ["openrave"], n=40, seed=5)
+    assert check.passed, check
+
+
+def test_a_multi_input_loop_is_reported_not_silently_dropped(tmp_path):
+    mech = cad2sim.load(EXAMPLES / "platform_3rrr")
+    result = mech.export("openrave", tmp_path)
+    assert any("platform has 3 inputs" in w for w in result.warnings)
+    assert any("passive joint J_2_5 has no equation" in w for w in result.warnings)
+    (check,) = verify(mech, ["openrave"], n=10)
+    assert not check.passed and check.closure > 1e-3  # the loop opens, as the warning says
+
+
+def test_fitted_loop_equations_state_their_error(tmp_path):
+    result = cad2sim.load(EXAMPLES / "fourbar").export("openrave", tmp_path)
+    fitted = [w for w in result.warnings if "fitted expression" in w]
+    assert len(fitted) == 2 and all("largest error" in w for w in fitted)
+    joints = {j.get("name"): j for j in ET.parse(result.main["openrave"]).getroot().iter("Joint")}
+    assert joints["J_1_4"].get("enable") == "false"
+    assert joints["J_1_4"].get("mimic_vel").startswith("|J_1_2 ")
+    assert joints["J_1_2"].get("circular") == "true"
+    assert "J_3_4" not in joints  # the cut joint ...
+    assert (
+        ET.parse(result.main["openrave"]).getroot().find("KinBody/adjacent").text
+        == "coupler rocker"
+    )  # ... replaced by <adjacent>
+
+
+def test_parallelogram_and_screw_are_exact_mimics(tmp_path):
+    pallet = cad2sim.load(EXAMPLES / "palletizer").export("openrave", tmp_path / "p")
+    assert not pallet.warnings
+    joints = {j.get("name"): j for j in ET.parse(pallet.main["openrave"]).getroot().iter("Joint")}
+    assert joints["J_3_6"].get("mimic_pos") == "1*J_3_4"
+    assert joints["J_4_5"].get("mimic_pos") == "-1*J_3_4"
+    jack = cad2sim.load(EXAMPLES / "screw_jack").export("openrave", tmp_path / "s")
+    joints = {j.get("name"): j for j in ET.parse(jack.main["openrave"]).getroot().iter("Joint")}
+    slide = joints["J_1_2_slide"]
+    assert slide.get("type") == "slider" and slide.get("enable") == "false"
+    assert float(slide.get("mimic_pos").split("*")[0]) == pytest.approx(0.006 / (2 * np.pi))
+
+
+def test_manipulator_for_the_end_effector(tmp_path):
+    mech = cad2sim.load(EXAMPLES / "arm_6r")
+    root = ET.parse(mech.export("openrave", tmp_path).main["openrave"]).getroot()
+    manipulator = root.find("Manipulator")
+    assert manipulator.get("name") == "F_7_tool"
+    assert manipulator.find("base").text == "pedestal"
+    assert manipulator.find("effector").text == "flange"
+    bodies = [b.get("name") for b in root.iter("Body") if b.get("name")]
+    assert "F_7_flange" in bodies and "F_1_cell" in bodies  # other frames: dummy bodies
+
+
+def test_fixed_joint_uses_the_static_idiom(tmp_path):
+    T = np.eye(4)
+    tip = np.eye(4)
+    tip[:3, 3] = [0.1, 0.2, 0.3]
+    mech = cad2sim.build(
+        {
+            "name": "bracket",
+            "links": {1: "base", 2: "plate", 3: "sensor"},
+            "joints": {"1-2": {"type": "revolute", "limits": [-1, 1]}, "2-3": {"type": "fixed"}},
+        },
+        {"F_1_2_1": T, "F_1_2_2": T, "F_2_3_2": tip, "F_2_3_3": tip},
+    )
+    root = ET.parse(mech.export("openrave", tmp_path).main["openrave"]).getroot()
+    fixed = next(j for j in root.iter("Joint") if j.get("name") == "J_2_3")
+    assert fixed.get("enable") == "false" and fixed.find("limitsrad").text == "0 0"
+    (check,) = verify(mech, ["openrave"], n=10)
+    assert check.passed
+
+
+def test_golden_file(tmp_path):
+    text = (
+        cad2sim.load(EXAMPLES / "scara").export("openrave", tmp_path).main["openrave"].read_text()
+    )
+    golden = os.path.join(GOLDEN, "scara.robot.xml")
+    if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
+        with open(golden, "w") as handle:
+            handle.write(text)
+    with open(golden) as handle:
+        assert text == handle.read()
+
+
+@pytest.mark.parametrize("example", ["arm_7dof", "camera_rig", "screw_jack", "palletizer"])
+def test_the_readers_fk_agrees_with_pinocchio_on_the_urdf(example, tmp_path, rng):
+    """The strict reader is itself an FK engine: check it against pinocchio, independently of
+    cad2sim's own FK, on the same mechanism exported as URDF."""
+    pytest.importorskip("pinocchio")
+    mech = cad2sim.load(EXAMPLES / example)
+    result = mech.export("all", tmp_path)
+    structure = build_structure(mech)
+    lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
+    upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
+    full = mech.solve(rng.uniform(lower, upper, (30, mech.dof)))
+    robot = read_openrave(result.main["openrave"])
+    values = engine_values(structure, full, mech.variables)
+    rave = robot.fk({j.name: values[j.name] for j in robot.joints if j.active})
+    pin = Pinocchio.poses(result.main["urdf"], structure, full, mech.variables).poses
+    for body in structure.bodies:
+        if body.link is not None:
+            np.testing.assert_allclose(rave[body.name], pin[body.name], atol=1e-9)
+
+
+BROKEN = {
+    "unknown tag": (
+        '<Body name="turret"',
+        '<Bogus/><Body name="turret"',
+        "<Bogus> in <KinBody> would be ignored",
+    ),
+    "body after a joint": (
+        "</KinBody>",
+        '<Body name="late" type="dynamic"><Translation>0 0 0'
+        "</Translation><RotationMat>1 0 0 0 1 0 0 0 1</RotationMat><Mass "
+        'type="custom"><total>1</total><com>0 0 0</com><inertia>1 0 0 0 1 0 '
+        "0 0 1</inertia></Mass></Body></KinBody>",
+        "body late comes after a joint",
+    ),
+    "missing axis": ("<axis>0 0 1</axis>", "", "needs a non-zero <axis>"),
+    "revolute type": ('type="hinge"', 'type="revolute"', "is not hinge or slider"),
+    "reversed limits": (
+        "<limitsrad>-2.96705972839 2.96705972839</limitsrad>",
+        "<limitsrad>2.9 -2.9</limitsrad>",
+        "lower <= upper",
+    ),
+    "unknown body": (
+        "<Body>pedestal</Body>",
+        "<Body>pedstal</Body>",
+        "needs two declared <Body> names",
+    ),
+    "default mass": ('<Mass type="custom">', "<Mass>", 'needs one <Mass type="custom">'),
+    "joint name inside a function name": (
+        'name="J_1_2"',
+        'name="co"',
+        "occurs inside the function name cos",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN))
+def test_the_strict_reader_refuses_what_openrave_would_misread(case, tmp_path):
+    old, new, message = BROKEN[case]
+    path = cad2sim.load(EXAMPLES / "arm_6r").export("openrave", tmp_path).main["openrave"]
+    text = path.read_text()
+    assert old in text, old
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(OpenRaveFormatError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        read_openrave(path)
