@@ -1,7 +1,7 @@
 """A strict reader of the OpenRAVE XML cad2sim writes, and forward kinematics from it alone.
 
-OpenRAVE cannot be installed here, so this applies the reader's rules (shared/docs/openrave-format.md)
-and refuses everything OpenRAVE would silently misread: unknown tags (it drops them), bodies after
+OpenRAVE cannot be installed here, so this applies its reader's rules (docs/openrave-format.md) and
+refuses everything OpenRAVE would silently misread: unknown tags (it drops them), bodies after
 joints, unknown body references, missing or zero axes (its default axis is zero), joint types other
 than hinge/slider (they become hinges), limits that are not 2 numbers with lower <= upper, masses
 that are not ``custom`` with total, com and inertia (it would use 1 kg), mimic equations naming
