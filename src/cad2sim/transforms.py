@@ -124,3 +124,11 @@ def angle_between(u: ArrayLike, v: ArrayLike) -> Array:
     u = np.asarray(u, dtype=float)
     v = np.asarray(v, dtype=float)
     return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+
+
+def rpy(R: Array) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (fixed x-y-z axes, as URDF/SDF use) of a rotation matrix."""
+    pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
+    if np.hypot(R[0, 0], R[1, 0]) < 1e-10:  # gimbal lock: put all of the yaw into roll
+        return float(np.arctan2(-R[1, 2], R[1, 1])), pitch, 0.0
+    return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))

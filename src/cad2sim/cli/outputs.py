@@ -11,7 +11,7 @@ from rich import box
 from rich.markup import escape
 from rich.table import Table
 
-from cad2sim.cli.app import ModelArg, _run, app, err, out
+from cad2sim.cli.app import ModelArg, _factors, _parse_q, _run, app, err, out
 from cad2sim.export import FORMATS
 from cad2sim.mechanism import load
 from cad2sim.verify import verify as verify_formats
@@ -79,3 +79,43 @@ def verify(
     out.print(table)
     if not all(c.passed for c in checks):
         raise typer.Exit(1)
+
+
+@app.command()
+def doc(
+    model: ModelArg,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
+        "doc"
+    ),
+    pdf: Annotated[bool, typer.Option("--pdf", help="Also compile it with pdflatex.")] = False,
+) -> None:
+    """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures)."""
+    from cad2sim.report.latex import write_report
+
+    mech = _run(lambda: load(model))
+    with err.status(f"writing the report of {mech.name}" + (" and compiling it" if pdf else "")):
+        report = _run(lambda: write_report(mech, output, pdf=pdf))
+    out.print(f"tex: {report.tex}")
+    out.print(f"figures: {len(report.figures)} in {report.tex.parent}")
+    if report.pdf is not None:
+        out.print(f"pdf: {report.pdf}")
+
+
+@app.command()
+def show(
+    model: ModelArg,
+    q: Annotated[
+        str, typer.Option("--q", help="Coordinates in the model's units, as for fk.")
+    ] = "",
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Picture file (.png, .pdf).")
+    ] = Path("picture.png"),
+) -> None:
+    """Draw the mechanism at a configuration into a picture."""
+    from cad2sim.render import picture
+
+    mech = _run(lambda: load(model))
+    values = _run(lambda: _parse_q(q, mech, si=False))
+    config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
+    _run(lambda: mech.solve(config))  # a configuration that cannot be assembled: one line
+    out.print(f"picture: {_run(lambda: picture(mech, [config], output))}")

@@ -21,8 +21,8 @@ import numpy as np
 from cad2sim.export.assets import LinkInertial, link_inertial, placeholder, write_mesh
 from cad2sim.export.structure import Structure
 from cad2sim.export.urdf import UNLIMITED_SLIDE
-from cad2sim.export.xml import element, number, numbers, rpy, write
-from cad2sim.transforms import Array, invert
+from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.transforms import Array, invert, rpy
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism

@@ -20,8 +20,8 @@ from cad2sim.export.assets import link_inertial, write_mesh
 from cad2sim.export.linear import linear_followers
 from cad2sim.export.loops_sidecar import write_sidecar
 from cad2sim.export.structure import EngineJoint, Structure
-from cad2sim.export.xml import element, number, numbers, rpy, write
-from cad2sim.transforms import Array
+from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.transforms import Array, rpy
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism

@@ -6,10 +6,6 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from pathlib import Path
 
-import numpy as np
-
-from cad2sim.transforms import Array
-
 DIGITS = 12  # significant digits: 1e-12 relative, far below every verification tolerance
 ZERO = 1e-12  # smaller magnitudes are written as 0 (no -0, no 1e-17 round-off dust)
 
@@ -41,11 +37,3 @@ def write(root: ET.Element, path: Path) -> None:
     tree = ET.ElementTree(root)
     ET.indent(tree, space="  ")
     tree.write(path, encoding="utf-8", xml_declaration=True)
-
-
-def rpy(R: Array) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (fixed x-y-z axes, as URDF/SDF use) of a rotation matrix."""
-    pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
-    if np.hypot(R[0, 0], R[1, 0]) < 1e-10:  # gimbal lock: put all of the yaw into roll
-        return float(np.arctan2(-R[1, 2], R[1, 1])), pitch, 0.0
-    return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))

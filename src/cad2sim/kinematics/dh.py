@@ -69,7 +69,7 @@ def serial_chain(mech: Mechanism) -> tuple[list[str], str | None]:
 
 def dh_table(mech: Mechanism, convention: str, tool_frame: str | None = None) -> DHTable:
     """The chain's DH table in ``convention`` ("classic" or "modified"), ending at
-    ``tool_frame`` (default: the last frame of interest on the last link, else its entering frame)."""
+    ``tool_frame`` (default: the last frame listed on the last link)."""
     chain, why = serial_chain(mech)
     if why is not None:
         raise ValueError(f"{mech.name} has no DH parameters: {why}")

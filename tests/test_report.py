@@ -1,0 +1,132 @@
+"""The LaTeX report compiles for every example and says what the model says; DH parameters
+rebuild the FK; `show` draws a picture."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from PIL import Image
+from typer.testing import CliRunner
+
+import cad2sim
+from cad2sim.cli import app
+from cad2sim.kinematics.dh import dh_table, serial_chain
+from cad2sim.report.latex import write_report
+from cad2sim.report.tex import escape
+from conftest import EXAMPLE_NAMES, EXAMPLES
+
+needs_latex = pytest.mark.skipif(
+    shutil.which("pdflatex") is None or shutil.which("pdftotext") is None,
+    reason="pdflatex/pdftotext not installed (.ci/run installs them)",
+)
+
+
+def pdf_text(path) -> str:
+    text = subprocess.run(
+        ["pdftotext", "-layout", str(path), "-"], capture_output=True, text=True, check=True
+    ).stdout
+    return re.sub(r"(?<=\d) (?=\d)", "", text)  # siunitx groups digits with thin spaces
+
+
+@needs_latex
+@pytest.mark.parametrize("example", EXAMPLE_NAMES)
+def test_report_compiles_with_its_tables_and_figures(example, tmp_path):
+    mech = cad2sim.load(EXAMPLES / example)
+    report = write_report(mech, tmp_path, pdf=True)
+    text = pdf_text(report.pdf)
+    figures = len(set(re.findall(r"Figure (\d+):", text)))
+    tables = len(set(re.findall(r"Table (\d+):", text)))
+    assert figures == 5  # the link graph and four renderings
+    expected_tables = 6 + bool(mech.model.substructures) + 2 * (serial_chain(mech)[1] is None)
+    assert tables == expected_tables
+    for link in mech.model.links:
+        assert link.name.replace("_", " ") in text.replace("_", " ")
+    for key, inertial in mech.model.inertials.items():  # masses as dynamics.yaml gives them
+        assert f"{inertial.mass / mech.model.units.to_kg:.6g} kg" in text, key
+    for joint in mech.model.joints:
+        if joint.limits and joint.limits[0] is not None and joint.type == "revolute":
+            low, high = (np.degrees(v) for v in joint.limits[0])
+            assert f"{low:.5g}..{high:.5g}".replace("-", "−") in text, joint.label
+
+
+@needs_latex
+def test_cli_doc_writes_a_pdf(tmp_path):
+    result = CliRunner().invoke(
+        app, ["doc", str(EXAMPLES / "fourbar"), "-o", str(tmp_path), "--pdf"]
+    )
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "fourbar.pdf").stat().st_size > 10_000
+    text = pdf_text(tmp_path / "fourbar.pdf")
+    assert "Parallel substructures" in text and "linkage" in text
+    assert "No Denavit–Hartenberg parameters: it has closed loops." in text
+
+
+def test_latex_special_characters_are_escaped():
+    assert (
+        escape("a_b & c% #1 {x} ~ ^ \\")
+        == r"a\_b \& c\% \#1 \{x\} \textasciitilde{} \textasciicircum{} \textbackslash{}"
+    )
+
+
+def rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
+
+
+def tr(x, y, z):
+    T = np.eye(4)
+    T[:3, 3] = x, y, z
+    return T
+
+
+@pytest.mark.parametrize("example", ["planar_2r", "scara", "arm_6r", "arm_7dof"])
+@pytest.mark.parametrize("convention", ["classic", "modified"])
+def test_dh_table_rebuilds_the_fk(example, convention, rng):
+    mech = cad2sim.load(EXAMPLES / example)
+    table = dh_table(mech, convention)
+    q = rng.uniform(-1.5, 1.5, (50, mech.dof))
+    reference = mech.fk(q, frames=[table.tool_frame])[table.tool_frame]
+    for qi, expected in zip(q, reference, strict=True):
+        T = table.base
+        for row, value in zip(table.rows, qi, strict=True):  # the textbook products, written here
+            theta = row.theta + value * (row.kind == "revolute")
+            d = row.d + value * (row.kind == "prismatic")
+            if convention == "classic":
+                T = T @ rz(theta) @ tr(0, 0, d) @ tr(row.a, 0, 0) @ rx(row.alpha)
+            else:
+                T = T @ rx(row.alpha) @ tr(row.a, 0, 0) @ rz(theta) @ tr(0, 0, d)
+        np.testing.assert_allclose(T @ table.tool, expected, atol=1e-8)
+
+
+def test_dh_table_of_the_6r_is_its_datasheet():
+    rows = dh_table(cad2sim.load(EXAMPLES / "arm_6r"), "classic").rows
+    np.testing.assert_allclose([abs(r.a) for r in rows[:3]], [0.025, 0.455, 0.035], atol=1e-9)
+    np.testing.assert_allclose(abs(rows[3].d), 0.420, atol=1e-9)
+    np.testing.assert_allclose(
+        np.degrees([abs(r.alpha) for r in rows[:5]]), [90, 0, 90, 90, 90], atol=1e-7
+    )
+
+
+def test_show_writes_a_picture(tmp_path):
+    target = tmp_path / "arm.png"
+    result = CliRunner().invoke(
+        app, ["show", str(EXAMPLES / "arm_6r"), "--q", "10 -30 40 0 60 0", "-o", str(target)]
+    )
+    assert result.exit_code == 0, result.output
+    image = np.asarray(Image.open(target).convert("L"))
+    assert image.shape == (576, 768)  # 6.4 x 4.8 in at 120 dpi
+    assert (image < 200).mean() > 0.02  # something is drawn, not a blank canvas
+    failed = CliRunner().invoke(
+        app,
+        ["show", str(EXAMPLES / "platform_3rrr"), "--q", "30 30 30", "-o", str(tmp_path / "x.png")],
+    )
+    assert failed.exit_code == 1 and "cannot be assembled" in failed.output
