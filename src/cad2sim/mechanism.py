@@ -8,12 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import InputError
 from cad2sim.export import ExportResult, export
 from cad2sim.io.model_dir import load_model
 from cad2sim.kinematics.assembly import Assembly
 from cad2sim.kinematics.jacobian import frame_jacobian
-from cad2sim.kinematics.tree import TreeKinematics
+from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
 from cad2sim.validate import PairDeviation, pair_deviation
@@ -128,16 +127,7 @@ class Mechanism:
         ]
 
     def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:
-        Q = np.asarray(q, dtype=float)
-        single = Q.ndim == 1
-        if single:
-            Q = Q[None, :]
-        if Q.ndim != 2 or Q.shape[1] != self.dof:
-            raise InputError(
-                f"q must have shape ({self.dof},) or (N, {self.dof}) for the coordinates "
-                f"{', '.join(self.coordinates)}; found {np.shape(q)}"
-            )
-        return Q, single
+        return as_batch(q, self.coordinates, "coordinates")
 
 
 def load(folder: str | Path) -> Mechanism:

@@ -15,6 +15,7 @@ import numpy as np
 import trimesh
 
 from cad2sim.errors import ExportError
+from cad2sim.export.structure import Body
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
 
@@ -105,3 +106,26 @@ def write_mesh(model: Model, link: int, T_world_body: Array, folder: Path) -> Pa
     target = folder / f"{model.link[link].name}.stl"
     mesh_in_body(model, link, T_world_body).export(target)
     return target
+
+
+@dataclass(frozen=True)
+class BodyAssets:
+    """What an exporter writes for one body: its mass properties and its mesh file (relative to
+    the exported file), if it has one."""
+
+    inertial: LinkInertial
+    mesh: str | None
+
+
+def body_assets(model: Model, body: Body, folder: Path, warnings: list[str]) -> BodyAssets:
+    """Mass properties and mesh of an export body, warning about links without dynamics; the
+    massless bodies inside multi-axis joints get the placeholder."""
+    if body.link is None:
+        return BodyAssets(placeholder(), None)
+    inertial = link_inertial(model, body.link, body.T_world_body)
+    if inertial.placeholder:
+        warnings.append(f"link {body.name} has no dynamics: placeholder mass written")
+    if body.link not in model.meshes:
+        return BodyAssets(inertial, None)
+    path = write_mesh(model, body.link, body.T_world_body, folder / "meshes")
+    return BodyAssets(inertial, f"meshes/{path.name}")

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.errors import ExportError
-from cad2sim.export.assets import link_inertial, write_mesh
+from cad2sim.export.assets import body_assets
 from cad2sim.export.structure import Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, matrix_to_quat
@@ -59,9 +59,8 @@ def write_mjcf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
             quat=numbers(matrix_to_quat(origin[:3, :3])),
         )
         nodes[body.name] = node
-        inertial = link_inertial(model, body.link, body.T_world_body)
-        if inertial.placeholder:
-            warnings.append(f"link {body.name} has no dynamics: placeholder mass written")
+        assets = body_assets(model, body, folder, warnings)
+        inertial = assets.inertial
         I = inertial.inertia
         element(
             node,
@@ -83,9 +82,8 @@ def write_mjcf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
             if joint.effort is not None:
                 attributes["actuatorfrcrange"] = numbers([-joint.effort, joint.effort])
             element(node, "joint", **attributes)
-        if body.link in model.meshes:
-            path = write_mesh(model, body.link, body.T_world_body, folder / "meshes")
-            element(asset, "mesh", name=body.name, file=path.name)
+        if assets.mesh is not None:
+            element(asset, "mesh", name=body.name, file=Path(assets.mesh).name)
             element(node, "geom", type="mesh", mesh=body.name)
         for frame in structure.frames:
             if frame.body == body.name:

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.errors import ExportError
-from cad2sim.export.assets import LinkInertial, link_inertial, placeholder, write_mesh
+from cad2sim.export.assets import LinkInertial, body_assets, placeholder
 from cad2sim.export.fit import followers
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
@@ -87,19 +87,12 @@ def write_openrave(
     for body in structure.bodies:
         node = element(body_node, "Body", name=body.name, type="dynamic")
         _pose(node, body.T_world_body)
-        if body.link is not None and body.link in model.meshes:
-            path = write_mesh(model, body.link, body.T_world_body, folder / "meshes")
+        assets = body_assets(model, body, folder, warnings)
+        if assets.mesh is not None:
             geom = element(node, "Geom", type="trimesh")
-            element(geom, "Render", f"meshes/{path.name}")
-            element(geom, "Data", f"meshes/{path.name}")
-        inertial = (
-            placeholder()
-            if body.link is None
-            else link_inertial(model, body.link, body.T_world_body)
-        )
-        if inertial.placeholder and body.link is not None:
-            warnings.append(f"link {body.name} has no dynamics: placeholder mass written")
-        _mass(node, inertial)
+            element(geom, "Render", assets.mesh)
+            element(geom, "Data", assets.mesh)
+        _mass(node, assets.inertial)
     frames = [f for f in structure.frames if f.name not in effectors]
     for frame in frames:  # frames of interest as dummy bodies, so that none is lost
         node = element(body_node, "Body", name=frame.name, type="dynamic")

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import LinkInertial, link_inertial, placeholder, write_mesh
+from cad2sim.export.assets import LinkInertial, body_assets
 from cad2sim.export.structure import Structure
 from cad2sim.export.urdf import UNLIMITED_SLIDE
 from cad2sim.export.xml import element, number, numbers, write
@@ -37,19 +37,12 @@ def write_sdf(mech: Mechanism, structure: Structure, folder: Path, warnings: lis
     for body in structure.bodies:
         link = element(node, "link", name=body.name)
         element(link, "pose", _pose(body.T_world_body))
-        inertial = (
-            placeholder()
-            if body.link is None
-            else link_inertial(model, body.link, body.T_world_body)
-        )
-        if inertial.placeholder and body.link is not None:
-            warnings.append(f"link {body.name} has no dynamics: placeholder mass written")
-        _inertial(link, inertial)
-        if body.link is not None and body.link in model.meshes:
-            path = write_mesh(model, body.link, body.T_world_body, folder / "meshes")
+        assets = body_assets(model, body, folder, warnings)
+        _inertial(link, assets.inertial)
+        if assets.mesh is not None:
             for tag in ("visual", "collision"):
                 geometry = element(element(link, tag, name=tag), "geometry")
-                element(element(geometry, "mesh"), "uri", f"meshes/{path.name}")
+                element(element(geometry, "mesh"), "uri", assets.mesh)
     for joint in structure.joints:
         kind = joint.kind
         if kind == "revolute" and joint.limits is None and joint.mimics is None:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import link_inertial, write_mesh
+from cad2sim.export.assets import body_assets
 from cad2sim.export.linear import linear_followers
 from cad2sim.export.loops_sidecar import write_sidecar
 from cad2sim.export.structure import EngineJoint, Structure
@@ -36,9 +36,8 @@ def write_urdf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
         link = element(robot, "link", name=body.name)
         if body.link is None:
             continue  # massless intermediate link of a multi-axis joint
-        inertial = link_inertial(model, body.link, body.T_world_body)
-        if inertial.placeholder:
-            warnings.append(f"link {body.name} has no dynamics: placeholder mass written")
+        assets = body_assets(model, body, folder, warnings)
+        inertial = assets.inertial
         node = element(link, "inertial")
         _origin(node, _translation(inertial.com))
         element(node, "mass", value=number(inertial.mass))
@@ -53,11 +52,10 @@ def write_urdf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
             iyz=number(I[1, 2]),
             izz=number(I[2, 2]),
         )
-        if body.link in model.meshes:
-            path = write_mesh(model, body.link, body.T_world_body, folder / "meshes")
+        if assets.mesh is not None:
             for tag in ("visual", "collision"):
                 geometry = element(element(link, tag), "geometry")
-                element(geometry, "mesh", filename=f"meshes/{path.name}")
+                element(geometry, "mesh", filename=assets.mesh)
     followers = linear_followers(mech)
     missing_limits = []
     for joint in structure.joints:

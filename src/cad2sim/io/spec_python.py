@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from cad2sim.errors import Problem
+from cad2sim.io.spec import SPEC_FIELDS
 
 
 class MechanismSpec:
@@ -38,16 +39,7 @@ class MechanismSpec:
 
     end_effectors: ClassVar[list[str] | dict[str, dict[str, Any]]]
 
-    FIELDS: ClassVar[tuple[str, ...]] = (
-        "name",
-        "units",
-        "links",
-        "joints",
-        "tree",
-        "tolerances",
-        "substructures",
-        "end_effectors",
-    )
+    FIELDS: ClassVar[tuple[str, ...]] = SPEC_FIELDS
 
     @classmethod
     def to_dict(cls) -> dict[str, Any]:

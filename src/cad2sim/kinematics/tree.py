@@ -13,7 +13,7 @@ and the regular traversal evaluates, for a batch of configurations, from the bas
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -163,16 +163,7 @@ class TreeKinematics:
         return pose, twists
 
     def _batch(self, q: Array) -> tuple[Array, bool]:
-        Q = np.asarray(q, dtype=float)
-        single = Q.ndim == 1
-        if single:
-            Q = Q[None, :]
-        if Q.ndim != 2 or Q.shape[1] != self.dof:
-            raise InputError(
-                f"q must have shape ({self.dof},) or (N, {self.dof}) for the "
-                f"variables {', '.join(self.variables)}; found {np.shape(q)}"
-            )
-        return Q, single
+        return as_batch(q, self.variables, "variables")
 
     def _known(self, frames: Iterable[str]) -> list[str]:
         names = [frames] if isinstance(frames, str) else list(frames)
@@ -183,3 +174,18 @@ class TreeKinematics:
                 f"{', '.join(self._frame_link)}"
             )
         return names
+
+
+def as_batch(q: Array | Iterable[float], names: Sequence[str], what: str) -> tuple[Array, bool]:
+    """``q`` as (N, len(names)) and whether it was a single configuration; a clear error for any
+    other shape."""
+    Q = np.asarray(q, dtype=float)
+    single = Q.ndim == 1
+    if single:
+        Q = Q[None, :]
+    if Q.ndim != 2 or Q.shape[1] != len(names):
+        raise InputError(
+            f"q must have shape ({len(names)},) or (N, {len(names)}) for the "
+            f"{what} {', '.join(names)}; found {np.shape(q)}"
+        )
+    return Q, single
