@@ -35,19 +35,45 @@ def test_a_multi_input_loop_is_reported_not_silently_dropped(tmp_path):
     assert not check.passed and check.closure > 1e-3  # the loop opens, as the warning says
 
 
-def test_fitted_loop_equations_state_their_error(tmp_path):
+def test_four_bar_and_slider_crank_get_exact_equations(tmp_path):
     result = cad2sim.load(EXAMPLES / "fourbar").export("openrave", tmp_path)
-    fitted = [w for w in result.warnings if "fitted expression" in w]
-    assert len(fitted) == 2 and all("largest error" in w for w in fitted)
-    joints = {j.get("name"): j for j in ET.parse(result.main["openrave"]).getroot().iter("Joint")}
+    assert not result.warnings  # exact: no fit to report
+    root = ET.parse(result.main["openrave"]).getroot()
+    joints = {j.get("name"): j for j in root.iter("Joint")}
+    assert "atan2" in joints["J_1_4"].get("mimic_pos")
     assert joints["J_1_4"].get("enable") == "false"
-    assert joints["J_1_4"].get("mimic_vel").startswith("|J_1_2 ")
     assert joints["J_1_2"].get("circular") == "true"
     assert "J_3_4" not in joints  # the cut joint ...
-    assert (
-        ET.parse(result.main["openrave"]).getroot().find("KinBody/adjacent").text
-        == "coupler rocker"
-    )  # ... replaced by <adjacent>
+    assert root.find("KinBody/adjacent").text == "coupler rocker"  # ... replaced by <adjacent>
+
+
+@pytest.mark.parametrize("example", ["fourbar", "slider_crank", "wiper"])
+def test_mimic_velocity_is_the_derivative_of_the_position(example, tmp_path):
+    from cad2sim.verify.openrave import _evaluate
+
+    path = cad2sim.load(EXAMPLES / example).export("openrave", tmp_path).main["openrave"]
+    u = np.linspace(-3, 3, 61)
+    h = 1e-6
+    for joint in ET.parse(path).getroot().iter("Joint"):
+        if joint.get("mimic_pos") is None or joint.get("name").endswith("slide"):
+            continue
+        position, velocity = joint.get("mimic_pos"), joint.get("mimic_vel")
+        leader, expression = velocity[1:].split(" ", 1)
+        numeric = _evaluate(position, {leader: u + h}) - _evaluate(position, {leader: u - h})
+        numeric = (numeric + np.pi) % (2 * np.pi) - np.pi  # atan2 may wrap between the two
+        np.testing.assert_allclose(_evaluate(expression, {leader: u}), numeric / (2 * h), atol=1e-6)
+
+
+def test_other_single_input_loops_get_fitted_equations_with_their_error(example_copy, tmp_path):
+    model = example_copy("fourbar")  # driven at the coupler: no closed form for that
+    model.replace("mechanism.yaml", "inputs: [q_1_2]", "inputs: [q_2_3]")
+    mech = cad2sim.load(model.folder)
+    result = mech.export("openrave", tmp_path)
+    fitted = [w for w in result.warnings if "fitted expression" in w]
+    assert fitted and all("largest error" in w for w in fitted)
+    error = max(float(w.split("largest error ")[1].split()[0]) for w in fitted)
+    (check,) = verify(mech, ["openrave"], n=30, tolerance=max(1e-9, 10 * error))
+    assert check.passed, check
 
 
 def test_parallelogram_and_screw_are_exact_mimics(tmp_path):

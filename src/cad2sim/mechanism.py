@@ -12,6 +12,7 @@ from cad2sim.export import ExportResult, export
 from cad2sim.io.model_dir import load_model
 from cad2sim.kinematics.assembly import Assembly
 from cad2sim.kinematics.jacobian import frame_jacobian
+from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
@@ -116,6 +117,13 @@ class Mechanism:
         """Write the mechanism as ``fmt`` (urdf, mjcf, ... or all) into ``folder``; see
         :mod:`cad2sim.export`.  Nothing is left behind when it fails."""
         return export(self, fmt, folder)
+
+    def loop(self, name: str) -> LoopClosure:
+        """The closure equations and zero-configuration geometry of substructure ``name``."""
+        for closure, *_ in self._assembly.loops:
+            if closure.name == name:
+                return closure
+        raise KeyError(f"no substructure {name!r}")
 
     def frame_pairs(self) -> list[PairDeviation]:
         """Placement quality of every joint's two frames at the zero configuration (cut joints

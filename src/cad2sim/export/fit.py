@@ -1,9 +1,11 @@
 """Passive loop variables as explicit functions of their input, for formats with mimic equations.
 
-An exact line where the loop is linear (parallelograms, see :mod:`linear`); otherwise a fitted
-expression over the input's reachable range: a Fourier series when the input turns fully (plus
-the linear drift of passive angles that turn with it), a polynomial in the scaled input
-otherwise.  Each comes with its derivative and its largest error against cad2sim's solution.
+An exact line where the loop is linear (parallelograms, see :mod:`linear`); the exact closed form
+where the loop is a planar four-bar or slider-crank (the built-in solvers' formulas, printed with
+their chain-rule derivative); otherwise a fitted expression over the input's reachable range: a
+Fourier series when the input turns fully (plus the linear drift of passive angles that turn with
+it), a polynomial in the scaled input otherwise.  Each comes with its derivative and its largest
+error against cad2sim's solution.
 """
 
 from __future__ import annotations
@@ -15,6 +17,9 @@ import numpy as np
 
 from cad2sim.export.linear import linear_followers
 from cad2sim.export.xml import number
+from cad2sim.kinematics.loops.closed_form import FourBar, SliderCrank
+from cad2sim.kinematics.loops.closure import LoopSetupError
+from cad2sim.kinematics.loops.symbolic import Expr
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -52,6 +57,7 @@ def followers(mech: Mechanism) -> tuple[dict[str, Follower], list[str]]:
             continue
         (name,) = sub.inputs
         u, full, periodic = _samples(mech, name)
+        exact = _closed_form(mech, sub.name)
         for variable in sub.passive:
             if variable in mech.model.cut_joints_variables():
                 continue
@@ -68,8 +74,36 @@ def followers(mech: Mechanism) -> tuple[dict[str, Follower], list[str]]:
                 )
                 continue
             x = full[:, mech.variables.index(variable)]
-            out[variable] = (_fourier if periodic else _polynomial)(variable, name, u, x)
+            if variable in exact:
+                out[variable] = _exact(variable, name, exact[variable], u, x)
+            else:
+                out[variable] = (_fourier if periodic else _polynomial)(variable, name, u, x)
     return out, notes
+
+
+def _closed_form(mech: Mechanism, substructure: str) -> dict[str, Expr]:
+    """The passive variables as exact expressions, if the loop is one the closed forms know."""
+    loop = mech.loop(substructure)
+    for solver in (FourBar, SliderCrank):
+        try:
+            return solver(loop).symbolic()
+        except LoopSetupError:
+            continue
+    return {}
+
+
+def _exact(variable: str, name: str, expression: Expr, u: np.ndarray, x: np.ndarray) -> Follower:
+    values = np.array([expression(v) for v in u])
+    error = float(np.abs((values - x + np.pi) % (2 * np.pi) - np.pi).max())  # angles mod 2π
+    return Follower(
+        variable,
+        name,
+        expression.text("{u}"),
+        expression.derivative().text("{u}"),
+        error,
+        True,
+        (float(u[0]), float(u[-1])),
+    )
 
 
 def _samples(mech: Mechanism, name: str) -> tuple[np.ndarray, np.ndarray, bool]:

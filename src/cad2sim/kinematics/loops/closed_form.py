@@ -14,10 +14,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from cad2sim.kinematics.loops import symbolic
 from cad2sim.kinematics.loops.closure import LoopClosure, LoopSetupError
+from cad2sim.kinematics.loops.symbolic import Expr, variable
 from cad2sim.model.model import Joint
 from cad2sim.transforms import Array
 
@@ -110,47 +113,76 @@ class PlanarLoop:
         coupler = next(link for link in by_link if link not in (ground, driven, other))
         return _Roles(ground, driven, other, coupler, input_joint, other_joint)
 
-    def variables(self, phi: dict[int, Array], slide: Array | None = None) -> Array:
-        """The loop's passive variables from each link's plane rotation φ (and a slide)."""
-        columns = []
+    def passive(self, phi: dict[int, Any], slide: Any = None) -> dict[str, Any]:
+        """The loop's passive variables from each link's plane rotation φ (and a slide); works
+        on arrays and on symbolic expressions alike."""
+        out = {}
         for name in self.loop.passive:
             joint = next(j for j in self.loop.joints if any(v.name == name for v in j.variables))
             if joint.type == "prismatic":
-                columns.append(slide)
+                out[name] = slide
             else:
                 i, j = joint.key
-                columns.append(self.sign[joint.key] * (phi[j] - phi[i]))
-        return np.column_stack(columns)
+                out[name] = self.sign[joint.key] * (phi[j] - phi[i])
+        return out
+
+    def solve(self, inputs: Array) -> Array:
+        with np.errstate(invalid="ignore"):  # NaN where the loop cannot be assembled
+            values = self.passive(*self.angles(inputs[:, 0], NUMERIC))
+        return np.column_stack([_wrap_angle(values[n], n, self) for n in self.loop.passive])
+
+    def symbolic(self) -> dict[str, Expr]:
+        """Each passive variable as an exact expression of the input (for mimic equations)."""
+        return self.passive(*self.angles(variable(), SYMBOLIC))
+
+    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
+        raise NotImplementedError
 
 
-def _angle(v: Array) -> Array:
-    return np.arctan2(v[..., 1], v[..., 0])
+class NUMERIC:
+    cos, sin, sqrt, atan2 = np.cos, np.sin, np.sqrt, np.arctan2
 
 
-def _wrap(a: Array) -> Array:
-    return (a + np.pi) % (2 * np.pi) - np.pi
+class SYMBOLIC:
+    cos, sin, sqrt, atan2 = (
+        staticmethod(symbolic.cos),
+        staticmethod(symbolic.sin),
+        staticmethod(symbolic.sqrt),
+        staticmethod(symbolic.atan2),
+    )
 
 
-def _rotate(v: Array, phi: Array) -> Array:
-    c, s = np.cos(phi), np.sin(phi)
-    return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], -1)
+def _wrap_angle(value: Array, name: str, loop: PlanarLoop) -> Array:
+    """Revolute passive angles wrapped to (-π, π]; slides as they are."""
+    joint = next(j for j in loop.loop.joints if any(v.name == name for v in j.variables))
+    return value if joint.type == "prismatic" else (value + np.pi) % (2 * np.pi) - np.pi
 
 
-def _cross(a: Array, b: Array) -> Array:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+def _rotated(p: Array, center: Array, angle: Any, M: type) -> tuple[Any, Any]:
+    """Point p turned by ``angle`` about ``center`` in the plane, as components."""
+    rx, ry = p - center
+    c, s = M.cos(angle), M.sin(angle)
+    return center[0] + c * rx - s * ry, center[1] + s * rx + c * ry
 
 
-def _circles(p: Array, r: float, q: Array, s: float, side: float) -> Array:
-    """Intersection of circles (p, r) and (q, s) on ``side`` (±1) of the line p -> q; NaN where
-    they do not meet (the loop cannot be assembled)."""
-    d_vec = q - p
-    d = np.linalg.norm(d_vec, axis=-1)
-    along = (r**2 - s**2 + d**2) / (2 * d)
-    with np.errstate(invalid="ignore"):
-        height = np.sqrt(r**2 - along**2)
-    unit = d_vec / d[:, None]
-    normal = np.stack([-unit[:, 1], unit[:, 0]], -1)
-    return p + along[:, None] * unit + side * height[:, None] * normal
+def _circles(
+    px: Any, py: Any, r: float, qx: Any, qy: Any, s: float, side: float, M: type
+) -> tuple[Any, Any]:
+    """Intersection of circles (p, r) and (q, s) on ``side`` (±1) of the line p -> q, as
+    components; NaN where they do not meet (the loop cannot be assembled)."""
+    dx, dy = qx - px, qy - py
+    d = M.sqrt(dx * dx + dy * dy)
+    along = (r * r - s * s + d * d) / (2.0 * d)
+    height = M.sqrt(r * r - along * along)
+    return (px + (along * dx - side * height * dy) / d, py + (along * dy + side * height * dx) / d)
+
+
+def _angle(v: Array) -> float:
+    return float(np.arctan2(v[1], v[0]))
+
+
+def _cross(a: Array, b: Array) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
 
 
 class FourBar(PlanarLoop):
@@ -167,19 +199,16 @@ class FourBar(PlanarLoop):
         self.rocker_length = float(np.linalg.norm(self.C0 - self.D))
         self.side = 1.0 if _cross(self.D - self.B0, self.C0 - self.B0) >= 0 else -1.0
 
-    def solve(self, inputs: Array) -> Array:
+    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
         r = self.roles
-        crank = self.sign[r.input_joint.key] * inputs[:, 0]
-        B = self.A + _rotate(self.B0 - self.A, crank)
-        D = np.broadcast_to(self.D, B.shape)
-        C = _circles(B, self.coupler_length, D, self.rocker_length, self.side)
-        phi = {
-            r.ground: np.zeros_like(crank),
-            r.driven: crank,
-            r.coupler: _wrap(_angle(C - B) - _angle(self.C0 - self.B0)),
-            r.other: _wrap(_angle(C - self.D) - _angle(self.C0 - self.D)),
-        }
-        return self.variables(phi)
+        crank = self.sign[r.input_joint.key] * u
+        bx, by = _rotated(self.B0, self.A, crank, M)
+        cx, cy = _circles(
+            bx, by, self.coupler_length, self.D[0], self.D[1], self.rocker_length, self.side, M
+        )
+        coupler = M.atan2(cy - by, cx - bx) - _angle(self.C0 - self.B0)
+        rocker = M.atan2(cy - self.D[1], cx - self.D[0]) - _angle(self.C0 - self.D)
+        return {r.ground: 0.0, r.driven: crank, r.coupler: coupler, r.other: rocker}, None
 
 
 class Parallelogram(PlanarLoop):
@@ -199,11 +228,10 @@ class Parallelogram(PlanarLoop):
                 f"parallel at the CAD pose; they differ by {gap * 1e3:.3g} mm"
             )
 
-    def solve(self, inputs: Array) -> Array:
+    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
         r = self.roles
-        crank = self.sign[r.input_joint.key] * inputs[:, 0]
-        zero = np.zeros_like(crank)
-        return self.variables({r.ground: zero, r.driven: crank, r.coupler: zero, r.other: crank})
+        crank = self.sign[r.input_joint.key] * u
+        return {r.ground: 0.0, r.driven: crank, r.coupler: 0.0, r.other: crank}, None
 
 
 class SliderCrank(PlanarLoop):
@@ -221,8 +249,8 @@ class SliderCrank(PlanarLoop):
         prismatic = next(j for j in loop.joints if j.type == "prismatic")
         if r.ground not in prismatic.key:
             raise LoopSetupError(
-                "the slider_crank solver needs the prismatic joint on the "
-                "ground link; use solver: auto"
+                "the slider_crank solver needs the prismatic joint on the ground link; "
+                "use solver: auto"
             )
         self.crank_driven = r.input_joint.type == "revolute"
         crank, slider = (r.driven, r.other) if self.crank_driven else (r.other, r.driven)
@@ -233,32 +261,27 @@ class SliderCrank(PlanarLoop):
         self.u = np.array([z @ self.e1, z @ self.e2])
         self.rod = float(np.linalg.norm(self.C0 - self.B0))
         self.crank_length = float(np.linalg.norm(self.B0 - self.A))
-        w0 = self.C0 - self.B0
-        self.slide_side = 1.0 if self.u @ w0 >= 0 else -1.0
+        self.slide_side = 1.0 if self.u @ (self.C0 - self.B0) >= 0 else -1.0
         self.crank_side = 1.0 if _cross(self.C0 - self.A, self.B0 - self.A) >= 0 else -1.0
 
-    def solve(self, inputs: Array) -> Array:
+    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
         r = self.roles
-        value = inputs[:, 0]
+        ux, uy = self.u
         if self.crank_driven:
-            crank = self.sign[r.input_joint.key] * value
-            B = self.A + _rotate(self.B0 - self.A, crank)
-            w = self.C0 - B
-            uw = w @ self.u
-            with np.errstate(invalid="ignore"):
-                slide = -uw + self.slide_side * np.sqrt(uw**2 - (w * w).sum(-1) + self.rod**2)
-            C = self.C0 + slide[:, None] * self.u
+            crank = self.sign[r.input_joint.key] * u
+            bx, by = _rotated(self.B0, self.A, crank, M)
+            wx, wy = self.C0[0] - bx, self.C0[1] - by
+            uw = wx * ux + wy * uy
+            slide = -uw + self.slide_side * M.sqrt(
+                uw * uw - (wx * wx + wy * wy) + self.rod * self.rod
+            )
+            cx, cy = self.C0[0] + slide * ux, self.C0[1] + slide * uy
         else:
-            slide = value
-            C = self.C0 + slide[:, None] * self.u
-            A = np.broadcast_to(self.A, C.shape)
-            B = _circles(A, self.crank_length, C, self.rod, self.crank_side)
-            crank = _angle(B - self.A) - _angle(self.B0 - self.A)
-            crank = _wrap(crank)
-        phi = {
-            r.ground: np.zeros_like(value),
-            self.crank: crank,
-            r.coupler: _wrap(_angle(C - B) - _angle(self.C0 - self.B0)),
-            self.slider: np.zeros_like(value),
-        }
-        return self.variables(phi, slide)
+            slide = u
+            cx, cy = self.C0[0] + slide * ux, self.C0[1] + slide * uy
+            bx, by = _circles(
+                self.A[0], self.A[1], self.crank_length, cx, cy, self.rod, self.crank_side, M
+            )
+            crank = M.atan2(by - self.A[1], bx - self.A[0]) - _angle(self.B0 - self.A)
+        coupler = M.atan2(cy - by, cx - bx) - _angle(self.C0 - self.B0)
+        return {r.ground: 0.0, self.crank: crank, r.coupler: coupler, self.slider: 0.0}, slide
