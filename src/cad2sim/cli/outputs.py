@@ -119,3 +119,22 @@ def show(
     config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
     _run(lambda: mech.solve(config))  # a configuration that cannot be assembled: one line
     out.print(f"picture: {_run(lambda: picture(mech, [config], output))}")
+
+
+@app.command("import-freecad")
+def import_freecad_command(
+    assembly: Annotated[Path, typer.Argument(help="An Assembly4 assembly (.FCStd).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
+) -> None:
+    """Draft a model folder (frames.csv, mechanism.yaml, meshes) from a FreeCAD assembly."""
+    from cad2sim.io.freecad_import import import_freecad
+
+    with err.status(f"reading {assembly.name}"):
+        notes = _run(lambda: import_freecad(assembly, output))
+    for note in notes:
+        err.print(f"[yellow]note:[/] {escape(note)}")
+    out.print(
+        f"model draft: {output} (mechanism.yaml, frames.csv"
+        f"{', meshes/' if (output / 'meshes').is_dir() else ''}); complete the joint types "
+        f"in mechanism.yaml, then: cad2sim check {output}"
+    )

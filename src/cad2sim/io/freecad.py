@@ -1,0 +1,238 @@
+"""Read FreeCAD documents (.FCStd) without FreeCAD: objects, placements, Assembly4 links.
+
+An .FCStd is a zip holding ``Document.xml``.  Objects carry a ``Placement`` (mm, quaternion
+Q0..Q3 = x, y, z, w) relative to the container whose ``Group`` lists them (Part, Body).  An
+Assembly4 ``App::Link`` places another document's root object (``LinkedObject``, a file path
+relative to this one); it is attached by an LCS of its own (``AttachedBy``) to an LCS of its parent
+(``AttachedTo``: ``Parent Assembly#LCS_x`` or ``<link>#LCS_y``), and FreeCAD stores the solved
+placement ``parent LCS · AttachmentOffset · (child LCS)^-1``.  Poses here are 4x4 in mm, in the
+assembly's frame.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.transforms import Array, from_rt, invert, quat_to_matrix
+
+PARENT_ASSEMBLY = "Parent Assembly"
+LCS_TYPE = "PartDesign::CoordinateSystem"
+LINK_TYPE = "App::Link"
+
+
+@dataclass
+class FcObject:
+    name: str
+    type: str
+    label: str
+    placement: Array | None  # relative to its container, mm
+    group: list[str] = field(default_factory=list)
+    linked: tuple[str, str] | None = None  # (file, object) of an App::Link
+    attached_to: str | None = None
+    attached_by: str | None = None
+    offset: Array | None = None  # AttachmentOffset
+    shape: str | None = None  # the BRep file in the zip
+
+
+@dataclass
+class FcDocument:
+    path: Path
+    objects: dict[str, FcObject]
+    container: dict[str, str]  # object -> the container listing it in its Group
+
+    def local(self, name: str, root: str | None = None) -> Array:
+        """Pose of object ``name`` relative to container ``root`` (the document when None)."""
+        T = np.eye(4)
+        while name != root:
+            obj = self._object(name)
+            if obj.placement is not None:
+                T = obj.placement @ T
+            if name not in self.container:
+                if root is not None:
+                    raise self.error(name, f"is not inside {root}")
+                break
+            name = self.container[name]
+        return T
+
+    def lcs(self, root: str | None = None) -> list[str]:
+        """The coordinate systems inside ``root`` (all of the document's when None)."""
+        out = []
+        for obj in self.objects.values():
+            if obj.type != LCS_TYPE:
+                continue
+            container = self.container.get(obj.name)
+            while container is not None and container != root:
+                container = self.container.get(container)
+            if root is None or container == root:
+                out.append(obj.name)
+        return out
+
+    def _object(self, name: str) -> FcObject:
+        if name not in self.objects:
+            raise self.error(name, "no such object in the document")
+        return self.objects[name]
+
+    def error(self, name: str, message: str) -> ModelError:
+        return ModelError([Problem(self.path.name, f"object {name}", message)])
+
+
+def read_document(path: Path) -> FcDocument:
+    """Parse an .FCStd file's Document.xml."""
+    label = path.name
+    if not path.is_file():
+        raise ModelError([Problem(label, "", "not found")])
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if "Document.xml" not in archive.namelist():
+                raise ModelError([Problem(label, "", "holds no Document.xml: not a FreeCAD file")])
+            root = ET.fromstring(archive.read("Document.xml"))
+    except zipfile.BadZipFile:
+        raise ModelError(
+            [Problem(label, "", "is not a zip archive: not a FreeCAD .FCStd file")]
+        ) from None
+    except ET.ParseError as error:
+        raise ModelError([Problem(label, "Document.xml", f"malformed XML: {error}")]) from None
+    types = {o.get("name"): o.get("type") for o in root.iter("Object") if o.get("type")}
+    objects: dict[str, FcObject] = {}
+    container: dict[str, str] = {}
+    data = root.find("ObjectData")
+    for node in data if data is not None else []:
+        name = node.get("name", "")
+        properties = {p.get("name"): p for p in node.iter("Property")}
+        obj = FcObject(
+            name,
+            types.get(name, ""),
+            _string(properties.get("Label")) or name,
+            _placement(properties.get("Placement")),
+        )
+        group = properties.get("Group")
+        if group is not None:
+            obj.group = [link.get("value", "") for link in group.iter("Link")]
+        linked = properties.get("LinkedObject")
+        if linked is not None:
+            xlink = linked.find("XLink")
+            if xlink is not None:
+                obj.linked = (xlink.get("file", ""), xlink.get("name", ""))
+            else:
+                link = linked.find("Link")
+                if link is not None:
+                    obj.linked = ("", link.get("value", ""))
+        obj.attached_to = _string(properties.get("AttachedTo"))
+        obj.attached_by = _string(properties.get("AttachedBy"))
+        obj.offset = _placement(properties.get("AttachmentOffset"))
+        shape = properties.get("Shape")
+        if shape is not None and shape.find("Part") is not None:
+            obj.shape = shape.find("Part").get("file")
+        objects[name] = obj
+    for obj in objects.values():
+        for child in obj.group:
+            container.setdefault(child, obj.name)
+        if obj.type == "PartDesign::Body":  # a Body's features sit in it too
+            pass
+    return FcDocument(path, objects, container)
+
+
+class FcAssembly:
+    """An Assembly4 assembly: its document, the documents its links bring in, and poses."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.document = read_document(self.path)
+        self._documents: dict[Path, FcDocument] = {self.path.resolve(): self.document}
+
+    @property
+    def links(self) -> list[FcObject]:
+        return [o for o in self.document.objects.values() if o.type == LINK_TYPE]
+
+    def linked(self, link: FcObject) -> tuple[FcDocument, str]:
+        """The document and root object a link places."""
+        if link.linked is None:
+            raise self.document.error(link.name, "is an App::Link without LinkedObject")
+        file, name = link.linked
+        if not file:
+            return self.document, name
+        target = (self.path.parent / file).resolve()
+        if target not in self._documents:
+            if not target.is_file():
+                raise self.document.error(
+                    link.name, f"links to {file}, which is missing (looked for {target})"
+                )
+            self._documents[target] = read_document(target)
+        return self._documents[target], name
+
+    def stored(self, link: FcObject) -> Array:
+        """The link's placement as FreeCAD solved and stored it (in the assembly's frame)."""
+        if link.placement is None:
+            raise self.document.error(link.name, "has no Placement")
+        return self._container_pose(link.name) @ link.placement
+
+    def recomputed(self, link: FcObject) -> Array:
+        """The link's placement from its attachment: parent LCS · offset · (own LCS)^-1."""
+        if not link.attached_to or not link.attached_by:
+            raise self.document.error(link.name, "is not attached (AttachedTo / AttachedBy)")
+        parent = self.resolve(link.attached_to)
+        document, root = self.linked(link)
+        own = link.attached_by.split("#", 1)[-1]
+        offset = link.offset if link.offset is not None else np.eye(4)
+        return parent @ offset @ invert(document.local(own, root))
+
+    def resolve(self, path: str) -> Array:
+        """Pose of ``Parent Assembly#LCS_x`` or ``<link>#LCS_y`` in the assembly's frame, using the
+        placements FreeCAD stored."""
+        owner, _, name = path.partition("#")
+        if owner == PARENT_ASSEMBLY or owner == "":
+            return self.document.local(name)
+        links = {o.name: o for o in self.links}
+        if owner not in links:
+            raise self.document.error(owner, f"is not a link of the assembly (in {path!r})")
+        link = links[owner]
+        document, root = self.linked(link)
+        if name not in document.objects:
+            raise ModelError(
+                [
+                    Problem(
+                        document.path.name,
+                        f"object {name}",
+                        f"no such LCS (named by {path!r} in {self.path.name})",
+                    )
+                ]
+            )
+        return self.stored(link) @ document.local(name, root)
+
+    def frames(self) -> dict[str, Array]:
+        """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm)."""
+        out = {
+            f"{PARENT_ASSEMBLY}#{name}": self.document.local(name) for name in self.document.lcs()
+        }
+        for link in self.links:
+            document, root = self.linked(link)
+            for name in document.lcs(root):
+                out[f"{link.name}#{name}"] = self.stored(link) @ document.local(name, root)
+        return out
+
+    def _container_pose(self, name: str) -> Array:
+        container = self.document.container.get(name)
+        return self.document.local(container) if container else np.eye(4)
+
+
+def _string(node: ET.Element | None) -> str | None:
+    if node is None:
+        return None
+    string = node.find("String")
+    return None if string is None else string.get("value")
+
+
+def _placement(node: ET.Element | None) -> Array | None:
+    if node is None:
+        return None
+    p = node.find("PropertyPlacement")
+    if p is None:
+        return None
+    x, y, z, w = (float(p.get(k, "0")) for k in ("Q0", "Q1", "Q2", "Q3"))
+    return from_rt(quat_to_matrix([w, x, y, z]), [float(p.get(k, "0")) for k in ("Px", "Py", "Pz")])

@@ -1,0 +1,175 @@
+"""``cad2sim import-freecad``: an Assembly4 assembly as a draft model folder.
+
+Every App::Link becomes a link, numbered breadth-first from the assembly (link 1) along the
+attachments, so the numbering is T-compatible.  An attachment (the child's ``AttachedBy`` LCS on
+the parent's ``AttachedTo`` LCS) is exactly a two-frame joint pair: ``F_i_j_i`` is the parent's
+LCS, ``F_i_j_j`` the child's.  Every other LCS becomes a frame of interest.  The draft spec guesses
+revolute joints and says so; meshes are tessellated from the stored BRep shapes when OpenCASCADE
+(the ``cad2sim[cad]`` extra) is installed.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import tempfile
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
+from cad2sim.io.freecad_shapes import link_mesh, ocp_available
+from cad2sim.transforms import Array, matrix_to_quat
+
+
+def import_freecad(path: Path, folder: Path) -> list[str]:
+    """Write the draft model folder; returns notes for the user (what was guessed or skipped)."""
+    assembly = FcAssembly(path)
+    links = assembly.links
+    parent_of: dict[str, str] = {}
+    for link in links:
+        owner = (link.attached_to or "").partition("#")[0]
+        parent_of[link.name] = owner if owner in {o.name for o in links} else PARENT_ASSEMBLY
+    order = [PARENT_ASSEMBLY]
+    queue = deque([PARENT_ASSEMBLY])
+    while queue:
+        owner = queue.popleft()
+        for link in links:
+            if parent_of[link.name] == owner and link.name not in order:
+                order.append(link.name)
+                queue.append(link.name)
+    number = {name: n + 1 for n, name in enumerate(order)}
+    by_name = {o.name: o for o in links}
+    names = _unique(
+        [_identifier(Path(path).stem)] + [_identifier(by_name[n].label) for n in order[1:]]
+    )
+    frames: dict[str, Array] = {}
+    used: set[str] = set()
+    joint_lines = []
+    notes = []
+    for name in order[1:]:
+        link = by_name[name]
+        i, j = number[parent_of[name]], number[name]
+        if link.attached_to and link.attached_by:
+            parent_lcs = link.attached_to if "#" in link.attached_to else f"#{link.attached_to}"
+            own = f"{name}#{link.attached_by.split('#', 1)[-1]}"
+            owner = parent_lcs.partition("#")[0] or PARENT_ASSEMBLY
+            key_parent = f"{owner}#{parent_lcs.partition('#')[2]}"
+            # the AttachmentOffset belongs to the parent's side: with it, the pair coincides
+            offset = link.offset if link.offset is not None else np.eye(4)
+            frames[f"F_{i}_{j}_{i}"] = assembly.resolve(link.attached_to) @ offset
+            frames[f"F_{i}_{j}_{j}"] = assembly.resolve(own)
+            used.update({key_parent, own})
+            joint_lines.append(
+                f"  {i}-{j}: {{type: revolute}}   # guessed: {link.label} attached "
+                f"by {own.split('#')[1]} to {link.attached_to}"
+            )
+        else:
+            T = assembly.stored(link)
+            frames[f"F_{i}_{j}_{i}"] = T
+            frames[f"F_{i}_{j}_{j}"] = T
+            joint_lines.append(
+                f"  {i}-{j}: {{type: fixed}}   # {link.label} is not attached in "
+                f"the CAD (placed by its own Placement): choose its joint and "
+                f"frames"
+            )
+            notes.append(
+                f"{link.label} is not attached by Assembly4 LCS pairs (a cinematic "
+                f"model?): its joint is written as fixed at its placement"
+            )
+    for key, pose in assembly.frames().items():
+        if key in used:
+            continue
+        owner, _, lcs = key.partition("#")
+        k = number.get(owner, 1)
+        label = _identifier(lcs)
+        if not label[0].isalpha():
+            label = f"lcs_{label}"
+        frame = f"F_{k}_{label}"
+        while frame in frames:
+            frame += "_"
+        frames[frame] = pose
+    staging_parent = folder.parent
+    staging_parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=staging_parent, prefix=".cad2sim-import-") as tmp:
+        staging = Path(tmp)
+        _write_frames(staging / "frames.csv", frames)
+        (staging / "mechanism.yaml").write_text(
+            _spec(path, names, order, by_name, joint_lines, number, parent_of)
+        )
+        if ocp_available():
+            (staging / "meshes").mkdir()
+            for name in order[1:]:
+                mesh = link_mesh(assembly, by_name[name])
+                if mesh is not None:
+                    mesh.export(staging / "meshes" / f"{names[number[name] - 1]}.stl")
+        else:
+            notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
+        folder.mkdir(parents=True, exist_ok=True)
+        for item in staging.iterdir():
+            target = folder / item.name
+            if target.is_dir():
+                shutil.rmtree(target)
+            shutil.move(str(item), target)
+    return notes
+
+
+def _spec(
+    path: Path,
+    names: list[str],
+    order: list[str],
+    by_name: dict[str, FcObject],
+    joint_lines: list[str],
+    number: dict[str, int],
+    parent_of: dict[str, str],
+) -> str:
+    lines = [
+        f"# Draft written by cad2sim import-freecad from {Path(path).name}: complete it.",
+        "# Each Assembly4 attachment (a part's AttachedBy LCS on its parent's AttachedTo LCS) is",
+        "# a two-frame joint pair in frames.csv. The joint types are GUESSED (revolute about the",
+        "# LCS z axis): set each joint's type and limits. Every other LCS is a frame of interest.",
+        "# An AttachmentOffset is folded into the parent's frame F_i_j_i, so each pair coincides.",
+        "# Parts placed by expressions (cinematic models) are fixed here: give them their joints.",
+        f"name: {names[0]}",
+        "units: {length: mm, angle: deg, mass: kg}",
+        "links:",
+        f"  1: {names[0]}   # the assembly ({PARENT_ASSEMBLY})",
+    ]
+    for name in order[1:]:
+        link = by_name[name]
+        source = link.linked[0] if link.linked and link.linked[0] else "this document"
+        lines.append(
+            f"  {number[name]}: {names[number[name] - 1]}   # App::Link {link.name} -> {source}"
+        )
+    lines.append("joints:")
+    lines += joint_lines
+    tree = ", ".join(f"{number[parent_of[n]]}-{number[n]}" for n in order[1:])
+    lines.append(f"tree: [{tree}]")
+    return "\n".join(lines) + "\n"
+
+
+def _write_frames(path: Path, frames: dict[str, Array]) -> None:
+    rows = ["frame,x,y,z,qw,qx,qy,qz"]
+    for name, T in frames.items():
+        values = [*T[:3, 3], *matrix_to_quat(T[:3, :3])]
+        rows.append(",".join([name, *(f"{0.0 if abs(v) < 1e-12 else v:.12f}" for v in values)]))
+    path.write_text("\n".join(rows) + "\n")
+
+
+def _identifier(text: str) -> str:
+    out = re.sub(r"[^A-Za-z0-9_]", "_", text).strip("_") or "part"
+    return out
+
+
+def _unique(names: list[str]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for name in names:
+        if name in seen:
+            seen[name] += 1
+            name = f"{name}_{seen[name]}"
+        else:
+            seen[name] = 0
+        out.append(name)
+    return out

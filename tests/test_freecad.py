@@ -1,0 +1,106 @@
+"""Reading FreeCAD Assembly4 files without FreeCAD: the shared samples (CC0, made by others)."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from typer.testing import CliRunner
+
+import cad2sim
+from cad2sim.cli import app
+from cad2sim.io.freecad import FcAssembly, read_document
+from cad2sim.io.freecad_shapes import ocp_available
+
+SAMPLES = Path(__file__).resolve().parents[2] / "shared" / "cad-samples" / "freecad-assembly4"
+pytestmark = pytest.mark.skipif(not SAMPLES.is_dir(), reason="shared/cad-samples not beside")
+ASSEMBLIES = [
+    "Asm4_Example1/asm_tuto1.FCStd",
+    "Asm4_Example2/asm_V4.FCStd",
+    "Asm4_Example2/Bielle/asm_Bielle.fcstd",
+    "Asm4_Tutorial2/asm_tuto2.FCStd",
+]
+
+
+@pytest.mark.parametrize("path", ASSEMBLIES)
+def test_attachments_recomputed_match_what_freecad_stored(path):
+    assembly = FcAssembly(SAMPLES / path)
+    attached = [link for link in assembly.links if link.attached_to and link.attached_by]
+    assert attached
+    for link in attached:
+        np.testing.assert_allclose(assembly.recomputed(link), assembly.stored(link), atol=1e-9)
+
+
+def test_lcs_world_poses_of_the_first_example():
+    frames = FcAssembly(SAMPLES / ASSEMBLIES[0]).frames()
+    # axis.FCStd's LCS_1 sits 100 mm along the axis; the axis is placed at the assembly origin
+    np.testing.assert_allclose(frames["axis#LCS_1"][:3, 3], [100, 0, 0], atol=1e-9)
+    # bearing_1 is attached by its LCS_1 onto axis#LCS_0 (with a half-turn offset): same origin
+    np.testing.assert_allclose(
+        frames["bearing_1#LCS_1"][:3, 3], frames["axis#LCS_0"][:3, 3], atol=1e-9
+    )
+
+
+@pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) not installed")
+def test_import_writes_a_model_that_loads_with_plausible_meshes(tmp_path):
+    result = CliRunner().invoke(
+        app, ["import-freecad", str(SAMPLES / ASSEMBLIES[0]), "-o", str(tmp_path / "tuto1")]
+    )
+    assert result.exit_code == 0, result.output
+    mech = cad2sim.load(tmp_path / "tuto1")
+    assert [link.name for link in mech.model.links] == [
+        "asm_tuto1",
+        "axis",
+        "bearing_1",
+        "bearing_3",
+        "bearing_2",
+    ]
+    assert mech.model.tree == ((1, 2), (2, 3), (2, 4), (3, 5))
+    bearing = trimesh.load(tmp_path / "tuto1" / "meshes" / "bearing_1.stl")
+    extents = sorted(bearing.extents)
+    np.testing.assert_allclose(extents, [9, 37, 37], atol=0.2)  # a 20x37x9 bearing, mm
+    # two rings and 14 balls: less than the full annulus between the bore and the outer
+    # diameter, more than half of it (the balls' tessellation is open at their poles, so this is
+    # the divergence-theorem volume of closed rings and nearly closed balls)
+    annulus = np.pi * (18.5**2 - 10**2) * 9
+    assert 0.5 * annulus < abs(bearing.volume) < annulus
+    # the mesh sits where its LCS says: centred on the axis's LCS_0 (the bearing's attachment)
+    centre = bearing.bounds.mean(axis=0)
+    np.testing.assert_allclose(centre[1:], [0, 0], atol=0.5)
+    frames = FcAssembly(SAMPLES / ASSEMBLIES[0]).frames()
+    assert np.linalg.norm(centre - frames["bearing_1#LCS_1"][:3, 3]) < 9
+
+
+def test_every_sample_imports_and_checks(tmp_path):
+    for path in [*ASSEMBLIES, "Asm4_Example3/asm_Hypnotic.fcstd"]:
+        folder = tmp_path / Path(path).stem
+        result = CliRunner().invoke(app, ["import-freecad", str(SAMPLES / path), "-o", str(folder)])
+        assert result.exit_code == 0, result.output
+        assert CliRunner().invoke(app, ["check", str(folder)]).exit_code == 0, path
+
+
+def test_broken_inputs_name_the_file_and_object(tmp_path):
+    not_zip = tmp_path / "plain.FCStd"
+    not_zip.write_text("hello")
+    with pytest.raises(cad2sim.ModelError, match=r"plain\.FCStd: is not a zip archive"):
+        read_document(not_zip)
+    empty = tmp_path / "empty.FCStd"
+    with zipfile.ZipFile(empty, "w") as archive:
+        archive.writestr("other.txt", "x")
+    with pytest.raises(cad2sim.ModelError, match=r"empty\.FCStd: holds no Document\.xml"):
+        read_document(empty)
+    lonely = tmp_path / "asm.FCStd"
+    lonely.write_bytes((SAMPLES / ASSEMBLIES[0]).read_bytes())  # its parts are not beside it
+    assembly = FcAssembly(lonely)
+    with pytest.raises(
+        cad2sim.ModelError,
+        match=r"asm.FCStd: object axis: links to axis.FCStd, "
+        r"which is missing",
+    ):
+        assembly.frames()
+    assembly = FcAssembly(SAMPLES / ASSEMBLIES[0])
+    with pytest.raises(cad2sim.ModelError, match=r"axis.FCStd: object LCS_9: no such LCS"):
+        assembly.resolve("axis#LCS_9")
