@@ -56,12 +56,13 @@ def check_frames(
     joints = {j.key: j for j in spec.joints}
     frames: list[Frame] = []
     for row in rows:
-        where = f"line {row.line} ({row.name})"
+        where = row.where or f"line {row.line} ({row.name})"
+        file = row.file or label
         parsed = parse_frame_name(row.name)
         if parsed is None:
             problems.append(
                 Problem(
-                    label,
+                    file,
                     where,
                     "frame name follows no rule; expected "
                     "F_i_j_i / F_i_j_j (joint frames) or F_k_<name> "
@@ -73,7 +74,7 @@ def check_frames(
             if parsed.i >= parsed.j:
                 problems.append(
                     Problem(
-                        label,
+                        file,
                         where,
                         f"joint frames are written with i < j: F_{parsed.j}_{parsed.i}_{parsed.k}",
                     )
@@ -81,7 +82,7 @@ def check_frames(
             elif parsed.k not in key:
                 problems.append(
                     Problem(
-                        label,
+                        file,
                         where,
                         f"the last index names the link the frame is "
                         f"fixed to and must be {parsed.i} or "
@@ -92,7 +93,7 @@ def check_frames(
                 continue  # the spec's problem with this joint is reported already
             elif key not in joints:
                 problems.append(
-                    Problem(label, where, f"extra frame: the spec has no joint {joint_label(key)}")
+                    Problem(file, where, f"extra frame: the spec has no joint {joint_label(key)}")
                 )
             else:
                 frames.append(Frame(row.name, parsed.k, frozen(row.pose)))
@@ -100,7 +101,7 @@ def check_frames(
             if parsed.link not in links:
                 problems.append(
                     Problem(
-                        label,
+                        file,
                         where,
                         f"refers to unknown link {parsed.link}; links are {sorted(links)}",
                     )

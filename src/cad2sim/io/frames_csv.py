@@ -30,6 +30,8 @@ class FrameRow:
     name: str
     pose: Array  # (4, 4), meters
     line: int
+    file: str | None = None  # where the frame came from, when not the frames table
+    where: str | None = None
 
 
 def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], list[Problem]]:

@@ -151,16 +151,21 @@ class FcAssembly:
         return [o for o in self.document.objects.values() if o.type == LINK_TYPE]
 
     def linked(self, link: FcObject) -> tuple[FcDocument, str]:
-        """The document and root object a link places."""
+        """The document and root object a link of the assembly places."""
+        return self.linked_from(self.document, link)
+
+    def linked_from(self, document: FcDocument, link: FcObject) -> tuple[FcDocument, str]:
+        """The document and root object a link inside ``document`` places (paths are relative
+        to the document holding the link)."""
         if link.linked is None:
-            raise self.document.error(link.name, "is an App::Link without LinkedObject")
+            raise document.error(link.name, "is an App::Link without LinkedObject")
         file, name = link.linked
         if not file:
-            return self.document, name
-        target = (self.path.parent / file).resolve()
+            return document, name
+        target = (document.path.parent / file).resolve()
         if target not in self._documents:
             if not target.is_file():
-                raise self.document.error(
+                raise document.error(
                     link.name, f"links to {file}, which is missing (looked for {target})"
                 )
             self._documents[target] = read_document(target)

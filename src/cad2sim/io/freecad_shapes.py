@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from cad2sim.io.freecad import FcAssembly, FcDocument, FcObject
+from cad2sim.io.freecad import LINK_TYPE, FcAssembly, FcDocument, FcObject
 from cad2sim.transforms import Array
 
 DEFLECTION = 0.05  # mm: tessellation's largest distance from the true surface
-SOLID_TYPES = ("PartDesign::Body", "Part::Feature")
+SOLID_TYPES = ("PartDesign::Body", "Part::Feature", "Part::FeaturePython")
 
 
 def ocp_available() -> bool:
@@ -28,30 +28,41 @@ def ocp_available() -> bool:
 def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
     """The shapes a link places, as one mesh in the assembly's frame (mm)."""
     document, root = assembly.linked(link)
-    placed = assembly.stored(link)
-    meshes = []
-    for obj, T_root_shape in _solids(document, root):
-        triangles = _tessellate(document, obj.shape)
-        if triangles is not None:
-            mesh = trimesh.Trimesh(*triangles, process=True)
-            mesh.apply_transform(placed @ T_root_shape)
-            meshes.append(mesh)
+    meshes = _meshes(assembly, document, root, assembly.stored(link))
     return trimesh.util.concatenate(meshes) if meshes else None
 
 
-def _solids(document: FcDocument, root: str) -> list[tuple[FcObject, Array]]:
-    """The objects whose shapes make up ``root``, and how each stored shape sits in it: a Body's
-    shape carries the Body's placement, a feature's is relative to its container."""
+def _meshes(
+    assembly: FcAssembly, document: FcDocument, root: str, T_world_root: Array
+) -> list[trimesh.Trimesh]:
+    """Meshes of the solids that make up ``root``, through links into other documents (a part
+    may itself be an assembly).  A Body's stored shape carries the Body's placement; a feature's
+    is relative to its container; a link places its own root."""
     obj = document.objects[root]
-    if obj.type == "PartDesign::Body" and obj.shape:
-        return [(obj, np.linalg.inv(obj.placement) if obj.placement is not None else np.eye(4))]
+    if obj.type == "PartDesign::Body":
+        inverse = np.linalg.inv(obj.placement) if obj.placement is not None else np.eye(4)
+        return _mesh(document, obj.shape, T_world_root @ inverse)
     out = []
     for name in obj.group:
         child = document.objects.get(name)
-        if child is None or child.type not in SOLID_TYPES or not child.shape:
+        if child is None:
             continue
-        out.append((child, np.eye(4)))  # stored relative to the part, which the link places
+        if child.type in SOLID_TYPES and child.shape:
+            out += _mesh(document, child.shape, T_world_root)
+        elif child.type == LINK_TYPE and child.linked is not None:
+            linked, linked_root = assembly.linked_from(document, child)
+            placement = child.placement if child.placement is not None else np.eye(4)
+            out += _meshes(assembly, linked, linked_root, T_world_root @ placement)
     return out
+
+
+def _mesh(document: FcDocument, shape: str | None, T: Array) -> list[trimesh.Trimesh]:
+    triangles = _tessellate(document, shape) if shape else None
+    if triangles is None:
+        return []
+    mesh = trimesh.Trimesh(*triangles, process=True)
+    mesh.apply_transform(T)
+    return [mesh]
 
 
 def _tessellate(document: FcDocument, shape_file: str) -> tuple[Array, Array] | None:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
+from cad2sim.io.cad_source import read_cad
 from cad2sim.io.dynamics import read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
 from cad2sim.io.meshes import find_meshes
@@ -59,8 +60,26 @@ def load_model(folder: str | Path) -> Model:
     if (folder / FRAMES).is_file():
         rows, frame_problems = read_frames(folder / FRAMES, FRAMES, spec.units)
         problems += frame_problems
-    else:
+    elif spec.cad is None:
         problems += _frames_file_problems(folder)
+    cad_meshes: dict[int, Path] = {}
+    if spec.cad is not None:
+        cad_rows, cad_meshes, cad_sources, cad_problems = read_cad(
+            folder, spec, _spec_label(folder)
+        )
+        listed = {row.name for row in rows}
+        problems += [
+            Problem(
+                _spec_label(folder),
+                f"frames.{row.name}",
+                f"is also in {FRAMES}; give each frame once",
+            )
+            for row in cad_rows
+            if row.name in listed
+        ]
+        rows += cad_rows
+        sources += cad_sources
+        problems += cad_problems
     inertials: dict[int, Inertial] = {}
     densities: dict[int, float] = {}
     if (folder / DYNAMICS).is_file():
@@ -70,11 +89,21 @@ def load_model(folder: str | Path) -> Model:
         problems += dynamics_problems
     meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)
     problems += mesh_problems
+    for link, path in cad_meshes.items():
+        if link in meshes:
+            problems.append(
+                Problem(
+                    f"{MESHES}/{meshes[link].name}",
+                    "",
+                    "this link's shape comes from the CAD file too; keep one",
+                )
+            )
+        meshes[link] = path
     return _assemble(
         spec,
         _spec_label(folder),
         rows,
-        FRAMES,
+        FRAMES if (folder / FRAMES).is_file() else _spec_label(folder),
         problems,
         inertials=inertials,
         densities=densities,

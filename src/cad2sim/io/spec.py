@@ -25,6 +25,8 @@ SPEC_FIELDS = (
     "tolerances",
     "substructures",
     "end_effectors",
+    "cad",
+    "frames",
 )
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "solver")
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
@@ -38,6 +40,22 @@ class SubstructureSpec:
     joints: tuple[JointKey, ...]
     inputs: tuple[str, ...]
     solver: object  # "auto", a built-in name, "module:Class", or a class (mechanism.py)
+
+
+@dataclass(frozen=True)
+class CadSource:
+    """A CAD file the model reads frames and shapes from (instead of frames.csv / meshes/).
+
+    Attributes:
+        file: The assembly, relative to the model folder.
+        parts: Link name -> the CAD parts (Assembly4 App::Link names) that make it up.
+        frames: Two-frame name -> CAD coordinate system, ``<part>#<LCS>`` or
+            ``Parent Assembly#<LCS>`` (the assembly's own).
+    """
+
+    file: str
+    parts: dict[str, tuple[str, ...]]
+    frames: dict[str, str]
 
 
 @dataclass(frozen=True)
@@ -55,6 +73,7 @@ class Spec:
     unreadable_joints: frozenset[JointKey] = frozenset()
     substructures: tuple[SubstructureSpec, ...] = ()
     end_effectors: tuple[EndEffector, ...] = ()
+    cad: CadSource | None = None
 
 
 def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
@@ -73,6 +92,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     tolerances = _tolerances(raw.get("tolerances", {}), units, r)
     substructures = _substructures(raw.get("substructures", []), r)
     end_effectors = _end_effectors(raw.get("end_effectors", []), links, r)
+    cad = _cad(raw.get("cad"), raw.get("frames"), links, r)
     if not links or not (joints or unreadable):
         return None, r.problems
     return Spec(
@@ -85,6 +105,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
         frozenset(unreadable),
         substructures,
         end_effectors,
+        cad,
     ), r.problems
 
 
@@ -374,3 +395,42 @@ def _end_effectors(value: object, links: tuple[Link, ...], r: Reporter) -> tuple
             continue
         out.append(EndEffector(str(frame), int(base), frozen([d / norm for d in direction])))
     return tuple(out)
+
+
+def _cad(value: object, frames: object, links: tuple[Link, ...], r: Reporter) -> CadSource | None:
+    """``cad: {file, parts}`` and the ``frames:`` mapping of two-frame names to CAD frames."""
+    if value is None:
+        if frames is not None:
+            r.add("frames", "maps frames to a CAD file, but the spec names none (cad: {file: ...})")
+        return None
+    if not isinstance(value, Mapping) or not isinstance(value.get("file"), str):
+        r.add(
+            "cad",
+            f"expected {{file: assembly.FCStd, parts: {{link: [part, ...]}}}}, found {value!r}",
+        )
+        return None
+    r.unknown_keys(dict(value), ("file", "parts"), "cad")
+    names = {link.name for link in links}
+    parts: dict[str, tuple[str, ...]] = {}
+    raw_parts = value.get("parts") or {}
+    if not isinstance(raw_parts, Mapping):
+        r.add("cad.parts", f"expected link -> [CAD part, ...], found {raw_parts!r}")
+        raw_parts = {}
+    for link, items in raw_parts.items():
+        if link not in names:
+            r.add(f"cad.parts.{link}", f"is not a link of the spec; links are {', '.join(names)}")
+            continue
+        items = [items] if isinstance(items, str) else items
+        if not isinstance(items, list | tuple) or not all(isinstance(i, str) for i in items):
+            r.add(f"cad.parts.{link}", f"expected a list of CAD part names, found {items!r}")
+            continue
+        parts[str(link)] = tuple(items)
+    mapping: dict[str, str] = {}
+    if frames is not None:
+        if not isinstance(frames, Mapping) or not all(
+            isinstance(v, str) and "#" in v for v in frames.values()
+        ):
+            r.add("frames", "expected frame -> '<part>#<LCS>' (or 'Parent Assembly#<LCS>')")
+        else:
+            mapping = {str(k): str(v) for k, v in frames.items()}
+    return CadSource(value["file"], parts, mapping)

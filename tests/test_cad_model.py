@@ -1,0 +1,70 @@
+"""A model whose frames and shapes come from its FreeCAD assembly (examples/v4_engine)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cad2sim
+from cad2sim.io.freecad_shapes import ocp_available
+from conftest import EXAMPLES
+
+pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+
+
+def test_v4_engine_pistons_follow_the_slider_crank_formula():
+    mech = cad2sim.load(EXAMPLES / "v4_engine")
+    assert mech.coordinates == ["q_1_2"]
+    crank = np.linspace(-2 * np.pi, 2 * np.pi, 721)
+    full = mech.solve(crank[:, None])
+    r, rod = 40.0, 150.0  # mm: crank throw and rod length, measured off the CAD's LCS
+    model = mech.model
+    centre = model.frame["F_1_2_1"].pose[:3, 3]
+    for piston, bore in ((7, "F_1_7_1"), (8, "F_1_8_1"), (9, "F_1_9_1"), (10, "F_1_10_1")):
+        axis = model.frame[bore].pose[:3, 2]
+        pin = model.frame[f"F_{piston - 4}_{piston}_{piston}"].pose[:3, 3]
+        along = (pin - centre) @ axis / 1e-3  # mm from the crank axis along the bore at zero
+        crank_pin = model.frame[f"F_2_{piston - 4}_2"].pose[:3, 3]
+        phase = np.arctan2(
+            np.cross(axis, (crank_pin - centre) / 1e-3)[1], (crank_pin - centre) @ axis / 1e-3
+        )
+        angle = phase - crank  # crank angle from the bore axis (the crank turns about +y)
+        expected = r * np.cos(angle) + np.sqrt(rod**2 - (r * np.sin(angle)) ** 2) - along
+        slide = full[:, mech.variables.index(f"q_1_{piston}")] / 1e-3
+        np.testing.assert_allclose(slide, expected, atol=1e-6)
+
+
+def test_frames_come_from_the_cad_and_the_csv(tmp_path):
+    mech = cad2sim.load(EXAMPLES / "v4_engine")
+    frame = mech.model.frame
+    np.testing.assert_allclose(frame["F_2_3_3"].pose[:3, 3], [0.028284, 0.05, -0.028284], atol=1e-6)
+    np.testing.assert_allclose(frame["F_1_2_1"].pose[:3, 2], [0, 1, 0], atol=1e-9)
+    assert len(mech.model.meshes) == 9  # the crankshaft part is a skeleton without solids
+    assert any(path.name == "asm_V4.FCStd" for path in mech.model.sources)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('"Bielle_1#LCS_0"', '"Bielle_1#LCS_9"', "frames.F_3_7_3: 'Bielle_1#LCS_9': no such LCS"),
+        (
+            "rod1: [Bielle_1]",
+            "rod1: [Bielle_9]",
+            "cad.parts.rod1: no parts Bielle_9 in asm_V4.FCStd",
+        ),
+        ("file: cad/asm_V4.FCStd", "file: cad/missing.FCStd", "missing.FCStd: not found"),
+    ],
+)
+def test_broken_cad_references(old, new, message, example_copy):
+    model = example_copy("v4_engine")
+    model.replace("mechanism.yaml", old, new)
+    with pytest.raises(cad2sim.ModelError) as caught:
+        cad2sim.load(model.folder)
+    assert any(message in str(p) for p in caught.value.problems), caught.value.problems
+
+
+def test_a_frame_given_twice_is_an_error(example_copy):
+    model = example_copy("v4_engine")
+    model.write("frames.csv", model.text("frames.csv") + "F_7_pin,0,0,0,1,0,0,0\n")
+    with pytest.raises(cad2sim.ModelError, match=r"frames\.F_7_pin: is also in frames\.csv"):
+        cad2sim.load(model.folder)
