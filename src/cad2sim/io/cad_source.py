@@ -1,16 +1,22 @@
 """Frames and shapes from the CAD file a spec points at (``cad: {file: ...}``), instead of (or
 beside) frames.csv and meshes/.
 
-FreeCAD Assembly4 assemblies are read directly (:mod:`cad2sim.io.freecad`): the spec's ``frames:``
-mapping names, for each two-frame frame, a coordinate system of the CAD, and ``cad.parts`` lists
-the CAD parts each link is made of; their shapes are tessellated (OpenCASCADE) into a cache folder
-inside the model folder, in the model's length unit.
+The spec's ``frames:`` mapping names, for each two-frame frame, a coordinate system of the CAD, and
+``cad.parts`` lists the CAD parts each link is made of; their shapes are tessellated
+(OpenCASCADE) into a cache folder inside the model folder, in the model's length unit.
+
+- FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad`): frames ``<part>#<LCS>`` or
+  ``Parent Assembly#<LCS>``, parts by App::Link name.
+- STEP (.step/.stp, :mod:`cad2sim.io.step`): frames ``#<name>`` of named AXIS2_PLACEMENT_3D, parts
+  by instance (or product) name; a link with a ``density`` in dynamics.yaml gets the exact mass
+  properties of its solids.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import trimesh
 
 from cad2sim.errors import ModelError, Problem
@@ -18,6 +24,8 @@ from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
 from cad2sim.io.spec import Spec
+from cad2sim.io.step import mass_properties, named_placements, read_step, tessellate
+from cad2sim.model.model import Inertial, frozen
 
 CACHE = ".cad2sim-cache"
 MM = 0.001  # FreeCAD writes millimetres
@@ -29,19 +37,11 @@ def read_cad(
     """Frame rows (SI), mesh files per link number, source files, and problems."""
     assert spec.cad is not None
     path = folder / spec.cad.file
+    if path.suffix.lower() in (".step", ".stp"):
+        return _read_step(folder, path, spec, label)
     if path.suffix.lower() != ".fcstd":
-        return (
-            [],
-            {},
-            [],
-            [
-                Problem(
-                    label,
-                    "cad.file",
-                    f"{spec.cad.file}: only FreeCAD .FCStd assemblies are read so far",
-                )
-            ],
-        )
+        message = f"{spec.cad.file}: expected a FreeCAD .FCStd or a STEP .step/.stp file"
+        return [], {}, [], [Problem(label, "cad.file", message)]
     try:
         assembly = FcAssembly(path)
     except ModelError as error:
@@ -93,3 +93,97 @@ def read_cad(
         mesh.export(target)
         meshes[links[link]] = target
     return rows, meshes, [path], problems
+
+
+def _read_step(
+    folder: Path, path: Path, spec: Spec, label: str
+) -> tuple[list[FrameRow], dict[int, Path], list[Path], list[Problem]]:
+    assert spec.cad is not None
+    if not ocp_available():
+        return (
+            [],
+            {},
+            [],
+            [
+                Problem(
+                    label, "cad.file", "reading STEP needs OpenCASCADE: pip install 'cad2sim[cad]'"
+                )
+            ],
+        )
+    try:
+        parts = read_step(path)
+    except ModelError as error:
+        return [], {}, [], list(error.problems)
+    named = named_placements(path)
+    rows, problems = [], []
+    for n, (name, cad_frame) in enumerate(spec.cad.frames.items()):
+        key = cad_frame.partition("#")[2]
+        if key not in named:
+            problems.append(
+                Problem(
+                    label,
+                    f"frames.{name}",
+                    f"{cad_frame!r}: {path.name} has no "
+                    f"named coordinate system {key!r}; "
+                    f"it has {', '.join(named) or 'none'}",
+                )
+            )
+            continue
+        T = named[key].copy()
+        T[:3, 3] *= MM
+        rows.append(FrameRow(name, T, n, file=label, where=f"frames.{name} ({cad_frame})"))
+    by_name = {p.name: p for p in parts}
+    links = {link.name: link.index for link in spec.links}
+    meshes: dict[int, Path] = {}
+    for link, names in spec.cad.parts.items():
+        unknown = [n for n in names if n not in by_name]
+        if unknown:
+            problems.append(
+                Problem(
+                    label,
+                    f"cad.parts.{link}",
+                    f"no parts {', '.join(unknown)} in {path.name}; it has {', '.join(by_name)}",
+                )
+            )
+            continue
+        pieces = [
+            trimesh.Trimesh(*t)
+            for t in (tessellate(by_name[n].shape) for n in names)
+            if t is not None
+        ]
+        if pieces:
+            mesh = trimesh.util.concatenate(pieces)
+            mesh.apply_scale(MM / spec.units.to_m)
+            target = folder / CACHE / "meshes" / f"{link}.stl"
+            target.parent.mkdir(parents=True, exist_ok=True)
+            mesh.export(target)
+            meshes[links[link]] = target
+    return rows, meshes, [path], problems
+
+
+def step_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict[int, Inertial]:
+    """Exact mass properties (SI, CAD axes) of the STEP parts of links given a density."""
+    if (
+        spec.cad is None
+        or Path(spec.cad.file).suffix.lower() not in (".step", ".stp")
+        or not ocp_available()
+    ):
+        return {}
+    by_name = {p.name: p for p in read_step(folder / spec.cad.file)}
+    links = {link.name: link.index for link in spec.links}
+    out = {}
+    for link, names in spec.cad.parts.items():
+        index = links[link]
+        if index not in densities or any(n not in by_name for n in names):
+            continue
+        masses, coms, inertias = zip(
+            *(mass_properties(by_name[n].shape, densities[index]) for n in names), strict=True
+        )
+        total = sum(masses)
+        com = sum(m * c for m, c in zip(masses, coms, strict=True)) / total
+        inertia = np.zeros((3, 3))
+        for m, c, I in zip(masses, coms, inertias, strict=True):
+            d = c - com
+            inertia += I + m * (d @ d * np.eye(3) - np.outer(d, d))
+        out[index] = Inertial(total, frozen(com * MM), frozen(inertia * MM**2))
+    return out

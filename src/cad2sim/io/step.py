@@ -1,0 +1,185 @@
+"""Read STEP assemblies (AP203/AP214/AP242) with OpenCASCADE's XCAF: parts with their names and
+placements, their tessellation, mass properties of their solids, and named coordinate systems.
+
+Named coordinate systems are the file's ``AXIS2_PLACEMENT_3D`` entities that carry a name, read from
+the STEP text itself (XCAF drops them); their pose is as written, in the file's coordinates.
+OpenCASCADE is the ``cad2sim[cad]`` extra.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.transforms import Array
+
+_ENTITY = re.compile(r"#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*?)\)\s*;", re.S)
+
+
+@dataclass(frozen=True)
+class StepPart:
+    """One part instance of the assembly: its name, pose (mm) and shape (an OCP TopoDS_Shape,
+    already moved to its pose)."""
+
+    name: str
+    pose: Array
+    shape: object
+
+
+def read_step(path: Path) -> list[StepPart]:
+    """The assembly's part instances (a single part file gives one)."""
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPCAFControl import STEPCAFControl_Reader
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    if not path.is_file():
+        raise ModelError([Problem(path.name, "", "not found")])
+    document = TDocStd_Document(TCollection_ExtendedString("cad2sim"))
+    reader = STEPCAFControl_Reader()
+    reader.SetNameMode(True)
+    if reader.ReadFile(str(path)) != IFSelect_RetDone or not reader.Transfer(document):
+        raise ModelError([Problem(path.name, "", "cannot be read as STEP")])
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
+    parts: list[StepPart] = []
+    for label in _sequence(tool.GetFreeShapes):
+        _collect(tool, label, np.eye(4), parts)
+    return parts
+
+
+def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> None:
+    from OCP.TDF import TDF_Label
+    from OCP.XCAFDoc import XCAFDoc_ShapeTool
+
+    if XCAFDoc_ShapeTool.IsAssembly_s(label):
+        for component in _sequence(lambda s: XCAFDoc_ShapeTool.GetComponents_s(label, s)):
+            referred = TDF_Label()
+            XCAFDoc_ShapeTool.GetReferredShape_s(component, referred)
+            location = _matrix(XCAFDoc_ShapeTool.GetLocation_s(component).Transformation())
+            name = _name(component) or _name(referred)
+            if XCAFDoc_ShapeTool.IsAssembly_s(referred):
+                _collect(tool, referred, T @ location, parts)
+            else:
+                shape = XCAFDoc_ShapeTool.GetShape_s(referred)
+                parts.append(StepPart(name, T @ location, _moved(shape, T @ location)))
+        return
+    parts.append(StepPart(_name(label), T, _moved(XCAFDoc_ShapeTool.GetShape_s(label), T)))
+
+
+def named_placements(path: Path) -> dict[str, Array]:
+    """Named ``AXIS2_PLACEMENT_3D`` entities: name -> pose (mm) as written."""
+    text = path.read_text(errors="replace")
+    entities = {int(m[1]): (m[2], m[3]) for m in _ENTITY.finditer(text)}
+
+    def values(ref: str) -> list[float]:
+        _, args = entities[int(ref.strip().lstrip("#"))]
+        numbers = re.search(r"\(([^()]*)\)\s*$", args)
+        return [float(v) for v in numbers[1].split(",")] if numbers else []
+
+    out = {}
+    for kind, args in entities.values():
+        if kind != "AXIS2_PLACEMENT_3D":
+            continue
+        name, *refs = [a.strip() for a in args.split(",")]
+        name = name.strip("'")
+        if not name or len(refs) != 3:
+            continue
+        origin = values(refs[0])
+        z = np.array(values(refs[1]) if refs[1] != "$" else [0, 0, 1.0])
+        x = np.array(values(refs[2]) if refs[2] != "$" else [1.0, 0, 0])
+        z = z / np.linalg.norm(z)
+        x = x - (x @ z) * z
+        x = x / np.linalg.norm(x)
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+        T[:3, 3] = origin
+        out[name] = T
+    return out
+
+
+def mass_properties(shape: object, density: float) -> tuple[float, Array, Array]:
+    """Mass (kg), COM (mm) and inertia about the COM (kg mm^2) of a shape's solids, density in
+    kg/m^3: exact integrals over the B-rep, not over a tessellation."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props)
+    rho = density * 1e-9  # kg/mm^3
+    centre = props.CentreOfMass()
+    matrix = props.MatrixOfInertia()
+    inertia = np.array([[matrix.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
+    return props.Mass() * rho, np.array([centre.X(), centre.Y(), centre.Z()]), inertia * rho
+
+
+def tessellate(shape: object) -> tuple[Array, Array] | None:
+    """Vertices (mm) and triangles of a shape."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    BRepMesh_IncrementalMesh(shape, 0.05, False, 0.5, True)
+    vertices, faces = [], []
+    explorer = TopExp_Explorer(shape, TopAbs_FACE)
+    while explorer.More():
+        face = TopoDS.Face(explorer.Current())
+        location = TopLoc_Location()
+        triangulation = BRep_Tool.Triangulation_s(face, location)
+        if triangulation is not None:
+            transform = location.Transformation()
+            offset = len(vertices)
+            for k in range(1, triangulation.NbNodes() + 1):
+                p = triangulation.Node(k).Transformed(transform)
+                vertices.append((p.X(), p.Y(), p.Z()))
+            flip = face.Orientation() == TopAbs_REVERSED
+            for k in range(1, triangulation.NbTriangles() + 1):
+                a, b, c = triangulation.Triangle(k).Get()
+                faces.append(
+                    (offset + a - 1, offset + c - 1, offset + b - 1)
+                    if flip
+                    else (offset + a - 1, offset + b - 1, offset + c - 1)
+                )
+        explorer.Next()
+    return (np.array(vertices), np.array(faces)) if faces else None
+
+
+def _sequence(fill: object) -> list:
+    from OCP.collections import Sequence_TDF_Label
+
+    sequence = Sequence_TDF_Label()
+    fill(sequence)  # type: ignore[operator]
+    return [sequence.Value(k) for k in range(1, sequence.Length() + 1)]
+
+
+def _name(label: object) -> str:
+    from OCP.TDataStd import TDataStd_Name
+
+    attribute = TDataStd_Name()
+    if label.FindAttribute(TDataStd_Name.GetID_s(), attribute):  # type: ignore[attr-defined]
+        return attribute.Get().ToExtString()
+    return ""
+
+
+def _matrix(transform: object) -> Array:
+    T = np.eye(4)
+    for i in range(3):
+        for j in range(4):
+            T[i, j] = transform.Value(i + 1, j + 1)  # type: ignore[attr-defined]
+    return T
+
+
+def _moved(shape: object, T: Array) -> object:
+    from OCP.gp import gp_Trsf
+    from OCP.TopLoc import TopLoc_Location
+
+    transform = gp_Trsf()
+    transform.SetValues(*T[:3].ravel())
+    return shape.Moved(TopLoc_Location(transform))  # type: ignore[attr-defined]

@@ -1,0 +1,143 @@
+"""STEP: an assembly written here with OpenCASCADE, read back exactly."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+import cad2sim
+from cad2sim.io.freecad_shapes import ocp_available
+from cad2sim.verify import verify
+
+pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+
+PLATE = (100.0, 60.0, 10.0)  # mm, at the origin
+BLOCK = (20.0, 30.0, 40.0)  # mm, turned 30 deg about z and moved to (50, 10, 10)
+MOUNT = ((10.0, 20.0, 50.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0))  # a named coordinate system
+
+
+def write_fixture(path):
+    """A two-part assembly, named, with the component placements above; then a named
+    AXIS2_PLACEMENT_3D added to its data section (CAD tools write those for datum frames)."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt, gp_Trsf, gp_Vec
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_AsIs
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    document = TDocStd_Document(TCollection_ExtendedString("fixture"))
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
+    assembly = tool.NewShape()
+    TDataStd_Name.Set_s(assembly, TCollection_ExtendedString("fixture"))
+    for name, size, offset, angle in (
+        ("plate", PLATE, (0, 0, 0), 0.0),
+        ("block", BLOCK, (50, 10, 10), 30.0),
+    ):
+        part = tool.AddShape(BRepPrimAPI_MakeBox(*size).Shape(), False)
+        TDataStd_Name.Set_s(part, TCollection_ExtendedString(name))
+        turn, move = gp_Trsf(), gp_Trsf()
+        turn.SetRotation(gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), np.radians(angle))
+        move.SetTranslation(gp_Vec(*offset))
+        component = tool.AddComponent(assembly, part, TopLoc_Location(move.Multiplied(turn)))
+        TDataStd_Name.Set_s(component, TCollection_ExtendedString(name))
+    tool.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()
+    writer.SetNameMode(True)
+    writer.Transfer(document, STEPControl_AsIs)
+    writer.Write(str(path))
+    text = path.read_text()
+    last = max(int(n) for n in re.findall(r"^#(\d+)\s*=", text, re.M))
+    (p, z, x) = MOUNT
+    extra = (
+        f"#{last + 1}=CARTESIAN_POINT('',({p[0]:.1f},{p[1]:.1f},{p[2]:.1f}));\n"
+        f"#{last + 2}=DIRECTION('',({z[0]:.1f},{z[1]:.1f},{z[2]:.1f}));\n"
+        f"#{last + 3}=DIRECTION('',({x[0]:.1f},{x[1]:.1f},{x[2]:.1f}));\n"
+        f"#{last + 4}=AXIS2_PLACEMENT_3D('mount',#{last + 1},#{last + 2},#{last + 3});\n"
+    )
+    head, tail = text.rsplit("ENDSEC;", 1)  # the data section is the last one
+    path.write_text(head + extra + "ENDSEC;" + tail)
+
+
+@pytest.fixture
+def fixture_step(tmp_path):
+    path = tmp_path / "fixture.step"
+    write_fixture(path)
+    return path
+
+
+def test_parts_names_and_placements_read_back_exactly(fixture_step):
+    from cad2sim.io.step import named_placements, read_step
+
+    parts = {p.name: p for p in read_step(fixture_step)}
+    assert set(parts) == {"plate", "block"}
+    np.testing.assert_allclose(parts["plate"].pose, np.eye(4), atol=1e-12)
+    c, s = np.cos(np.radians(30)), np.sin(np.radians(30))
+    expected = np.array([[c, -s, 0, 50], [s, c, 0, 10], [0, 0, 1, 10], [0, 0, 0, 1]])
+    np.testing.assert_allclose(parts["block"].pose, expected, atol=1e-12)
+    mount = named_placements(fixture_step)["mount"]
+    np.testing.assert_allclose(mount[:3, 3], MOUNT[0])
+    np.testing.assert_allclose(mount[:3, 2], MOUNT[1])
+    np.testing.assert_allclose(mount[:3, 0], MOUNT[2])
+
+
+def test_mass_properties_of_the_boxes_are_analytic(fixture_step):
+    from cad2sim.io.step import mass_properties, read_step
+
+    parts = {p.name: p for p in read_step(fixture_step)}
+    a, b, h = PLATE
+    mass, com, inertia = mass_properties(parts["plate"].shape, 2700.0)
+    m = a * b * h * 2.7e-6
+    assert mass == pytest.approx(m, rel=1e-12)
+    np.testing.assert_allclose(com, [a / 2, b / 2, h / 2], atol=1e-9)
+    np.testing.assert_allclose(
+        inertia,
+        np.diag([b * b + h * h, a * a + h * h, a * a + b * b]) * m / 12,
+        rtol=1e-9,
+        atol=1e-9,
+    )
+    # the turned block: its principal moments, and its axes turned by 30 deg
+    _, _, inertia = mass_properties(parts["block"].shape, 1000.0)
+    w, d, t = BLOCK
+    m = w * d * t * 1e-6
+    local = np.diag([d * d + t * t, w * w + t * t, w * w + d * d]) * m / 12
+    c, s = np.cos(np.radians(30)), np.sin(np.radians(30))
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    np.testing.assert_allclose(inertia, R @ local @ R.T, rtol=1e-9, atol=1e-9)
+
+
+def test_a_step_model_loads_with_frames_meshes_and_exact_mass(fixture_step):
+    folder = fixture_step.parent
+    (folder / "mechanism.yaml").write_text("""
+name: fixture
+units: {length: mm, angle: deg, mass: kg}
+links: {1: plate, 2: block}
+joints:
+  1-2: {type: prismatic, limits: [-20, 20]}
+cad:
+  file: fixture.step
+  parts: {plate: [plate], block: [block]}
+frames:
+  F_2_mount: "fixture.step#mount"
+""")
+    (folder / "frames.csv").write_text(
+        "frame,x,y,z,qw,qx,qy,qz\n"
+        "F_1_2_1,50,10,10,0.5,0.5,0.5,0.5\n"
+        "F_1_2_2,50,10,10,0.5,0.5,0.5,0.5\n"
+    )
+    (folder / "dynamics.yaml").write_text("plate: {density: 2700}\nblock: {density: 1000}\n")
+    mech = cad2sim.load(folder)
+    assert mech.model.inertials[1].mass == pytest.approx(0.1 * 0.06 * 0.01 * 2700, rel=1e-12)
+    np.testing.assert_allclose(mech.model.frame["F_2_mount"].pose[:3, 3], [0.01, 0.02, 0.05])
+    assert len(mech.model.meshes) == 2
+    assert all(check.passed for check in verify(mech, ["urdf", "mjcf"], n=10))
+    with pytest.raises(cad2sim.ModelError, match="has no named coordinate system 'tool'"):
+        (folder / "mechanism.yaml").write_text(
+            (folder / "mechanism.yaml").read_text().replace("#mount", "#tool")
+        )
+        cad2sim.load(folder)
