@@ -68,3 +68,15 @@ def test_a_frame_given_twice_is_an_error(example_copy):
     model.write("frames.csv", model.text("frames.csv") + "F_7_pin,0,0,0,1,0,0,0\n")
     with pytest.raises(cad2sim.ModelError, match=r"frames\.F_7_pin: is also in frames\.csv"):
         cad2sim.load(model.folder)
+
+
+def test_mass_from_the_solids_agrees_with_their_tessellation():
+    import trimesh
+
+    mech = cad2sim.load(EXAMPLES / "v4_engine")
+    piston = mech.model.inertials[7]  # exact, from the B-rep and 2700 kg/m^3
+    mesh = trimesh.load(mech.model.meshes[7])
+    assert mesh.is_watertight
+    assert piston.mass == pytest.approx(abs(mesh.volume) * 1e-9 * 2700, rel=5e-3)
+    np.testing.assert_allclose(piston.com, mesh.center_mass * 1e-3, atol=2e-4)
+    assert 0.3 < piston.mass < 1.5  # an aluminium piston of about 90 mm bore

@@ -87,7 +87,8 @@ def test_parts_names_and_placements_read_back_exactly(fixture_step):
 
 
 def test_mass_properties_of_the_boxes_are_analytic(fixture_step):
-    from cad2sim.io.step import mass_properties, read_step
+    from cad2sim.io.occ import mass_properties
+    from cad2sim.io.step import read_step
 
     parts = {p.name: p for p in read_step(fixture_step)}
     a, b, h = PLATE

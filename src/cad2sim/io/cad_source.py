@@ -22,9 +22,10 @@ import trimesh
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
-from cad2sim.io.freecad_shapes import link_mesh, ocp_available
+from cad2sim.io.freecad_shapes import link_mesh, link_shapes, ocp_available
+from cad2sim.io.occ import mass_properties, tessellate
 from cad2sim.io.spec import Spec
-from cad2sim.io.step import mass_properties, named_placements, read_step, tessellate
+from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.model import Inertial, frozen
 
 CACHE = ".cad2sim-cache"
@@ -161,29 +162,34 @@ def _read_step(
     return rows, meshes, [path], problems
 
 
-def step_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict[int, Inertial]:
-    """Exact mass properties (SI, CAD axes) of the STEP parts of links given a density."""
-    if (
-        spec.cad is None
-        or Path(spec.cad.file).suffix.lower() not in (".step", ".stp")
-        or not ocp_available()
-    ):
+def cad_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict[int, Inertial]:
+    """Exact mass properties (SI, CAD axes) of the CAD solids of every link given a density:
+    integrals over the B-rep, not over its tessellation."""
+    if spec.cad is None or not ocp_available():
         return {}
-    by_name = {p.name: p for p in read_step(folder / spec.cad.file)}
+    path = folder / spec.cad.file
+    if path.suffix.lower() in (".step", ".stp"):
+        shapes = {p.name: [p.shape] for p in read_step(path)}
+    else:
+        assembly = FcAssembly(path)
+        shapes = {link.name: link_shapes(assembly, link) for link in assembly.links}
     links = {link.name: link.index for link in spec.links}
     out = {}
     for link, names in spec.cad.parts.items():
         index = links[link]
-        if index not in densities or any(n not in by_name for n in names):
+        if index not in densities or any(n not in shapes for n in names):
+            continue
+        solids = [shape for n in names for shape in shapes[n]]
+        if not solids:
             continue
         masses, coms, inertias = zip(
-            *(mass_properties(by_name[n].shape, densities[index]) for n in names), strict=True
+            *(mass_properties(shape, densities[index]) for shape in solids), strict=True
         )
         total = sum(masses)
         com = sum(m * c for m, c in zip(masses, coms, strict=True)) / total
         inertia = np.zeros((3, 3))
         for m, c, I in zip(masses, coms, inertias, strict=True):
             d = c - com
-            inertia += I + m * (d @ d * np.eye(3) - np.outer(d, d))
+            inertia += I + m * (d @ d * np.eye(3) - np.outer(d, d))  # parallel-axis theorem
         out[index] = Inertial(total, frozen(com * MM), frozen(inertia * MM**2))
     return out

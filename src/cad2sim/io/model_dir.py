@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.cad_source import read_cad, step_inertials
+from cad2sim.io.cad_source import cad_inertials, read_cad
 from cad2sim.io.dynamics import read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
 from cad2sim.io.meshes import find_meshes
@@ -87,7 +87,7 @@ def load_model(folder: str | Path) -> Model:
             folder / DYNAMICS, DYNAMICS, spec.units, spec.links
         )
         problems += dynamics_problems
-        exact = step_inertials(folder, spec, densities) if not problems else {}
+        exact = cad_inertials(folder, spec, densities) if not problems else {}
         inertials.update(exact)  # solids with a density: exact B-rep mass properties
         densities = {k: v for k, v in densities.items() if k not in exact}
     meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)

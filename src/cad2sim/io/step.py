@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
+from cad2sim.io.occ import moved
 from cad2sim.transforms import Array
 
 _ENTITY = re.compile(r"#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*?)\)\s*;", re.S)
@@ -66,9 +67,9 @@ def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> No
                 _collect(tool, referred, T @ location, parts)
             else:
                 shape = XCAFDoc_ShapeTool.GetShape_s(referred)
-                parts.append(StepPart(name, T @ location, _moved(shape, T @ location)))
+                parts.append(StepPart(name, T @ location, moved(shape, T @ location)))
         return
-    parts.append(StepPart(_name(label), T, _moved(XCAFDoc_ShapeTool.GetShape_s(label), T)))
+    parts.append(StepPart(_name(label), T, moved(XCAFDoc_ShapeTool.GetShape_s(label), T)))
 
 
 def named_placements(path: Path) -> dict[str, Array]:
@@ -102,55 +103,6 @@ def named_placements(path: Path) -> dict[str, Array]:
     return out
 
 
-def mass_properties(shape: object, density: float) -> tuple[float, Array, Array]:
-    """Mass (kg), COM (mm) and inertia about the COM (kg mm^2) of a shape's solids, density in
-    kg/m^3: exact integrals over the B-rep, not over a tessellation."""
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
-
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props)
-    rho = density * 1e-9  # kg/mm^3
-    centre = props.CentreOfMass()
-    matrix = props.MatrixOfInertia()
-    inertia = np.array([[matrix.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
-    return props.Mass() * rho, np.array([centre.X(), centre.Y(), centre.Z()]), inertia * rho
-
-
-def tessellate(shape: object) -> tuple[Array, Array] | None:
-    """Vertices (mm) and triangles of a shape."""
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepMesh import BRepMesh_IncrementalMesh
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopLoc import TopLoc_Location
-    from OCP.TopoDS import TopoDS
-
-    BRepMesh_IncrementalMesh(shape, 0.05, False, 0.5, True)
-    vertices, faces = [], []
-    explorer = TopExp_Explorer(shape, TopAbs_FACE)
-    while explorer.More():
-        face = TopoDS.Face(explorer.Current())
-        location = TopLoc_Location()
-        triangulation = BRep_Tool.Triangulation_s(face, location)
-        if triangulation is not None:
-            transform = location.Transformation()
-            offset = len(vertices)
-            for k in range(1, triangulation.NbNodes() + 1):
-                p = triangulation.Node(k).Transformed(transform)
-                vertices.append((p.X(), p.Y(), p.Z()))
-            flip = face.Orientation() == TopAbs_REVERSED
-            for k in range(1, triangulation.NbTriangles() + 1):
-                a, b, c = triangulation.Triangle(k).Get()
-                faces.append(
-                    (offset + a - 1, offset + c - 1, offset + b - 1)
-                    if flip
-                    else (offset + a - 1, offset + b - 1, offset + c - 1)
-                )
-        explorer.Next()
-    return (np.array(vertices), np.array(faces)) if faces else None
-
-
 def _sequence(fill: object) -> list:
     from OCP.collections import Sequence_TDF_Label
 
@@ -174,12 +126,3 @@ def _matrix(transform: object) -> Array:
         for j in range(4):
             T[i, j] = transform.Value(i + 1, j + 1)  # type: ignore[attr-defined]
     return T
-
-
-def _moved(shape: object, T: Array) -> object:
-    from OCP.gp import gp_Trsf
-    from OCP.TopLoc import TopLoc_Location
-
-    transform = gp_Trsf()
-    transform.SetValues(*T[:3].ravel())
-    return shape.Moved(TopLoc_Location(transform))  # type: ignore[attr-defined]

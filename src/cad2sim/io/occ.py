@@ -1,0 +1,74 @@
+"""OpenCASCADE helpers shared by the CAD readers: tessellation, exact mass properties, moving
+shapes.  OpenCASCADE (cadquery-ocp) is the ``cad2sim[cad]`` extra; these import it when called."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+
+from cad2sim.transforms import Array
+
+DEFLECTION = 0.05  # mm: tessellation's largest distance from the true surface
+
+
+def ocp_available() -> bool:
+    return importlib.util.find_spec("OCP") is not None
+
+
+def mass_properties(shape: object, density: float) -> tuple[float, Array, Array]:
+    """Mass (kg), COM (mm) and inertia about the COM (kg mm^2) of a shape's solids, density in
+    kg/m^3: exact integrals over the B-rep, not over a tessellation."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props)
+    rho = density * 1e-9  # kg/mm^3
+    centre = props.CentreOfMass()
+    matrix = props.MatrixOfInertia()
+    inertia = np.array([[matrix.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
+    return props.Mass() * rho, np.array([centre.X(), centre.Y(), centre.Z()]), inertia * rho
+
+
+def tessellate(shape: object) -> tuple[Array, Array] | None:
+    """Vertices (mm) and triangles of a shape."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    BRepMesh_IncrementalMesh(shape, DEFLECTION, False, 0.5, True)
+    vertices, faces = [], []
+    explorer = TopExp_Explorer(shape, TopAbs_FACE)
+    while explorer.More():
+        face = TopoDS.Face(explorer.Current())
+        location = TopLoc_Location()
+        triangulation = BRep_Tool.Triangulation_s(face, location)
+        if triangulation is not None:
+            transform = location.Transformation()
+            offset = len(vertices)
+            for k in range(1, triangulation.NbNodes() + 1):
+                p = triangulation.Node(k).Transformed(transform)
+                vertices.append((p.X(), p.Y(), p.Z()))
+            flip = face.Orientation() == TopAbs_REVERSED
+            for k in range(1, triangulation.NbTriangles() + 1):
+                a, b, c = triangulation.Triangle(k).Get()
+                faces.append(
+                    (offset + a - 1, offset + c - 1, offset + b - 1)
+                    if flip
+                    else (offset + a - 1, offset + b - 1, offset + c - 1)
+                )
+        explorer.Next()
+    return (np.array(vertices), np.array(faces)) if faces else None
+
+
+def moved(shape: object, T: Array) -> object:
+    from OCP.gp import gp_Trsf
+    from OCP.TopLoc import TopLoc_Location
+
+    transform = gp_Trsf()
+    transform.SetValues(*T[:3].ravel())
+    return shape.Moved(TopLoc_Location(transform))  # type: ignore[attr-defined]
