@@ -16,6 +16,7 @@ import trimesh
 
 from cad2sim.errors import ExportError
 from cad2sim.export.structure import Body
+from cad2sim.model.mass import combine as combine_parts
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
 
@@ -74,13 +75,7 @@ def mass_from_mesh(mesh: trimesh.Trimesh, density: float, label: str) -> LinkIne
 
 def combine(masses: list[float], coms: list[Array], inertias: list[Array]) -> LinkInertial:
     """Mass properties of rigidly joined parts (each inertia about its own COM, same axes)."""
-    total = float(sum(masses))
-    com = sum(m * c for m, c in zip(masses, coms, strict=True)) / total
-    inertia = np.zeros((3, 3))
-    for m, c, I in zip(masses, coms, inertias, strict=True):
-        d = np.asarray(c) - com
-        inertia += I + m * (d @ d * np.eye(3) - np.outer(d, d))  # parallel-axis theorem
-    return LinkInertial(total, np.asarray(com), inertia)
+    return LinkInertial(*combine_parts(masses, coms, inertias))
 
 
 def link_inertial(model: Model, link: int, T_world_body: Array) -> LinkInertial:

@@ -3,33 +3,84 @@ beside) frames.csv and meshes/.
 
 The spec's ``frames:`` mapping names, for each two-frame frame, a coordinate system of the CAD, and
 ``cad.parts`` lists the CAD parts each link is made of; their shapes are tessellated
-(OpenCASCADE) into a cache folder inside the model folder, in the model's length unit.
+(OpenCASCADE) into a cache folder inside the model folder, in the model's length unit, and a link
+with a ``density`` in dynamics.yaml gets the exact mass properties of its solids.
 
 - FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad`): frames ``<part>#<LCS>`` or
   ``Parent Assembly#<LCS>``, parts by App::Link name.
-- STEP (.step/.stp, :mod:`cad2sim.io.step`): frames ``#<name>`` of named AXIS2_PLACEMENT_3D, parts
-  by instance (or product) name; a link with a ``density`` in dynamics.yaml gets the exact mass
-  properties of its solids.
+- STEP (.step/.stp, :mod:`cad2sim.io.step`): frames ``<file>#<name>`` of named
+  AXIS2_PLACEMENT_3D, parts by instance (or product) name.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import trimesh
 
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
-from cad2sim.io.freecad_shapes import link_mesh, link_shapes, ocp_available
-from cad2sim.io.occ import mass_properties, tessellate
+from cad2sim.io.freecad_shapes import link_shapes
+from cad2sim.io.occ import mass_properties, ocp_available, tessellate
 from cad2sim.io.spec import Spec
 from cad2sim.io.step import named_placements, read_step
+from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
+from cad2sim.transforms import Array
 
 CACHE = ".cad2sim-cache"
-MM = 0.001  # FreeCAD writes millimetres
+MM = 0.001  # CAD files here are in millimetres
+INSTALL = "pip install 'cad2sim[cad]'"
+
+
+@dataclass(frozen=True)
+class CadFile:
+    """What the model needs from a CAD file, whatever its format."""
+
+    path: Path
+    frame: Callable[[str], Array]  # a CAD frame path -> its pose (mm); ModelError if unknown
+    parts: dict[str, Callable[[], list[object]]]  # part name -> its solids (OpenCASCADE shapes)
+
+
+def open_cad(path: Path) -> CadFile:
+    """Open a FreeCAD or STEP file (ModelError naming the file when it cannot be read)."""
+    suffix = path.suffix.lower()
+    if suffix in (".step", ".stp"):
+        if not ocp_available():
+            raise ModelError([Problem(path.name, "", f"reading STEP needs OpenCASCADE: {INSTALL}")])
+        parts = read_step(path)
+        named = named_placements(path)
+
+        def step_frame(cad_frame: str) -> Array:
+            key = cad_frame.partition("#")[2]
+            if key not in named:
+                raise ModelError(
+                    [
+                        Problem(
+                            path.name,
+                            "",
+                            f"has no named coordinate system "
+                            f"{key!r}; it has "
+                            f"{', '.join(named) or 'none'}",
+                        )
+                    ]
+                )
+            return named[key]
+
+        return CadFile(path, step_frame, {p.name: (lambda p=p: [p.shape]) for p in parts})
+    if suffix != ".fcstd":
+        raise ModelError(
+            [Problem(path.name, "", "expected a FreeCAD .FCStd or a STEP .step/.stp file")]
+        )
+    assembly = FcAssembly(path)
+    return CadFile(
+        path,
+        assembly.resolve,
+        {link.name: (lambda link=link: link_shapes(assembly, link)) for link in assembly.links},
+    )
 
 
 def read_cad(
@@ -37,24 +88,20 @@ def read_cad(
 ) -> tuple[list[FrameRow], dict[int, Path], list[Path], list[Problem]]:
     """Frame rows (SI), mesh files per link number, source files, and problems."""
     assert spec.cad is not None
-    path = folder / spec.cad.file
-    if path.suffix.lower() in (".step", ".stp"):
-        return _read_step(folder, path, spec, label)
-    if path.suffix.lower() != ".fcstd":
-        message = f"{spec.cad.file}: expected a FreeCAD .FCStd or a STEP .step/.stp file"
-        return [], {}, [], [Problem(label, "cad.file", message)]
     try:
-        assembly = FcAssembly(path)
+        cad = open_cad(folder / spec.cad.file)
     except ModelError as error:
         return [], {}, [], list(error.problems)
     rows, problems = [], []
     for n, (name, cad_frame) in enumerate(spec.cad.frames.items()):
         try:
-            T = assembly.resolve(cad_frame).copy()
+            T = cad.frame(cad_frame).copy()
         except ModelError as error:
             problems += [
                 Problem(
-                    label, f"frames.{name}", f"{cad_frame!r}: {p.message} ({p.file}, {p.where})"
+                    label,
+                    f"frames.{name}",
+                    f"{cad_frame!r}: {p.message} ({p.file}{', ' + p.where if p.where else ''})",
                 )
                 for p in error.problems
             ]
@@ -64,102 +111,33 @@ def read_cad(
     meshes: dict[int, Path] = {}
     if spec.cad.parts and not ocp_available():
         problems.append(
-            Problem(
-                label,
-                "cad.parts",
-                "tessellating CAD shapes needs OpenCASCADE: pip install 'cad2sim[cad]'",
-            )
+            Problem(label, "cad.parts", f"tessellating CAD shapes needs OpenCASCADE: {INSTALL}")
         )
-        return rows, meshes, [path], problems
+        return rows, meshes, [cad.path], problems
     links = {link.name: link.index for link in spec.links}
-    parts = {o.name: o for o in assembly.links}
     for link, names in spec.cad.parts.items():
-        unknown = [n for n in names if n not in parts]
+        unknown = [n for n in names if n not in cad.parts]
         if unknown:
             problems.append(
                 Problem(
                     label,
                     f"cad.parts.{link}",
-                    f"no parts {', '.join(unknown)} in {path.name}; it has {', '.join(parts)}",
+                    f"no parts {', '.join(unknown)} "
+                    f"in {cad.path.name}; it has "
+                    f"{', '.join(cad.parts)}",
                 )
             )
             continue
-        pieces = [m for m in (link_mesh(assembly, parts[n]) for n in names) if m is not None]
-        if not pieces:
+        triangles = [t for n in names for shape in cad.parts[n]() if (t := tessellate(shape))]
+        if not triangles:
             continue
-        mesh = trimesh.util.concatenate(pieces)
+        mesh = trimesh.util.concatenate([trimesh.Trimesh(*t, process=True) for t in triangles])
         mesh.apply_scale(MM / spec.units.to_m)  # into the model's length unit, like meshes/
         target = folder / CACHE / "meshes" / f"{link}.stl"
         target.parent.mkdir(parents=True, exist_ok=True)
         mesh.export(target)
         meshes[links[link]] = target
-    return rows, meshes, [path], problems
-
-
-def _read_step(
-    folder: Path, path: Path, spec: Spec, label: str
-) -> tuple[list[FrameRow], dict[int, Path], list[Path], list[Problem]]:
-    assert spec.cad is not None
-    if not ocp_available():
-        return (
-            [],
-            {},
-            [],
-            [
-                Problem(
-                    label, "cad.file", "reading STEP needs OpenCASCADE: pip install 'cad2sim[cad]'"
-                )
-            ],
-        )
-    try:
-        parts = read_step(path)
-    except ModelError as error:
-        return [], {}, [], list(error.problems)
-    named = named_placements(path)
-    rows, problems = [], []
-    for n, (name, cad_frame) in enumerate(spec.cad.frames.items()):
-        key = cad_frame.partition("#")[2]
-        if key not in named:
-            problems.append(
-                Problem(
-                    label,
-                    f"frames.{name}",
-                    f"{cad_frame!r}: {path.name} has no "
-                    f"named coordinate system {key!r}; "
-                    f"it has {', '.join(named) or 'none'}",
-                )
-            )
-            continue
-        T = named[key].copy()
-        T[:3, 3] *= MM
-        rows.append(FrameRow(name, T, n, file=label, where=f"frames.{name} ({cad_frame})"))
-    by_name = {p.name: p for p in parts}
-    links = {link.name: link.index for link in spec.links}
-    meshes: dict[int, Path] = {}
-    for link, names in spec.cad.parts.items():
-        unknown = [n for n in names if n not in by_name]
-        if unknown:
-            problems.append(
-                Problem(
-                    label,
-                    f"cad.parts.{link}",
-                    f"no parts {', '.join(unknown)} in {path.name}; it has {', '.join(by_name)}",
-                )
-            )
-            continue
-        pieces = [
-            trimesh.Trimesh(*t)
-            for t in (tessellate(by_name[n].shape) for n in names)
-            if t is not None
-        ]
-        if pieces:
-            mesh = trimesh.util.concatenate(pieces)
-            mesh.apply_scale(MM / spec.units.to_m)
-            target = folder / CACHE / "meshes" / f"{link}.stl"
-            target.parent.mkdir(parents=True, exist_ok=True)
-            mesh.export(target)
-            meshes[links[link]] = target
-    return rows, meshes, [path], problems
+    return rows, meshes, [cad.path], problems
 
 
 def cad_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict[int, Inertial]:
@@ -167,29 +145,19 @@ def cad_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict
     integrals over the B-rep, not over its tessellation."""
     if spec.cad is None or not ocp_available():
         return {}
-    path = folder / spec.cad.file
-    if path.suffix.lower() in (".step", ".stp"):
-        shapes = {p.name: [p.shape] for p in read_step(path)}
-    else:
-        assembly = FcAssembly(path)
-        shapes = {link.name: link_shapes(assembly, link) for link in assembly.links}
+    cad = open_cad(folder / spec.cad.file)
     links = {link.name: link.index for link in spec.links}
     out = {}
     for link, names in spec.cad.parts.items():
         index = links[link]
-        if index not in densities or any(n not in shapes for n in names):
+        if index not in densities or any(n not in cad.parts for n in names):
             continue
-        solids = [shape for n in names for shape in shapes[n]]
+        solids = [shape for n in names for shape in cad.parts[n]()]
         if not solids:
             continue
         masses, coms, inertias = zip(
             *(mass_properties(shape, densities[index]) for shape in solids), strict=True
         )
-        total = sum(masses)
-        com = sum(m * c for m, c in zip(masses, coms, strict=True)) / total
-        inertia = np.zeros((3, 3))
-        for m, c, I in zip(masses, coms, inertias, strict=True):
-            d = c - com
-            inertia += I + m * (d @ d * np.eye(3) - np.outer(d, d))  # parallel-axis theorem
+        total, com, inertia = combine(masses, coms, inertias)
         out[index] = Inertial(total, frozen(com * MM), frozen(inertia * MM**2))
     return out
