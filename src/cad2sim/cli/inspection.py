@@ -38,7 +38,7 @@ def check(model: ModelArg) -> None:
     u = m.units
     out.print(
         f"[bold]{m.name}[/]: {len(m.links)} links, {len(m.joints)} joints, "
-        f"{mech.dof} coordinates; units {u.length}, {u.angle}, {u.mass}"
+        f"{mech.dof} coordinate{'s' * (mech.dof != 1)}; units {u.length}, {u.angle}, {u.mass}"
     )
 
     links = Table(box=box.SIMPLE_HEAD, title="Links", title_justify="left")
