@@ -20,11 +20,9 @@ def test_quaternions_round_trip(rng):
         np.testing.assert_allclose(q, expected, atol=1e-12)
 
 
-def test_invert_and_times_constant(rng):
+def test_invert(rng):
     T = tf.from_rt(Rotation.random(30, random_state=rng).as_matrix(), rng.normal(size=(30, 3)))
     np.testing.assert_allclose(tf.invert(T), np.linalg.inv(T), atol=1e-12)
-    C = T[0]
-    np.testing.assert_allclose(tf.times_constant(T, C), T @ C, atol=1e-14)
 
 
 def test_nearest_rotation_repairs_rounding(rng):

@@ -36,40 +36,6 @@ def invert(T: ArrayLike) -> Array:
     return from_rt(Rt, -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3]))
 
 
-def rot(axis: int, angle: ArrayLike) -> Array:
-    """Rotation(s) by ``angle`` (rad) about coordinate axis 0, 1 or 2 (x, y, z)."""
-    angle = np.asarray(angle, dtype=float)
-    c, s = np.cos(angle), np.sin(angle)
-    a, b = [(1, 2), (2, 0), (0, 1)][axis]
-    out = identity(angle.shape)
-    out[..., a, a] = c
-    out[..., a, b] = -s
-    out[..., b, a] = s
-    out[..., b, b] = c
-    return out
-
-
-def trans(axis: int, distance: ArrayLike) -> Array:
-    """Translation(s) by ``distance`` (m) along coordinate axis 0, 1 or 2."""
-    distance = np.asarray(distance, dtype=float)
-    out = identity(distance.shape)
-    out[..., axis, 3] = distance
-    return out
-
-
-def times_constant(T: Array, C: Array, out: Array | None = None) -> Array:
-    """``T @ C`` for a batch ``T`` of shape (N, 4, 4) and one constant ``C`` (4, 4).
-
-    Written as a single (4N x 4) @ (4 x 4) matrix product, which BLAS does far faster than numpy's
-    batched matmul of many small matrices.
-    """
-    n = T.shape[0]
-    if out is None:
-        out = np.empty_like(T)
-    np.matmul(T.reshape(4 * n, 4), C, out=out.reshape(4 * n, 4))
-    return out
-
-
 def quat_to_matrix(q: ArrayLike) -> Array:
     """Rotation matrices from quaternions ``(..., 4)`` ordered (w, x, y, z); normalises first."""
     q = np.asarray(q, dtype=float)

@@ -14,7 +14,6 @@ zero configuration of every engine is the CAD's.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -192,15 +191,3 @@ def _chain(
         )
         previous = body
     return pieces
-
-
-def screw_slide_limits(joint: EngineJoint, mimicked: EngineJoint) -> tuple[float, float] | None:
-    """Limits of a screw's slide, from its hinge's limits and the lead."""
-    if mimicked.limits is None:
-        return None
-    values = sorted(v * joint.multiplier for v in mimicked.limits)
-    return (values[0], values[1])
-
-
-def unlimited(limits: tuple[float, float] | None) -> bool:
-    return limits is None or not all(math.isfinite(v) for v in limits)
