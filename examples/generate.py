@@ -496,6 +496,48 @@ end_effectors: [F_7_tool]
 """)
 
 
+def rssr() -> None:
+    """Spatial RSSR linkage: a crank about z drives, through a rod with ball joints at both ends,
+    a rocker about x; the rod's spin about its own axis is idle."""
+    ex = Example("rssr", "quaternion", 12)
+    A, D = np.zeros(3), np.array([180.0, 40.0, 60.0])
+    S1 = 40 * np.array([math.cos(math.radians(30)), math.sin(math.radians(30)), 0.0])
+    S2 = D + 90 * np.array([math.cos(math.radians(120)), 0.0, math.sin(math.radians(120))])
+    rod = S2 - S1
+    ex.joint(1, 2, frame_at(A, [0, 0, 1], [1, 0, 0]))
+    # the first ball's x axis along the rod: its x rotation is the rod's (idle) spin
+    ex.joint(2, 3, frame_at(S1, np.cross(rod, [0, 0, 1]), rod))
+    ex.joint(3, 4, frame_at(S2, [0, 0, 1], [1, 0, 0]))
+    ex.joint(1, 4, frame_at(D, [0, 1, 0], [1, 0, 0]), offset_deg=25)
+    ex.frame(3, "mid", frame_at((S1 + S2) / 2, np.cross(rod, [0, 0, 1]), rod))
+    ex.frame(4, "output", frame_at(D + 1.5 * (S2 - D), [0, 1, 0], S2 - D))
+    ex.box("frame", [90, 20, -15], [260, 120, 30], STEEL)
+    ex.rod("crank", A, S1, 10, STEEL)
+    ex.rod("rod", S1, S2, 6, STEEL)
+    ex.rod("rocker", D, D + 1.5 * (S2 - D), 9, STEEL)
+    ex.write("""
+# Spatial RSSR linkage, a spatial crank-rocker: crank (40 mm, about z) -> rod (172 mm) with a
+# ball joint at each end -> rocker (90 mm, about y, offset 40 mm). The rod could spin about its
+# own axis without moving anything: that idle motion is the first ball joint's x rotation (its
+# x axis lies along the rod), held at zero.
+name: rssr
+units: {length: mm, angle: deg, mass: kg}
+links: {1: frame, 2: crank, 3: rod, 4: rocker}
+joints:
+  1-2: {type: revolute}
+  2-3: {type: spherical}
+  3-4: {type: spherical}
+  1-4: {type: revolute}
+tree: [1-2, 2-3, 1-4]
+substructures:
+  - name: rssr
+    joints: [1-2, 2-3, 3-4, 1-4]
+    inputs: [q_1_2]
+    idle: [q_2_3_3]
+    solver: auto
+""")
+
+
 # 3-RRR planar parallel platform: base pivots on a 300 mm circle, legs 200 + 200 mm, platform
 # pivots on an 80 mm circle.
 RRR_BASE, RRR_PLATFORM, RRR_LEG = 300.0, 80.0, (200.0, 200.0)
@@ -638,6 +680,7 @@ if __name__ == "__main__":
         palletizer,
         platform_3rrr,
         wiper,
+        rssr,
     )
     for make in examples:
         make()

@@ -46,7 +46,7 @@ def test_auto_matches_closed_form_over_a_full_sweep(example, closed_form, sweep)
 
 
 @pytest.mark.parametrize(
-    "example", ["fourbar", "slider_crank", "palletizer", "platform_3rrr", "wiper"]
+    "example", ["fourbar", "slider_crank", "palletizer", "platform_3rrr", "wiper", "rssr"]
 )
 def test_every_cut_joint_closes(example, rng):
     mech = cad2sim.load(EXAMPLES / example)
@@ -64,7 +64,8 @@ def test_every_cut_joint_closes(example, rng):
     for key in mech.model.cut_joints:
         a, b = (mech.model.joint[key].frame(k) for k in key)
         np.testing.assert_allclose(poses[a][:, :3, 3], poses[b][:, :3, 3], atol=1e-12)
-        np.testing.assert_allclose(poses[a][:, :3, 2], poses[b][:, :3, 2], atol=1e-12)
+        if mech.model.joint[key].type != "spherical":  # a ball turns freely about its centre
+            np.testing.assert_allclose(poses[a][:, :3, 2], poses[b][:, :3, 2], atol=1e-12)
 
 
 def test_coordinates_and_variables():
@@ -254,6 +255,7 @@ def finite_difference_jacobian(mech, q, frame, h=1e-6):
         ("platform_3rrr", "F_8_center", [0.05, -0.04, 0.02]),
         ("arm_6r", "F_7_tool", [0.1, -0.5, 0.4, 1.0, -0.6, 2.0]),
         ("camera_rig", "F_4_camera", [0.3, -0.2, 0.5, 0.7, 0.1, 0.4, -0.3, 0.2]),
+        ("rssr", "F_4_output", [1.3]),
     ],
 )
 def test_jacobian_against_finite_differences(example, frame, q):
@@ -300,3 +302,35 @@ def test_platform_3rrr_against_inverse_kinematics(rng):
         expected[:2, :2] = [[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]
         expected[:3, 3] = [x, y, 0.030]
         assert_poses_close(pose, expected, position=1e-12, rotation=1e-12)
+
+
+def test_rssr_spatial_loop_against_its_closed_form():
+    """The spatial RSSR: the rocker pin S2 = D + R(cos φ, 0, sin φ) must stay one rod length
+    from the crank pin S1(θ): A cos φ + B sin φ = C, solved here on the CAD's branch."""
+    mech = cad2sim.load(EXAMPLES / "rssr")
+    assert mech.coordinates == ["q_1_2"]
+    D, R, r = np.array([0.180, 0.040, 0.060]), 0.090, 0.040
+    S1_0 = r * np.array([np.cos(np.radians(30)), np.sin(np.radians(30)), 0])
+    phi_0 = np.radians(120)
+    length = np.linalg.norm(D + R * np.array([np.cos(phi_0), 0, np.sin(phi_0)]) - S1_0)
+    theta = np.linspace(-np.pi, np.pi, 181)
+    full = mech.solve(theta[:, None])
+    assert np.all(full[:, mech.variables.index("q_2_3_3")] == 0)  # the idle spin, held
+    output = mech.fk(theta[:, None], frames=["F_4_output"])["F_4_output"][:, :3, 3]
+    for k, t in enumerate(theta):
+        S1 = r * np.array([np.cos(np.radians(30) + t), np.sin(np.radians(30) + t), 0])
+        w = D - S1
+        A, B = 2 * R * w[0], 2 * R * w[2]
+        C = length**2 - w @ w - R**2
+        base = np.arctan2(B, A)
+        spread = np.arccos(np.clip(C / np.hypot(A, B), -1, 1))
+        candidates = [base + spread, base - spread]
+        phi = min(
+            candidates,
+            key=lambda p: (
+                abs(wrap(np.array(p - phi_0))) if k == 0 else abs(wrap(np.array(p - previous)))
+            ),
+        )
+        previous = phi
+        expected = D + 1.5 * R * np.array([np.cos(phi), 0, np.sin(phi)])
+        np.testing.assert_allclose(output[k], expected, atol=1e-9)

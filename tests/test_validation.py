@@ -347,7 +347,7 @@ BROKEN_FOURBAR = {
         "inputs: [q_1_2, q_1_4]",
         [
             "substructure linkage: its loops have 3 independent closure equations for 4 variables, "
-            "so 1 degree(s) of freedom, but 2 input(s) (q_1_2, q_1_4); give 1 input(s)"
+            "so 1 degree(s) of freedom, but 2 input(s) (q_1_2, q_1_4) and 0 idle; give 1 in all"
         ],
     ),
     "unknown solver": (
@@ -411,3 +411,11 @@ def test_singular_cad_pose_is_reported():
         r"determine the passive variables",
     ):
         cad2sim.build(spec, frames)
+
+
+def test_idle_must_be_a_variable_of_the_loop(example_copy):
+    model = example_copy("rssr")
+    model.replace(SPEC, "idle: [q_2_3_3]", "idle: [q_1_2]")
+    assert_reported(model.folder, "idle q_1_2 must be a variable of its joints and not an input")
+    model.replace(SPEC, "idle: [q_1_2]", "idle: []")
+    assert_reported(model.folder, "so 2 degree(s) of freedom, but 1 input(s) (q_1_2) and 0 idle")

@@ -317,14 +317,19 @@ def check_substructures(
                     f"{joint_label(variables[name])}; inputs must be variables of "
                     f"tree joints (choose a spanning tree that keeps it)",
                 )
+        for name in s.idle:
+            if name not in variables or name in s.inputs:
+                report(where, f"idle {name} must be a variable of its joints and not an input")
         if len(set(s.inputs)) != len(s.inputs):
             report(where, "an input is listed twice")
         root = roots[0]
         for other in roots[1:]:
             root = tree_path(tree, root, other)[2]
-        passive = tuple(v for v in variables if v not in s.inputs)
+        passive = tuple(v for v in variables if v not in s.inputs and v not in s.idle)
         out.append(
-            Substructure(s.name, tuple(keys), tuple(cuts), s.inputs, passive, s.solver, root)
+            Substructure(
+                s.name, tuple(keys), tuple(cuts), s.inputs, passive, s.solver, root, s.idle
+            )
         )
     for key in joints:
         if key not in tree_set and key not in owner:

@@ -99,12 +99,15 @@ def build_structure(mech: Mechanism) -> Structure:
     for i, j in model.tree:
         T_world[j] = model.frame[model.joint[(i, j)].frame(j)].pose
     passive = {v for s in model.substructures for v in s.passive}
+    idle = {v for s in model.substructures for v in s.idle}  # held at zero: written as fixed
     out = Structure()
     out.bodies.append(Body(link_name[1], 1, None, T_world[1]))
     for i, j in model.tree:
         joint = model.joint[(i, j)]
         origin = invert(T_world[i]) @ T_world[j]
-        out.joints += _chain(joint, link_name[i], link_name[j], origin, T_world[j], passive, out)
+        out.joints += _chain(
+            joint, link_name[i], link_name[j], origin, T_world[j], passive, idle, out
+        )
         out.bodies.append(
             Body(link_name[j], j, out.joints[-1].parent if out.joints else None, T_world[j])
         )
@@ -137,6 +140,7 @@ def _chain(
     origin: Array,
     T_world_child: Array,
     passive: set[str],
+    idle: set[str],
     out: Structure,
 ) -> list[EngineJoint]:
     """Engine joints from ``parent`` to ``child`` for one cad2sim joint, adding the intermediate
@@ -172,12 +176,14 @@ def _chain(
         pieces.append(
             EngineJoint(
                 name=name,
-                kind="revolute" if motion.kind == "rot" else "prismatic",
+                kind="fixed"
+                if variable.name in idle
+                else ("revolute" if motion.kind == "rot" else "prismatic"),
                 parent=previous,
                 child=body,
                 origin=origin if k == 0 else identity(),
                 axis=axis,
-                variable=variable.name,
+                variable=None if variable.name in idle else variable.name,
                 key=joint.key,
                 multiplier=motion.scale,
                 mimics=None

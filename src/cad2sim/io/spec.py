@@ -28,7 +28,7 @@ SPEC_FIELDS = (
     "cad",
     "frames",
 )
-SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "solver")
+SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
 
 
@@ -40,6 +40,7 @@ class SubstructureSpec:
     joints: tuple[JointKey, ...]
     inputs: tuple[str, ...]
     solver: object  # "auto", a built-in name, "module:Class", or a class (mechanism.py)
+    idle: tuple[str, ...] = ()  # variables held at zero (idle motions, e.g. a rod's spin)
 
 
 @dataclass(frozen=True)
@@ -357,7 +358,11 @@ def _substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
                 f"solver must be 'auto', a built-in solver's name, 'module:Class' or a "
                 f"class, found {solver!r}",
             )
-        out.append(SubstructureSpec(name, tuple(joints), tuple(inputs), solver))
+        idle = body.get("idle") or []
+        if not isinstance(idle, list | tuple) or not all(isinstance(v, str) for v in idle):
+            r.add(where, f"idle must be a list of variable names, found {idle!r}")
+            idle = []
+        out.append(SubstructureSpec(name, tuple(joints), tuple(inputs), solver, tuple(idle)))
     return tuple(out)
 
 

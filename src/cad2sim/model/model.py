@@ -110,6 +110,8 @@ class Substructure:
         cut_joints: Its joints outside the spanning tree (one per independent loop).
         inputs: Its actuated variables (tree-joint variables), in the spec's order.
         passive: Its other variables, cut joints' included, lexicographic.
+        idle: Variables held at zero: idle motions the inputs do not determine, such as the spin
+            of an RSSR coupler about its own axis.
         solver: ``"auto"``, a built-in solver's name, ``"module:Class"``, or a solver class.
         root: The link all its loops hang from in the tree (their common ancestor).
     """
@@ -121,6 +123,7 @@ class Substructure:
     passive: tuple[str, ...]
     solver: object
     root: int
+    idle: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -193,6 +196,6 @@ class Model:
 
     @property
     def coordinates(self) -> tuple[Variable, ...]:
-        """The independent variables: all but the substructures' passive ones, same order."""
-        passive = {name for s in self.substructures for name in s.passive}
+        """The independent variables: all but the substructures' passive and idle ones."""
+        passive = {name for s in self.substructures for name in (*s.passive, *s.idle)}
         return tuple(v for v in self.variables if v.name not in passive)

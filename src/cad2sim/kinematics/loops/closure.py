@@ -77,6 +77,7 @@ class LoopClosure:
         self.variables = tuple(v.name for j in self.joints for v in j.variables)
         self.inputs = substructure.inputs
         self.passive = substructure.passive
+        self.idle = substructure.idle  # held at zero: neither solved for nor given
         self.input_index = np.array([self.variables.index(v) for v in self.inputs], dtype=int)
         self.passive_index = np.array([self.variables.index(v) for v in self.passive], dtype=int)
         self.frames = {j.frame(k): model.frame[j.frame(k)].pose for j in self.joints for k in j.key}
@@ -154,12 +155,13 @@ class LoopClosure:
         U, s, _ = np.linalg.svd(Jw)
         rank = int((s > relative_tolerance * s[0]).sum()) if s.size and s[0] > 0 else 0
         mobility = len(self.variables) - rank
-        if len(self.inputs) != mobility:
+        if len(self.inputs) + len(self.idle) != mobility:
             raise LoopSetupError(
                 f"its loops have {rank} independent closure equations for "
                 f"{len(self.variables)} variables, so {mobility} degree(s) of freedom, but "
-                f"{len(self.inputs)} input(s) ({', '.join(self.inputs) or 'none'}); give "
-                f"{mobility} input(s)"
+                f"{len(self.inputs)} input(s) ({', '.join(self.inputs) or 'none'}) and "
+                f"{len(self.idle)} idle; give {mobility} in all (idle: motions such as a "
+                f"coupler's spin about its own axis, held at zero)"
             )
         basis = frozen(U[:, :rank])
         A = (basis.T @ Jw)[:, self.passive_index]
