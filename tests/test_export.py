@@ -212,3 +212,17 @@ def test_density_gives_the_mass_of_the_mesh(example_copy, tmp_path):
     original = cad2sim.load(EXAMPLES / "planar_2r").model.inertials[2].mass  # from CAD, 2.7 g/cm^3
     assert float(mass.get("value")) == pytest.approx(original, rel=1e-5)
     shutil.rmtree(tmp_path)
+
+
+def test_density_without_a_mesh_fails_clearly_and_leaves_nothing(example_copy, tmp_path):
+    model = example_copy("planar_2r")
+    (model.folder / "meshes" / "upper.stl").unlink()
+    text = model.text("dynamics.yaml")
+    start, end = text.index("upper:"), text.index("fore:")
+    model.write("dynamics.yaml", text[:start] + "upper: {density: 2700}\n" + text[end:])
+    target = tmp_path / "out"
+    with pytest.raises(
+        ExportError, match="link upper: a density needs a mesh, but meshes/ has none for it"
+    ):
+        cad2sim.load(model.folder).export("all", target)
+    assert not target.exists()
