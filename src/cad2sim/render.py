@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import matplotlib
 
@@ -12,6 +13,7 @@ matplotlib.use("Agg")  # files only, no screen needed
 
 import matplotlib.pyplot as plt
 import numpy as np
+from mpl_toolkits.mplot3d import Axes3D
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
 from cad2sim.mechanism import Mechanism
@@ -32,7 +34,7 @@ def link_motions(mech: Mechanism, q: Array) -> dict[int, Array]:
     return motions
 
 
-def draw(mech: Mechanism, q: Array, ax: plt.Axes, title: str | None = None) -> None:
+def draw(mech: Mechanism, q: Array, ax: Axes3D, title: str | None = None) -> None:
     """Draw the mechanism at coordinates ``q`` (SI) into a 3D axes, in the model's length unit."""
     model = mech.model
     scale = 1.0 / model.units.to_m
@@ -44,7 +46,7 @@ def draw(mech: Mechanism, q: Array, ax: plt.Axes, title: str | None = None) -> N
         if link.index in model.meshes:
             import trimesh
 
-            mesh = trimesh.load(model.meshes[link.index], force="mesh")
+            mesh = cast(trimesh.Trimesh, trimesh.load(model.meshes[link.index], force="mesh"))
             faces = mesh.faces
             if len(faces) > MAX_FACES:
                 faces = faces[np.linspace(0, len(faces) - 1, MAX_FACES).astype(int)]
@@ -75,7 +77,7 @@ def draw(mech: Mechanism, q: Array, ax: plt.Axes, title: str | None = None) -> N
     for axis, c in zip("xyz", center, strict=True):
         getattr(ax, f"set_{axis}lim")(c - size / 2, c + size / 2)
         getattr(ax, f"set_{axis}label")(f"{axis} [{model.units.length}]")
-    ax.set_box_aspect((1, 1, 1))
+    ax.set_box_aspect((1, 1, 1))  # type: ignore[arg-type]  # a 3D axes takes three
     if title:
         ax.set_title(title, fontsize=9)
 

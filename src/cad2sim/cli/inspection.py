@@ -212,7 +212,7 @@ def _substructure_table(mech: Mechanism) -> Table:
     for sub in m.substructures:
         gap = max(deviation[k].distance for k in sub.cut_joints) / u.to_m
         angle = max(deviation[k].axis_angle for k in sub.cut_joints) / u.to_rad
-        solver = sub.solver if isinstance(sub.solver, str) else sub.solver.__name__
+        solver = sub.solver_label
         table.add_row(
             sub.name,
             solver,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import trimesh
@@ -43,7 +44,7 @@ def load_mesh(model: Model, link: int) -> trimesh.Trimesh:
     path = model.meshes[link]
     mesh = trimesh.load(path, force="mesh")
     mesh.apply_scale(model.units.to_m)
-    return mesh
+    return cast(trimesh.Trimesh, mesh)
 
 
 def mesh_in_body(model: Model, link: int, T_world_body: Array) -> trimesh.Trimesh:

@@ -116,7 +116,7 @@ def _samples(mech: Mechanism, name: str) -> tuple[np.ndarray, np.ndarray, bool]:
     q = np.zeros((SAMPLES, mech.dof))
     q[:, column] = u
     full = mech.solve(q, on_failure="nan")
-    ok = np.isfinite(full).all(axis=1)
+    ok: np.ndarray = np.asarray(np.isfinite(full).all(axis=1))
     if ok.all():
         return (
             u,

@@ -44,7 +44,7 @@ def write_sidecar(
                 "inputs": [joint_name[v] for v in sub.inputs],
                 "passive": [joint_name[v] for v in sub.passive if v in joint_name],
                 "cut_joints": cuts,
-                "solver": sub.solver if isinstance(sub.solver, str) else sub.solver.__name__,
+                "solver": sub.solver_label,
             }
         )
     document = {"model": mech.name, "units": "m, rad; frames as 3x4 [R | p] rows", "loops": loops}

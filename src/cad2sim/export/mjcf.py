@@ -18,7 +18,7 @@ import numpy as np
 
 from cad2sim.errors import ExportError
 from cad2sim.export.assets import body_assets
-from cad2sim.export.structure import Structure
+from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, matrix_to_quat
 
@@ -42,7 +42,7 @@ def write_mjcf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
     asset = element(root, "asset")
     world = element(root, "worldbody")
     nodes: dict[str, ET.Element] = {}
-    joints_into = {j.child: [] for j in structure.joints}
+    joints_into: dict[str, list[EngineJoint]] = {j.child: [] for j in structure.joints}
     for joint in structure.joints:
         joints_into[joint.child].append(joint)
     link_bodies = [b for b in structure.bodies if b.link is not None]
@@ -105,7 +105,7 @@ def write_mjcf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
 def _joints_from_link(child: str, joints_into: dict, structure: Structure) -> list:
     """The engine joints from the nearest link body up the chain to ``child`` (intermediate
     bodies of multi-axis joints are merged into the child body)."""
-    chain = []
+    chain: list[EngineJoint] = []
     body = child
     while body in joints_into:
         joint = joints_into[body][0]

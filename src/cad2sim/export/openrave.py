@@ -100,7 +100,9 @@ def write_openrave(
         _mass(node, placeholder())
     equations, notes = followers(mech)
     warnings += notes
-    engine_name = {j.variable: j.name for j in structure.joints if j.mimics is None}
+    engine_name = {
+        j.variable: j.name for j in structure.joints if j.mimics is None and j.variable is not None
+    }
     for joint in structure.joints:
         _joint(body_node, joint, equations, engine_name, warnings)
     for frame in frames:

@@ -153,7 +153,7 @@ def _chain(
                 joint.name, "fixed", parent, child, origin, np.array([0.0, 0, 1]), None, joint.key
             )
         ]
-    pieces = []
+    pieces: list[EngineJoint] = []
     previous = parent
     for k, motion in enumerate(motions):
         last = k == len(motions) - 1

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import trimesh
@@ -70,7 +71,7 @@ def open_cad(path: Path) -> CadFile:
                 )
             return named[key]
 
-        return CadFile(path, step_frame, {p.name: (lambda p=p: [p.shape]) for p in parts})
+        return CadFile(path, step_frame, {p.name: partial(list, [p.shape]) for p in parts})
     if suffix != ".fcstd":
         raise ModelError(
             [Problem(path.name, "", "expected a FreeCAD .FCStd or a STEP .step/.stp file")]
@@ -79,7 +80,7 @@ def open_cad(path: Path) -> CadFile:
     return CadFile(
         path,
         assembly.resolve,
-        {link.name: (lambda link=link: link_shapes(assembly, link)) for link in assembly.links},
+        {link.name: partial(link_shapes, assembly, link) for link in assembly.links},
     )
 
 

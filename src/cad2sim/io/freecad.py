@@ -107,7 +107,7 @@ def read_document(path: Path) -> FcDocument:
         properties = {p.get("name"): p for p in node.iter("Property")}
         obj = FcObject(
             name,
-            types.get(name, ""),
+            types.get(name) or "",
             _string(properties.get("Label")) or name,
             _placement(properties.get("Placement")),
         )
@@ -127,8 +127,9 @@ def read_document(path: Path) -> FcDocument:
         obj.attached_by = _string(properties.get("AttachedBy"))
         obj.offset = _placement(properties.get("AttachmentOffset"))
         shape = properties.get("Shape")
-        if shape is not None and shape.find("Part") is not None:
-            obj.shape = shape.find("Part").get("file")
+        part = shape.find("Part") if shape is not None else None
+        if part is not None:
+            obj.shape = part.get("file")
         objects[name] = obj
     for obj in objects.values():
         for child in obj.group:

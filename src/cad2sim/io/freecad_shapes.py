@@ -9,6 +9,7 @@ from __future__ import annotations
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import trimesh
@@ -29,7 +30,7 @@ def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
         triangles = tessellate(shape)
         if triangles is not None:
             meshes.append(trimesh.Trimesh(*triangles, process=True))
-    return trimesh.util.concatenate(meshes) if meshes else None
+    return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
 
 
 def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:

@@ -41,7 +41,8 @@ def tessellate(shape: object) -> tuple[Array, Array] | None:
     from OCP.TopoDS import TopoDS
 
     BRepMesh_IncrementalMesh(shape, DEFLECTION, False, 0.5, True)
-    vertices, faces = [], []
+    vertices: list[tuple[float, float, float]] = []
+    faces: list[tuple[int, int, int]] = []
     explorer = TopExp_Explorer(shape, TopAbs_FACE)
     while explorer.More():
         face = TopoDS.Face(explorer.Current())

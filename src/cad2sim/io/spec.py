@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from cad2sim.errors import Problem
 from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
@@ -398,7 +400,7 @@ def _end_effectors(value: object, links: tuple[Link, ...], r: Reporter) -> tuple
         if norm == 0:
             r.add(where, "direction must not be zero")
             continue
-        out.append(EndEffector(str(frame), int(base), frozen([d / norm for d in direction])))
+        out.append(EndEffector(str(frame), int(str(base)), frozen(np.array(direction) / norm)))
     return tuple(out)
 
 

@@ -50,7 +50,7 @@ class Assembly:
         full[:, self.independent] = q
         for closure, solver, inputs, passive in self.loops:
             u = full[:, inputs]
-            x = np.asarray(solver.solve(u), dtype=float)  # type: ignore[attr-defined]
+            x = np.asarray(solver.solve(u), dtype=np.float64)  # type: ignore[attr-defined]
             if x.shape != (len(u), len(passive)):
                 raise AssemblyError(
                     f"solver {solver_name(solver)} of substructure "

@@ -47,10 +47,11 @@ def serial_chain(mech: Mechanism) -> tuple[list[str], str | None]:
     model = mech.model
     if model.substructures:
         return [], "it has closed loops"
-    children = {}
+    children: dict[int, list[int]] = {}
     for i, j in model.tree:
         children.setdefault(i, []).append(j)
-    chain, link = [], 1
+    chain: list[str] = []
+    link = 1
     while link in children:
         if len(children[link]) > 1:
             return chain, f"link {model.link[link].name} branches (a tree, not a chain)"
@@ -74,7 +75,7 @@ def dh_table(mech: Mechanism, convention: str, tool_frame: str | None = None) ->
     if why is not None:
         raise ValueError(f"{mech.name} has no DH parameters: {why}")
     model = mech.model
-    joints = [model.joint[tuple(int(v) for v in label.split("-"))] for label in chain]
+    joints = [model.joint[(int(label.split("-")[0]), int(label.split("-")[1]))] for label in chain]
     axes = [model.frame[j.frame(j.key[1])].pose for j in joints]  # z and a point of each axis
     last = joints[-1].key[1]
     if tool_frame is None:

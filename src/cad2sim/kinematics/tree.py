@@ -186,6 +186,6 @@ def as_batch(q: Array | Iterable[float], names: Sequence[str], what: str) -> tup
     if Q.ndim != 2 or Q.shape[1] != len(names):
         raise InputError(
             f"q must have shape ({len(names)},) or (N, {len(names)}) for the "
-            f"{what} {', '.join(names)}; found {np.shape(q)}"
+            f"{what} {', '.join(names)}; found {Q.shape if single is False else Q.shape[1:]}"
         )
     return Q, single

@@ -65,10 +65,6 @@ class Joint:
     def motions(self) -> tuple[Motion, ...]:
         return self.kind.motions(self.parameters)
 
-    def cut_joints_variables(self) -> tuple[str, ...]:
-        """Names of the cut joints' variables (no engine joint carries them)."""
-        return tuple(v.name for key in self.cut_joints for v in self.joint[key].variables)
-
     @property
     def variables(self) -> tuple[Variable, ...]:
         dof = self.kind.dof
@@ -124,6 +120,15 @@ class Substructure:
     solver: object
     root: int
     idle: tuple[str, ...] = ()
+
+    @property
+    def solver_label(self) -> str:
+        """The solver as written in the spec (a class's name for a Python class)."""
+        return (
+            self.solver
+            if isinstance(self.solver, str)
+            else str(getattr(self.solver, "__name__", self.solver))
+        )
 
 
 @dataclass(frozen=True)

@@ -116,7 +116,7 @@ def build_content(mech: Mechanism) -> Content:
             ]
         )
     for s in m.substructures:
-        solver = s.solver if isinstance(s.solver, str) else s.solver.__name__
+        solver = s.solver_label
         c.substructures.append(
             [
                 escape(s.name),

@@ -10,12 +10,26 @@ from __future__ import annotations
 import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
 from cad2sim.errors import Cad2SimError
 from cad2sim.export.structure import Structure
 from cad2sim.transforms import Array, from_rt
+
+
+class Engine(Protocol):
+    """What verify needs of an engine: its name, whether it is installed, and the poses it
+    computes from an exported file."""
+
+    name: str
+
+    def available(self) -> bool: ...
+
+    def poses(
+        self, path: Path, structure: Structure, full: Array, variables: list[str]
+    ) -> EnginePoses: ...
 
 
 @dataclass
@@ -119,17 +133,18 @@ class Drake:
         # Drake's MultibodyPlant takes trees only: load the file without its loop-closing joints
         root = ET.parse(path).getroot()
         model_node = root.find("model")
+        assert model_node is not None, f"{path.name} has no <model>"  # we wrote it
         for joint in list(model_node.findall("joint")):
             if joint.get("name", "").startswith(CUT_PREFIX):
                 model_node.remove(joint)
         plant = MultibodyPlant(0.0)
         parser = Parser(plant)
         parser.SetStrictParsing()  # Drake's warnings about the file are errors
-        parser.package_map().PopulateFromFolder(str(path.parent))
+        parser.package_map().PopulateFromFolder(path.parent)
         tree_only = path.with_name(f".{path.stem}.tree.sdf")
         ET.ElementTree(root).write(tree_only)
         try:
-            parser.AddModels(str(tree_only))
+            parser.AddModels(tree_only)
         finally:
             tree_only.unlink()
         plant.Finalize()
@@ -176,4 +191,9 @@ class OpenRaveReader:
         return EnginePoses(out)
 
 
-ENGINES = {"urdf": Pinocchio, "mjcf": MuJoCo, "sdf": Drake, "openrave": OpenRaveReader}
+ENGINES: dict[str, Engine] = {
+    "urdf": Pinocchio(),
+    "mjcf": MuJoCo(),
+    "sdf": Drake(),
+    "openrave": OpenRaveReader(),
+}

@@ -135,7 +135,7 @@ class PlanarLoop:
         """Each passive variable as an exact expression of the input (for mimic equations)."""
         return self.passive(*self.angles(variable(), SYMBOLIC))
 
-    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
+    def angles(self, u: Any, M: Any) -> tuple[dict[int, Any], Any]:
         raise NotImplementedError
 
 
@@ -158,7 +158,7 @@ def _wrap_angle(value: Array, name: str, loop: PlanarLoop) -> Array:
     return value if joint.type == "prismatic" else (value + np.pi) % (2 * np.pi) - np.pi
 
 
-def _rotated(p: Array, center: Array, angle: Any, M: type) -> tuple[Any, Any]:
+def _rotated(p: Array, center: Array, angle: Any, M: Any) -> tuple[Any, Any]:
     """Point p turned by ``angle`` about ``center`` in the plane, as components."""
     rx, ry = p - center
     c, s = M.cos(angle), M.sin(angle)
@@ -166,7 +166,7 @@ def _rotated(p: Array, center: Array, angle: Any, M: type) -> tuple[Any, Any]:
 
 
 def _circles(
-    px: Any, py: Any, r: float, qx: Any, qy: Any, s: float, side: float, M: type
+    px: Any, py: Any, r: float, qx: Any, qy: Any, s: float, side: float, M: Any
 ) -> tuple[Any, Any]:
     """Intersection of circles (p, r) and (q, s) on ``side`` (±1) of the line p -> q, as
     components; NaN where they do not meet (the loop cannot be assembled)."""
@@ -199,7 +199,7 @@ class FourBar(PlanarLoop):
         self.rocker_length = float(np.linalg.norm(self.C0 - self.D))
         self.side = 1.0 if _cross(self.D - self.B0, self.C0 - self.B0) >= 0 else -1.0
 
-    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
+    def angles(self, u: Any, M: Any) -> tuple[dict[int, Any], Any]:
         r = self.roles
         crank = self.sign[r.input_joint.key] * u
         bx, by = _rotated(self.B0, self.A, crank, M)
@@ -228,7 +228,7 @@ class Parallelogram(PlanarLoop):
                 f"parallel at the CAD pose; they differ by {gap * 1e3:.3g} mm"
             )
 
-    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
+    def angles(self, u: Any, M: Any) -> tuple[dict[int, Any], Any]:
         r = self.roles
         crank = self.sign[r.input_joint.key] * u
         return {r.ground: 0.0, r.driven: crank, r.coupler: 0.0, r.other: crank}, None
@@ -264,7 +264,7 @@ class SliderCrank(PlanarLoop):
         self.slide_side = 1.0 if self.u @ (self.C0 - self.B0) >= 0 else -1.0
         self.crank_side = 1.0 if _cross(self.C0 - self.A, self.B0 - self.A) >= 0 else -1.0
 
-    def angles(self, u: Any, M: type) -> tuple[dict[int, Any], Any]:
+    def angles(self, u: Any, M: Any) -> tuple[dict[int, Any], Any]:
         r = self.roles
         ux, uy = self.u
         if self.crank_driven:

@@ -203,7 +203,7 @@ class AutoSolver:
 def _solve(A: Array, b: Array) -> Array:
     """Batched least-squares solution of A x = b, robust where some A are singular."""
     try:
-        return np.linalg.solve(A, b[..., None])[..., 0]
+        return np.asarray(np.linalg.solve(A, b[..., None])[..., 0], dtype=np.float64)
     except np.linalg.LinAlgError:
         return np.einsum("nij,nj->ni", np.linalg.pinv(A), b)
 

@@ -9,6 +9,7 @@ derivative by the chain rule, so a format can carry the exact solution and its v
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 DIGITS = 17  # constants printed exactly (float round-trip)
@@ -117,7 +118,7 @@ class Expr:
         if op == "u":
             return u
         values = [x(u) for x in a]
-        functions = {
+        functions: dict[str, Callable[..., float]] = {
             "+": lambda p, q: p + q,
             "-": lambda p, q: p - q,
             "*": lambda p, q: p * q,
