@@ -9,12 +9,17 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-import numpy as np
-
 from cad2sim.errors import Problem
+from cad2sim.io.spec_sections import (
+    CadSource,
+    SubstructureSpec,
+    parse_cad,
+    parse_end_effectors,
+    parse_substructures,
+)
 from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
-from cad2sim.model.model import EndEffector, Joint, Link, Tolerances, frozen
+from cad2sim.model.model import EndEffector, Joint, Link, Tolerances
 from cad2sim.model.naming import IDENTIFIER, JointKey, joint_label, parse_joint_key
 from cad2sim.units import DEFAULTS, KINDS, Units
 
@@ -30,35 +35,7 @@ SPEC_FIELDS = (
     "cad",
     "frames",
 )
-SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
-
-
-@dataclass(frozen=True)
-class SubstructureSpec:
-    """A substructure as the spec gives it; checked against the tree in :mod:`cad2sim.validate`."""
-
-    name: str
-    joints: tuple[JointKey, ...]
-    inputs: tuple[str, ...]
-    solver: object  # "auto", a built-in name, "module:Class", or a class (mechanism.py)
-    idle: tuple[str, ...] = ()  # variables held at zero (idle motions, e.g. a rod's spin)
-
-
-@dataclass(frozen=True)
-class CadSource:
-    """A CAD file the model reads frames and shapes from (instead of frames.csv / meshes/).
-
-    Attributes:
-        file: The assembly, relative to the model folder.
-        parts: Link name -> the CAD parts (Assembly4 App::Link names) that make it up.
-        frames: Two-frame name -> CAD coordinate system, ``<part>#<LCS>`` or
-            ``Parent Assembly#<LCS>`` (the assembly's own).
-    """
-
-    file: str
-    parts: dict[str, tuple[str, ...]]
-    frames: dict[str, str]
 
 
 @dataclass(frozen=True)
@@ -93,9 +70,9 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     joints, unreadable = _joints(raw.get("joints"), {link.index for link in links}, units, r)
     tree = _tree(raw.get("tree"), r)
     tolerances = _tolerances(raw.get("tolerances", {}), units, r)
-    substructures = _substructures(raw.get("substructures", []), r)
-    end_effectors = _end_effectors(raw.get("end_effectors", []), links, r)
-    cad = _cad(raw.get("cad"), raw.get("frames"), links, r)
+    substructures = parse_substructures(raw.get("substructures", []), r)
+    end_effectors = parse_end_effectors(raw.get("end_effectors", []), links, r)
+    cad = parse_cad(raw.get("cad"), raw.get("frames"), links, r)
     if not links or not (joints or unreadable):
         return None, r.problems
     return Spec(
@@ -318,126 +295,3 @@ def _tolerances(value: object, units: Units, r: Reporter) -> Tolerances:
             elif number is not None:
                 out[field] = number * factor
     return Tolerances(**out)
-
-
-def _substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
-    if not isinstance(value, list | tuple):
-        r.add(
-            "substructures", f"expected a list of {{name, joints, inputs, solver}}, found {value!r}"
-        )
-        return ()
-    out: list[SubstructureSpec] = []
-    for n, body in enumerate(value):
-        where = f"substructures[{n}]"
-        if not isinstance(body, Mapping):
-            r.add(where, f"expected {{name, joints, inputs, solver}}, found {body!r}")
-            continue
-        r.unknown_keys(dict(body), SUBSTRUCTURE_FIELDS, where)
-        name = body.get("name")
-        if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-            r.add(where, f"name must be letters, digits and _ only, found {name!r}")
-            continue
-        where = f"substructure {name}"
-        joints = []
-        for item in body.get("joints") or []:
-            key = parse_joint_key(item)
-            if key is None:
-                r.add(where, f"joints must be written 'i-j', found {item!r}")
-            else:
-                joints.append(key)
-        if not joints:
-            r.add(where, "needs 'joints': the joints of its loop(s), cut joints included")
-        inputs = body.get("inputs") or []
-        if not isinstance(inputs, list | tuple) or not all(isinstance(v, str) for v in inputs):
-            r.add(
-                where, f"inputs must be a list of variable names such as [q_1_2], found {inputs!r}"
-            )
-            inputs = []
-        solver = body.get("solver", "auto")
-        if not isinstance(solver, str | type):
-            r.add(
-                where,
-                f"solver must be 'auto', a built-in solver's name, 'module:Class' or a "
-                f"class, found {solver!r}",
-            )
-        idle = body.get("idle") or []
-        if not isinstance(idle, list | tuple) or not all(isinstance(v, str) for v in idle):
-            r.add(where, f"idle must be a list of variable names, found {idle!r}")
-            idle = []
-        out.append(SubstructureSpec(name, tuple(joints), tuple(inputs), solver, tuple(idle)))
-    return tuple(out)
-
-
-def _end_effectors(value: object, links: tuple[Link, ...], r: Reporter) -> tuple[EndEffector, ...]:
-    """``[F_7_tool]`` or ``{F_7_tool: {base: 1, direction: [0, 0, 1]}}``: frames of interest that
-    are end-effectors (OpenRAVE manipulators), with the chain's base link and the approach
-    direction in the frame (default: base link 1, direction z)."""
-    entries = {name: {} for name in value} if isinstance(value, list | tuple) else value
-    if not isinstance(entries, Mapping):
-        r.add(
-            "end_effectors",
-            f"expected a list of frames or a mapping frame -> {{base, direction}}, found {value!r}",
-        )
-        return ()
-    by_name = {link.name: link.index for link in links}
-    out = []
-    for frame, body in entries.items():
-        where = f"end_effectors.{frame}"
-        body = body or {}
-        if not isinstance(body, Mapping):
-            r.add(where, f"expected {{base, direction}}, found {body!r}")
-            continue
-        r.unknown_keys(dict(body), ("base", "direction"), where)
-        base = body.get("base", 1)
-        base = by_name.get(base, base)
-        if base not in by_name.values():
-            r.add(where, f"base must be a link (number or name), found {body.get('base')!r}")
-            continue
-        direction = r.vector(body.get("direction", [0, 0, 1]), 3, where, "direction")
-        if direction is None:
-            continue
-        norm = sum(d * d for d in direction) ** 0.5
-        if norm == 0:
-            r.add(where, "direction must not be zero")
-            continue
-        out.append(EndEffector(str(frame), int(str(base)), frozen(np.array(direction) / norm)))
-    return tuple(out)
-
-
-def _cad(value: object, frames: object, links: tuple[Link, ...], r: Reporter) -> CadSource | None:
-    """``cad: {file, parts}`` and the ``frames:`` mapping of two-frame names to CAD frames."""
-    if value is None:
-        if frames is not None:
-            r.add("frames", "maps frames to a CAD file, but the spec names none (cad: {file: ...})")
-        return None
-    if not isinstance(value, Mapping) or not isinstance(value.get("file"), str):
-        r.add(
-            "cad",
-            f"expected {{file: assembly.FCStd, parts: {{link: [part, ...]}}}}, found {value!r}",
-        )
-        return None
-    r.unknown_keys(dict(value), ("file", "parts"), "cad")
-    names = {link.name for link in links}
-    parts: dict[str, tuple[str, ...]] = {}
-    raw_parts = value.get("parts") or {}
-    if not isinstance(raw_parts, Mapping):
-        r.add("cad.parts", f"expected link -> [CAD part, ...], found {raw_parts!r}")
-        raw_parts = {}
-    for link, items in raw_parts.items():
-        if link not in names:
-            r.add(f"cad.parts.{link}", f"is not a link of the spec; links are {', '.join(names)}")
-            continue
-        items = [items] if isinstance(items, str) else items
-        if not isinstance(items, list | tuple) or not all(isinstance(i, str) for i in items):
-            r.add(f"cad.parts.{link}", f"expected a list of CAD part names, found {items!r}")
-            continue
-        parts[str(link)] = tuple(items)
-    mapping: dict[str, str] = {}
-    if frames is not None:
-        if not isinstance(frames, Mapping) or not all(
-            isinstance(v, str) and "#" in v for v in frames.values()
-        ):
-            r.add("frames", "expected frame -> '<part>#<LCS>' (or 'Parent Assembly#<LCS>')")
-        else:
-            mapping = {str(k): str(v) for k, v in frames.items()}
-    return CadSource(value["file"], parts, mapping)
