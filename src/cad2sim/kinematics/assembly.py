@@ -8,6 +8,7 @@ caught here and reported with the substructure, the inputs and the residual left
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from cad2sim.errors import AssemblyError, ModelError, Problem
 from cad2sim.kinematics.loops.closure import LoopClosure, LoopSetupError
@@ -65,18 +66,11 @@ class Assembly:
             full[:, passive] = x
         return full
 
-    def _check(self, closure: LoopClosure, u: Array, x: Array) -> tuple[Array, Array]:
+    def _check(self, closure: LoopClosure, u: Array, x: Array) -> tuple[NDArray[np.bool_], Array]:
         """Rows that do not close within the CAD tolerances, and each row's worst residual
         (m, rad) per cut joint: (N, cuts, 2)."""
-        local = np.zeros((len(u), len(closure.variables)))
-        local[:, closure.input_index] = u
-        local[:, closure.passive_index] = np.nan_to_num(x)
-        e = closure.residual(local).reshape(len(u), -1, 2, 3)
-        residual = np.linalg.norm(e, axis=3)
-        residual[~np.isfinite(x).all(axis=1)] = np.nan
-        tol = closure.tolerances
-        ok = (residual[:, :, 0] <= tol.position) & (residual[:, :, 1] <= tol.angle)
-        return ~ok.all(axis=1), residual
+        gaps = closure.gaps(u, x)
+        return ~closure.closes(gaps), gaps
 
     def _message(
         self,
@@ -84,7 +78,7 @@ class Assembly:
         solver: object,
         u: Array,
         x: Array,
-        failed: Array,
+        failed: NDArray[np.bool_],
         residual: Array,
     ) -> str:
         units = self.model.units

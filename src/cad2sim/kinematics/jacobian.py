@@ -32,10 +32,7 @@ def dependence(assembly: Assembly, full: Array) -> Array:
     S[:, assembly.independent, np.arange(len(assembly.independent))] = 1.0
     column_of = {int(index): k for k, index in enumerate(assembly.independent)}
     for closure, _, inputs, passive in assembly.loops:
-        local = full[:, np.concatenate([inputs, passive])]
-        x = np.zeros((n, len(closure.variables)))
-        x[:, closure.input_index] = local[:, : len(inputs)]
-        x[:, closure.passive_index] = local[:, len(inputs) :]
+        x = closure.local(full[:, inputs], full[:, passive])
         _, J = closure.residual_and_jacobian(x)
         C = np.einsum("ir,nij->nrj", closure.constraints, closure.weigh(J))
         w = closure.column_weight

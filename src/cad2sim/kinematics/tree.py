@@ -180,12 +180,13 @@ def as_batch(q: Array | Iterable[float], names: Sequence[str], what: str) -> tup
     """``q`` as (N, len(names)) and whether it was a single configuration; a clear error for any
     other shape."""
     Q = np.asarray(q, dtype=float)
+    given = Q.shape
     single = Q.ndim == 1
     if single:
         Q = Q[None, :]
     if Q.ndim != 2 or Q.shape[1] != len(names):
         raise InputError(
             f"q must have shape ({len(names)},) or (N, {len(names)}) for the "
-            f"{what} {', '.join(names)}; found {Q.shape if single is False else Q.shape[1:]}"
+            f"{what} {', '.join(names)}; found {given}"
         )
     return Q, single

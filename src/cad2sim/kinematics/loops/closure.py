@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Joint, Model, Substructure, frozen
@@ -178,6 +179,28 @@ class LoopClosure:
         """Residual Jacobian (N, rows, variables) in weighted units: rows by ``row_weight``,
         length variables per loop size (``column_weight``)."""
         return J * self.row_weight[:, None] * self.column_weight
+
+    def local(self, inputs: Array, passive: Array) -> Array:
+        """The loop's variable vector (N, variables) from inputs (N, k) and passive (N, m);
+        idle variables stay at zero."""
+        x = np.zeros((len(inputs), len(self.variables)))
+        x[:, self.input_index] = inputs
+        x[:, self.passive_index] = passive
+        return x
+
+    def gaps(self, inputs: Array, passive: Array) -> Array:
+        """What each cut joint leaves open, (N, cuts, 2): the distance of its frames' origins (m)
+        and the angle between them (rad); NaN where the passive variables are not finite."""
+        e = self.residual(self.local(inputs, np.nan_to_num(passive))).reshape(len(inputs), -1, 2, 3)
+        gaps = np.linalg.norm(e, axis=3)
+        gaps[~np.isfinite(passive).all(axis=1)] = np.nan
+        return gaps
+
+    def closes(self, gaps: Array) -> NDArray[np.bool_]:
+        """Rows whose every cut joint is closed within the CAD's placement tolerances (the loop
+        closes as well as the CAD's own frames agree)."""
+        ok = (gaps[:, :, 0] <= self.tolerances.position) & (gaps[:, :, 1] <= self.tolerances.angle)
+        return np.asarray(ok.all(axis=1))
 
     def residual(self, x: Array) -> Array:
         """Closure residuals (N, 6·cuts): per cut joint (t_E in m, rotvec R_E in rad)."""

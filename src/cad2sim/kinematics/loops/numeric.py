@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.transforms import Array
@@ -59,9 +60,7 @@ class AutoSolver:
         """
         c = self.closure
         n = inputs.shape[0]
-        x = np.zeros((n, len(c.variables)))
-        x[:, c.input_index] = inputs
-        x[:, c.passive_index] = start
+        x = c.local(inputs, start)
         active = np.isfinite(start).all(axis=1) & np.isfinite(inputs).all(axis=1)
         done = np.zeros(n, dtype=bool)
         w_passive = c.column_weight[c.passive_index]
@@ -88,17 +87,9 @@ class AutoSolver:
             x[rows[:, None], c.passive_index] += (step / scale[:, None]) * w_passive
         return x[:, c.passive_index], done
 
-    def _within_tolerance(self, inputs: Array, passive: Array) -> Array:
-        """Rows whose full residual (redundant equations included) is within the CAD's own
-        placement tolerance, so a loop closes as well as the CAD's frames agree."""
-        c = self.closure
-        x = np.zeros((len(inputs), len(c.variables)))
-        x[:, c.input_index] = inputs
-        x[:, c.passive_index] = passive
-        e = c.residual(x).reshape(len(x), -1, 2, 3)
-        t = np.linalg.norm(e[:, :, 0], axis=2).max(axis=1)
-        w = np.linalg.norm(e[:, :, 1], axis=2).max(axis=1)
-        return (t <= c.tolerances.position) & (w <= c.tolerances.angle)
+    def _within_tolerance(self, inputs: Array, passive: Array) -> NDArray[np.bool_]:
+        """Rows that close as well as the CAD's frames agree (redundant equations included)."""
+        return self.closure.closes(self.closure.gaps(inputs, passive))
 
     # --- one input: a traced table of the branch -------------------------------------------
     def _table_start(self, u: Array) -> Array:
@@ -152,9 +143,7 @@ class AutoSolver:
     def _slopes(self, grid: Array, values: Array) -> Array:
         """dx/du along the table, by the implicit function theorem, for Hermite interpolation."""
         c = self.closure
-        x = np.zeros((len(grid), len(c.variables)))
-        x[:, c.input_index] = grid[:, None]
-        x[:, c.passive_index] = values
+        x = c.local(grid[:, None], values)
         _, J = c.residual_and_jacobian(x)
         C = np.einsum("ir,nij->nrj", c.constraints, c.weigh(J))
         w = c.column_weight
