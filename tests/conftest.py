@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+DATA = Path(__file__).resolve().parent / "data"  # sample inputs made by others, with licences
 EXAMPLE_NAMES = sorted(p.name for p in EXAMPLES.iterdir() if (p / "frames.csv").is_file())
 
 

@@ -14,13 +14,16 @@ import cad2sim
 from cad2sim.cli import app
 from cad2sim.io.freecad import FcAssembly, read_document
 from cad2sim.io.freecad_shapes import ocp_available
+from conftest import DATA, EXAMPLES
 
-SAMPLES = Path(__file__).resolve().parents[2] / "shared" / "cad-samples" / "freecad-assembly4"
-pytestmark = pytest.mark.skipif(not SAMPLES.is_dir(), reason="shared/cad-samples not beside")
+# Assembly4 examples (CC0, tests/data/freecad-assembly4/README.md); example 2 is the V4 engine
+# example's CAD folder
+SAMPLES = DATA / "freecad-assembly4"
+V4 = EXAMPLES / "v4_engine" / "cad"
 ASSEMBLIES = [
     "Asm4_Example1/asm_tuto1.FCStd",
-    "Asm4_Example2/asm_V4.FCStd",
-    "Asm4_Example2/Bielle/asm_Bielle.fcstd",
+    V4 / "asm_V4.FCStd",
+    V4 / "Bielle" / "asm_Bielle.fcstd",
     "Asm4_Tutorial2/asm_tuto2.FCStd",
 ]
 
