@@ -29,10 +29,12 @@ def test_every_example_reproduces_cad2sim(example):
 def test_a_multi_input_loop_is_reported_not_silently_dropped(tmp_path):
     mech = cad2sim.load(EXAMPLES / "platform_3rrr")
     result = mech.export("openrave", tmp_path)
-    assert any("platform has 3 inputs" in w for w in result.warnings)
-    assert any("passive joint J_2_5 has no equation" in w for w in result.warnings)
+    (reasons,) = result.inexpressible.values()
+    assert any("platform has 3 inputs" in w for w in reasons)
+    assert any("passive joints J_2_5, J_3_6" in w for w in reasons)
     (check,) = verify(mech, ["openrave"], n=10)
-    assert not check.passed and check.closure > 1e-3  # the loop opens, as the warning says
+    assert check.status == "not expressible" and "platform has 3 inputs" in check.reason
+    assert not check.failed  # a limit of the format, not a mismatch: verify exits 0
 
 
 def test_four_bar_and_slider_crank_get_exact_equations(tmp_path):

@@ -53,3 +53,8 @@ class InputError(Cad2SimError, ValueError):
 
 class ExportError(Cad2SimError):
     """A model cannot be written in the requested format (or its assets cannot be prepared)."""
+
+
+class InexpressibleError(ExportError):
+    """The format has no way to state part of the model (a loop it cannot close, a joint type
+    it lacks): a limit of the format, not a fault of the model."""

@@ -113,10 +113,15 @@ class Mechanism:
         J = frame_jacobian(self._tree, self._assembly, full, frame)
         return J[0] if single else J
 
-    def export(self, fmt: str, folder: str | Path) -> ExportResult:
-        """Write the mechanism as ``fmt`` (urdf, mjcf, ... or all) into ``folder``; see
-        :mod:`cad2sim.export`.  Nothing is left behind when it fails."""
-        return export(self, fmt, folder)
+    def export(self, formats: str | Iterable[str], folder: str | Path) -> ExportResult:
+        """Write the mechanism as ``formats`` (``"urdf"``, ``"urdf,mjcf"``, a list, or
+        ``"all"``) into ``folder``; see :mod:`cad2sim.export`.  Nothing is left behind when it
+        fails.
+
+        Raises:
+            ExportError: an unknown format, or a model a format cannot be written for.
+        """
+        return export(self, formats, folder)
 
     def loop(self, name: str) -> LoopClosure:
         """The closure equations and zero-configuration geometry of substructure ``name``."""

@@ -93,8 +93,15 @@ def angle_between(u: ArrayLike, v: ArrayLike) -> Array:
 
 
 def rpy(R: Array) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (fixed x-y-z axes, as URDF/SDF use) of a rotation matrix."""
+    """Roll, pitch, yaw (fixed x-y-z axes, as URDF/SDF use: R = Rz(yaw) Ry(pitch) Rx(roll)).
+
+    Exact to round-off at every pitch, ±90° included: near the singularity roll and yaw are each
+    ill-determined (read from entries of size cos(pitch)), so yaw is read first and roll is taken
+    from what remains, Rx(roll) = Ry(pitch)ᵀ Rz(yaw)ᵀ R, which absorbs any error in yaw.
+    """
     pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
-    if np.hypot(R[0, 0], R[1, 0]) < 1e-10:  # gimbal lock: put all of the yaw into roll
-        return float(np.arctan2(-R[1, 2], R[1, 1])), pitch, 0.0
-    return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))
+    yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+    cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+    Rz_Ry = np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
+    Rx = Rz_Ry.T @ R
+    return float(np.arctan2(Rx[2, 1], Rx[1, 1])), pitch, yaw

@@ -29,6 +29,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain click help: flags read as flags (rich's panels show "<bool>")
 )
 # Piped output is not cut at 80 columns: tables take the width they need.
 
@@ -39,7 +40,10 @@ out = Console(highlight=False, width=None if sys.stdout.isatty() else 200)
 err = Console(stderr=True, highlight=False, width=None if sys.stderr.isatty() else 200)
 
 
-ModelArg = Annotated[Path, typer.Argument(help="Model folder (mechanism.yaml or .py, frames.csv).")]
+ModelArg = Annotated[
+    Path,
+    typer.Argument(metavar="MODEL", help="Model folder (mechanism.yaml or .py, frames.csv)."),
+]
 
 
 T = TypeVar("T")

@@ -12,43 +12,60 @@ from rich.markup import escape
 from rich.table import Table
 
 from cad2sim.cli.app import ModelArg, _factors, _parse_q, _run, app, err, out
-from cad2sim.export import FORMATS
+from cad2sim.export import FORMATS, parse_formats
 from cad2sim.mechanism import load
 from cad2sim.verify import verify as verify_formats
 from cad2sim.verify.engines import ENGINES
 
 
+def _formats_option(known: list[str]) -> object:
+    return typer.Option(
+        "--to",
+        metavar="FORMATS",
+        help=f"Formats: {', '.join(known)} or all; a comma list, or --to repeated.",
+        show_default="all",
+    )
+
+
 @app.command()
 def export(
     model: ModelArg,
-    to: Annotated[str, typer.Option("--to", help=f"Format: {', '.join(FORMATS)} or all.")] = "all",
+    to: Annotated[list[str] | None, _formats_option(list(FORMATS))] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
         "out"
     ),
 ) -> None:
     """Write the model for simulators (URDF, MJCF, ...) with its meshes, SI units."""
+    formats = _run(lambda: parse_formats(to or ["all"]))
     mech = _run(lambda: load(model))
-    with err.status(f"exporting {mech.name} as {to}"):
-        result = _run(lambda: mech.export(to, output))
+    with err.status(f"exporting {mech.name} as {', '.join(formats)}"):
+        result = _run(lambda: mech.export(formats, output))
     for warning in result.warnings:
         err.print(f"[yellow]warning:[/] {escape(warning)}")
+    for fmt, lines in result.inexpressible.items():
+        for line in lines:
+            err.print(f"[yellow]warning:[/] {fmt}: {escape(line)}")
     for fmt, path in result.main.items():
-        out.print(f"{fmt}: {path}")
+        out.print(f"{fmt}: {escape(str(path))}")
     meshes = [p for p in result.files if p.parent.name == "meshes"]
     if meshes:
-        out.print(f"meshes: {len(set(meshes))} files in {meshes[0].parent}")
+        out.print(f"meshes: {len(set(meshes))} files in {escape(str(meshes[0].parent))}")
 
 
 @app.command()
 def verify(
     model: ModelArg,
-    to: Annotated[str, typer.Option("--to", help=f"Format: {', '.join(ENGINES)} or all.")] = "all",
-    n: Annotated[int, typer.Option("--n", help="Random configurations to compare.")] = 200,
+    to: Annotated[list[str] | None, _formats_option(list(ENGINES))] = None,
+    n: Annotated[int, typer.Option("--n", help="Random configurations to compare.", min=1)] = 200,
     tolerance: Annotated[float, typer.Option(help="Largest error accepted (m and rad).")] = 1e-9,
 ) -> None:
-    """Export, load each file in its engine, and compare its FK with cad2sim's."""
+    """Export, load each file in its engine, and compare its FK with cad2sim's.
+
+    Every format gets a row: pass, FAIL, error, skipped (engine missing) or not expressible
+    (the format cannot state part of the model).  Exits 1 on a FAIL or an error.
+    """
+    formats = _run(lambda: parse_formats(to or ["all"], ENGINES))
     mech = _run(lambda: load(model))
-    formats = list(ENGINES) if to == "all" else [to]
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
         checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
     table = Table(
@@ -70,15 +87,31 @@ def verify(
         table.add_row(
             c.format,
             c.engine,
-            str(c.configurations),
-            f"{c.position:.2e}",
-            f"{c.rotation:.2e}",
-            "-" if c.closure is None else f"{c.closure:.2e}",
-            "[green]pass[/]" if c.passed else f"[red]FAIL[/] (> {tolerance:g})",
+            str(c.configurations) if c.configurations else "-",
+            _error_text(c.position),
+            _error_text(c.rotation),
+            _error_text(c.closure),
+            STATUS_STYLE[c.status].format(escape(c.status)),
         )
     out.print(table)
-    if not all(c.passed for c in checks):
+    for c in checks:
+        if c.reason:
+            out.print(f"{c.format}: {c.status}: {escape(c.reason)}")
+    if any(c.failed for c in checks):
         raise typer.Exit(1)
+
+
+STATUS_STYLE = {
+    "pass": "[green]{}[/]",
+    "FAIL": "[bold red]{}[/]",
+    "error": "[bold red]{}[/]",
+    "skipped": "[yellow]{}[/]",
+    "not expressible": "[yellow]{}[/]",
+}
+
+
+def _error_text(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2e}"
 
 
 @app.command()

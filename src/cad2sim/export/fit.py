@@ -51,8 +51,8 @@ def followers(mech: Mechanism) -> tuple[dict[str, Follower], list[str]]:
     for sub in mech.model.substructures:
         if len(sub.inputs) != 1:
             notes.append(
-                f"substructure {sub.name} has {len(sub.inputs)} inputs; its passive "
-                f"joints cannot follow one input and are written without equations"
+                f"substructure {sub.name} has {len(sub.inputs)} inputs, and a mimic "
+                f"equation follows one"
             )
             continue
         (name,) = sub.inputs

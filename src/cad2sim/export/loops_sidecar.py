@@ -28,7 +28,7 @@ def write_sidecar(
                 continue
             cuts.append(
                 {
-                    "joint": cut.joint.name,
+                    "joint": cut.name,
                     "type": cut.joint.type,
                     "link_a": cut.body_a,
                     "frame_in_a": [[float(number(v)) for v in row] for row in cut.T_a_frame[:3]],

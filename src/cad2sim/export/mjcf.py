@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.errors import ExportError
-from cad2sim.export.assets import body_assets
+from cad2sim.errors import InexpressibleError
+from cad2sim.export.assets import BodyAssets
+from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, matrix_to_quat
@@ -28,7 +29,13 @@ if TYPE_CHECKING:
 CONNECT_SPACING = 0.05  # m between the two connect points of a revolute cut joint
 
 
-def write_mjcf(mech: Mechanism, structure: Structure, folder: Path, warnings: list[str]) -> Path:
+def write_mjcf(
+    mech: Mechanism,
+    structure: Structure,
+    per_body: dict[str, BodyAssets],
+    folder: Path,
+    notes: Notes,
+) -> Path:
     model = mech.model
     root = element(None, "mujoco", model=model.name)
     element(
@@ -59,7 +66,7 @@ def write_mjcf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
             quat=numbers(matrix_to_quat(origin[:3, :3])),
         )
         nodes[body.name] = node
-        assets = body_assets(model, body, folder, warnings)
+        assets = per_body[body.name]
         inertial = assets.inertial
         I = inertial.inertia
         element(
@@ -137,12 +144,10 @@ def _equalities(root: ET.Element, structure: Structure) -> None:
         elif kind == "spherical":
             points = [anchor]
         elif kind == "fixed":
-            element(
-                equality, "weld", name=f"{cut.joint.name}_weld", body1=cut.body_a, body2=cut.body_b
-            )
+            element(equality, "weld", name=f"{cut.name}_weld", body1=cut.body_a, body2=cut.body_b)
             points = []
         else:
-            raise ExportError(
+            raise InexpressibleError(
                 f"MJCF cannot close cut joint {cut.joint.label} of type {kind}; "
                 f"choose a spanning tree whose cut joints are revolute, spherical "
                 f"or fixed"
@@ -151,7 +156,7 @@ def _equalities(root: ET.Element, structure: Structure) -> None:
             element(
                 equality,
                 "connect",
-                name=f"{cut.joint.name}_{k + 1}",
+                name=f"{cut.name}_{k + 1}",
                 body1=cut.body_a,
                 body2=cut.body_b,
                 anchor=numbers(np.asarray(point)),

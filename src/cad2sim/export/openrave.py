@@ -22,9 +22,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.errors import ExportError
-from cad2sim.export.assets import LinkInertial, body_assets, placeholder
+from cad2sim.export.assets import BodyAssets, LinkInertial, placeholder
 from cad2sim.export.fit import followers
+from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array
@@ -32,62 +32,22 @@ from cad2sim.transforms import Array
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
 
-# fparser's function names: a joint name inside one would corrupt OpenRAVE's textual substitution
-FUNCTIONS = (
-    "abs",
-    "acos",
-    "acosh",
-    "arg",
-    "asin",
-    "asinh",
-    "atan",
-    "atan2",
-    "atanh",
-    "cbrt",
-    "ceil",
-    "conj",
-    "cos",
-    "cosh",
-    "cot",
-    "csc",
-    "eval",
-    "exp",
-    "exp2",
-    "floor",
-    "hypot",
-    "if",
-    "imag",
-    "int",
-    "log",
-    "log10",
-    "log2",
-    "max",
-    "min",
-    "polar",
-    "pow",
-    "real",
-    "sec",
-    "sin",
-    "sinh",
-    "sqrt",
-    "tan",
-    "tanh",
-    "trunc",
-)
-
 
 def write_openrave(
-    mech: Mechanism, structure: Structure, folder: Path, warnings: list[str]
+    mech: Mechanism,
+    structure: Structure,
+    per_body: dict[str, BodyAssets],
+    folder: Path,
+    notes: Notes,
 ) -> Path:
     model = mech.model
     robot = element(None, "Robot", name=model.name)
     body_node = element(robot, "KinBody", name=model.name)
     effectors = {e.frame: e for e in model.end_effectors}
-    _check_names(structure)
     for body in structure.bodies:
         node = element(body_node, "Body", name=body.name, type="dynamic")
         _pose(node, body.T_world_body)
-        assets = body_assets(model, body, folder, warnings)
+        assets = per_body[body.name]
         if assets.mesh is not None:
             geom = element(node, "Geom", type="trimesh")
             element(geom, "Render", assets.mesh)
@@ -98,13 +58,20 @@ def write_openrave(
         node = element(body_node, "Body", name=frame.name, type="dynamic")
         _pose(node, structure.body(frame.body).T_world_body @ frame.T_body_frame)
         _mass(node, placeholder())
-    equations, notes = followers(mech)
-    warnings += notes
+    equations, unexpressed = followers(mech)
+    notes.inexpressible += unexpressed
+    unfollowed: list[str] = []  # passive joints without an equation
     engine_name = {
         j.variable: j.name for j in structure.joints if j.mimics is None and j.variable is not None
     }
     for joint in structure.joints:
-        _joint(body_node, joint, equations, engine_name, warnings)
+        _joint(body_node, joint, equations, engine_name, notes, unfollowed)
+    if unfollowed:
+        notes.inexpressible.append(
+            f"passive joint{'s' * (len(unfollowed) > 1)} {', '.join(unfollowed)} "
+            f"{'have' if len(unfollowed) > 1 else 'has'} no equation, so OpenRAVE will not "
+            f"keep {'their loops' if len(unfollowed) > 1 else 'its loop'} closed"
+        )
     for frame in frames:
         node = element(body_node, "Joint", name=f"{frame.name}_fixed", type="hinge", enable="false")
         element(node, "Body", frame.body)
@@ -132,7 +99,8 @@ def _joint(
     joint: EngineJoint,
     equations: dict,
     engine_name: dict[str, str],
-    warnings: list[str],
+    notes: Notes,
+    unfollowed: list[str],
 ) -> None:
     kind = "slider" if joint.kind == "prismatic" else "hinge"
     attributes = {"name": joint.name, "type": kind}
@@ -155,17 +123,14 @@ def _joint(
             attributes["mimic_pos"] = follower.position.format(u=leader)
             attributes["mimic_vel"] = f"|{leader} {follower.velocity.format(u=leader)}"
             if not follower.exact:
-                warnings.append(
+                notes.warnings.append(
                     f"passive joint {joint.name} follows {leader} by a fitted "
                     f"expression, largest error {follower.error:.2g} "
                     f"{'m' if joint.kind == 'prismatic' else 'rad'} over "
                     f"{follower.range[0]:.4g}..{follower.range[1]:.4g}"
                 )
         else:
-            warnings.append(
-                f"passive joint {joint.name} has no equation: OpenRAVE will not keep "
-                f"its loop closed"
-            )
+            unfollowed.append(joint.name)
     if (
         kind == "hinge"
         and joint.kind != "fixed"
@@ -187,21 +152,6 @@ def _joint(
         element(node, "maxvel", number(joint.velocity))
     if joint.effort is not None:
         element(node, "maxtorque", number(joint.effort))
-
-
-def _check_names(structure: Structure) -> None:
-    clashes = [j.name for j in structure.joints if any(j.name.lower() in f for f in FUNCTIONS)]
-    if clashes:
-        raise ExportError(
-            f"joint names {', '.join(clashes)} occur inside function names of "
-            f"OpenRAVE's mimic equations; name them differently in the spec"
-        )
-    names = [b.name.lower() for b in structure.bodies] + [f.name.lower() for f in structure.frames]
-    duplicates = sorted({n for n in names if names.count(n) > 1})
-    if duplicates:
-        raise ExportError(
-            f"OpenRAVE matches body names without case, and these collide: {', '.join(duplicates)}"
-        )
 
 
 def _pose(node: ET.Element, T: Array) -> None:

@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import LinkInertial, body_assets
+from cad2sim.export.assets import BodyAssets, LinkInertial
+from cad2sim.export.notes import Notes
 from cad2sim.export.structure import Structure
 from cad2sim.export.urdf import UNLIMITED_SLIDE
 from cad2sim.export.xml import element, number, numbers, write
@@ -30,14 +31,20 @@ if TYPE_CHECKING:
 CUT_PREFIX = "cut_"  # names of the loop-closing joints: cut_J_3_4
 
 
-def write_sdf(mech: Mechanism, structure: Structure, folder: Path, warnings: list[str]) -> Path:
+def write_sdf(
+    mech: Mechanism,
+    structure: Structure,
+    per_body: dict[str, BodyAssets],
+    folder: Path,
+    notes: Notes,
+) -> Path:
     model = mech.model
     root = element(None, "sdf", version="1.9")
     node = element(root, "model", name=model.name)
     for body in structure.bodies:
         link = element(node, "link", name=body.name)
         element(link, "pose", _pose(body.T_world_body))
-        assets = body_assets(model, body, folder, warnings)
+        assets = per_body[body.name]
         _inertial(link, assets.inertial)
         if assets.mesh is not None:
             for tag in ("visual", "collision"):
@@ -72,14 +79,14 @@ def write_sdf(mech: Mechanism, structure: Structure, folder: Path, warnings: lis
     for cut in structure.cuts:
         _cut_joint(
             node,
-            cut.joint.name,
+            cut.name,
             cut.joint.type,
             cut.body_a,
             cut.body_b,
             invert(structure.body(cut.body_b).T_world_body)
             @ structure.body(cut.body_a).T_world_body
             @ cut.T_a_frame,
-            warnings,
+            notes,
         )
     for frame in structure.frames:
         f = element(node, "frame", name=frame.name, attached_to=frame.body)
@@ -96,7 +103,7 @@ def _cut_joint(
     body_a: str,
     body_b: str,
     T_b_frame_a: Array,
-    warnings: list[str],
+    notes: Notes,
 ) -> None:
     """The loop-closing joint, placed at the cut joint's anchor in the child (body b) frame."""
     types = {
@@ -106,7 +113,7 @@ def _cut_joint(
         "fixed": "fixed",
     }
     if kind not in types:
-        warnings.append(
+        notes.warnings.append(
             f"cut joint {name} ({kind}) has no SDFormat joint type; its loop is left open"
         )
         return

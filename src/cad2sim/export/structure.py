@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cad2sim.export.names import ExportNames, export_names
 from cad2sim.model.model import Joint
 from cad2sim.model.naming import InterestFrameName, JointKey, parse_frame_name
 from cad2sim.transforms import Array, identity, invert
@@ -70,6 +71,7 @@ class InterestFrame:
 class CutJoint:
     """A loop-closing joint: where its two frames sit in their bodies."""
 
+    name: str  # exported name
     joint: Joint
     body_a: str
     body_b: str
@@ -79,6 +81,7 @@ class CutJoint:
 
 @dataclass
 class Structure:
+    names: ExportNames
     bodies: list[Body] = field(default_factory=list)
     joints: list[EngineJoint] = field(default_factory=list)
     frames: list[InterestFrame] = field(default_factory=list)
@@ -94,19 +97,28 @@ class Structure:
 def build_structure(mech: Mechanism) -> Structure:
     """Bodies, one-axis joints, frames of interest and cut joints of a mechanism, in tree order."""
     model = mech.model
-    link_name = {link.index: link.name for link in model.links}
+    names = export_names(model)
+    link_name = names.link
     T_world = {1: identity()}
     for i, j in model.tree:
         T_world[j] = model.frame[model.joint[(i, j)].frame(j)].pose
     passive = {v for s in model.substructures for v in s.passive}
     idle = {v for s in model.substructures for v in s.idle}  # held at zero: written as fixed
-    out = Structure()
+    out = Structure(names)
     out.bodies.append(Body(link_name[1], 1, None, T_world[1]))
     for i, j in model.tree:
         joint = model.joint[(i, j)]
         origin = invert(T_world[i]) @ T_world[j]
         out.joints += _chain(
-            joint, link_name[i], link_name[j], origin, T_world[j], passive, idle, out
+            joint,
+            names.joint[(i, j)],
+            link_name[i],
+            link_name[j],
+            origin,
+            T_world[j],
+            passive,
+            idle,
+            out,
         )
         out.bodies.append(
             Body(link_name[j], j, out.joints[-1].parent if out.joints else None, T_world[j])
@@ -123,6 +135,7 @@ def build_structure(mech: Mechanism) -> Structure:
         a, b = key
         out.cuts.append(
             CutJoint(
+                names.joint[key],
                 joint,
                 link_name[a],
                 link_name[b],
@@ -135,6 +148,7 @@ def build_structure(mech: Mechanism) -> Structure:
 
 def _chain(
     joint: Joint,
+    joint_name: str,
     parent: str,
     child: str,
     origin: Array,
@@ -150,7 +164,7 @@ def _chain(
     if not motions:
         return [
             EngineJoint(
-                joint.name, "fixed", parent, child, origin, np.array([0.0, 0, 1]), None, joint.key
+                joint_name, "fixed", parent, child, origin, np.array([0.0, 0, 1]), None, joint.key
             )
         ]
     pieces: list[EngineJoint] = []
@@ -160,12 +174,12 @@ def _chain(
         variable = variables[motion.variable]
         first_of_variable = all(m.variable != motion.variable for m in motions[:k])
         name = (
-            joint.name
+            joint_name
             if len(motions) == 1
             else (
-                f"{joint.name}_{motion.variable + 1}"
+                f"{joint_name}_{motion.variable + 1}"
                 if len(variables) > 1
-                else (joint.name if first_of_variable else f"{joint.name}_slide")
+                else (joint_name if first_of_variable else f"{joint_name}_slide")
             )
         )
         body = child if last else f"{child}__{k + 1}"

@@ -16,9 +16,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import body_assets
+from cad2sim.export.assets import BodyAssets
 from cad2sim.export.linear import linear_followers
 from cad2sim.export.loops_sidecar import write_sidecar
+from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, rpy
@@ -29,14 +30,20 @@ if TYPE_CHECKING:
 UNLIMITED_SLIDE = 1000.0  # m: URDF needs limits on prismatic joints; used when the spec has none
 
 
-def write_urdf(mech: Mechanism, structure: Structure, folder: Path, warnings: list[str]) -> Path:
+def write_urdf(
+    mech: Mechanism,
+    structure: Structure,
+    per_body: dict[str, BodyAssets],
+    folder: Path,
+    notes: Notes,
+) -> Path:
     model = mech.model
     robot = element(None, "robot", name=model.name)
     for body in structure.bodies:
         link = element(robot, "link", name=body.name)
         if body.link is None:
             continue  # massless intermediate link of a multi-axis joint
-        assets = body_assets(model, body, folder, warnings)
+        assets = per_body[body.name]
         inertial = assets.inertial
         node = element(link, "inertial")
         _origin(node, _translation(inertial.com))
@@ -82,7 +89,7 @@ def write_urdf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
         if mimic is not None:
             element(node, "mimic", joint=mimic[0], multiplier=number(mimic[1]), offset="0")
     if missing_limits:
-        warnings.append(
+        notes.warnings.append(
             f"URDF <limit> needs effort and velocity; written as 0 (unspecified) for "
             f"{', '.join(missing_limits)}"
         )
@@ -95,7 +102,7 @@ def write_urdf(mech: Mechanism, structure: Structure, folder: Path, warnings: li
     open_loops = [s for s in model.substructures if any(v not in followers for v in s.passive)]
     if open_loops:
         write_sidecar(mech, structure, folder / f"{model.name}.loops.yaml", open_loops)
-        warnings.append(
+        notes.warnings.append(
             f"URDF cannot close loops: {', '.join(s.name for s in open_loops)} written "
             f"open (passive joints as regular joints), described in "
             f"{model.name}.loops.yaml; a plain URDF consumer will not close them"

@@ -4,14 +4,15 @@ kinematics with cad2sim's at random configurations (every link and every frame o
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError
-from cad2sim.export import export
+from cad2sim.errors import Cad2SimError, InexpressibleError
+from cad2sim.export import export, parse_formats
 from cad2sim.export.structure import Structure, build_structure
 from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, EnginePoses
@@ -20,21 +21,37 @@ if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
 
 
-class EngineMissingError(Cad2SimError):
-    """The engine that reads a format is not installed."""
+Status = Literal["pass", "FAIL", "error", "skipped", "not expressible"]
 
 
 @dataclass(frozen=True)
 class Check:
-    """The result of one format: worst errors over all configurations, links and frames."""
+    """The result of one format: worst errors over all configurations, links and frames, or why
+    there are none.
+
+    ``status``: ``pass``; ``FAIL`` (an error above the tolerance); ``error`` (the export or the
+    engine failed, ``reason`` says how); ``skipped`` (the engine is not installed, ``reason``
+    says how to install it); ``not expressible`` (the format cannot state part of the model,
+    ``reason`` says what, so the comparison would be meaningless).
+    """
 
     format: str
     engine: str
-    configurations: int
-    position: float  # m
-    rotation: float  # rad
-    closure: float | None  # m, worst gap of a cut joint's two frames in the engine; None: no loops
-    passed: bool
+    status: Status
+    configurations: int = 0
+    position: float | None = None  # m
+    rotation: float | None = None  # rad
+    closure: float | None = None  # m, worst gap of a cut joint's two frames; None: no loops
+    reason: str = ""
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "pass"
+
+    @property
+    def failed(self) -> bool:
+        """A real mismatch or error (what makes ``cad2sim verify`` exit 1)."""
+        return self.status in ("FAIL", "error")
 
 
 def sample_configurations(mech: Mechanism, n: int, rng: np.random.Generator) -> Array:
@@ -54,26 +71,66 @@ def sample_configurations(mech: Mechanism, n: int, rng: np.random.Generator) -> 
 
 
 def verify(
-    mech: Mechanism, formats: list[str], n: int = 200, tolerance: float = 1e-9, seed: int = 0
+    mech: Mechanism,
+    formats: str | Iterable[str] = "all",
+    n: int = 200,
+    tolerance: float = 1e-9,
+    seed: int = 0,
 ) -> list[Check]:
-    """Export to a temporary folder and check every format in its engine."""
+    """Export to a temporary folder and check every format in its engine, one :class:`Check`
+    per format whatever happens to the others.
+
+    Raises:
+        ExportError: an unknown format name.
+        Cad2SimError: ``n`` is not positive, or too few configurations can be assembled.
+    """
+    names = parse_formats(formats, ENGINES)
+    if n < 1:
+        raise Cad2SimError(f"the number of configurations must be at least 1, found {n}")
     q = sample_configurations(mech, n, np.random.default_rng(seed))
     full = mech.solve(q)
     structure = build_structure(mech)
     checks = []
     with tempfile.TemporaryDirectory(prefix="cad2sim-verify-") as tmp:
-        for fmt in formats:
-            if fmt not in ENGINES:
-                raise Cad2SimError(f"no engine to verify {fmt}; verifiable: {', '.join(ENGINES)}")
-            engine = ENGINES[fmt]
-            if not engine.available():
-                raise EngineMissingError(
-                    f"verifying {fmt} needs {engine.name}: pip install 'cad2sim[verify]'"
-                )
-            result = export(mech, fmt, Path(tmp) / fmt)
-            poses = engine.poses(result.main[fmt], structure, full, mech.variables)
-            checks.append(_compare(mech, structure, fmt, engine.name, q, poses, tolerance))
+        for fmt in names:
+            checks.append(_check_format(mech, structure, fmt, Path(tmp) / fmt, q, full, tolerance))
     return checks
+
+
+def _check_format(
+    mech: Mechanism,
+    structure: Structure,
+    fmt: str,
+    folder: Path,
+    q: Array,
+    full: Array,
+    tolerance: float,
+) -> Check:
+    engine = ENGINES[fmt]
+    if not engine.available():
+        return Check(fmt, engine.name, "skipped", reason=f"{engine.install}")
+    try:
+        result = export(mech, fmt, folder)
+    except InexpressibleError as error:
+        return Check(fmt, engine.name, "not expressible", reason=str(error))
+    except Cad2SimError as error:
+        return Check(fmt, engine.name, "error", reason=f"export: {error}")
+    if fmt in result.inexpressible:
+        return Check(
+            fmt, engine.name, "not expressible", reason="; ".join(result.inexpressible[fmt])
+        )
+    try:
+        poses = engine.poses(result.main[fmt], structure, full, mech.variables)
+    except Exception as error:  # an engine refusing the file is a finding, not a crash
+        message = str(error).strip().splitlines()
+        return Check(
+            fmt,
+            engine.name,
+            "error",
+            reason=f"{engine.name} on {result.main[fmt].name}: {type(error).__name__}: "
+            f"{message[0] if message else ''}",
+        )
+    return _compare(mech, structure, fmt, engine.name, q, poses, tolerance)
 
 
 def _compare(
@@ -116,4 +173,13 @@ def _compare(
         and rotation <= tolerance
         and (closure is None or closure <= tolerance)
     )
-    return Check(fmt, engine, len(q), position, rotation, closure, passed)
+    return Check(
+        fmt,
+        engine,
+        "pass" if passed else "FAIL",
+        len(q),
+        position,
+        rotation,
+        closure,
+        "" if passed else f"above the tolerance {tolerance:g}",
+    )

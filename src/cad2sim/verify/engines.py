@@ -24,6 +24,7 @@ class Engine(Protocol):
     computes from an exported file."""
 
     name: str
+    install: str  # how to get it when it is missing
 
     def available(self) -> bool: ...
 
@@ -49,6 +50,7 @@ def engine_values(structure: Structure, full: Array, variables: list[str]) -> di
 
 class Pinocchio:
     name = "pinocchio"
+    install = "pinocchio is not installed: pip install pin (or 'cad2sim[verify]')"
 
     @staticmethod
     def available() -> bool:
@@ -85,6 +87,7 @@ class Pinocchio:
 
 class MuJoCo:
     name = "mujoco"
+    install = "MuJoCo is not installed: pip install mujoco (or 'cad2sim[verify]')"
 
     @staticmethod
     def available() -> bool:
@@ -116,6 +119,7 @@ class MuJoCo:
 
 class Drake:
     name = "drake"
+    install = "Drake is not installed: pip install drake (or 'cad2sim[verify]')"
 
     @staticmethod
     def available() -> bool:
@@ -172,6 +176,7 @@ class OpenRaveReader:
     """cad2sim's strict reader of OpenRAVE XML (OpenRAVE itself is not installable here)."""
 
     name = "cad2sim strict OpenRAVE reader"
+    install = ""  # part of cad2sim
 
     @staticmethod
     def available() -> bool:
