@@ -60,8 +60,10 @@ def main() -> None:
             print(f"  {example}:")
             for name, seconds in best.items():
                 print(f"    {name:<14} {args.n / seconds:12,.0f} configurations/s")
-            print(f"    auto / closed form: {best[auto_name] / best[exact_name]:.1f}x the time "
-                  f"(aim: within 10x); branch tracing once: {tracing:.2f} s")
+            print(
+                f"    auto / closed form: {best[auto_name] / best[exact_name]:.1f}x the time "
+                f"(aim: within 10x); branch tracing once: {tracing:.2f} s"
+            )
 
 
 if __name__ == "__main__":

@@ -60,3 +60,13 @@ def example_copy(tmp_path: Path):
         return EditableModel(target)
 
     return make
+
+
+@pytest.fixture(autouse=True, scope="session")
+def private_shape_cache(tmp_path_factory: pytest.TempPathFactory):
+    """Tests use a shape cache of their own, never the user's (and start it empty)."""
+    folder = tmp_path_factory.mktemp("shape-cache")
+    patch = pytest.MonkeyPatch()
+    patch.setenv("CAD2SIM_CACHE_DIR", str(folder))
+    yield folder
+    patch.undo()

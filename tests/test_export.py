@@ -12,8 +12,9 @@ import pytest
 import trimesh
 
 import cad2sim
-from cad2sim.errors import ExportError
-from cad2sim.export.assets import TINY_MASS, combine, mass_from_mesh
+from cad2sim.export.assets import TINY_MASS
+from cad2sim.io.meshes import mass_from_mesh
+from cad2sim.model.mass import combine
 from cad2sim.verify import verify
 from conftest import EXAMPLE_NAMES, EXAMPLES
 
@@ -151,19 +152,19 @@ def test_export_into_a_folder_with_spaces_and_ampersands(tmp_path):
 def test_box_and_cylinder_mass_properties_are_analytic():
     box = trimesh.creation.box(extents=[0.4, 0.2, 0.1])
     box.apply_translation([1.0, 2.0, 3.0])
-    props = mass_from_mesh(box, 2700.0, "box")
-    mass = 0.4 * 0.2 * 0.1 * 2700
-    assert props.mass == pytest.approx(mass)
-    np.testing.assert_allclose(props.com, [1, 2, 3], atol=1e-12)
-    expected = mass / 12 * np.diag([0.2**2 + 0.1**2, 0.4**2 + 0.1**2, 0.4**2 + 0.2**2])
-    np.testing.assert_allclose(props.inertia, expected, rtol=1e-9, atol=1e-12)
+    mass, com, inertia = mass_from_mesh(box, 2700.0)
+    expected_mass = 0.4 * 0.2 * 0.1 * 2700
+    assert mass == pytest.approx(expected_mass)
+    np.testing.assert_allclose(com, [1, 2, 3], atol=1e-12)
+    expected = expected_mass / 12 * np.diag([0.2**2 + 0.1**2, 0.4**2 + 0.1**2, 0.4**2 + 0.2**2])
+    np.testing.assert_allclose(inertia, expected, rtol=1e-9, atol=1e-12)
     r, h = 0.05, 0.3
     cylinder = trimesh.creation.cylinder(radius=r, height=h, sections=512)
-    props = mass_from_mesh(cylinder, 1000.0, "cylinder")
+    mass, com, inertia = mass_from_mesh(cylinder, 1000.0)
     m = np.pi * r**2 * h * 1000
-    assert props.mass == pytest.approx(m, rel=1e-4)  # a 512-gon, not a circle
+    assert mass == pytest.approx(m, rel=1e-4)  # a 512-gon, not a circle
     np.testing.assert_allclose(
-        np.diag(props.inertia), [m * (3 * r**2 + h**2) / 12] * 2 + [m * r**2 / 2], rtol=1e-3
+        np.diag(inertia), [m * (3 * r**2 + h**2) / 12] * 2 + [m * r**2 / 2], rtol=1e-3
     )
 
 
@@ -171,20 +172,20 @@ def test_parts_combine_by_the_parallel_axis_theorem():
     a = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
     b = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
     b.apply_translation([0.5, 0, 0])
-    props = mass_from_mesh(trimesh.util.concatenate([a, b]), 1000.0, "dumbbell")
+    _, com, inertia = mass_from_mesh(trimesh.util.concatenate([a, b]), 1000.0)
     m = 1.0  # each cube
-    np.testing.assert_allclose(props.com, [0.25, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(com, [0.25, 0, 0], atol=1e-12)
     own = m * (0.1**2 + 0.1**2) / 12
     np.testing.assert_allclose(
-        np.diag(props.inertia),
+        np.diag(inertia),
         [2 * own, 2 * own + 2 * m * 0.25**2, 2 * own + 2 * m * 0.25**2],
         rtol=1e-9,
     )
-    same = combine([m, m], [np.zeros(3), np.array([0.5, 0, 0])], [np.eye(3) * own] * 2)
-    np.testing.assert_allclose(same.inertia, props.inertia, rtol=1e-9)
+    _, _, same = combine([m, m], [np.zeros(3), np.array([0.5, 0, 0])], [np.eye(3) * own] * 2)
+    np.testing.assert_allclose(same, inertia, rtol=1e-9)
 
 
-def test_open_mesh_with_a_density_fails_and_leaves_nothing(example_copy, tmp_path):
+def test_open_mesh_with_a_density_fails_at_check_time(example_copy):
     model = example_copy("planar_2r")
     mesh = trimesh.load(model.folder / "meshes" / "upper.stl")
     mesh.update_faces(np.arange(len(mesh.faces)) > 3)  # punch a hole
@@ -193,12 +194,11 @@ def test_open_mesh_with_a_density_fails_and_leaves_nothing(example_copy, tmp_pat
     start = text.index("upper:")
     end = text.index("fore:")
     model.write("dynamics.yaml", text[:start] + "upper: {density: 2700}\n" + text[end:])
-    mech = cad2sim.load(model.folder)
-    target = tmp_path / "out"
-    with pytest.raises(ExportError, match=r"meshes/upper.stl: 1 of its 1 part\(s\) are not closed"):
-        mech.export("urdf", target)
-    assert not target.exists()
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".cad2sim")]
+    with pytest.raises(cad2sim.ModelError) as error:
+        cad2sim.load(model.folder)
+    (problem,) = error.value.problems
+    assert str(problem).startswith("dynamics.yaml: link upper: density: upper.stl: 1 of its 1")
+    assert "not closed" in str(problem)
 
 
 def test_density_gives_the_mass_of_the_mesh(example_copy, tmp_path):
@@ -214,15 +214,11 @@ def test_density_gives_the_mass_of_the_mesh(example_copy, tmp_path):
     shutil.rmtree(tmp_path)
 
 
-def test_density_without_a_mesh_fails_clearly_and_leaves_nothing(example_copy, tmp_path):
+def test_density_without_a_mesh_fails_at_check_time(example_copy):
     model = example_copy("planar_2r")
     (model.folder / "meshes" / "upper.stl").unlink()
     text = model.text("dynamics.yaml")
     start, end = text.index("upper:"), text.index("fore:")
     model.write("dynamics.yaml", text[:start] + "upper: {density: 2700}\n" + text[end:])
-    target = tmp_path / "out"
-    with pytest.raises(
-        ExportError, match="link upper: a density needs a mesh, but meshes/ has none for it"
-    ):
-        cad2sim.load(model.folder).export("all", target)
-    assert not target.exists()
+    with pytest.raises(cad2sim.ModelError, match="link upper: a density needs a mesh"):
+        cad2sim.load(model.folder)

@@ -1,25 +1,25 @@
 """Meshes and mass properties in each link's body frame, SI: the asset pipeline of every exporter.
 
-Mass properties come from ``dynamics.yaml``, or from the link's mesh and a density (every closed
-part of the mesh integrated by trimesh, combined with the parallel-axis theorem), or, for a link
-with neither, a documented placeholder: ``TINY_MASS`` and ``TINY_INERTIA``, small enough not to
-matter and large enough for every engine to accept, with a warning.
+Mass properties are the model's (``dynamics.yaml``, or integrated from the link's mesh or CAD
+solids and a density when the model was read), or, for a link without, a documented
+placeholder: ``TINY_MASS`` and ``TINY_INERTIA``, small enough not to matter and large enough
+for every engine to accept, with a warning.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
-import trimesh
 
-from cad2sim.errors import ExportError
 from cad2sim.export.structure import Body
-from cad2sim.model.mass import combine as combine_parts
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    import trimesh
 
 TINY_MASS = 1e-6  # kg, for links without dynamics
 TINY_INERTIA = 1e-12  # kg m^2 (principal moments of that placeholder)
@@ -41,6 +41,8 @@ def placeholder() -> LinkInertial:
 
 def load_mesh(model: Model, link: int) -> trimesh.Trimesh:
     """The link's mesh in meters, CAD (world) coordinates at the zero configuration."""
+    import trimesh
+
     path = model.meshes[link]
     mesh = trimesh.load(path, force="mesh")
     mesh.apply_scale(model.units.to_m)
@@ -54,46 +56,13 @@ def mesh_in_body(model: Model, link: int, T_world_body: Array) -> trimesh.Trimes
     return mesh
 
 
-def mass_from_mesh(mesh: trimesh.Trimesh, density: float, label: str) -> LinkInertial:
-    """Mass properties of a mesh of closed parts at ``density`` (kg/m^3), in the mesh's frame."""
-    parts = mesh.split(only_watertight=False) if len(mesh.faces) else []
-    open_parts = [p for p in parts if not p.is_watertight]
-    if not parts or open_parts:
-        raise ExportError(
-            f"{label}: {len(open_parts)} of its {len(parts)} part(s) are not "
-            f"closed, so it has no volume to compute mass from; close the mesh or "
-            f"give mass, com and inertia in dynamics.yaml"
-        )
-    masses, coms, inertias = [], [], []
-    for part in parts:
-        if part.volume < 0:
-            part.invert()  # inside-out normals
-        masses.append(part.volume * density)
-        coms.append(part.center_mass)
-        inertias.append(part.moment_inertia * density)
-    return combine(masses, coms, inertias)
-
-
-def combine(masses: list[float], coms: list[Array], inertias: list[Array]) -> LinkInertial:
-    """Mass properties of rigidly joined parts (each inertia about its own COM, same axes)."""
-    return LinkInertial(*combine_parts(masses, coms, inertias))
-
-
 def link_inertial(model: Model, link: int, T_world_body: Array) -> LinkInertial:
-    """The link's mass properties in its body frame, from wherever the model has them."""
+    """The link's mass properties in its body frame (a placeholder where it has none)."""
+    if link not in model.inertials:
+        return placeholder()  # the exporters warn about it
     R, p = T_world_body[:3, :3], T_world_body[:3, 3]
-    name = model.link[link].name
-    if link in model.inertials:
-        inertial = model.inertials[link]
-        return LinkInertial(inertial.mass, R.T @ (inertial.com - p), R.T @ inertial.inertia @ R)
-    if link in model.densities:
-        if link not in model.meshes:
-            raise ExportError(
-                f"dynamics.yaml: link {name}: a density needs a mesh, but meshes/ has none for it"
-            )
-        mesh = mesh_in_body(model, link, T_world_body)
-        return mass_from_mesh(mesh, model.densities[link], f"meshes/{model.meshes[link].name}")
-    return placeholder()  # the exporters warn about it
+    inertial = model.inertials[link]
+    return LinkInertial(inertial.mass, R.T @ (inertial.com - p), R.T @ inertial.inertia @ R)
 
 
 def write_mesh(model: Model, link: int, T_world_body: Array, folder: Path) -> Path:

@@ -3,8 +3,10 @@ beside) frames.csv and meshes/.
 
 The spec's ``frames:`` mapping names, for each two-frame frame, a coordinate system of the CAD, and
 ``cad.parts`` lists the CAD parts each link is made of; their shapes are tessellated
-(OpenCASCADE) into a cache folder inside the model folder, in the model's length unit, and a link
-with a ``density`` in dynamics.yaml gets the exact mass properties of its solids.
+(OpenCASCADE) in the model's length unit, and a link with a ``density`` in dynamics.yaml gets the
+exact mass properties of its solids.  Both are kept in the user's shape cache
+(:mod:`cad2sim.io.shape_cache`), never in the model folder, so a second load needs no
+OpenCASCADE; frames never need it.
 
 - FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad`): frames ``<part>#<LCS>`` or
   ``Parent Assembly#<LCS>``, parts by App::Link name.
@@ -18,23 +20,38 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
-import trimesh
+import numpy as np
 
 from cad2sim.errors import ModelError, Problem
+from cad2sim.io import shape_cache
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
-from cad2sim.io.freecad_shapes import link_shapes
-from cad2sim.io.occ import mass_properties, ocp_available, tessellate
+from cad2sim.io.freecad_shapes import link_contents, link_fingerprint, link_shapes
+from cad2sim.io.occ import DEFLECTION, mass_properties, ocp_available, tessellate
 from cad2sim.io.spec import Spec
 from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
 from cad2sim.transforms import Array
 
-CACHE = ".cad2sim-cache"
+if TYPE_CHECKING:
+    import trimesh
+
 MM = 0.001  # CAD files here are in millimetres
 INSTALL = "pip install 'cad2sim[cad]'"
+
+
+@dataclass(frozen=True)
+class CadPart:
+    """One part of a CAD file: its solids (OpenCASCADE shapes in the file's frame, mm; needs
+    the ``cad`` extra), what they depend on (file digests, names, placements: the cache key,
+    read without OpenCASCADE), and what the part holds (to say why it has no solids)."""
+
+    solids: Callable[[], list[object]]
+    fingerprint: Callable[[], object]
+    contents: Callable[[], str]
 
 
 @dataclass(frozen=True)
@@ -43,7 +60,7 @@ class CadFile:
 
     path: Path
     frame: Callable[[str], Array]  # a CAD frame path -> its pose (mm); ModelError if unknown
-    parts: dict[str, Callable[[], list[object]]]  # part name -> its solids (OpenCASCADE shapes)
+    parts: dict[str, CadPart]
 
 
 def open_cad(path: Path) -> CadFile:
@@ -52,7 +69,7 @@ def open_cad(path: Path) -> CadFile:
     if suffix in (".step", ".stp"):
         if not ocp_available():
             raise ModelError([Problem(path.name, "", f"reading STEP needs OpenCASCADE: {INSTALL}")])
-        parts = read_step(path)
+        step_parts = read_step(path)
         named = named_placements(path)
 
         def step_frame(cad_frame: str) -> Array:
@@ -71,7 +88,16 @@ def open_cad(path: Path) -> CadFile:
                 )
             return named[key]
 
-        return CadFile(path, step_frame, {p.name: partial(list, [p.shape]) for p in parts})
+        digest = shape_cache.file_digest(path)
+        parts = {
+            p.name: CadPart(
+                partial(list, [p.shape]),
+                partial(list, [digest, p.name, p.pose.tolist()]),
+                partial(str, f"STEP part {p.name}"),
+            )
+            for p in step_parts
+        }
+        return CadFile(path, step_frame, parts)
     if suffix != ".fcstd":
         raise ModelError(
             [Problem(path.name, "", "expected a FreeCAD .FCStd or a STEP .step/.stp file")]
@@ -80,19 +106,35 @@ def open_cad(path: Path) -> CadFile:
     return CadFile(
         path,
         assembly.resolve,
-        {link.name: partial(link_shapes, assembly, link) for link in assembly.links},
+        {
+            link.name: CadPart(
+                partial(link_shapes, assembly, link),
+                partial(link_fingerprint, assembly, link),
+                partial(link_contents, assembly, link),
+            )
+            for link in assembly.links
+        },
     )
 
 
-def read_cad(
-    folder: Path, spec: Spec, label: str
-) -> tuple[list[FrameRow], dict[int, Path], list[Path], list[Problem]]:
-    """Frame rows (SI), mesh files per link number, source files, and problems."""
+@dataclass(frozen=True)
+class CadShapes:
+    """What a model reads from its CAD file: frame rows (SI), a mesh per link (in the model's
+    length unit, in the shape cache), why the other linked parts have none, the source files."""
+
+    rows: list[FrameRow]
+    meshes: dict[int, Path]
+    no_mesh: dict[int, str]
+    sources: list[Path]
+
+
+def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Problem]]:
+    """Frames and shapes from the spec's CAD file, and every problem found."""
     assert spec.cad is not None
     try:
         cad = open_cad(folder / spec.cad.file)
     except ModelError as error:
-        return [], {}, [], list(error.problems)
+        return CadShapes([], {}, {}, []), list(error.problems)
     rows, problems = [], []
     for n, (name, cad_frame) in enumerate(spec.cad.frames.items()):
         try:
@@ -110,12 +152,9 @@ def read_cad(
         T[:3, 3] *= MM
         rows.append(FrameRow(name, T, n, file=label, where=f"frames.{name} ({cad_frame})"))
     meshes: dict[int, Path] = {}
-    if spec.cad.parts and not ocp_available():
-        problems.append(
-            Problem(label, "cad.parts", f"tessellating CAD shapes needs OpenCASCADE: {INSTALL}")
-        )
-        return rows, meshes, [cad.path], problems
+    no_mesh: dict[int, str] = {}
     links = {link.name: link.index for link in spec.links}
+    scale = MM / spec.units.to_m  # into the model's length unit, like meshes/
     for link, names in spec.cad.parts.items():
         unknown = [n for n in names if n not in cad.parts]
         if unknown:
@@ -129,22 +168,34 @@ def read_cad(
                 )
             )
             continue
-        triangles = [t for n in names for shape in cad.parts[n]() if (t := tessellate(shape))]
-        if not triangles:
-            continue
-        mesh = trimesh.util.concatenate([trimesh.Trimesh(*t, process=True) for t in triangles])
-        mesh.apply_scale(MM / spec.units.to_m)  # into the model's length unit, like meshes/
-        target = folder / CACHE / "meshes" / f"{link}.stl"
-        target.parent.mkdir(parents=True, exist_ok=True)
-        mesh.export(target)
-        meshes[links[link]] = target
-    return rows, meshes, [cad.path], problems
+        parts = [cad.parts[n] for n in names]
+        entry = shape_cache.key("mesh", DEFLECTION, scale, [p.fingerprint() for p in parts])
+        mesh = shape_cache.cached_mesh(entry, partial(_tessellate, parts, scale))
+        if isinstance(mesh, Path):
+            meshes[links[link]] = mesh
+        else:
+            no_mesh[links[link]] = f"{', '.join(names)}: {mesh}"
+    return CadShapes(rows, meshes, no_mesh, [cad.path]), problems
+
+
+def _tessellate(parts: list[CadPart], scale: float) -> trimesh.Trimesh | str:
+    """One mesh of the parts' solids, or why there is none."""
+    import trimesh
+
+    if not ocp_available():
+        return f"no mesh without OpenCASCADE ({INSTALL})"
+    triangles = [t for part in parts for shape in part.solids() if (t := tessellate(shape))]
+    if not triangles:
+        return "; ".join(part.contents() for part in parts)
+    mesh = trimesh.util.concatenate([trimesh.Trimesh(*t, process=True) for t in triangles])
+    mesh.apply_scale(scale)
+    return cast(trimesh.Trimesh, mesh)
 
 
 def cad_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict[int, Inertial]:
     """Exact mass properties (SI, CAD axes) of the CAD solids of every link given a density:
-    integrals over the B-rep, not over its tessellation."""
-    if spec.cad is None or not ocp_available():
+    integrals over the B-rep, not over its tessellation (cached like the meshes)."""
+    if spec.cad is None:
         return {}
     cad = open_cad(folder / spec.cad.file)
     links = {link.name: link.index for link in spec.links}
@@ -153,12 +204,29 @@ def cad_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict
         index = links[link]
         if index not in densities or any(n not in cad.parts for n in names):
             continue
-        solids = [shape for n in names for shape in cad.parts[n]()]
-        if not solids:
+        parts = [cad.parts[n] for n in names]
+        entry = shape_cache.key("mass", densities[index], [p.fingerprint() for p in parts])
+        value = shape_cache.cached_json(entry, partial(_mass, parts, densities[index]))
+        if value is None:
             continue
-        masses, coms, inertias = zip(
-            *(mass_properties(shape, densities[index]) for shape in solids), strict=True
+        assert isinstance(value, dict)
+        out[index] = Inertial(
+            value["mass"],
+            frozen(np.array(value["com"]) * MM),
+            frozen(np.array(value["inertia"]) * MM**2),
         )
-        total, com, inertia = combine(masses, coms, inertias)
-        out[index] = Inertial(total, frozen(com * MM), frozen(inertia * MM**2))
     return out
+
+
+def _mass(parts: list[CadPart], density: float) -> dict | None:
+    """Mass (kg), COM (mm), inertia (kg mm^2) of the parts' solids; None without solids."""
+    if not ocp_available():
+        return None
+    solids = [shape for part in parts for shape in part.solids()]
+    if not solids:
+        return None
+    masses, coms, inertias = zip(
+        *(mass_properties(shape, density) for shape in solids), strict=True
+    )
+    total, com, inertia = combine(masses, coms, inertias)
+    return {"mass": float(total), "com": com.tolist(), "inertia": inertia.tolist()}

@@ -8,23 +8,63 @@ from __future__ import annotations
 
 import tempfile
 import zipfile
+from collections import Counter
 from pathlib import Path
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
-import trimesh
 
 from cad2sim.io.freecad import LINK_TYPE, FcAssembly, FcDocument, FcObject
 from cad2sim.io.occ import moved, ocp_available, tessellate
+from cad2sim.io.shape_cache import file_digest
 from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    import trimesh
 
 SOLID_TYPES = ("PartDesign::Body", "Part::Feature", "Part::FeaturePython")
 
-__all__ = ["link_mesh", "link_shapes", "ocp_available"]
+__all__ = ["link_contents", "link_fingerprint", "link_mesh", "link_shapes", "ocp_available"]
+
+
+def link_fingerprint(assembly: FcAssembly, link: FcObject) -> list[object]:
+    """What a link's solids depend on: each stored shape's document digest, its name in the
+    document, and where it sits (read from Document.xml alone, no OpenCASCADE)."""
+    document, root = assembly.linked(link)
+    return [
+        [file_digest(doc.path), file, np.round(T, 12).tolist()]
+        for (doc, file), T in _stored(assembly, document, root, assembly.stored(link))
+    ]
+
+
+def link_contents(assembly: FcAssembly, link: FcObject) -> str:
+    """What the part a link places holds, when it holds no solids: "holds no solids, only 8
+    sketches, 5 coordinate systems"."""
+    document, root = assembly.linked(link)
+    kinds = Counter(
+        KINDS.get(document.objects[n].type, document.objects[n].type)
+        for n in document.objects[root].group
+        if n in document.objects
+    )
+    listed = ", ".join(f"{count} {kind}" for kind, count in kinds.most_common())
+    return f"holds no solids{', only ' + listed if listed else ''}"
+
+
+KINDS = {
+    "Sketcher::SketchObject": "sketches",
+    "PartDesign::CoordinateSystem": "coordinate systems",
+    "PartDesign::Point": "datum points",
+    "PartDesign::Line": "datum lines",
+    "PartDesign::Plane": "datum planes",
+    "App::DocumentObjectGroup": "groups",
+    "Spreadsheet::Sheet": "spreadsheets",
+}
 
 
 def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
     """The shapes a link places, as one mesh in the assembly's frame (mm)."""
+    import trimesh
+
     meshes = []
     for shape in link_shapes(assembly, link):
         triangles = tessellate(shape)

@@ -1,13 +1,22 @@
-"""Find ``meshes/<link name>.stl|.obj|.ply``: one shape per link, in CAD coordinates and units."""
+"""Find ``meshes/<link name>.stl|.obj|.ply`` (one shape per link, in CAD coordinates and units)
+and integrate the mass properties of a mesh given a density.
+
+trimesh is imported where a mesh is read, so that ``import cad2sim`` stays light.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
-
-import trimesh
+from typing import TYPE_CHECKING, cast
 
 from cad2sim.errors import Problem
-from cad2sim.model.model import Link
+from cad2sim.io import shape_cache
+from cad2sim.model.mass import combine
+from cad2sim.model.model import Inertial, Link, frozen
+from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    import trimesh
 
 EXTENSIONS = (".stl", ".obj", ".ply")
 
@@ -49,6 +58,8 @@ def find_meshes(
                 )
             )
             continue
+        import trimesh
+
         try:
             mesh = trimesh.load(path, force="mesh")
         except Exception as error:
@@ -59,3 +70,46 @@ def find_meshes(
             continue
         meshes[index] = path
     return meshes, problems
+
+
+class OpenMeshError(ValueError):
+    """A mesh with parts that are not closed has no volume to take mass from."""
+
+
+def mass_from_mesh(mesh: trimesh.Trimesh, density: float) -> tuple[float, Array, Array]:
+    """Mass, COM and inertia about the COM (the mesh's units and axes) of a mesh of closed
+    parts at ``density``: every part integrated, combined by the parallel-axis theorem."""
+    parts = mesh.split(only_watertight=False) if len(mesh.faces) else []
+    open_parts = [p for p in parts if not p.is_watertight]
+    if not parts or open_parts:
+        raise OpenMeshError(
+            f"{len(open_parts)} of its {len(parts)} part(s) are not closed, so it has no "
+            f"volume to compute mass from; close the mesh or give mass, com and inertia"
+        )
+    masses, coms, inertias = [], [], []
+    for part in parts:
+        if part.volume < 0:
+            part.invert()  # inside-out normals
+        masses.append(part.volume * density)
+        coms.append(part.center_mass)
+        inertias.append(part.moment_inertia * density)
+    return combine(masses, coms, inertias)
+
+
+def mesh_inertial(path: Path, to_m: float, density: float) -> Inertial:
+    """SI mass properties, CAD axes, of a mesh file in model units at ``density`` (kg/m^3);
+    cached by the file's content.  Raises OpenMeshError (or what trimesh raises on a file it
+    cannot read)."""
+
+    def compute() -> dict:
+        import trimesh
+
+        mesh = cast(trimesh.Trimesh, trimesh.load(path, force="mesh"))
+        mesh.apply_scale(to_m)
+        mass, com, inertia = mass_from_mesh(mesh, density)
+        return {"mass": float(mass), "com": com.tolist(), "inertia": inertia.tolist()}
+
+    entry = shape_cache.key("mesh mass", shape_cache.file_digest(path), to_m, density)
+    value = shape_cache.cached_json(entry, compute)
+    assert isinstance(value, dict)
+    return Inertial(value["mass"], frozen(value["com"]), frozen(value["inertia"]))

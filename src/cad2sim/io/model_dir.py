@@ -16,7 +16,7 @@ from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_source import cad_inertials, read_cad
 from cad2sim.io.dynamics import read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
-from cad2sim.io.meshes import find_meshes
+from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
 from cad2sim.io.spec import Spec, parse_spec
 from cad2sim.io.spec_python import read_python_spec
 from cad2sim.io.spec_yaml import read_yaml
@@ -63,10 +63,10 @@ def load_model(folder: str | Path) -> Model:
     elif spec.cad is None:
         problems += _frames_file_problems(folder)
     cad_meshes: dict[int, Path] = {}
+    no_mesh: dict[int, str] = {}
     if spec.cad is not None:
-        cad_rows, cad_meshes, cad_sources, cad_problems = read_cad(
-            folder, spec, _spec_label(folder)
-        )
+        shapes, cad_problems = read_cad(folder, spec, _spec_label(folder))
+        cad_rows, cad_meshes, no_mesh = shapes.rows, shapes.meshes, shapes.no_mesh
         listed = {row.name for row in rows}
         problems += [
             Problem(
@@ -78,7 +78,7 @@ def load_model(folder: str | Path) -> Model:
             if row.name in listed
         ]
         rows += cad_rows
-        sources += cad_sources
+        sources += shapes.sources
         problems += cad_problems
     inertials: dict[int, Inertial] = {}
     densities: dict[int, float] = {}
@@ -102,6 +102,14 @@ def load_model(folder: str | Path) -> Model:
                 )
             )
         meshes[link] = path
+    names = {link.index: link.name for link in spec.links}
+    for link, density in densities.items():
+        inertial, problem = _density_inertial(
+            meshes.get(link), no_mesh.get(link), spec.units.to_m, density, names[link]
+        )
+        problems += [problem] if problem else []
+        if inertial is not None:
+            inertials[link] = inertial
     return _assemble(
         spec,
         _spec_label(folder),
@@ -109,8 +117,8 @@ def load_model(folder: str | Path) -> Model:
         FRAMES if (folder / FRAMES).is_file() else _spec_label(folder),
         problems,
         inertials=inertials,
-        densities=densities,
         meshes=meshes,
+        no_mesh=no_mesh,
         sources=tuple(sources),
         folder=folder,
     )
@@ -182,6 +190,21 @@ def _assemble(
         end_effectors=spec.end_effectors,
         **files,
     )
+
+
+def _density_inertial(
+    mesh: Path | None, no_mesh: str | None, to_m: float, density: float, name: str
+) -> tuple[Inertial | None, Problem | None]:
+    """A link's mass properties from its mesh and a density, or the problem in the way."""
+    where = f"link {name}"
+    if mesh is None:
+        why = f" (its CAD parts gave none: {no_mesh})" if no_mesh else ""
+        return None, Problem(DYNAMICS, where, f"a density needs a mesh, but the link has none{why}")
+    label = mesh.name if mesh.parent.name == MESHES else "its tessellated CAD parts"
+    try:
+        return mesh_inertial(mesh, to_m, density), None
+    except OpenMeshError as error:
+        return None, Problem(DYNAMICS, where, f"density: {label}: {error}")
 
 
 def _spec_label(folder: Path) -> str:

@@ -160,8 +160,8 @@ class Model:
     tree: tuple[JointKey, ...]  # the spanning tree's joints, sorted by child link
     frames: tuple[Frame, ...]  # in the order the CAD export listed them
     inertials: dict[int, Inertial] = field(default_factory=dict)
-    densities: dict[int, float] = field(default_factory=dict)  # kg/m^3, for mass from meshes
     meshes: dict[int, Path] = field(default_factory=dict)
+    no_mesh: dict[int, str] = field(default_factory=dict)  # why a link's CAD parts gave none
     tolerances: Tolerances = field(default_factory=Tolerances)
     sources: tuple[Path, ...] = ()
     substructures: tuple[Substructure, ...] = ()

@@ -36,7 +36,12 @@ class Report:
 
 
 def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0) -> Report:
-    """Write the report into ``folder`` (atomically, like an export); compile it when asked."""
+    """Write the report into ``folder`` (atomically, like an export); compile it when asked.
+
+    Raises:
+        LatexError: pdflatex is missing or fails; the .tex and its figures (and the LaTeX log)
+            are then in ``folder`` all the same, and the message says where.
+    """
     folder = Path(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder.parent, prefix=".cad2sim-doc-") as tmp:
@@ -44,12 +49,18 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
         figures = _figures(mech, staging, seed)
         tex = staging / f"{mech.name}.tex"
         tex.write_text(_render(mech, figures))
-        if pdf:
-            compile_pdf(tex)
-        folder.mkdir(parents=True, exist_ok=True)
-        for path in staging.iterdir():
-            if path.suffix in (".tex", ".pdf", ".png"):
-                shutil.move(str(path), folder / path.name)
+        try:
+            if pdf:
+                compile_pdf(tex)
+        except LatexError as error:
+            _move(staging, folder, (".tex", ".png", ".log"))
+            kept = f"{folder / tex.name}" + (
+                f", log {folder / tex.with_suffix('.log').name}"
+                if (folder / tex.with_suffix(".log").name).is_file()
+                else ""
+            )
+            raise LatexError(f"{error}; kept the report's source: {kept}") from None
+        _move(staging, folder, (".tex", ".pdf", ".png"))
     return Report(
         folder / tex.name,
         [folder / f["file"] for f in figures],
@@ -57,12 +68,19 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
     )
 
 
+def _move(staging: Path, folder: Path, suffixes: tuple[str, ...]) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    for path in staging.iterdir():
+        if path.suffix in suffixes:
+            shutil.move(str(path), folder / path.name)
+
+
 def compile_pdf(tex: Path) -> Path:
     """pdflatex twice (for the table and figure numbers); errors with the log's first error."""
     if shutil.which("pdflatex") is None:
         raise LatexError(
-            "pdflatex is not installed (Debian: texlive-latex-recommended "
-            "texlive-science texlive-pictures); the .tex was written"
+            "pdflatex is not installed (Debian: texlive-latex-base texlive-latex-recommended "
+            "texlive-science texlive-pictures)"
         )
     for _ in range(2):
         run = subprocess.run(
