@@ -14,7 +14,9 @@ def test_public_names():
         [
             "AssemblyError",
             "Cad2SimError",
+            "Cad2SimWarning",
             "InputError",
+            "LimitWarning",
             "Mechanism",
             "MechanismSpec",
             "ModelError",
@@ -89,6 +91,7 @@ def test_build_from_memory_uses_spec_units():
     np.testing.assert_allclose(tip[:3, 3], [0.5, 0, 0.25])
 
 
+@pytest.mark.filterwarnings("ignore::cad2sim.errors.LimitWarning")  # geometry, any q
 def test_python_spec_matches_equivalent_yaml(tmp_path, example_copy):
     rig = example_copy("camera_rig")
     yaml_text = """
@@ -107,3 +110,28 @@ joints:
     assert from_python.model.joints == from_yaml.model.joints
     q = np.random.default_rng(1).uniform(-1, 1, (5, 8))
     np.testing.assert_array_equal(from_python.fk(q)["F_4_camera"], from_yaml.fk(q)["F_4_camera"])
+
+
+def test_a_configuration_outside_the_limits_warns_once_in_model_units():
+    mech = cad2sim.load(EXAMPLES / "scara")
+    q = np.radians([[200.0, 0, 0, 0], [10.0, 0, 0, 0], [-140.0, 0, 0, 0]])
+    q[:, 2] = 0.1  # inside 0..200 mm
+    with pytest.warns(cad2sim.LimitWarning) as caught:
+        mech.fk(q)
+    (warning,) = caught
+    assert str(warning.message) == (
+        "scara: outside the joint limits in 2 of 3 configurations: "
+        "q_1_2 = 200 deg (limits -132..132 deg)"
+    )
+    assert mech.outside_limits(q[1]) is None
+
+
+def test_the_cli_says_it_once_per_command():
+    from typer.testing import CliRunner
+
+    from cad2sim.cli import app
+
+    result = CliRunner().invoke(app, ["fk", str(EXAMPLES / "scara"), "--q", "0 0 250 0"])
+    assert result.exit_code == 0
+    assert result.output.count("outside the joint limits") == 1
+    assert "q_3_4 = 250 mm (limits 0..200 mm)" in result.output

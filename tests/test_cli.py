@@ -55,7 +55,11 @@ def test_fk_json_si_units_matches_closed_form():
     )
     assert result.exit_code == 0, result.output
     document = json.loads(result.output)
-    assert document["units"] == {"length": "m"}
+    assert document["units"] == {
+        "length": "m",
+        "q": {"q_1_2": "rad", "q_2_3": "rad"},
+        "passive": {},
+    }
     T = np.array(document["frames"]["F_3_tcp"])
     expected = [
         0.3 * np.cos(t1) + 0.25 * np.cos(t1 + t2),

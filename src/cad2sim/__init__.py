@@ -9,7 +9,15 @@
 from collections.abc import Mapping
 from typing import Any
 
-from cad2sim.errors import AssemblyError, Cad2SimError, InputError, ModelError, Problem
+from cad2sim.errors import (
+    AssemblyError,
+    Cad2SimError,
+    Cad2SimWarning,
+    InputError,
+    LimitWarning,
+    ModelError,
+    Problem,
+)
 from cad2sim.io.model_dir import build_model
 from cad2sim.io.spec_python import MechanismSpec
 from cad2sim.mechanism import Mechanism, load
@@ -26,7 +34,9 @@ def build(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Mechanism:
 __all__ = [
     "AssemblyError",
     "Cad2SimError",
+    "Cad2SimWarning",
     "InputError",
+    "LimitWarning",
     "Mechanism",
     "MechanismSpec",
     "ModelError",

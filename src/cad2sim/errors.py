@@ -58,3 +58,11 @@ class ExportError(Cad2SimError):
 class InexpressibleError(ExportError):
     """The format has no way to state part of the model (a loop it cannot close, a joint type
     it lacks): a limit of the format, not a fault of the model."""
+
+
+class Cad2SimWarning(UserWarning):
+    """Root of the warnings cad2sim gives (the CLI prints them as ``warning:`` lines)."""
+
+
+class LimitWarning(Cad2SimWarning):
+    """A configuration is outside the joint limits of the spec (it is computed all the same)."""

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
+from cad2sim.errors import LimitWarning
 from cad2sim.export import ExportResult, export
 from cad2sim.io.model_dir import load_model
 from cad2sim.kinematics.assembly import Assembly
@@ -78,6 +80,7 @@ class Mechanism:
         ``on_failure="nan"``, gets NaN passive variables.
         """
         Q, single = self._batch(q)
+        self._warn_outside_limits(Q)
         full = self._assembly.solve(Q, on_failure)
         return full[0] if single else full
 
@@ -98,6 +101,7 @@ class Mechanism:
             Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters.
         """
         Q, single = self._batch(q)
+        self._warn_outside_limits(Q)
         poses = self._tree.fk(self._assembly.solve(Q, on_failure), frames)
         return {name: T[0] for name, T in poses.items()} if single else poses
 
@@ -109,6 +113,7 @@ class Mechanism:
         variables follow the inputs by the implicit function theorem).
         """
         Q, single = self._batch(q)
+        self._warn_outside_limits(Q)
         full = self._assembly.solve(Q)
         J = frame_jacobian(self._tree, self._assembly, full, frame)
         return J[0] if single else J
@@ -138,6 +143,38 @@ class Mechanism:
             pair_deviation(j.key, frame[j.frame(j.key[0])].pose, frame[j.frame(j.key[1])].pose)
             for j in self.model.joints
         ]
+
+    def outside_limits(self, q: Array | Iterable[float]) -> str | None:
+        """Which coordinates of ``q`` (dof,) or (N, dof), SI, are outside their limits, said in
+        the model's units (the farthest value of each); None when all are inside."""
+        Q, _ = self._batch(q)
+        lower, upper = self.limits.T
+        slack = 1e-12 * np.maximum(1.0, np.abs(self.limits))
+        below, above = lower - slack[:, 0] > Q, upper + slack[:, 1] < Q
+        outside = below | above
+        if not outside.any():
+            return None
+        u = self.model.units
+        parts = []
+        for column in np.flatnonzero(outside.any(axis=0)):
+            v = self.model.coordinates[column]
+            f, symbol = u.factor(v.quantity), u.symbol(v.quantity)
+            overshoot = np.where(below[:, column], lower[column] - Q[:, column], 0.0) + np.where(
+                above[:, column], Q[:, column] - upper[column], 0.0
+            )
+            worst = Q[int(np.argmax(overshoot)), column]
+            parts.append(
+                f"{v.name} = {worst / f:.6g} {symbol} (limits {lower[column] / f:.6g}.."
+                f"{upper[column] / f:.6g} {symbol})"
+            )
+        rows = int(outside.any(axis=1).sum())
+        where = f" in {rows} of {len(Q)} configurations" if len(Q) > 1 else ""
+        return f"outside the joint limits{where}: {', '.join(parts)}"
+
+    def _warn_outside_limits(self, Q: Array) -> None:
+        message = self.outside_limits(Q)
+        if message is not None:
+            warnings.warn(LimitWarning(f"{self.name}: {message}"), stacklevel=3)
 
     def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:
         return as_batch(q, self.coordinates, "coordinates")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import re
 import sys
+import warnings
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
@@ -16,10 +17,13 @@ from typing import Annotated, TypeVar
 
 import numpy as np
 import typer
+from rich import box
 from rich.console import Console
+from rich.table import Table
 
 from cad2sim import __version__
-from cad2sim.errors import Cad2SimError, InputError, ModelError
+from cad2sim.display import value_text, zero_of
+from cad2sim.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
 from cad2sim.mechanism import Mechanism
 from cad2sim.model.model import Variable
 from cad2sim.units import SI, Units
@@ -54,10 +58,32 @@ class UnitsChoice(str, Enum):
     si = "si"
 
 
+_said: set[str] = set()  # warnings printed by this command
+
+
+def table(title: str) -> Table:
+    """A table as every command prints them: a rule under the header, no padding at the edges."""
+    return Table(
+        box=box.SIMPLE_HEAD,
+        title=title,
+        title_justify="left",
+        show_edge=False,
+        pad_edge=False,
+    )
+
+
 def _run(action: Callable[[], T]) -> T:
     """Run an action, turning cad2sim's errors into plain messages and exit codes."""
     try:
-        return action()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", Cad2SimWarning)  # recorded and said, never raised
+            result = action()
+        for message in dict.fromkeys(str(w.message) for w in caught):
+            if message not in _said:  # once per command, however many calls it makes
+                _said.add(message)
+                err.print("[yellow]warning:[/] ", end="")
+                err.print(message, markup=False)
+        return result
     except ModelError as error:
         count = len(error.problems)
         err.print(f"[bold red]error:[/] the model has {count} problem{'s' * (count != 1)}:")
@@ -92,6 +118,7 @@ def main(
     ] = False,
 ) -> None:
     """cad2sim: check a CAD model's frames and compute its forward kinematics."""
+    _said.clear()
 
 
 def _factors(variables: tuple[Variable, ...], u: Units, si: bool) -> np.ndarray:
@@ -126,8 +153,13 @@ def _q_names(mech: Mechanism, si: bool) -> str:
 
 
 def _q_text(values: np.ndarray, mech: Mechanism, si: bool) -> str:
+    u = mech.model.units
+    zero = {
+        v.name: zero_of(mech.model, v.quantity) * (u.factor(v.quantity) if si else 1.0)
+        for v in mech.model.coordinates
+    }
     return ", ".join(
-        f"{value:g} {_unit(v.quantity, mech.model.units, si)}"
+        f"{value_text(value, zero[v.name])} {_unit(v.quantity, u, si)}"
         for value, v in zip(values, mech.model.coordinates, strict=True)
     )
 
@@ -140,11 +172,6 @@ def _json_text(document: dict) -> str:
         lambda m: "[" + ", ".join(x.strip() for x in m[1].split(",")) + "]",
         text,
     )
-
-
-def _small(value: float) -> str:
-    """A deviation, with CAD round-off below 1e-9 (model units) shown as 0."""
-    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
 
 
 def _clean(value: float) -> float:

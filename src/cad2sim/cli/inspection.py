@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Annotated
 
 import typer
-from rich import box
 from rich.markup import escape
 from rich.table import Table
 
@@ -18,13 +17,21 @@ from cad2sim.cli.app import (
     _parse_q,
     _q_text,
     _run,
-    _small,
     _unit,
     app,
     out,
+    table,
+)
+from cad2sim.display import (
+    deviation_text,
+    fixed_text,
+    value_text,
+    zero_angle,
+    zero_length,
+    zero_of,
 )
 from cad2sim.mechanism import Mechanism, load
-from cad2sim.model.model import Joint
+from cad2sim.model.model import Joint, Model
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.transforms import matrix_to_quat
 from cad2sim.units import Units
@@ -41,7 +48,7 @@ def check(model: ModelArg) -> None:
         f"{mech.dof} coordinate{'s' * (mech.dof != 1)}; units {u.length}, {u.angle}, {u.mass}"
     )
 
-    links = Table(box=box.SIMPLE_HEAD, title="Links", title_justify="left")
+    links = table("Links")
     for column in ("link", "name", "entered by", "frames", "mesh", f"mass [{u.mass}]"):
         links.add_column(escape(column))
     frames_on = {link.index: 0 for link in m.links}
@@ -52,19 +59,17 @@ def check(model: ModelArg) -> None:
         inertial = m.inertials.get(link.index)
         links.add_row(
             str(link.index),
-            link.name,
+            escape(link.name),
             "base" if key is None else f"J {key[0]}-{key[1]}",
             str(frames_on[link.index]),
-            m.meshes[link.index].name if link.index in m.meshes else "-",
-            f"{inertial.mass / u.to_kg:.4g}" if inertial else "-",
+            _mesh_text(mech, link.index),
+            value_text(inertial.mass / u.to_kg, 0.0) if inertial else "-",
         )
     out.print(links)
 
-    joints = Table(
-        box=box.SIMPLE_HEAD,
-        title=f"Joints and frame pairs (tolerance {m.tolerances.position / u.to_m:g} "
-        f"{u.length}, {m.tolerances.angle / u.to_rad:g} {u.angle})",
-        title_justify="left",
+    joints = table(
+        f"Joints and frame pairs (tolerance {m.tolerances.position / u.to_m:g} "
+        f"{u.length}, {m.tolerances.angle / u.to_rad:g} {u.angle})"
     )
     for column in (
         "joint",
@@ -87,9 +92,9 @@ def check(model: ModelArg) -> None:
             ", ".join(v.name for v in joint.variables) or "-",
             _limits_text(joint, u),
             "yes" if joint.key in tree else "cut",
-            _small(dev.distance / u.to_m),
-            _small(dev.axis_angle / u.to_rad),
-            f"{dev.offset / u.to_rad:.4g}",
+            deviation_text(dev.distance / u.to_m, zero_length(m)),
+            deviation_text(dev.axis_angle / u.to_rad, zero_angle(m)),
+            value_text(dev.offset / u.to_rad, zero_angle(m)),
         )
     out.print(joints)
     out.print(f"tree: {', '.join(f'{i}-{j}' for i, j in m.tree)}")
@@ -98,9 +103,13 @@ def check(model: ModelArg) -> None:
     out.print(f"coordinates: {', '.join(mech.coordinates)}")
     interest = [f.name for f in m.frames if not _is_joint_frame(f.name)]
     out.print(f"frames of interest: {', '.join(interest) or '-'}")
-    missing = [link.name for link in m.links if link.index not in m.meshes]
+    missing = [
+        link.name + (f" ({m.no_mesh[link.index]})" if link.index in m.no_mesh else "")
+        for link in m.links
+        if link.index not in m.meshes
+    ]
     if missing:
-        out.print(f"links without a mesh: {', '.join(missing)}")
+        out.print(f"links without a mesh: {escape(', '.join(missing))}")
     no_mass = [link.name for link in m.links if link.index not in m.inertials]
     if no_mass:
         out.print(f"links without dynamics: {', '.join(no_mass)}")
@@ -129,15 +138,16 @@ def fk(
 ) -> None:
     """Poses of the frames at configuration --q (zero configuration when omitted)."""
     mech = _run(lambda: load(model))
-    u = mech.model.units
+    m, u = mech.model, mech.model.units
     si = units is UnitsChoice.si
     values = _run(lambda: _parse_q(q, mech, si))
     wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
-    full = _run(lambda: mech.solve(values * _factors(mech.model.coordinates, u, si)))
-    poses = _run(lambda: mech.fk(values * _factors(mech.model.coordinates, u, si), frames=wanted))
+    config = values * _factors(m.coordinates, u, si)
+    full = _run(lambda: mech.solve(config))
+    poses = _run(lambda: mech.fk(config, frames=wanted))
     passive = [
         (v, value / _factors((v,), u, si)[0])
-        for v, value in zip(mech.model.variables, full, strict=True)
+        for v, value in zip(m.variables, full, strict=True)
         if v.name not in mech.coordinates
     ]
     length = 1.0 if si else u.to_m
@@ -149,18 +159,19 @@ def fk(
             P[:3, 3] /= length
             frames_json[name] = [[_clean(v) for v in row] for row in P.tolist()]
         document = {
-            "units": {"length": length_unit},
+            "units": {  # length: of the frames' translations (4x4 world poses)
+                "length": length_unit,
+                "q": {v.name: _unit(v.quantity, u, si) for v in m.coordinates},
+                "passive": {v.name: _unit(v.quantity, u, si) for v, _ in passive},
+            },
             "q": dict(zip(mech.coordinates, (_clean(v) for v in values), strict=True)),
             "passive": {v.name: _clean(value) for v, value in passive},
             "frames": frames_json,
         }
-        out.print(_json_text(document), markup=False)
+        print(_json_text(document))  # plain JSON: never wrapped or styled
         return
-    table = Table(
-        box=box.SIMPLE_HEAD,
-        title=f"{mech.name} at q = ({_q_text(values, mech, si)})",
-        title_justify="left",
-    )
+    zero = zero_length(m) * (u.to_m if si else 1.0)
+    pose_table = table(f"{escape(mech.name)} at q = ({_q_text(values, mech, si)})")
     for column in (
         "frame",
         "link",
@@ -172,25 +183,45 @@ def fk(
         "qy",
         "qz",
     ):
-        table.add_column(escape(column), justify="left" if column in ("frame", "link") else "right")
-    link_name = {link.index: link.name for link in mech.model.links}
+        pose_table.add_column(
+            escape(column), justify="left" if column in ("frame", "link") else "right"
+        )
     for name, T in poses.items():
         position = T[:3, 3] / length
         quaternion = matrix_to_quat(T[:3, :3])
-        table.add_row(
-            name,
-            link_name[mech.model.frame[name].link],
-            *(f"{_clean(v):.6f}" for v in position),
-            *(f"{_clean(v):.6f}" for v in quaternion),
+        pose_table.add_row(
+            escape(name),
+            escape(m.link[m.frame[name].link].name),
+            *(fixed_text(v, zero) for v in position),
+            *(fixed_text(v, QUATERNION_ZERO) for v in quaternion),
         )
-    out.print(table)
+    out.print(pose_table)
     if passive:
         out.print(
             "passive (closed loops): "
             + ", ".join(
-                f"{v.name} = {value:.6g} {_unit(v.quantity, u, si)}" for v, value in passive
+                f"{v.name} = {value_text(value, _zero(m, v.quantity, si))} "
+                f"{_unit(v.quantity, u, si)}"
+                for v, value in passive
             )
         )
+
+
+QUATERNION_ZERO = 5e-7  # below the last printed decimal
+
+
+def _zero(m: Model, quantity: str, si: bool) -> float:
+    return zero_of(m, quantity) * (m.units.factor(quantity) if si else 1.0)
+
+
+def _mesh_text(mech: Mechanism, link: int) -> str:
+    """The mesh file of a link, or "CAD" when its shape is tessellated from the CAD file."""
+    m = mech.model
+    if link not in m.meshes:
+        return "-"
+    path = m.meshes[link]
+    inside = m.folder is not None and path.resolve().is_relative_to(m.folder.resolve())
+    return escape(path.name) if inside else "CAD"
 
 
 def _substructure_table(mech: Mechanism) -> Table:
@@ -198,7 +229,7 @@ def _substructure_table(mech: Mechanism) -> Table:
     joints close at the CAD configuration."""
     m, u = mech.model, mech.model.units
     deviation = {d.joint: d for d in mech.frame_pairs()}
-    table = Table(box=box.SIMPLE_HEAD, title="Substructures (closed loops)", title_justify="left")
+    subs = table("Substructures (closed loops)")
     for column in (
         "name",
         "solver",
@@ -208,21 +239,21 @@ def _substructure_table(mech: Mechanism) -> Table:
         "passive",
         f"closure at CAD pose [{u.length}, {u.angle}]",
     ):
-        table.add_column(escape(column))
+        subs.add_column(escape(column))
     for sub in m.substructures:
         gap = max(deviation[k].distance for k in sub.cut_joints) / u.to_m
         angle = max(deviation[k].axis_angle for k in sub.cut_joints) / u.to_rad
         solver = sub.solver_label
-        table.add_row(
+        subs.add_row(
             sub.name,
             solver,
             ", ".join(f"{i}-{j}" for i, j in sub.joints),
             ", ".join(f"{i}-{j}" for i, j in sub.cut_joints),
             ", ".join(sub.inputs),
             ", ".join(sub.passive),
-            f"{_small(gap)}, {_small(angle)}",
+            f"{deviation_text(gap, zero_length(m))}, {deviation_text(angle, zero_angle(m))}",
         )
-    return table
+    return subs
 
 
 def _limits_text(joint: Joint, u: Units) -> str:

@@ -7,11 +7,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich import box
 from rich.markup import escape
-from rich.table import Table
 
-from cad2sim.cli.app import ModelArg, _factors, _parse_q, _run, app, err, out
+from cad2sim.cli.app import ModelArg, _factors, _parse_q, _run, app, err, out, table
 from cad2sim.export import FORMATS, parse_formats
 from cad2sim.mechanism import load
 from cad2sim.verify import verify as verify_formats
@@ -68,11 +66,7 @@ def verify(
     mech = _run(lambda: load(model))
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
         checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
-    table = Table(
-        box=box.SIMPLE_HEAD,
-        title=f"{mech.name}: exports against cad2sim's FK",
-        title_justify="left",
-    )
+    results = table(f"{mech.name}: exports against cad2sim's FK")
     for column in (
         "format",
         "engine",
@@ -82,9 +76,9 @@ def verify(
         "loop closure [m]",
         "result",
     ):
-        table.add_column(escape(column))
+        results.add_column(escape(column))
     for c in checks:
-        table.add_row(
+        results.add_row(
             c.format,
             c.engine,
             str(c.configurations) if c.configurations else "-",
@@ -93,7 +87,7 @@ def verify(
             _error_text(c.closure),
             STATUS_STYLE[c.status].format(escape(c.status)),
         )
-    out.print(table)
+    out.print(results)
     for c in checks:
         if c.reason:
             out.print(f"{c.format}: {c.status}: {escape(c.reason)}")

@@ -42,22 +42,23 @@ def link_contents(assembly: FcAssembly, link: FcObject) -> str:
     sketches, 5 coordinate systems"."""
     document, root = assembly.linked(link)
     kinds = Counter(
-        KINDS.get(document.objects[n].type, document.objects[n].type)
-        for n in document.objects[root].group
-        if n in document.objects
+        document.objects[n].type for n in document.objects[root].group if n in document.objects
     )
-    listed = ", ".join(f"{count} {kind}" for kind, count in kinds.most_common())
+    listed = ", ".join(
+        f"{count} {KINDS.get(kind, (kind, kind))[count != 1]}"
+        for kind, count in kinds.most_common()
+    )
     return f"holds no solids{', only ' + listed if listed else ''}"
 
 
-KINDS = {
-    "Sketcher::SketchObject": "sketches",
-    "PartDesign::CoordinateSystem": "coordinate systems",
-    "PartDesign::Point": "datum points",
-    "PartDesign::Line": "datum lines",
-    "PartDesign::Plane": "datum planes",
-    "App::DocumentObjectGroup": "groups",
-    "Spreadsheet::Sheet": "spreadsheets",
+KINDS = {  # FreeCAD type -> (one, several)
+    "Sketcher::SketchObject": ("sketch", "sketches"),
+    "PartDesign::CoordinateSystem": ("coordinate system", "coordinate systems"),
+    "PartDesign::Point": ("datum point", "datum points"),
+    "PartDesign::Line": ("datum line", "datum lines"),
+    "PartDesign::Plane": ("datum plane", "datum planes"),
+    "App::DocumentObjectGroup": ("group", "groups"),
+    "Spreadsheet::Sheet": ("spreadsheet", "spreadsheets"),
 }
 
 
