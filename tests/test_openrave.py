@@ -50,6 +50,20 @@ def test_four_bar_and_slider_crank_get_exact_equations(tmp_path):
 
 
 @pytest.mark.parametrize("example", ["fourbar", "slider_crank", "wiper"])
+def test_exact_equations_are_short_enough_to_read(example, tmp_path):
+    path = cad2sim.load(EXAMPLES / example).export("openrave", tmp_path).main["openrave"]
+    equations = [
+        j.get(a)
+        for j in ET.parse(path).getroot().iter("Joint")
+        for a in ("mimic_pos", "mimic_vel")
+        if j.get("mimic_pos") and not j.get("name").endswith("slide")
+    ]
+    assert len(equations) == 4
+    assert all(len(e) < 2000 for e in equations), [len(e) for e in equations]
+    assert os.path.getsize(path) < 12_000
+
+
+@pytest.mark.parametrize("example", ["fourbar", "slider_crank", "wiper"])
 def test_mimic_velocity_is_the_derivative_of_the_position(example, tmp_path):
     from cad2sim.verify.openrave import _evaluate
 

@@ -93,7 +93,7 @@ def _closed_form(mech: Mechanism, substructure: str) -> dict[str, Expr]:
 
 
 def _exact(variable: str, name: str, expression: Expr, u: np.ndarray, x: np.ndarray) -> Follower:
-    values = np.array([expression(v) for v in u])
+    values = np.broadcast_to(expression(u), u.shape)
     error = float(np.abs((values - x + np.pi) % (2 * np.pi) - np.pi).max())  # angles mod 2π
     return Follower(
         variable,

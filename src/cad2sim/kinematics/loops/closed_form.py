@@ -140,15 +140,24 @@ class PlanarLoop:
 
 
 class NUMERIC:
-    cos, sin, sqrt, atan2 = np.cos, np.sin, np.sqrt, np.arctan2
+    cos, sin, sqrt = np.cos, np.sin, np.sqrt
+
+    @staticmethod
+    def atan2(y: Any, x: Any, squared: Any = None) -> Any:
+        return np.arctan2(y, x)
+
+    @staticmethod
+    def corner_angle(squared: Any, near: float, far: float) -> Any:
+        return np.arccos((squared + near * near - far * far) / (2.0 * near * np.sqrt(squared)))
 
 
 class SYMBOLIC:
-    cos, sin, sqrt, atan2 = (
+    cos, sin, sqrt, atan2, corner_angle = (
         staticmethod(symbolic.cos),
         staticmethod(symbolic.sin),
         staticmethod(symbolic.sqrt),
         staticmethod(symbolic.atan2),
+        staticmethod(symbolic.corner_angle),
     )
 
 
@@ -158,23 +167,32 @@ def _wrap_angle(value: Array, name: str, loop: PlanarLoop) -> Array:
     return value if joint.type == "prismatic" else (value + np.pi) % (2 * np.pi) - np.pi
 
 
-def _rotated(p: Array, center: Array, angle: Any, M: Any) -> tuple[Any, Any]:
-    """Point p turned by ``angle`` about ``center`` in the plane, as components."""
-    rx, ry = p - center
+def _turned(a: Array, b: Array, angle: Any, M: Any) -> tuple[Any, Any, Any]:
+    """The vector a + R(angle)·b in the plane, as components, and its squared length with the
+    constants folded (|a|² + |b|² + 2 a·R(angle)·b), so that formulas stay short."""
     c, s = M.cos(angle), M.sin(angle)
-    return center[0] + c * rx - s * ry, center[1] + s * rx + c * ry
+    x = a[0] + c * b[0] - s * b[1]
+    y = a[1] + s * b[0] + c * b[1]
+    dot, cross = float(a @ b), _cross(a, b)
+    return x, y, float(a @ a + b @ b) + 2.0 * dot * c - 2.0 * cross * s
 
 
-def _circles(
-    px: Any, py: Any, r: float, qx: Any, qy: Any, s: float, side: float, M: Any
-) -> tuple[Any, Any]:
-    """Intersection of circles (p, r) and (q, s) on ``side`` (±1) of the line p -> q, as
-    components; NaN where they do not meet (the loop cannot be assembled)."""
-    dx, dy = qx - px, qy - py
-    d = M.sqrt(dx * dx + dy * dy)
-    along = (r * r - s * s + d * d) / (2.0 * d)
-    height = M.sqrt(r * r - along * along)
-    return (px + (along * dx - side * height * dy) / d, py + (along * dy + side * height * dx) / d)
+def _corner(x: Any, y: Any, squared: Any, near: float, far: float, M: Any) -> tuple[Any, Any]:
+    """A triangle seen from one corner O, with the second corner at (x, y) from O (squared
+    length ``squared``) and the third ``near`` from O and ``far`` from the second: the direction
+    of the second corner and the angle between it and the third (law of cosines); NaN where no
+    such triangle exists (the loop cannot be assembled)."""
+    return M.atan2(y, x, squared), M.corner_angle(squared, near, far)
+
+
+def _branch(base: float, spread: float, target: float) -> float:
+    """±1: which side of ``base`` by ``spread`` the CAD pose shows (its angle ``target``)."""
+    error = [abs(_wrap(base + side * spread - target)) for side in (1.0, -1.0)]
+    return 1.0 if error[0] <= error[1] else -1.0
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def _angle(v: Array) -> float:
@@ -186,7 +204,12 @@ def _cross(a: Array, b: Array) -> float:
 
 
 class FourBar(PlanarLoop):
-    """Planar four-bar: ground, crank (input), coupler, rocker; the CAD's assembly branch."""
+    """Planar four-bar: ground, crank (input), coupler, rocker; the CAD's assembly branch.
+
+    With A, D the ground pivots and B(u) the crank pin, the triangle D-B-C (sides |DB|, the
+    rocker, the coupler) gives the rocker's direction from D and the coupler's from B by the
+    law of cosines, each on the side of DB the CAD shows.
+    """
 
     name = "fourbar"
 
@@ -197,17 +220,21 @@ class FourBar(PlanarLoop):
         self.C0, self.D = self.point(r.coupler, r.other), self.point(r.ground, r.other)
         self.coupler_length = float(np.linalg.norm(self.C0 - self.B0))
         self.rocker_length = float(np.linalg.norm(self.C0 - self.D))
-        self.side = 1.0 if _cross(self.D - self.B0, self.C0 - self.B0) >= 0 else -1.0
+        x, y, q = _turned(self.A - self.D, self.B0 - self.A, 0.0, NUMERIC)
+        base, spread = _corner(x, y, q, self.rocker_length, self.coupler_length, NUMERIC)
+        self.rocker_side = _branch(base, spread, _angle(self.C0 - self.D))
+        base, spread = _corner(-x, -y, q, self.coupler_length, self.rocker_length, NUMERIC)
+        self.coupler_side = _branch(base, spread, _angle(self.C0 - self.B0))
 
     def angles(self, u: Any, M: Any) -> tuple[dict[int, Any], Any]:
         r = self.roles
         crank = self.sign[r.input_joint.key] * u
-        bx, by = _rotated(self.B0, self.A, crank, M)
-        cx, cy = _circles(
-            bx, by, self.coupler_length, self.D[0], self.D[1], self.rocker_length, self.side, M
-        )
-        coupler = M.atan2(cy - by, cx - bx) - _angle(self.C0 - self.B0)
-        rocker = M.atan2(cy - self.D[1], cx - self.D[0]) - _angle(self.C0 - self.D)
+        x, y, q = _turned(self.A - self.D, self.B0 - self.A, crank, M)  # B - D
+        base, spread = _corner(x, y, q, self.rocker_length, self.coupler_length, M)
+        rocker = base + self.rocker_side * spread - _angle(self.C0 - self.D)
+        base, spread = _corner(x, y, q, self.coupler_length, self.rocker_length, M)
+        # seen from B the base direction (D - B) is the opposite one: π further
+        coupler = base + self.coupler_side * spread + (math.pi - _angle(self.C0 - self.B0))
         return {r.ground: 0.0, r.driven: crank, r.coupler: coupler, r.other: rocker}, None
 
 
@@ -262,26 +289,36 @@ class SliderCrank(PlanarLoop):
         self.rod = float(np.linalg.norm(self.C0 - self.B0))
         self.crank_length = float(np.linalg.norm(self.B0 - self.A))
         self.slide_side = 1.0 if self.u @ (self.C0 - self.B0) >= 0 else -1.0
-        self.crank_side = 1.0 if _cross(self.C0 - self.A, self.B0 - self.A) >= 0 else -1.0
+        p = self.C0 - self.A
+        q = float(p @ p)
+        base, spread = _corner(p[0], p[1], q, self.crank_length, self.rod, NUMERIC)
+        self.crank_side = _branch(base, spread, _angle(self.B0 - self.A))
+        base, spread = _corner(p[0], p[1], q, self.rod, self.crank_length, NUMERIC)
+        self.coupler_side = _branch(base, spread, _angle(self.C0 - self.B0))
 
     def angles(self, u: Any, M: Any) -> tuple[dict[int, Any], Any]:
         r = self.roles
-        ux, uy = self.u
         if self.crank_driven:
             crank = self.sign[r.input_joint.key] * u
-            bx, by = _rotated(self.B0, self.A, crank, M)
-            wx, wy = self.C0[0] - bx, self.C0[1] - by
-            uw = wx * ux + wy * uy
-            slide = -uw + self.slide_side * M.sqrt(
-                uw * uw - (wx * wx + wy * wy) + self.rod * self.rod
+            # w = C0 - B(u); the slide s along û solves |w + s·û| = rod on the CAD's side
+            wx, wy, w2 = _turned(self.C0 - self.A, self.A - self.B0, crank, M)
+            along = wx * self.u[0] + wy * self.u[1]
+            across = wx * -self.u[1] + wy * self.u[0]
+            reach = self.slide_side * M.sqrt(along * along - w2 + self.rod * self.rod)
+            slide = reach - along
+            # the rod C - B = w + s·û has components (reach, across) along û and across it
+            rod_squared = self.rod * self.rod  # |C - B|² = reach² + across²
+            coupler = M.atan2(across, reach, rod_squared) + (
+                _angle(self.u) - _angle(self.C0 - self.B0)
             )
-            cx, cy = self.C0[0] + slide * ux, self.C0[1] + slide * uy
         else:
             slide = u
-            cx, cy = self.C0[0] + slide * ux, self.C0[1] + slide * uy
-            bx, by = _circles(
-                self.A[0], self.A[1], self.crank_length, cx, cy, self.rod, self.crank_side, M
-            )
-            crank = M.atan2(by - self.A[1], bx - self.A[0]) - _angle(self.B0 - self.A)
-        coupler = M.atan2(cy - by, cx - bx) - _angle(self.C0 - self.B0)
+            a = self.C0 - self.A  # C - A = a + s·û, |C - A|² = |a|² + 2 s a·û + s²
+            px, py = a[0] + slide * self.u[0], a[1] + slide * self.u[1]
+            q = float(a @ a) + (2.0 * float(a @ self.u) + slide) * slide
+            base, spread = _corner(px, py, q, self.crank_length, self.rod, M)
+            crank = base + self.crank_side * spread - _angle(self.B0 - self.A)
+            # seen from C, A is at -P; B - C turned by π is the rod's direction C - B
+            base, spread = _corner(px, py, q, self.rod, self.crank_length, M)
+            coupler = base + self.coupler_side * spread - _angle(self.C0 - self.B0)
         return {r.ground: 0.0, self.crank: crank, r.coupler: coupler, self.slider: 0.0}, slide

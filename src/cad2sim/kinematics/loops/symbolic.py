@@ -1,31 +1,37 @@
 """A small symbolic expression type for the closed-form loop solutions.
 
-The closed forms (four-bar, slider-crank) are compositions of +, -, *, /, sqrt, atan2, cos and
-sin of the input.  Written with :class:`Expr` they evaluate numerically like numpy arrays and also
+The closed forms (four-bar, slider-crank) are compositions of +, -, *, /, sqrt, acos, atan2,
+cos and sin of the input; operations on constants are folded as the expression is built.  Written with :class:`Expr` they evaluate numerically like numpy arrays and also
 print as formulas (fparser syntax, as OpenRAVE's mimic equations want them), with their exact
 derivative by the chain rule, so a format can carry the exact solution and its velocity equation.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
-DIGITS = 17  # constants printed exactly (float round-trip)
+import numpy as np
+
+DIGITS = 15  # significant digits of printed constants: 1e-15 relative, beyond any use
 
 
 @dataclass(frozen=True)
 class Expr:
     """An expression of one input variable ``u``: an operator and its operands."""
 
-    op: str  # "const", "u", "+", "-", "*", "/", "neg", "sqrt", "atan2", "cos", "sin"
+    op: str  # "const", "u", "+", "-", "*", "/", "neg", "sqrt", "acos", "atan2", "cos", "sin"
     args: tuple[Expr, ...] = ()
     value: float = 0.0
+    # the derivative in a shorter form than the chain rule gives, where the builder knows one
+    slope: Expr | None = field(default=None, compare=False)
 
     # --- construction ---------------------------------------------------------------------
     def __add__(self, other: Expr | float) -> Expr:
         other = lift(other)
+        if self.op == other.op == "const":
+            return const(self.value + other.value)
         if self.is_zero:
             return other
         return self if other.is_zero else Expr("+", (self, other))
@@ -34,6 +40,10 @@ class Expr:
 
     def __sub__(self, other: Expr | float) -> Expr:
         other = lift(other)
+        if self.op == other.op == "const":
+            return const(self.value - other.value)
+        if self.is_zero:
+            return -other
         return self if other.is_zero else Expr("-", (self, other))
 
     def __rsub__(self, other: float) -> Expr:
@@ -41,16 +51,24 @@ class Expr:
 
     def __mul__(self, other: Expr | float) -> Expr:
         other = lift(other)
+        if self.op == other.op == "const":
+            return const(self.value * other.value)
         if self.is_zero or other.is_zero:
             return const(0.0)
         if self.is_one:
             return other
+        if other.op == "const" and other.value == -1.0:
+            return -self
+        if self.op == "const" and self.value == -1.0:
+            return -other
         return self if other.is_one else Expr("*", (self, other))
 
     __rmul__ = __mul__
 
     def __truediv__(self, other: Expr | float) -> Expr:
         other = lift(other)
+        if self.op == other.op == "const":
+            return const(self.value / other.value)
         if self.is_zero:
             return const(0.0)
         return self if other.is_one else Expr("/", (self, other))
@@ -59,6 +77,8 @@ class Expr:
         return lift(other) / self
 
     def __neg__(self) -> Expr:
+        if self.op == "neg":
+            return self.args[0]
         return const(-self.value) if self.op == "const" else Expr("neg", (self,))
 
     @property
@@ -71,7 +91,9 @@ class Expr:
 
     # --- meaning --------------------------------------------------------------------------
     def derivative(self) -> Expr:
-        """d/du by the chain rule."""
+        """d/du: the node's own ``slope`` where it has one, else by the chain rule."""
+        if self.slope is not None:
+            return self.slope
         op, a = self.op, self.args
         if op == "const":
             return const(0.0)
@@ -89,6 +111,8 @@ class Expr:
             return -a[0].derivative()
         if op == "sqrt":
             return a[0].derivative() / (2.0 * self)
+        if op == "acos":
+            return -a[0].derivative() / sqrt(1.0 - a[0] * a[0])
         if op == "atan2":  # atan2(y, x)
             y, x = a
             return (x * y.derivative() - y * x.derivative()) / (x * x + y * y)
@@ -105,31 +129,37 @@ class Expr:
             return f"({self.value:.{DIGITS}g})" if self.value < 0 else f"{self.value:.{DIGITS}g}"
         if op == "u":
             return name
+        if op in ("+", "-") and a[1].op == "const" and a[1].value < 0:  # a+(-2) as a-2
+            flipped = "-" if op == "+" else "+"
+            return f"({a[0].text(name)}{flipped}{-a[1].value:.{DIGITS}g})"
         if op in ("+", "-", "*", "/"):
             return f"({a[0].text(name)}{op}{a[1].text(name)})"
         if op == "neg":
             return f"(-{a[0].text(name)})"
         return f"{op}({', '.join(x.text(name) for x in a)})"
 
-    def __call__(self, u: float) -> float:
+    def __call__(self, u: Any) -> Any:
+        """The value at ``u`` (a number or a numpy array)."""
         op, a = self.op, self.args
         if op == "const":
             return self.value
         if op == "u":
             return u
-        values = [x(u) for x in a]
-        functions: dict[str, Callable[..., float]] = {
-            "+": lambda p, q: p + q,
-            "-": lambda p, q: p - q,
-            "*": lambda p, q: p * q,
-            "/": lambda p, q: p / q,
-            "neg": lambda p: -p,
-            "sqrt": math.sqrt,
-            "atan2": math.atan2,
-            "cos": math.cos,
-            "sin": math.sin,
-        }
-        return functions[op](*values)
+        return FUNCTIONS[op](*(x(u) for x in a))
+
+
+FUNCTIONS: dict[str, Callable[..., Any]] = {
+    "+": np.add,
+    "-": np.subtract,
+    "*": np.multiply,
+    "/": np.divide,
+    "neg": np.negative,
+    "sqrt": np.sqrt,
+    "acos": np.arccos,
+    "atan2": np.arctan2,
+    "cos": np.cos,
+    "sin": np.sin,
+}
 
 
 def const(value: float) -> Expr:
@@ -148,8 +178,32 @@ def sqrt(x: Expr) -> Expr:
     return Expr("sqrt", (x,))
 
 
-def atan2(y: Expr, x: Expr) -> Expr:
-    return Expr("atan2", (y, x))
+def acos(x: Expr) -> Expr:
+    return Expr("acos", (x,))
+
+
+def atan2(y: Expr, x: Expr, squared: Expr | None = None) -> Expr:
+    """atan2(y, x); ``squared`` = x² + y² in a shorter form, for the derivative."""
+    if squared is None:
+        return Expr("atan2", (y, x))
+    slope = (x * y.derivative() - y * x.derivative()) / squared
+    return Expr("atan2", (y, x), slope=slope)
+
+
+def corner_angle(squared: Expr, near: float, far: float) -> Expr:
+    """The law of cosines: the angle at a triangle's corner O between its sides to the second
+    corner (squared length ``squared``) and to the third (length ``near``), the third being
+    ``far`` from the second; its derivative written compactly,
+    d/du = -squared' (squared - k) / (2 squared sqrt(4 near² squared - (squared + k)²)),
+    k = near² - far²."""
+    k = near * near - far * far
+    angle = acos((squared + k) / (2.0 * near * sqrt(squared)))
+    slope = (
+        -squared.derivative()
+        * (squared - k)
+        / (2.0 * squared * sqrt(4.0 * near * near * squared - (squared + k) * (squared + k)))
+    )
+    return Expr(angle.op, angle.args, slope=slope)
 
 
 def cos(x: Expr) -> Expr:
