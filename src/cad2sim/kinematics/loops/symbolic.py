@@ -1,9 +1,10 @@
 """A small symbolic expression type for the closed-form loop solutions.
 
 The closed forms (four-bar, slider-crank) are compositions of +, -, *, /, sqrt, acos, atan2,
-cos and sin of the input; operations on constants are folded as the expression is built.  Written with :class:`Expr` they evaluate numerically like numpy arrays and also
-print as formulas (fparser syntax, as OpenRAVE's mimic equations want them), with their exact
-derivative by the chain rule, so a format can carry the exact solution and its velocity equation.
+cos and sin of the input; operations on constants are folded as the expression is built.  An
+:class:`Expr` evaluates like a numpy expression and also prints as a formula (fparser syntax, as
+OpenRAVE's mimic equations want them), with its exact derivative — by the chain rule, or in the
+shorter form a node's builder knows — so a format can carry the exact solution and its velocity.
 """
 
 from __future__ import annotations
