@@ -65,6 +65,49 @@ def test_cli_doc_writes_a_pdf(tmp_path):
     assert "No Denavit–Hartenberg parameters: it has closed loops." in text
 
 
+@needs_latex
+def test_pdf_reads_as_written_names_and_zeros(tmp_path):
+    report = write_report(cad2sim.load(EXAMPLES / "palletizer"), tmp_path, pdf=True)
+    raw = subprocess.run(
+        ["pdftotext", "-layout", str(report.pdf), "-"], capture_output=True, text=True, check=True
+    ).stdout
+    assert "lower_arm" in raw and "upper_arm" in raw  # T1: underscores are characters
+    assert "10−" not in raw and "e-1" not in raw  # no round-off dust such as 1 × 10⁻⁹ or 1e-16
+    pages = raw.split("\f")
+    for number, page in enumerate(pages, 1):  # no heading left alone at the foot of a page
+        lines = [line.strip() for line in page.splitlines() if line.strip()]
+        if lines and lines[-1].isdigit():
+            lines.pop()  # the page number
+        heading = lines and re.fullmatch(r"\d+\s+[A-Z][A-Za-z –-]+", lines[-1])
+        assert not heading, f"page {number} ends with the heading {lines[-1]!r}"
+
+
+def test_without_pdflatex_the_tex_is_kept_and_said(tmp_path, monkeypatch):
+    import cad2sim.report.latex as latex
+
+    monkeypatch.setattr(latex.shutil, "which", lambda name: None)
+    result = CliRunner().invoke(
+        app, ["doc", str(EXAMPLES / "scara"), "-o", str(tmp_path / "doc"), "--pdf"]
+    )
+    assert result.exit_code == 1
+    assert "pdflatex is not installed" in result.output
+    assert str(tmp_path / "doc" / "scara.tex") in result.output.replace("\n", "")
+    assert (tmp_path / "doc" / "scara.tex").is_file()
+    assert (tmp_path / "doc" / "scara_pose0.png").is_file()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".cad2sim")]
+
+
+@needs_latex
+def test_a_latex_error_keeps_the_tex_and_its_log(tmp_path, monkeypatch):
+    import cad2sim.report.latex as latex
+
+    monkeypatch.setattr(latex, "_render", lambda mech, figures: "\\documentclass{article}\\bad")
+    with pytest.raises(latex.LatexError) as error:
+        write_report(cad2sim.load(EXAMPLES / "scara"), tmp_path / "doc", pdf=True)
+    assert "does not compile" in str(error.value) and "scara.log" in str(error.value)
+    assert (tmp_path / "doc" / "scara.tex").is_file() and (tmp_path / "doc" / "scara.log").is_file()
+
+
 def test_latex_special_characters_are_escaped():
     assert (
         escape("a_b & c% #1 {x} ~ ^ \\")

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cad2sim.display import DEVIATION, zero_angle, zero_length
 from cad2sim.kinematics.dh import DHTable, dh_table, serial_chain
 from cad2sim.mechanism import Mechanism
 from cad2sim.report.tex import escape, identifier, num, pose_matrix, quantity, unit
@@ -42,6 +43,7 @@ def build_content(mech: Mechanism) -> Content:
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
         c.sources.append([escape(path.name), r"\texttt{" + digest[:32] + "}"])
     c.has_dynamics = bool(m.inertials)
+    zl, za = zero_length(m), zero_angle(m)
     for link in m.links:
         inertial = m.inertials.get(link.index)
         if inertial is None:
@@ -53,8 +55,8 @@ def build_content(mech: Mechanism) -> Content:
                 str(link.index),
                 escape(link.name),
                 quantity(inertial.mass / u.to_kg, u.mass),
-                ", ".join(num(v / u.to_m, 5) for v in inertial.com),
-                ", ".join(num(v, 4) for v in principal),
+                ", ".join(num(v / u.to_m, zero=zl) for v in inertial.com),
+                ", ".join(num(v) for v in principal),
             ]
         )
     tree = set(m.tree)
@@ -69,9 +71,9 @@ def build_content(mech: Mechanism) -> Content:
             f = u.factor(v.quantity)
             si_unit = "rad" if v.quantity == "angle" else "m"
             limits_model.append(
-                f"{num(limit[0] / f, 5)}..{quantity(limit[1] / f, u.symbol(v.quantity), 5)}"
+                f"{num(limit[0] / f)}..{quantity(limit[1] / f, u.symbol(v.quantity))}"
             )
-            limits_si.append(f"{num(limit[0], 5)}..{quantity(limit[1], si_unit, 5)}")
+            limits_si.append(f"{num(limit[0])}..{quantity(limit[1], si_unit)}")
         c.joints.append(
             [
                 f"$J_{{{joint.key[0]},{joint.key[1]}}}$",
@@ -80,15 +82,15 @@ def build_content(mech: Mechanism) -> Content:
                 "; ".join(limits_model) or "--",
                 "; ".join(limits_si) or "--",
                 "tree" if joint.key in tree else "cut",
-                quantity(deviation[joint.key].offset / u.to_rad, u.angle, 5),
+                quantity(deviation[joint.key].offset / u.to_rad, u.angle, zero=za),
             ]
         )
         d = deviation[joint.key]
         c.placement.append(
             [
                 f"$J_{{{joint.key[0]},{joint.key[1]}}}$",
-                quantity(d.distance / u.to_m, u.length, 3),
-                quantity(d.axis_angle / u.to_rad, u.angle, 3),
+                quantity(d.distance / u.to_m, u.length, DEVIATION, zl),
+                quantity(d.axis_angle / u.to_rad, u.angle, DEVIATION, za),
                 "yes"
                 if d.distance <= m.tolerances.position and d.axis_angle <= m.tolerances.angle
                 else "NO",
@@ -101,8 +103,8 @@ def build_content(mech: Mechanism) -> Content:
             [
                 f"${identifier(frame.name)}$",
                 escape(m.link[frame.link].name),
-                ", ".join(num(v / u.to_m, 6) for v in T[:3, 3]),
-                ", ".join(num(a / u.to_rad, 5) for a in angles),
+                ", ".join(num(v / u.to_m, zero=zl) for v in T[:3, 3]),
+                ", ".join(num(a / u.to_rad, zero=za) for a in angles),
             ]
         )
     passive = {v for s in m.substructures for v in s.passive}
@@ -245,6 +247,7 @@ def _graph(mech: Mechanism) -> str:
 
 def _dh(table: DHTable, mech: Mechanism) -> dict:
     u = mech.model.units
+    zl, za = zero_length(mech.model), zero_angle(mech.model)
     rows = []
     for n, row in enumerate(table.rows, start=1):
         rows.append(
@@ -252,12 +255,12 @@ def _dh(table: DHTable, mech: Mechanism) -> dict:
                 str(n),
                 f"$J_{{{row.joint.replace('-', ',')}}}$",
                 "revolute" if row.kind == "revolute" else "prismatic",
-                quantity(row.theta / u.to_rad, u.angle, 6)
+                quantity(row.theta / u.to_rad, u.angle, zero=za)
                 + (" $+\\,q$" if row.kind == "revolute" else ""),
-                quantity(row.d / u.to_m, u.length, 6)
+                quantity(row.d / u.to_m, u.length, zero=zl)
                 + (" $+\\,q$" if row.kind == "prismatic" else ""),
-                quantity(row.a / u.to_m, u.length, 6),
-                quantity(row.alpha / u.to_rad, u.angle, 6),
+                quantity(row.a / u.to_m, u.length, zero=zl),
+                quantity(row.alpha / u.to_rad, u.angle, zero=za),
             ]
         )
     base = table.base.copy()

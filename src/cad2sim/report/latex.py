@@ -80,7 +80,7 @@ def compile_pdf(tex: Path) -> Path:
     if shutil.which("pdflatex") is None:
         raise LatexError(
             "pdflatex is not installed (Debian: texlive-latex-base texlive-latex-recommended "
-            "texlive-science texlive-pictures)"
+            "texlive-science texlive-pictures lmodern)"
         )
     for _ in range(2):
         run = subprocess.run(

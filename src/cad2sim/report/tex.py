@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cad2sim.display import DIGITS, value_text
 from cad2sim.transforms import Array
 
 _SPECIAL = {
@@ -35,12 +36,10 @@ def escape(text: object) -> str:
     return "".join(_SPECIAL.get(c, c) for c in str(text))
 
 
-def num(value: float, digits: int = 6) -> str:
-    """A number for siunitx, rounded to ``digits`` significant digits, no -0."""
-    value = float(value)
-    if abs(value) < 10.0 ** -(digits + 3) * max(1.0, abs(value)):
-        value = 0.0
-    text = f"{value:.{digits}g}"
+def num(value: float, digits: int = DIGITS, zero: float = 0.0) -> str:
+    """A number for siunitx with ``digits`` significant digits, 0 below ``zero`` (round-off in
+    the model's terms, see :mod:`cad2sim.display`), no -0."""
+    text = value_text(float(value), zero, digits)
     return r"\num{" + ("0" if text in ("-0", "0") else text) + "}"
 
 
@@ -48,9 +47,9 @@ def unit(symbol: str) -> str:
     return r"\si{" + UNITS.get(symbol, symbol) + "}"
 
 
-def quantity(value: float, symbol: str, digits: int = 6) -> str:
+def quantity(value: float, symbol: str, digits: int = DIGITS, zero: float = 0.0) -> str:
     return (
-        num(value, digits)[:-1].replace(r"\num{", r"\SI{", 1)
+        num(value, digits, zero)[:-1].replace(r"\num{", r"\SI{", 1)
         + "}{"
         + UNITS.get(symbol, symbol)
         + "}"
