@@ -167,8 +167,10 @@ def test_show_writes_a_picture(tmp_path):
     )
     assert result.exit_code == 0, result.output
     image = np.asarray(Image.open(target).convert("L"))
-    assert image.shape == (576, 768)  # 6.4 x 4.8 in at 120 dpi
+    height, width = image.shape
+    assert 500 < height < width < 1200  # about 7.5 x 5.4 in at 120 dpi, cropped to what is drawn
     assert (image < 200).mean() > 0.02  # something is drawn, not a blank canvas
+    assert (image[: height // 2, -width // 6 :] < 100).mean() > 0.005  # the legend, at the right
     failed = CliRunner().invoke(
         app,
         ["show", str(EXAMPLES / "platform_3rrr"), "--q", "30 30 30", "-o", str(tmp_path / "x.png")],
