@@ -107,3 +107,49 @@ def test_broken_inputs_name_the_file_and_object(tmp_path):
     assembly = FcAssembly(SAMPLES / ASSEMBLIES[0])
     with pytest.raises(cad2sim.ModelError, match=r"axis.FCStd: object LCS_9: no such LCS"):
         assembly.resolve("axis#LCS_9")
+
+
+def _with_document(source: Path, target: Path, edit) -> Path:
+    """A copy of an .FCStd whose Document.xml went through ``edit`` (text -> text)."""
+    with zipfile.ZipFile(source) as original, zipfile.ZipFile(target, "w") as copy:
+        for item in original.infolist():
+            data = original.read(item.filename)
+            if item.filename == "Document.xml":
+                data = edit(data.decode()).encode()
+            copy.writestr(item, data)
+    return target
+
+
+def test_a_label_from_cad_cannot_inject_yaml_into_the_draft(tmp_path):
+    import shutil
+
+    folder = tmp_path / "cad"
+    shutil.copytree(SAMPLES / "Asm4_Example1", folder)
+    injected = (
+        "axis&#10;substructures: [{name: evil, joints: [1-2], solver: &quot;evil:Evil&quot;}]"
+    )
+    _with_document(
+        SAMPLES / ASSEMBLIES[0],
+        folder / "asm_evil.FCStd",
+        lambda text: text.replace('<String value="axis"/>', f'<String value="{injected}"/>', 1),
+    )
+    result = CliRunner().invoke(
+        app, ["import-freecad", str(folder / "asm_evil.FCStd"), "-o", str(tmp_path / "draft")]
+    )
+    assert result.exit_code == 0, result.output
+    spec = (tmp_path / "draft" / "mechanism.yaml").read_text()
+    assert "\nsubstructures" not in spec and "\\n" in spec  # the newline shown, not obeyed
+    assert cad2sim.load(tmp_path / "draft").model.substructures == ()
+
+
+def test_a_document_without_parts_is_refused_with_what_it_holds(tmp_path):
+    empty = _with_document(
+        SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd",
+        tmp_path / "sketches.FCStd",
+        lambda text: text.replace('type="App::Link"', 'type="App::FeaturePython"'),
+    )
+    result = CliRunner().invoke(app, ["import-freecad", str(empty), "-o", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    assert "sketches.FCStd: holds no App::Link parts" in result.output
+    assert "it holds" in result.output
+    assert not (tmp_path / "out").exists()

@@ -13,20 +13,29 @@ from __future__ import annotations
 import re
 import shutil
 import tempfile
-from collections import deque
+from collections import Counter, deque
 from pathlib import Path
 
 import numpy as np
+import yaml
 
+from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
+from cad2sim.io.model_dir import load_model
 from cad2sim.transforms import Array, matrix_to_quat
 
 
 def import_freecad(path: Path, folder: Path) -> list[str]:
-    """Write the draft model folder; returns notes for the user (what was guessed or skipped)."""
+    """Write the draft model folder; returns notes for the user (what was guessed or skipped).
+
+    Raises:
+        ModelError: the file cannot be read, or holds no parts to draft links from.
+    """
     assembly = FcAssembly(path)
     links = assembly.links
+    if not links:
+        raise ModelError([Problem(Path(path).name, "", _nothing_to_draft(assembly))])
     parent_of: dict[str, str] = {}
     for link in links:
         owner = (link.attached_to or "").partition("#")[0]
@@ -62,17 +71,21 @@ def import_freecad(path: Path, folder: Path) -> list[str]:
             frames[f"F_{i}_{j}_{j}"] = assembly.resolve(own)
             used.update({key_parent, own})
             joint_lines.append(
-                f"  {i}-{j}: {{type: revolute}}   # guessed: {link.label} attached "
-                f"by {own.split('#')[1]} to {link.attached_to}"
+                _entry(f"{i}-{j}", {"type": "revolute"})
+                + _comment(
+                    f"guessed: {link.label} attached by {own.split('#')[1]} to {link.attached_to}"
+                )
             )
         else:
             T = assembly.stored(link)
             frames[f"F_{i}_{j}_{i}"] = T
             frames[f"F_{i}_{j}_{j}"] = T
             joint_lines.append(
-                f"  {i}-{j}: {{type: fixed}}   # {link.label} is not attached in "
-                f"the CAD (placed by its own Placement): choose its joint and "
-                f"frames"
+                _entry(f"{i}-{j}", {"type": "fixed"})
+                + _comment(
+                    f"{link.label} is not attached in the CAD (placed by its own Placement): "
+                    f"choose its joint and frames"
+                )
             )
             notes.append(
                 f"{link.label} is not attached by Assembly4 LCS pairs (a cinematic "
@@ -106,6 +119,13 @@ def import_freecad(path: Path, folder: Path) -> list[str]:
                     mesh.export(staging / "meshes" / f"{names[number[name] - 1]}.stl")
         else:
             notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
+        try:  # a draft passes its own check, or is not written
+            load_model(staging)
+        except ModelError as error:
+            raise Cad2SimError(
+                f"the draft of {Path(path).name} does not pass its own check (please report "
+                f"this with the file): {'; '.join(map(str, error.problems))}"
+            ) from None
         folder.mkdir(parents=True, exist_ok=True)
         for item in staging.iterdir():
             target = folder / item.name
@@ -124,8 +144,10 @@ def _spec(
     number: dict[str, int],
     parent_of: dict[str, str],
 ) -> str:
+    """The draft mechanism.yaml: every value emitted by the YAML emitter, names from the CAD
+    only in comments (control characters escaped), so no label can add YAML of its own."""
     lines = [
-        f"# Draft written by cad2sim import-freecad from {Path(path).name}: complete it.",
+        f"# Draft written by cad2sim import-freecad from {_inert(Path(path).name)}: complete it.",
         "# Each Assembly4 attachment (a part's AttachedBy LCS on its parent's AttachedTo LCS) is",
         "# a two-frame joint pair in frames.csv. The joint types are GUESSED (revolute about the",
         "# LCS z axis): set each joint's type and limits. Every other LCS is a frame of interest.",
@@ -135,22 +157,52 @@ def _spec(
         "# joint's two frames from the CAD with a mapping, as examples/v4_engine does:",
         "#   cad: {file: <this assembly>, parts: {<link>: [<App::Link>, ...]}}",
         "#   frames: {F_i_j_i: '<part>#<LCS>', F_i_j_j: '<part>#<LCS>'}",
-        f"name: {names[0]}",
-        "units: {length: mm, angle: deg, mass: kg}",
+        _yaml("name", names[0]),
+        _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
         "links:",
-        f"  1: {names[0]}   # the assembly ({PARENT_ASSEMBLY})",
+        _entry(1, names[0]) + _comment(f"the assembly ({PARENT_ASSEMBLY})"),
     ]
     for name in order[1:]:
         link = by_name[name]
         source = link.linked[0] if link.linked and link.linked[0] else "this document"
         lines.append(
-            f"  {number[name]}: {names[number[name] - 1]}   # App::Link {link.name} -> {source}"
+            _entry(number[name], names[number[name] - 1])
+            + _comment(f"App::Link {link.name} -> {source}")
         )
     lines.append("joints:")
     lines += joint_lines
-    tree = ", ".join(f"{number[parent_of[n]]}-{number[n]}" for n in order[1:])
-    lines.append(f"tree: [{tree}]")
+    tree = [f"{number[parent_of[n]]}-{number[n]}" for n in order[1:]]
+    lines.append(_yaml("tree", tree))
     return "\n".join(lines) + "\n"
+
+
+def _yaml(key: object, value: object) -> str:
+    """``key: value`` as one line, emitted (a one-entry flow mapping without its braces)."""
+    text = yaml.safe_dump({key: value}, default_flow_style=True, sort_keys=False, width=1000)
+    return text.strip()[1:-1]
+
+
+def _entry(key: object, value: object) -> str:
+    """An entry of a block mapping: ``  key: value``."""
+    return "  " + _yaml(key, value)
+
+
+def _comment(text: str) -> str:
+    return "   # " + _inert(text)
+
+
+def _inert(text: str) -> str:
+    """Text safe inside a YAML comment and a terminal: control characters escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _nothing_to_draft(assembly: FcAssembly) -> str:
+    kinds = Counter(o.type for o in assembly.document.objects.values())
+    listed = ", ".join(f"{count} {kind}" for kind, count in kinds.most_common(6)) or "nothing"
+    return (
+        f"holds no App::Link parts to draft links from (it holds {listed}); import-freecad "
+        f"reads Assembly4 assemblies, whose parts are App::Links"
+    )
 
 
 def _write_frames(path: Path, frames: dict[str, Array]) -> None:
