@@ -6,6 +6,7 @@ trimesh is imported where a mesh is read, so that ``import cad2sim`` stays light
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
@@ -58,18 +59,25 @@ def find_meshes(
                 )
             )
             continue
-        import trimesh
-
-        try:
-            mesh = trimesh.load(path, force="mesh")
-        except Exception as error:
-            problems.append(Problem(where, "", f"cannot be read as a mesh: {error}"))
-            continue
-        if len(getattr(mesh, "faces", ())) == 0:
-            problems.append(Problem(where, "", "holds no triangles"))
+        entry = shape_cache.key("mesh check", shape_cache.file_digest(path), path.suffix.lower())
+        problem = shape_cache.cached_json(entry, partial(_mesh_problem, path))
+        if problem:
+            problems.append(Problem(where, "", str(problem)))
             continue
         meshes[index] = path
     return meshes, problems
+
+
+def _mesh_problem(path: Path) -> str:
+    """What is wrong with a mesh file ("" when it holds triangles); cached by content, so that
+    a second load of the model needs no trimesh."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception as error:  # trimesh raises many kinds on files it cannot read
+        return f"cannot be read as a mesh: {error}"
+    return "" if len(getattr(mesh, "faces", ())) else "holds no triangles"
 
 
 class OpenMeshError(ValueError):
