@@ -19,12 +19,13 @@ import numpy as np
 import typer
 from rich import box
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from cad2sim import __version__
 from cad2sim.display import value_text, zero_of
 from cad2sim.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
-from cad2sim.mechanism import Mechanism
+from cad2sim.mechanism import Mechanism, load
 from cad2sim.model.model import Variable
 from cad2sim.units import SI, Units
 
@@ -100,6 +101,13 @@ def _run(action: Callable[[], T]) -> T:
             f"{type(error).__name__}: {error} (please report this with the model)", markup=False
         )
         raise typer.Exit(1) from None
+
+
+def load_model(folder: Path) -> Mechanism:
+    """Load a model folder for a command, with a status line while it reads (a CAD model's
+    first load tessellates its shapes: seconds)."""
+    with err.status(f"reading {escape(str(folder))}"):
+        return _run(lambda: load(folder))
 
 
 def _version(value: bool) -> None:

@@ -19,6 +19,7 @@ from cad2sim.cli.app import (
     _run,
     _unit,
     app,
+    load_model,
     out,
     table,
 )
@@ -30,7 +31,7 @@ from cad2sim.display import (
     zero_length,
     zero_of,
 )
-from cad2sim.mechanism import Mechanism, load
+from cad2sim.mechanism import Mechanism
 from cad2sim.model.model import Joint, Model
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.transforms import matrix_to_quat
@@ -40,7 +41,7 @@ from cad2sim.units import Units
 @app.command()
 def check(model: ModelArg) -> None:
     """Validate a model and report links, joints, tree, coordinates and frame placement."""
-    mech = _run(lambda: load(model))
+    mech = load_model(model)
     m = mech.model
     u = m.units
     out.print(
@@ -137,7 +138,7 @@ def fk(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON with 4x4 poses.")] = False,
 ) -> None:
     """Poses of the frames at configuration --q (zero configuration when omitted)."""
-    mech = _run(lambda: load(model))
+    mech = load_model(model)
     m, u = mech.model, mech.model.units
     si = units is UnitsChoice.si
     values = _run(lambda: _parse_q(q, mech, si))

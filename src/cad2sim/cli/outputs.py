@@ -9,9 +9,18 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from cad2sim.cli.app import ModelArg, _factors, _parse_q, _run, app, err, out, table
+from cad2sim.cli.app import (
+    ModelArg,
+    _factors,
+    _parse_q,
+    _run,
+    app,
+    err,
+    load_model,
+    out,
+    table,
+)
 from cad2sim.export import FORMATS, parse_formats
-from cad2sim.mechanism import load
 from cad2sim.verify import verify as verify_formats
 from cad2sim.verify.engines import ENGINES
 
@@ -35,7 +44,7 @@ def export(
 ) -> None:
     """Write the model for simulators (URDF, MJCF, ...) with its meshes, SI units."""
     formats = _run(lambda: parse_formats(to or ["all"]))
-    mech = _run(lambda: load(model))
+    mech = load_model(model)
     with err.status(f"exporting {mech.name} as {', '.join(formats)}"):
         result = _run(lambda: mech.export(formats, output))
     for warning in result.warnings:
@@ -63,7 +72,7 @@ def verify(
     (the format cannot state part of the model).  Exits 1 on a FAIL or an error.
     """
     formats = _run(lambda: parse_formats(to or ["all"], ENGINES))
-    mech = _run(lambda: load(model))
+    mech = load_model(model)
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
         checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
     results = table(f"{mech.name}: exports against cad2sim's FK")
@@ -119,7 +128,7 @@ def doc(
     """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures)."""
     from cad2sim.report.latex import write_report
 
-    mech = _run(lambda: load(model))
+    mech = load_model(model)
     with err.status(f"writing the report of {mech.name}" + (" and compiling it" if pdf else "")):
         report = _run(lambda: write_report(mech, output, pdf=pdf))
     out.print(f"tex: {report.tex}")
@@ -141,7 +150,7 @@ def show(
     """Draw the mechanism at a configuration into a picture."""
     from cad2sim.render import picture
 
-    mech = _run(lambda: load(model))
+    mech = load_model(model)
     values = _run(lambda: _parse_q(q, mech, si=False))
     config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
     _run(lambda: mech.solve(config))  # a configuration that cannot be assembled: one line
