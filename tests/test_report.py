@@ -41,7 +41,7 @@ def test_report_compiles_with_its_tables_and_figures(example, tmp_path):
     figures = len(set(re.findall(r"Figure (\d+):", text)))
     tables = len(set(re.findall(r"Table (\d+):", text)))
     assert figures == 5  # the link graph and four renderings
-    expected_tables = 6 + bool(mech.model.substructures) + 2 * (serial_chain(mech)[1] is None)
+    expected_tables = 6 + bool(mech.model.substructures) + 2 * (serial_chain(mech.model)[1] is None)
     assert tables == expected_tables
     for link in mech.model.links:
         assert link.name.replace("_", " ") in text.replace("_", " ")
@@ -136,7 +136,7 @@ def tr(x, y, z):
 @pytest.mark.parametrize("convention", ["classic", "modified"])
 def test_dh_table_rebuilds_the_fk(example, convention, rng):
     mech = cad2sim.load(EXAMPLES / example)
-    table = dh_table(mech, convention)
+    table = dh_table(mech.model, convention)
     q = rng.uniform(-1.5, 1.5, (50, mech.dof))
     reference = mech.fk(q, frames=[table.tool_frame])[table.tool_frame]
     for qi, expected in zip(q, reference, strict=True):
@@ -152,7 +152,7 @@ def test_dh_table_rebuilds_the_fk(example, convention, rng):
 
 
 def test_dh_table_of_the_6r_is_its_datasheet():
-    rows = dh_table(cad2sim.load(EXAMPLES / "arm_6r"), "classic").rows
+    rows = dh_table(cad2sim.load(EXAMPLES / "arm_6r").model, "classic").rows
     np.testing.assert_allclose([abs(r.a) for r in rows[:3]], [0.025, 0.455, 0.035], atol=1e-9)
     np.testing.assert_allclose(abs(rows[3].d), 0.420, atol=1e-9)
     np.testing.assert_allclose(

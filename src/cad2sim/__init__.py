@@ -9,6 +9,7 @@
 from collections.abc import Mapping
 from typing import Any
 
+from cad2sim.build import build_model
 from cad2sim.errors import (
     AssemblyError,
     Cad2SimError,
@@ -18,7 +19,6 @@ from cad2sim.errors import (
     ModelError,
     Problem,
 )
-from cad2sim.io.model_dir import build_model
 from cad2sim.io.spec_python import MechanismSpec
 from cad2sim.mechanism import Mechanism, load
 

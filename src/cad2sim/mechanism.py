@@ -6,19 +6,22 @@ import warnings
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.errors import LimitWarning
-from cad2sim.export import ExportResult, export
-from cad2sim.io.model_dir import load_model
+from cad2sim.build import load_model
+from cad2sim.errors import Cad2SimError, LimitWarning
 from cad2sim.kinematics.assembly import Assembly
 from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
-from cad2sim.validate import PairDeviation, pair_deviation
+
+if TYPE_CHECKING:
+    from cad2sim.export import ExportResult
+from cad2sim.model.placement import PairDeviation, pair_deviation
 
 
 class Mechanism:
@@ -126,7 +129,29 @@ class Mechanism:
         Raises:
             ExportError: an unknown format, or a model a format cannot be written for.
         """
+        from cad2sim.export import export  # exporters sit above the mechanism: imported on use
+
         return export(self, formats, folder)
+
+    def sample(self, n: int, rng: np.random.Generator | None = None) -> Array:
+        """``n`` assemblable configurations (n, dof) within the limits (±π where a coordinate
+        has none), the box shrunk towards the CAD pose where most of it cannot be assembled.
+
+        Raises:
+            Cad2SimError: fewer than ``n`` of the sampled configurations can be assembled.
+        """
+        rng = np.random.default_rng(0) if rng is None else rng
+        lower = np.where(np.isfinite(self.limits[:, 0]), self.limits[:, 0], -np.pi)
+        upper = np.where(np.isfinite(self.limits[:, 1]), self.limits[:, 1], np.pi)
+        for scale in (1.0, 0.5, 0.25, 0.1, 0.03):
+            q = rng.uniform(lower * scale, upper * scale, size=(4 * n, self.dof))
+            ok = np.isfinite(self.solve(q, on_failure="nan")).all(axis=1)
+            if ok.sum() >= n:
+                return q[ok][:n]
+        raise Cad2SimError(
+            f"{self.name}: fewer than {n} of the sampled configurations can be "
+            f"assembled, even close to the CAD pose"
+        )
 
     def loop(self, name: str) -> LoopClosure:
         """The closure equations and zero-configuration geometry of substructure ``name``."""

@@ -20,6 +20,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
 from cad2sim.display import value_text, zero_of
 from cad2sim.mechanism import Mechanism
+from cad2sim.model.graph import entering_frame
 from cad2sim.transforms import Array, invert
 
 MAX_FACES = 3000  # per link: enough to recognise a part, light enough for a PDF figure
@@ -29,12 +30,12 @@ COLORS = plt.get_cmap("tab10")
 def link_motions(mech: Mechanism, q: Array) -> dict[int, Array]:
     """Each link's displacement from its CAD pose, M_j(q) = P_{E_j}(q) · P_{E_j}(0)^-1."""
     model = mech.model
-    entering = {j: model.joint[key].frame(j) for j, key in model.parent.items()}
-    poses = mech.fk(q, frames=list(entering.values()))
-    motions = {1: np.eye(4)}
-    for link, name in entering.items():
-        motions[link] = poses[name] @ invert(model.frame[name].pose)
-    return motions
+    entering = {link.index: entering_frame(model, link.index) for link in model.links}
+    poses = mech.fk(q, frames=[name for name in entering.values() if name])
+    return {
+        link: np.eye(4) if name is None else poses[name] @ invert(model.frame[name].pose)
+        for link, name in entering.items()
+    }
 
 
 def draw(mech: Mechanism, q: Array, ax: Axes3D, title: str | None = None) -> None:

@@ -163,7 +163,7 @@ def import_freecad_command(
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
 ) -> None:
     """Draft a model folder (frames.csv, mechanism.yaml, meshes) from a FreeCAD assembly."""
-    from cad2sim.io.freecad_import import import_freecad
+    from cad2sim.drafts.freecad import import_freecad
 
     with err.status(f"reading {assembly.name}"):
         notes = _run(lambda: import_freecad(assembly, output))

@@ -7,9 +7,10 @@ a planar one as two sliders and a hinge, a cylindrical one as a hinge and a slid
 engine joint's value is exactly one cad2sim variable.  A screw joint is a hinge plus a slider that
 mimics it (lead / 2π).
 
-Body frames: each link's frame is its entering joint frame ``F_i_j_j`` at the zero configuration
-(the base's is the CAD origin), so every joint axis is a coordinate axis of its child body and the
-zero configuration of every engine is the CAD's.
+Body frames: each link's frame is its body frame (:mod:`cad2sim.model.graph`: the entering
+joint frame ``F_i_j_j`` at the zero configuration, the CAD origin for the base), so every joint
+axis is a coordinate axis of its child body and the zero configuration of every engine is the
+CAD's.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.export.names import ExportNames, export_names
+from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.model import Joint
 from cad2sim.model.naming import InterestFrameName, JointKey, parse_frame_name
 from cad2sim.transforms import Array, identity, invert
@@ -99,13 +101,11 @@ def build_structure(mech: Mechanism) -> Structure:
     model = mech.model
     names = export_names(model)
     link_name = names.link
-    T_world = {1: identity()}
-    for i, j in model.tree:
-        T_world[j] = model.frame[model.joint[(i, j)].frame(j)].pose
+    T_world = {link.index: body_pose(model, link.index) for link in model.links}
     passive = {v for s in model.substructures for v in s.passive}
     idle = {v for s in model.substructures for v in s.idle}  # held at zero: written as fixed
     out = Structure(names)
-    out.bodies.append(Body(link_name[1], 1, None, T_world[1]))
+    out.bodies.append(Body(link_name[BASE], BASE, None, T_world[BASE]))
     for i, j in model.tree:
         joint = model.joint[(i, j)]
         origin = invert(T_world[i]) @ T_world[j]

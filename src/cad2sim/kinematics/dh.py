@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cad2sim.mechanism import Mechanism
+from cad2sim.model.graph import BASE, children
+from cad2sim.model.model import Model
 from cad2sim.transforms import Array, invert
 
 
@@ -42,20 +43,17 @@ class DHTable:
     tool_frame: str
 
 
-def serial_chain(mech: Mechanism) -> tuple[list[str], str | None]:
+def serial_chain(model: Model) -> tuple[list[str], str | None]:
     """The chain's joints from the base, or (joints found, why there is no DH table)."""
-    model = mech.model
     if model.substructures:
         return [], "it has closed loops"
-    children: dict[int, list[int]] = {}
-    for i, j in model.tree:
-        children.setdefault(i, []).append(j)
+    below = children(model.tree)
     chain: list[str] = []
-    link = 1
-    while link in children:
-        if len(children[link]) > 1:
+    link = BASE
+    while link in below:
+        if len(below[link]) > 1:
             return chain, f"link {model.link[link].name} branches (a tree, not a chain)"
-        child = children[link][0]
+        child = below[link][0]
         joint = model.joint[(link, child)]
         if joint.type not in ("revolute", "prismatic"):
             return (
@@ -68,13 +66,16 @@ def serial_chain(mech: Mechanism) -> tuple[list[str], str | None]:
     return chain, None
 
 
-def dh_table(mech: Mechanism, convention: str, tool_frame: str | None = None) -> DHTable:
+def dh_table(model: Model, convention: str, tool_frame: str | None = None) -> DHTable:
     """The chain's DH table in ``convention`` ("classic" or "modified"), ending at
-    ``tool_frame`` (default: the last frame listed on the last link)."""
-    chain, why = serial_chain(mech)
+    ``tool_frame`` (default: the last frame listed on the last link).
+
+    Raises:
+        ValueError: the model is not a serial chain of revolute and prismatic joints.
+    """
+    chain, why = serial_chain(model)
     if why is not None:
-        raise ValueError(f"{mech.name} has no DH parameters: {why}")
-    model = mech.model
+        raise ValueError(f"{model.name} has no DH parameters: {why}")
     joints = [model.joint[(int(label.split("-")[0]), int(label.split("-")[1]))] for label in chain]
     axes = [model.frame[j.frame(j.key[1])].pose for j in joints]  # z and a point of each axis
     last = joints[-1].key[1]
@@ -90,7 +91,7 @@ def dh_table(mech: Mechanism, convention: str, tool_frame: str | None = None) ->
         rows.append(_row(T, convention, joint.label, joint.type))
     table = DHTable(convention, tuple(rows), frames[0], invert(frames[-1]) @ tool_pose, tool_frame)
     if np.abs(dh_fk(table, np.zeros(len(rows))) - tool_pose).max() > 10 * tol.position:
-        raise ValueError(f"{mech.name}: the DH frames do not reproduce the CAD pose")  # a bug
+        raise ValueError(f"{model.name}: the DH frames do not reproduce the CAD pose")  # a bug
     return table
 
 

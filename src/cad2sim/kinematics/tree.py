@@ -1,7 +1,8 @@
 """Forward kinematics on the spanning tree: the paper's initial and regular traversals, batched.
 
-Each link j has an *entering frame* E_j: ``F_i_j_j`` of its tree joint J_ij (the world origin for
-the base).  The initial traversal computes, once, the constant displacements
+Each link j has an *entering frame* E_j, its body frame (:mod:`cad2sim.model.graph`): ``F_i_j_j``
+of its tree joint J_ij (the world origin for the base).  The initial traversal computes, once,
+the constant displacements
 
     K_ij = P_{E_i}(0)^-1 · P_{E_j}(0)     (= D_{F_i_j_i} · D_ij: from E_i through the joint)
     D_F  = P_{E_j}(0)^-1 · P_F(0)         (every other frame F on link j)
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cad2sim.errors import InputError
+from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Model, frozen
 from cad2sim.transforms import Array, identity, invert
@@ -49,9 +51,7 @@ class TreeKinematics:
         self.model = model
         self.variables = tuple(v.name for v in model.variables)
         column = {name: n for n, name in enumerate(self.variables)}
-        entering = {1: identity()}
-        for key in model.tree:
-            entering[key[1]] = model.frame[model.joint[key].frame(key[1])].pose
+        entering = {link.index: body_pose(model, link.index) for link in model.links}
         self._steps: dict[int, _Step] = {}
         for key in model.tree:
             i, j = key
@@ -95,7 +95,7 @@ class TreeKinematics:
         entering = self._traverse(Q, {self._frame_link[name] for name in names}, slots)
         for name in names:
             link = self._frame_link[name]
-            if link == 1:
+            if link == BASE:
                 slots[name][...] = self._offset_T[name].T[:3, :, None]
             elif name != self._steps[link].entering:  # entering frames are written already
                 np.matmul(self._offset_T[name], entering[link], out=slots[name])
@@ -109,13 +109,13 @@ class TreeKinematics:
         that are requested frames are computed straight into their output ``slots``."""
         needed = set()
         for link in links:
-            while link not in needed and link != 1:
+            while link not in needed and link != BASE:
                 needed.add(link)
                 link = self._steps[link].parent
         # Scratch buffers of links whose children are all done are reused: fewer fresh pages.
         children = {link: 0 for link in needed}
         for link in needed:
-            if self._steps[link].parent != 1:
+            if self._steps[link].parent != BASE:
                 children[self._steps[link].parent] += 1
         spare: list[Array] = []
         scratch: set[int] = set()
@@ -127,7 +127,7 @@ class TreeKinematics:
             if P is None:
                 P = spare.pop() if spare else np.empty((3, 4, n))
                 scratch.add(child)
-            if step.parent == 1:
+            if step.parent == BASE:
                 P[...] = step.K[:3, :, None]
             else:
                 np.matmul(step.K_T, poses[step.parent], out=P)
@@ -147,7 +147,7 @@ class TreeKinematics:
         (name,) = self._known([frame])
         link = self._frame_link[name]
         path = []
-        while link != 1:
+        while link != BASE:
             path.append(self._steps[link])
             link = self._steps[link].parent
         n = Q.shape[0]

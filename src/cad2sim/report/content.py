@@ -11,9 +11,9 @@ import numpy as np
 from cad2sim.display import DEVIATION, zero_angle, zero_length
 from cad2sim.kinematics.dh import DHTable, dh_table, serial_chain
 from cad2sim.mechanism import Mechanism
+from cad2sim.model.graph import BASE, tree_path
 from cad2sim.report.tex import escape, identifier, num, pose_matrix, quantity, unit
 from cad2sim.transforms import rpy
-from cad2sim.validate import tree_path
 
 
 @dataclass
@@ -132,10 +132,10 @@ def build_content(mech: Mechanism) -> Content:
     c.chains = _chains(mech)
     c.motions = _motions(mech)
     c.graph = _graph(mech)
-    _, why = serial_chain(mech)
+    _, why = serial_chain(mech.model)
     if why is None:
         for convention in ("classic", "modified"):
-            c.dh.append(_dh(dh_table(mech, convention), mech))
+            c.dh.append(_dh(dh_table(mech.model, convention), mech))
     else:
         c.dh_note = escape(f"No Denavit–Hartenberg parameters: {why}.")
     return c
@@ -216,7 +216,7 @@ def _m4(rows: list[list[str]]) -> str:
 def _graph(mech: Mechanism) -> str:
     """TikZ: links as nodes layered by tree depth, tree joints solid, cut joints dashed."""
     m = mech.model
-    depth = {1: 0}
+    depth = {BASE: 0}
     for i, j in m.tree:
         depth[j] = depth[i] + 1
     layers: dict[int, list[int]] = {}

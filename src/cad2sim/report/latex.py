@@ -19,7 +19,6 @@ from cad2sim.mechanism import Mechanism
 from cad2sim.render import configuration_text, picture
 from cad2sim.report.content import build_content
 from cad2sim.report.tex import UNITS, escape, num
-from cad2sim.verify import sample_configurations
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -103,7 +102,7 @@ def compile_pdf(tex: Path) -> Path:
 
 def _figures(mech: Mechanism, folder: Path, seed: int) -> list[dict]:
     """A rendering at the zero configuration and at three assemblable ones."""
-    others = sample_configurations(mech, 3, np.random.default_rng(seed))
+    others = mech.sample(3, np.random.default_rng(seed))
     configurations = [np.zeros(mech.dof), *others]
     out = []
     for n, q in enumerate(configurations):

@@ -14,6 +14,7 @@ import numpy as np
 from cad2sim.errors import Cad2SimError, InexpressibleError
 from cad2sim.export import export, parse_formats
 from cad2sim.export.structure import Structure, build_structure
+from cad2sim.model.graph import entering_frame
 from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, EnginePoses
 
@@ -54,22 +55,6 @@ class Check:
         return self.status in ("FAIL", "error")
 
 
-def sample_configurations(mech: Mechanism, n: int, rng: np.random.Generator) -> Array:
-    """``n`` assemblable configurations within the limits (±π where a coordinate has none),
-    shrinking the box towards the CAD pose where most of it cannot be assembled."""
-    lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
-    upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
-    for scale in (1.0, 0.5, 0.25, 0.1, 0.03):
-        q = rng.uniform(lower * scale, upper * scale, size=(4 * n, mech.dof))
-        ok = np.isfinite(mech.solve(q, on_failure="nan")).all(axis=1)
-        if ok.sum() >= n:
-            return q[ok][:n]
-    raise Cad2SimError(
-        f"{mech.name}: fewer than {n} of the sampled configurations can be "
-        f"assembled, even close to the CAD pose"
-    )
-
-
 def verify(
     mech: Mechanism,
     formats: str | Iterable[str] = "all",
@@ -87,7 +72,7 @@ def verify(
     names = parse_formats(formats, ENGINES)
     if n < 1:
         raise Cad2SimError(f"the number of configurations must be at least 1, found {n}")
-    q = sample_configurations(mech, n, np.random.default_rng(seed))
+    q = mech.sample(n, np.random.default_rng(seed))
     full = mech.solve(q)
     structure = build_structure(mech)
     checks = []
@@ -148,11 +133,9 @@ def _compare(
     for body in structure.bodies:
         if body.link is None:
             continue
-        key = mech.model.parent.get(body.link)
+        frame = entering_frame(mech.model, body.link)
         expected[body.name] = (
-            reference[mech.model.joint[key].frame(body.link)]
-            if key
-            else np.broadcast_to(np.eye(4), (len(q), 4, 4))
+            reference[frame] if frame else np.broadcast_to(np.eye(4), (len(q), 4, 4))
         )
     for frame in structure.frames:
         expected[frame.name] = reference[frame.name]

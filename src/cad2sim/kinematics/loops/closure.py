@@ -23,11 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from cad2sim.model.graph import body_pose, tree_path
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Joint, Model, Substructure, frozen
 from cad2sim.model.naming import JointKey
 from cad2sim.transforms import Array, identity, invert
-from cad2sim.validate import tree_path
 
 
 class LoopSetupError(ValueError):
@@ -88,13 +88,7 @@ class LoopClosure:
             return tuple(column[v.name] for v in joint.variables)
 
         tree = [j.key for j in self.joints if j.key not in set(self.cut_joints)]
-        entering = {
-            self.root: model.frame[model.joint[model.parent[self.root]].frame(self.root)].pose
-            if self.root != 1
-            else identity()
-        }
-        for i, j in sorted(tree, key=lambda k: k[1]):
-            entering[j] = model.frame[model.joint[(i, j)].frame(j)].pose
+        entering = {link.index: body_pose(model, link.index) for link in model.links}
         self._steps = [
             _Step(
                 i,
