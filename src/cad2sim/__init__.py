@@ -4,12 +4,17 @@
 >>> mech = cad2sim.load("examples/planar_2r")
 >>> mech.coordinates
 ['q_1_2', 'q_2_3']
+
+The names below the errors are imported on first use, so that importing one layer of the
+package (``cad2sim.model``, say) does not load the layers above it.
 """
 
-from collections.abc import Mapping
-from typing import Any
+from __future__ import annotations
 
-from cad2sim.build import build_model
+import importlib
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
 from cad2sim.errors import (
     AssemblyError,
     Cad2SimError,
@@ -19,15 +24,36 @@ from cad2sim.errors import (
     ModelError,
     Problem,
 )
-from cad2sim.io.spec_python import MechanismSpec
-from cad2sim.mechanism import Mechanism, load
+
+if TYPE_CHECKING:
+    from cad2sim.io.spec_python import MechanismSpec
+    from cad2sim.mechanism import Mechanism, load
 
 __version__ = "0.1.0"
+
+_LAZY = {
+    "Mechanism": "cad2sim.mechanism",
+    "load": "cad2sim.mechanism",
+    "MechanismSpec": "cad2sim.io.spec_python",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'cad2sim' has no attribute {name!r}")
 
 
 def build(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Mechanism:
     """A mechanism from memory: a spec mapping (as ``mechanism.yaml``) and frame name -> 4x4 pose
-    at the zero configuration in the spec's length unit.  Validated like a model folder."""
+    at the zero configuration in the spec's length unit.  Validated like a model folder.
+
+    Raises:
+        ModelError: every problem found in the spec and the frames.
+    """
+    from cad2sim.mechanism import Mechanism
+    from cad2sim.validation import build_model
+
     return Mechanism(build_model(spec, frames))
 
 

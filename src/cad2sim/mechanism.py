@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.build import load_model
 from cad2sim.errors import Cad2SimError, LimitWarning
 from cad2sim.kinematics.assembly import Assembly
 from cad2sim.kinematics.jacobian import frame_jacobian
@@ -18,6 +17,7 @@ from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
+from cad2sim.validation import load_model
 
 if TYPE_CHECKING:
     from cad2sim.export import ExportResult

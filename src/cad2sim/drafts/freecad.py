@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from cad2sim.build import load_model
 from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
 from cad2sim.transforms import Array, matrix_to_quat
+from cad2sim.validation import load_model
 
 
 def import_freecad(path: Path, folder: Path) -> list[str]:

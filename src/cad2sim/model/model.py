@@ -1,14 +1,19 @@
 """The validated mechanism as plain immutable data, in SI units.
 
-Readers build a :class:`Model` once; kinematics and exporters only read it.  Arrays inside are
-read-only so that nobody can change a model behind the kinematics' back.
+The build layer makes a :class:`Model` once; kinematics and exporters only read it.  Everything
+inside is immutable — frozen dataclasses, tuples, read-only mappings (``MappingProxyType``) and
+read-only arrays — so that nobody can change a model behind the kinematics' back (the FK caches
+its constants when it is built).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +28,19 @@ def frozen(array: Array) -> Array:
     out = np.array(array, dtype=float)
     out.setflags(write=False)
     return out
+
+
+def read_only(mapping: Mapping[Any, Any]) -> Mapping[Any, Any]:
+    """A read-only copy of a mapping."""
+    return MappingProxyType(dict(mapping))
+
+
+def _freeze_mappings(instance: object) -> None:
+    """Replace every mapping field of a frozen dataclass by a read-only copy."""
+    for f in fields(instance):  # type: ignore[arg-type]
+        value = getattr(instance, f.name)
+        if isinstance(value, Mapping) and not isinstance(value, MappingProxyType):
+            object.__setattr__(instance, f.name, read_only(value))
 
 
 @dataclass(frozen=True)
@@ -48,10 +66,13 @@ class Joint:
     key: JointKey
     type: str
     name: str
-    parameters: dict[str, float] = field(default_factory=dict)
+    parameters: Mapping[str, float] = field(default_factory=dict)
     limits: tuple[tuple[float, float] | None, ...] = ()
     velocity: tuple[float | None, ...] = ()
     effort: tuple[float | None, ...] = ()
+
+    def __post_init__(self) -> None:
+        _freeze_mappings(self)
 
     @property
     def kind(self) -> JointType:
@@ -159,31 +180,34 @@ class Model:
     joints: tuple[Joint, ...]  # sorted by key
     tree: tuple[JointKey, ...]  # the spanning tree's joints, sorted by child link
     frames: tuple[Frame, ...]  # in the order the CAD export listed them
-    inertials: dict[int, Inertial] = field(default_factory=dict)
-    meshes: dict[int, Path] = field(default_factory=dict)
-    no_mesh: dict[int, str] = field(default_factory=dict)  # why a link's CAD parts gave none
+    inertials: Mapping[int, Inertial] = field(default_factory=dict)
+    meshes: Mapping[int, Path] = field(default_factory=dict)
+    no_mesh: Mapping[int, str] = field(default_factory=dict)  # why a link's CAD parts gave none
     tolerances: Tolerances = field(default_factory=Tolerances)
     sources: tuple[Path, ...] = ()
     substructures: tuple[Substructure, ...] = ()
     end_effectors: tuple[EndEffector, ...] = ()
     folder: Path | None = None  # the model folder, where plugin solver modules are looked up
 
-    @cached_property
-    def link(self) -> dict[int, Link]:
-        return {link.index: link for link in self.links}
+    def __post_init__(self) -> None:
+        _freeze_mappings(self)
 
     @cached_property
-    def joint(self) -> dict[JointKey, Joint]:
-        return {j.key: j for j in self.joints}
+    def link(self) -> Mapping[int, Link]:
+        return read_only({link.index: link for link in self.links})
 
     @cached_property
-    def frame(self) -> dict[str, Frame]:
-        return {f.name: f for f in self.frames}
+    def joint(self) -> Mapping[JointKey, Joint]:
+        return read_only({j.key: j for j in self.joints})
 
     @cached_property
-    def parent(self) -> dict[int, JointKey]:
+    def frame(self) -> Mapping[str, Frame]:
+        return read_only({f.name: f for f in self.frames})
+
+    @cached_property
+    def parent(self) -> Mapping[int, JointKey]:
         """The tree joint entering each non-base link."""
-        return {key[1]: key for key in self.tree}
+        return read_only({key[1]: key for key in self.tree})
 
     @property
     def cut_joints(self) -> tuple[JointKey, ...]:

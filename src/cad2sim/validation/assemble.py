@@ -1,0 +1,233 @@
+"""Load a model folder: find its files, run the readers, validate, and build the Model.
+
+A folder holds ``mechanism.yaml`` or ``mechanism.py`` (not both), ``frames.csv``, and optionally
+``dynamics.yaml`` and ``meshes/``.  Every problem in every file is collected before raising.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io.cad_source import cad_inertials, read_cad
+from cad2sim.io.dynamics import read_dynamics
+from cad2sim.io.frames_csv import FrameRow, read_frames
+from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
+from cad2sim.io.spec import Spec, parse_spec
+from cad2sim.io.spec_python import read_python_spec
+from cad2sim.io.spec_yaml import read_yaml
+from cad2sim.model.model import Inertial, Model, Substructure
+from cad2sim.model.naming import InterestFrameName, parse_frame_name
+from cad2sim.validation.checks import check_frames, check_substructures, check_tree
+
+SPEC_YAML = "mechanism.yaml"
+SPEC_PYTHON = "mechanism.py"
+FRAMES = "frames.csv"
+DYNAMICS = "dynamics.yaml"
+MESHES = "meshes"
+
+
+def load_model(folder: str | Path) -> Model:
+    """Read and validate the model folder; raise :class:`ModelError` listing every problem."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ModelError(
+            [
+                Problem(
+                    str(folder),
+                    "",
+                    "is not a folder; a model is a folder with "
+                    f"{SPEC_YAML} (or {SPEC_PYTHON}) and {FRAMES}",
+                )
+            ]
+        )
+    raw, problems = _read_spec(folder)
+    spec, spec_problems = parse_spec(raw, _spec_label(folder)) if raw is not None else (None, [])
+    problems += spec_problems
+    if spec is None:
+        problems += _frames_file_problems(folder)
+        raise ModelError(problems)
+    sources = [
+        folder / name
+        for name in (SPEC_YAML, SPEC_PYTHON, FRAMES, DYNAMICS)
+        if (folder / name).is_file()
+    ]
+    rows: list[FrameRow] = []
+    if (folder / FRAMES).is_file():
+        rows, frame_problems = read_frames(folder / FRAMES, FRAMES, spec.units)
+        problems += frame_problems
+    elif spec.cad is None:
+        problems += _frames_file_problems(folder)
+    cad_meshes: dict[int, Path] = {}
+    no_mesh: dict[int, str] = {}
+    if spec.cad is not None:
+        shapes, cad_problems = read_cad(folder, spec, _spec_label(folder))
+        cad_rows, cad_meshes, no_mesh = shapes.rows, shapes.meshes, shapes.no_mesh
+        listed = {row.name for row in rows}
+        problems += [
+            Problem(
+                _spec_label(folder),
+                f"frames.{row.name}",
+                f"is also in {FRAMES}; give each frame once",
+            )
+            for row in cad_rows
+            if row.name in listed
+        ]
+        rows += cad_rows
+        sources += shapes.sources
+        problems += cad_problems
+    inertials: dict[int, Inertial] = {}
+    densities: dict[int, float] = {}
+    if (folder / DYNAMICS).is_file():
+        inertials, densities, dynamics_problems = read_dynamics(
+            folder / DYNAMICS, DYNAMICS, spec.units, spec.links
+        )
+        problems += dynamics_problems
+        exact = cad_inertials(folder, spec, densities) if not problems else {}
+        inertials.update(exact)  # solids with a density: exact B-rep mass properties
+        densities = {k: v for k, v in densities.items() if k not in exact}
+    meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)
+    problems += mesh_problems
+    for link, path in cad_meshes.items():
+        if link in meshes:
+            problems.append(
+                Problem(
+                    f"{MESHES}/{meshes[link].name}",
+                    "",
+                    "this link's shape comes from the CAD file too; keep one",
+                )
+            )
+        meshes[link] = path
+    names = {link.index: link.name for link in spec.links}
+    for link, density in densities.items():
+        inertial, problem = _density_inertial(
+            meshes.get(link), no_mesh.get(link), spec.units.to_m, density, names[link]
+        )
+        problems += [problem] if problem else []
+        if inertial is not None:
+            inertials[link] = inertial
+    return _assemble(
+        spec,
+        _spec_label(folder),
+        rows,
+        FRAMES if (folder / FRAMES).is_file() else _spec_label(folder),
+        problems,
+        inertials=inertials,
+        meshes=meshes,
+        no_mesh=no_mesh,
+        sources=tuple(sources),
+        folder=folder,
+    )
+
+
+def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
+    """Build a Model from memory: a spec mapping as in ``mechanism.yaml`` and frame poses.
+
+    Args:
+        spec: The same fields as ``mechanism.yaml``.
+        frames: Frame name -> (4, 4) pose at the zero configuration, lengths in the spec's units.
+    """
+    parsed, problems = parse_spec(spec, "spec")
+    if parsed is None:
+        raise ModelError(problems)
+    rows = []
+    for n, (name, pose) in enumerate(frames.items()):
+        T = np.array(pose, dtype=float)
+        if T.shape != (4, 4) or not np.isfinite(T).all():
+            problems.append(
+                Problem("frames", name, f"expected a finite 4x4 pose, found shape {T.shape}")
+            )
+            continue
+        T[:3, 3] *= parsed.units.to_m
+        rows.append(FrameRow(name, T, n + 1))
+    return _assemble(parsed, "spec", rows, "frames", problems)
+
+
+def _assemble(
+    spec: Spec,
+    spec_label: str,
+    rows: list[FrameRow],
+    frames_label: str,
+    problems: list[Problem],
+    **files: Any,
+) -> Model:
+    """Run the cross-file checks, raise every problem found, or build the Model.
+
+    ``files`` are the optional parts read from a folder: inertials, meshes, sources, folder.
+    """
+    frames, frame_problems = check_frames(rows, spec, frames_label)
+    tree, tree_problems = check_tree(spec, spec_label)
+    substructures: tuple[Substructure, ...] = ()
+    if not tree_problems and not spec.unreadable_joints:
+        substructures, loop_problems = check_substructures(spec, tree, spec_label)
+        tree_problems += loop_problems
+    names = {f.name for f in frames if isinstance(parse_frame_name(f.name), InterestFrameName)}
+    for effector in spec.end_effectors:
+        if effector.frame not in names:
+            frame_problems.append(
+                Problem(
+                    spec_label,
+                    f"end_effectors.{effector.frame}",
+                    "is not a frame of interest of the model",
+                )
+            )
+    problems = problems + frame_problems + tree_problems
+    if problems:
+        raise ModelError(problems)
+    return Model(
+        name=spec.name,
+        units=spec.units,
+        links=spec.links,
+        joints=spec.joints,
+        tree=tree,
+        frames=frames,
+        tolerances=spec.tolerances,
+        substructures=substructures,
+        end_effectors=spec.end_effectors,
+        **files,
+    )
+
+
+def _density_inertial(
+    mesh: Path | None, no_mesh: str | None, to_m: float, density: float, name: str
+) -> tuple[Inertial | None, Problem | None]:
+    """A link's mass properties from its mesh and a density, or the problem in the way."""
+    where = f"link {name}"
+    if mesh is None:
+        why = f" (its CAD parts gave none: {no_mesh})" if no_mesh else ""
+        return None, Problem(DYNAMICS, where, f"a density needs a mesh, but the link has none{why}")
+    label = mesh.name if mesh.parent.name == MESHES else "its tessellated CAD parts"
+    try:
+        return mesh_inertial(mesh, to_m, density), None
+    except OpenMeshError as error:
+        return None, Problem(DYNAMICS, where, f"density: {label}: {error}")
+
+
+def _spec_label(folder: Path) -> str:
+    return SPEC_PYTHON if (folder / SPEC_PYTHON).is_file() else SPEC_YAML
+
+
+def _read_spec(folder: Path) -> tuple[Any, list[Problem]]:
+    has_yaml = (folder / SPEC_YAML).is_file()
+    has_python = (folder / SPEC_PYTHON).is_file()
+    if has_yaml and has_python:
+        return None, [
+            Problem(
+                str(folder), "", f"has both {SPEC_YAML} and {SPEC_PYTHON}; keep exactly one spec"
+            )
+        ]
+    if has_yaml:
+        return read_yaml(folder / SPEC_YAML, SPEC_YAML)
+    if has_python:
+        return read_python_spec(folder / SPEC_PYTHON, SPEC_PYTHON)
+    return None, [Problem(str(folder), "", f"has no spec: expected {SPEC_YAML} or {SPEC_PYTHON}")]
+
+
+def _frames_file_problems(folder: Path) -> list[Problem]:
+    if (folder / FRAMES).is_file():
+        return []
+    return [Problem(str(folder), "", f"has no {FRAMES} (the frames exported from CAD)")]
