@@ -1,8 +1,8 @@
 """The layers depend one way (docs/architecture.md), and the validated model cannot be changed.
 
-Dependencies: cli -> (report, verify, export, drafts) -> mechanism -> validation -> (io, kinematics)
--> model -> (errors, units, transforms).  Each layer is imported whole in a fresh interpreter and
-must not have loaded a layer above it.
+Dependencies: cli -> report -> verify -> (export, render, drafts) -> mechanism -> validation ->
+(io, kinematics) -> model -> (errors, units, transforms).  Each layer is imported whole in a
+fresh interpreter and must not have loaded a layer above it or beside it.
 """
 
 from __future__ import annotations
@@ -20,47 +20,21 @@ import pytest
 import cad2sim
 from conftest import EXAMPLE_NAMES, EXAMPLES
 
+# bottom to top; a layer loads only layers below it, never a sibling
+LAYERS = [
+    {"model"},
+    {"io", "kinematics"},
+    {"validation"},
+    {"mechanism"},
+    {"export", "render", "drafts"},
+    {"verify"},
+    {"report"},
+    {"cli"},
+]
 ABOVE = {
-    "model": {
-        "io",
-        "build",
-        "kinematics",
-        "mechanism",
-        "export",
-        "verify",
-        "report",
-        "render",
-        "cli",
-        "drafts",
-    },
-    "io": {
-        "build",
-        "kinematics",
-        "mechanism",
-        "export",
-        "verify",
-        "report",
-        "render",
-        "cli",
-        "drafts",
-    },
-    "kinematics": {
-        "io",
-        "build",
-        "mechanism",
-        "export",
-        "verify",
-        "report",
-        "render",
-        "cli",
-        "drafts",
-    },
-    "validation": {"mechanism", "export", "verify", "report", "render", "cli", "drafts"},
-    "mechanism": {"export", "verify", "report", "render", "cli", "drafts"},
-    "export": {"verify", "report", "render", "cli", "drafts"},
-    "verify": {"report", "render", "cli", "drafts"},
-    "drafts": {"mechanism", "export", "verify", "report", "render", "cli"},
-    "report": {"cli", "drafts"},
+    layer: set().union(*LAYERS[level:]) - {layer}
+    for level, group in enumerate(LAYERS)
+    for layer in group
 }
 
 PROBE = """

@@ -18,7 +18,7 @@ SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
 
 @dataclass(frozen=True)
 class SubstructureSpec:
-    """A substructure as the spec gives it (checked against the tree by the build layer)."""
+    """A substructure as the spec gives it (checked against the tree by the validation layer)."""
 
     name: str
     joints: tuple[JointKey, ...]

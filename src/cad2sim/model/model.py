@@ -1,6 +1,6 @@
 """The validated mechanism as plain immutable data, in SI units.
 
-The build layer makes a :class:`Model` once; kinematics and exporters only read it.  Everything
+The validation layer makes a :class:`Model` once; kinematics and exporters only read it.  Everything
 inside is immutable — frozen dataclasses, tuples, read-only mappings (``MappingProxyType``) and
 read-only arrays — so that nobody can change a model behind the kinematics' back (the FK caches
 its constants when it is built).
