@@ -2,8 +2,8 @@
 
 For the spanning tree, the column of a variable v is its spatial twist ξ_v = (v, ω) (world axes)
 turned into the velocity of the frame's origin p: (v + ω × p, ω).  In a closed loop the passive
-variables follow the inputs: with C the loop's independent closure equations, C_p dx_p + C_u du = 0
-gives dx_p/du = −C_p⁻¹ C_u (the implicit function theorem), so J = J_tree · dq/dq_independent.
+variables follow the inputs (:meth:`LoopClosure.passive_derivative`, the implicit function
+theorem), so J = J_tree · dq/dq_independent.
 """
 
 from __future__ import annotations
@@ -32,14 +32,7 @@ def dependence(assembly: Assembly, full: Array) -> Array:
     S[:, assembly.independent, np.arange(len(assembly.independent))] = 1.0
     column_of = {int(index): k for k, index in enumerate(assembly.independent)}
     for closure, _, inputs, passive in assembly.loops:
-        x = closure.local(full[:, inputs], full[:, passive])
-        _, J = closure.residual_and_jacobian(x)
-        C = np.einsum("ir,nij->nrj", closure.constraints, closure.weigh(J))
-        w = closure.column_weight
-        C_p = C[:, :, closure.passive_index]
-        C_u = C[:, :, closure.input_index]
-        dx = -np.linalg.solve(C_p, C_u)  # weighted units
-        dx = dx * w[closure.passive_index][:, None] / w[closure.input_index][None, :]
+        dx = closure.passive_derivative(full[:, inputs], full[:, passive])
         for k, index in enumerate(inputs):
             S[:, passive, column_of[int(index)]] = dx[:, :, k]
     return S

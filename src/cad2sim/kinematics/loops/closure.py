@@ -196,6 +196,20 @@ class LoopClosure:
         ok = (gaps[:, :, 0] <= self.tolerances.position) & (gaps[:, :, 1] <= self.tolerances.angle)
         return np.asarray(ok.all(axis=1))
 
+    def passive_derivative(self, inputs: Array, passive: Array) -> Array:
+        """d passive / d inputs (N, passive, inputs), SI, at closed configurations: from the
+        independent closure equations C, C_p dx_p + C_u du = 0 gives dx_p/du = −C_p⁻¹ C_u (the
+        implicit function theorem); a least-squares answer where C_p is singular."""
+        _, J = self.residual_and_jacobian(self.local(inputs, passive))
+        C = np.einsum("ir,nij->nrj", self.constraints, self.weigh(J))
+        C_p, C_u = C[:, :, self.passive_index], C[:, :, self.input_index]
+        try:
+            dx = -np.linalg.solve(C_p, C_u)
+        except np.linalg.LinAlgError:
+            dx = -np.linalg.pinv(C_p) @ C_u
+        w = self.column_weight
+        return dx * w[self.passive_index][:, None] / w[self.input_index][None, :]
+
     def residual(self, x: Array) -> Array:
         """Closure residuals (N, 6·cuts): per cut joint (t_E in m, rotvec R_E in rad)."""
         return self._evaluate(x, with_jacobian=False)[0]

@@ -142,13 +142,7 @@ class AutoSolver:
 
     def _slopes(self, grid: Array, values: Array) -> Array:
         """dx/du along the table, by the implicit function theorem, for Hermite interpolation."""
-        c = self.closure
-        x = c.local(grid[:, None], values)
-        _, J = c.residual_and_jacobian(x)
-        C = np.einsum("ir,nij->nrj", c.constraints, c.weigh(J))
-        w = c.column_weight
-        dx = -_solve(C[:, :, c.passive_index], C[:, :, c.input_index[0]])
-        return dx * w[c.passive_index] / w[c.input_index[0]]
+        return self.closure.passive_derivative(grid[:, None], values)[:, :, 0]
 
     def _march(self, u: float, x: Array, end: float, step: float) -> list[tuple[float, Array]]:
         """Trace the branch from (u, x) towards ``end``; stop where it cannot be assembled."""
