@@ -18,7 +18,7 @@ DEG = math.pi / 180
 
 
 def loop_of(mech: cad2sim.Mechanism, index: int = 0):
-    return mech._assembly.loops[index][0]
+    return mech.loop(mech.model.substructures[index].name)
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -55,7 +55,7 @@ def test_every_cut_joint_closes(example, rng):
     scale = 0.1 if example == "platform_3rrr" else 1.0  # its workspace is a small part of the box
     q = rng.uniform(lower * scale, upper * scale, (300, mech.dof))
     full = mech.solve(q)
-    for loop, *_ in mech._assembly.loops:
+    for loop in (mech.loop(s.name) for s in mech.model.substructures):
         x = full[:, [mech.variables.index(v) for v in loop.variables]]
         residual = loop.residual(x).reshape(len(q), -1, 2, 3)
         assert np.abs(residual).max() < 1e-12
@@ -216,7 +216,9 @@ def test_plugin_module_next_to_the_spec(tmp_path):
     )
     spec = (folder / "mechanism.yaml").read_text()
     (folder / "mechanism.yaml").write_text(spec.replace("solver: auto", "solver: my_solvers:Mine"))
-    mech = cad2sim.load(folder)
+    with pytest.raises(cad2sim.ModelError, match=r"my_solvers\.py in the model folder.*--trust"):
+        cad2sim.load(folder)  # a YAML spec never runs code unless the model is trusted
+    mech = cad2sim.load(folder, trust=True)
     auto = cad2sim.load(EXAMPLES / "fourbar")
     np.testing.assert_allclose(wrap(mech.solve([1.0]) - auto.solve([1.0])), 0, atol=1e-12)
     (folder / "mechanism.yaml").write_text(spec.replace("solver: auto", "solver: my_solvers:Wrong"))
@@ -227,7 +229,7 @@ def test_plugin_module_next_to_the_spec(tmp_path):
         r"q_1_2 = 57\.2958 deg: cut joint 3-4 "
         r"left open by",
     ):
-        cad2sim.load(folder).solve([1.0])
+        cad2sim.load(folder, trust=True).solve([1.0])
 
 
 # --- Jacobians --------------------------------------------------------------------------------

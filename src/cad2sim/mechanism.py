@@ -155,9 +155,9 @@ class Mechanism:
 
     def loop(self, name: str) -> LoopClosure:
         """The closure equations and zero-configuration geometry of substructure ``name``."""
-        for closure, *_ in self._assembly.loops:
-            if closure.name == name:
-                return closure
+        for loop in self._assembly.loops:
+            if loop.closure.name == name:
+                return loop.closure
         raise KeyError(f"no substructure {name!r}")
 
     def frame_pairs(self) -> list[PairDeviation]:
@@ -205,6 +205,16 @@ class Mechanism:
         return as_batch(q, self.coordinates, "coordinates")
 
 
-def load(folder: str | Path) -> Mechanism:
-    """Load and validate a model folder; raises :class:`cad2sim.ModelError` with every problem."""
-    return Mechanism(load_model(folder))
+def load(folder: str | Path, trust: bool = False) -> Mechanism:
+    """Load and validate a model folder.
+
+    Args:
+        folder: The model folder (mechanism.yaml or mechanism.py, frames.csv or a CAD file).
+        trust: Allow importing solver modules that came with the folder (``solver:
+            "module:Class"`` with ``module.py`` beside a YAML spec): that runs their code.  A
+            ``mechanism.py`` spec is code already and always runs.
+
+    Raises:
+        ModelError: every problem found in the folder.
+    """
+    return Mechanism(load_model(folder, trust))

@@ -103,11 +103,21 @@ def _run(action: Callable[[], T]) -> T:
         raise typer.Exit(1) from None
 
 
-def load_model(folder: Path) -> Mechanism:
+TrustOption = Annotated[
+    bool,
+    typer.Option(
+        "--trust",
+        help="Run solver code that came with the model folder (module:Class beside a YAML "
+        "spec). Only for models you trust.",
+    ),
+]
+
+
+def load_model(folder: Path, trust: bool = False) -> Mechanism:
     """Load a model folder for a command, with a status line while it reads (a CAD model's
     first load tessellates its shapes: seconds)."""
     with err.status(f"reading {escape(str(folder))}"):
-        return _run(lambda: load(folder))
+        return _run(lambda: load(folder, trust))
 
 
 def _version(value: bool) -> None:

@@ -10,6 +10,7 @@ from rich.table import Table
 
 from cad2sim.cli.app import (
     ModelArg,
+    TrustOption,
     UnitsChoice,
     _clean,
     _factors,
@@ -39,9 +40,9 @@ from cad2sim.units import Units
 
 
 @app.command()
-def check(model: ModelArg) -> None:
+def check(model: ModelArg, trust: TrustOption = False) -> None:
     """Validate a model and report links, joints, tree, coordinates and frame placement."""
-    mech = load_model(model)
+    mech = load_model(model, trust)
     m = mech.model
     u = m.units
     out.print(
@@ -120,6 +121,7 @@ def check(model: ModelArg) -> None:
 @app.command()
 def fk(
     model: ModelArg,
+    trust: TrustOption = False,
     q: Annotated[
         str,
         typer.Option(
@@ -138,7 +140,7 @@ def fk(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON with 4x4 poses.")] = False,
 ) -> None:
     """Poses of the frames at configuration --q (zero configuration when omitted)."""
-    mech = load_model(model)
+    mech = load_model(model, trust)
     m, u = mech.model, mech.model.units
     si = units is UnitsChoice.si
     values = _run(lambda: _parse_q(q, mech, si))

@@ -11,6 +11,7 @@ from rich.markup import escape
 
 from cad2sim.cli.app import (
     ModelArg,
+    TrustOption,
     _factors,
     _parse_q,
     _run,
@@ -37,6 +38,7 @@ def _formats_option(known: list[str]) -> object:
 @app.command()
 def export(
     model: ModelArg,
+    trust: TrustOption = False,
     to: Annotated[list[str] | None, _formats_option(list(FORMATS))] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
         "out"
@@ -44,7 +46,7 @@ def export(
 ) -> None:
     """Write the model for simulators (URDF, MJCF, ...) with its meshes, SI units."""
     formats = _run(lambda: parse_formats(to or ["all"]))
-    mech = load_model(model)
+    mech = load_model(model, trust)
     with err.status(f"exporting {mech.name} as {', '.join(formats)}"):
         result = _run(lambda: mech.export(formats, output))
     for warning in result.warnings:
@@ -62,6 +64,7 @@ def export(
 @app.command()
 def verify(
     model: ModelArg,
+    trust: TrustOption = False,
     to: Annotated[list[str] | None, _formats_option(list(ENGINES))] = None,
     n: Annotated[int, typer.Option("--n", help="Random configurations to compare.", min=1)] = 200,
     tolerance: Annotated[float, typer.Option(help="Largest error accepted (m and rad).")] = 1e-9,
@@ -72,7 +75,7 @@ def verify(
     (the format cannot state part of the model).  Exits 1 on a FAIL or an error.
     """
     formats = _run(lambda: parse_formats(to or ["all"], ENGINES))
-    mech = load_model(model)
+    mech = load_model(model, trust)
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
         checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
     results = table(f"{mech.name}: exports against cad2sim's FK")
@@ -120,6 +123,7 @@ def _error_text(value: float | None) -> str:
 @app.command()
 def doc(
     model: ModelArg,
+    trust: TrustOption = False,
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
         "doc"
     ),
@@ -128,7 +132,7 @@ def doc(
     """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures)."""
     from cad2sim.report.latex import write_report
 
-    mech = load_model(model)
+    mech = load_model(model, trust)
     with err.status(f"writing the report of {mech.name}" + (" and compiling it" if pdf else "")):
         report = _run(lambda: write_report(mech, output, pdf=pdf))
     out.print(f"tex: {report.tex}")
@@ -140,6 +144,7 @@ def doc(
 @app.command()
 def show(
     model: ModelArg,
+    trust: TrustOption = False,
     q: Annotated[
         str, typer.Option("--q", help="Coordinates in the model's units, as for fk.")
     ] = "",
@@ -150,7 +155,7 @@ def show(
     """Draw the mechanism at a configuration into a picture."""
     from cad2sim.render import picture
 
-    mech = load_model(model)
+    mech = load_model(model, trust)
     values = _run(lambda: _parse_q(q, mech, si=False))
     config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
     _run(lambda: mech.solve(config))  # a configuration that cannot be assembled: one line

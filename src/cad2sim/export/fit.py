@@ -18,7 +18,7 @@ import numpy as np
 from cad2sim.export.linear import linear_followers
 from cad2sim.export.xml import number
 from cad2sim.kinematics.loops.closed_form import FourBar, SliderCrank
-from cad2sim.kinematics.loops.closure import LoopSetupError
+from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
 
 if TYPE_CHECKING:
@@ -83,7 +83,7 @@ def followers(mech: Mechanism) -> tuple[dict[str, Follower], list[str]]:
 
 def _closed_form(mech: Mechanism, substructure: str) -> dict[str, Expr]:
     """The passive variables as exact expressions, if the loop is one the closed forms know."""
-    loop = mech.loop(substructure)
+    loop = mech.loop(substructure).view
     for solver in (FourBar, SliderCrank):
         try:
             return solver(loop).symbolic()

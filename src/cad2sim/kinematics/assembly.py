@@ -7,41 +7,56 @@ caught here and reported with the substructure, the inputs and the residual left
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
-from cad2sim.errors import AssemblyError, ModelError, Problem
-from cad2sim.kinematics.loops.closure import LoopClosure, LoopSetupError
-from cad2sim.kinematics.loops.registry import BUILTIN, solver_class, solver_name
+from cad2sim.errors import AssemblyError
+from cad2sim.kinematics.loops.closure import LoopClosure
+from cad2sim.kinematics.loops.protocol import LoopSolver
+from cad2sim.kinematics.loops.registry import BUILTIN, make_solver, solver_name
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
 
 ON_FAILURE = ("raise", "nan")
 
 
+@dataclass(frozen=True)
+class Loop:
+    """One substructure as the assembly solves it: its closure equations, its solver, and where
+    its inputs and passive variables sit in the full configuration vector."""
+
+    closure: LoopClosure
+    solver: LoopSolver
+    inputs: NDArray[np.intp]
+    passive: NDArray[np.intp]
+
+
 class Assembly:
-    """The solvers of a model's substructures and the index maps between coordinate vectors."""
+    """The solvers of a model's substructures and the index maps between coordinate vectors.
+
+    The model comes from the validation layer, which has resolved and tried every solver, so
+    building this cannot fail.
+    """
 
     def __init__(self, model: Model):
         self.model = model
         names = [v.name for v in model.variables]
         self.index = {name: n for n, name in enumerate(names)}
         self.independent = np.array([self.index[v.name] for v in model.coordinates], dtype=int)
-        self.loops: list[tuple[LoopClosure, object, Array, Array]] = []
-        problems = []
-        label = model.sources[0].name if model.sources else "spec"
+        self.loops: list[Loop] = []
         for sub in model.substructures:
-            try:
-                closure = LoopClosure(model, sub)
-                solver = solver_class(sub.solver, model.folder)(closure)
-            except LoopSetupError as error:
-                problems.append(Problem(label, f"substructure {sub.name}", str(error)))
-                continue
-            inputs = np.array([self.index[v] for v in sub.inputs], dtype=int)
-            passive = np.array([self.index[v] for v in sub.passive], dtype=int)
-            self.loops.append((closure, solver, inputs, passive))
-        if problems:
-            raise ModelError(problems)
+            assert sub.solver_class is not None, "models come from the validation layer"
+            closure = LoopClosure(model, sub)
+            self.loops.append(
+                Loop(
+                    closure,
+                    make_solver(sub.solver_class, closure),
+                    np.array([self.index[v] for v in sub.inputs], dtype=int),
+                    np.array([self.index[v] for v in sub.passive], dtype=int),
+                )
+            )
 
     def solve(self, q: Array, on_failure: str = "raise") -> Array:
         """Full configuration vectors (N, variables) for independent coordinates q (N, dof)."""
@@ -49,9 +64,10 @@ class Assembly:
             raise ValueError(f"on_failure must be one of {ON_FAILURE}, found {on_failure!r}")
         full = np.zeros((q.shape[0], len(self.index)))
         full[:, self.independent] = q
-        for closure, solver, inputs, passive in self.loops:
+        for loop in self.loops:
+            closure, solver, inputs, passive = loop.closure, loop.solver, loop.inputs, loop.passive
             u = full[:, inputs]
-            x = np.asarray(solver.solve(u), dtype=np.float64)  # type: ignore[attr-defined]
+            x = np.asarray(solver.solve(u), dtype=np.float64)
             if x.shape != (len(u), len(passive)):
                 raise AssemblyError(
                     f"solver {solver_name(solver)} of substructure "

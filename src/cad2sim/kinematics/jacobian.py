@@ -31,8 +31,8 @@ def dependence(assembly: Assembly, full: Array) -> Array:
     S = np.zeros((n, len(assembly.index), len(assembly.independent)))
     S[:, assembly.independent, np.arange(len(assembly.independent))] = 1.0
     column_of = {int(index): k for k, index in enumerate(assembly.independent)}
-    for closure, _, inputs, passive in assembly.loops:
-        dx = closure.passive_derivative(full[:, inputs], full[:, passive])
-        for k, index in enumerate(inputs):
-            S[:, passive, column_of[int(index)]] = dx[:, :, k]
+    for loop in assembly.loops:
+        dx = loop.closure.passive_derivative(full[:, loop.inputs], full[:, loop.passive])
+        for k, index in enumerate(loop.inputs):
+            S[:, loop.passive, column_of[int(index)]] = dx[:, :, k]
     return S

@@ -129,8 +129,10 @@ class Substructure:
         passive: Its other variables, cut joints' included, lexicographic.
         idle: Variables held at zero: idle motions the inputs do not determine, such as the spin
             of an RSSR coupler about its own axis.
-        solver: ``"auto"``, a built-in solver's name, ``"module:Class"``, or a solver class.
+        solver: As the spec gives it: ``"auto"``, a built-in solver's name, ``"module:Class"``,
+            an entry point's name, or a solver class.
         root: The link all its loops hang from in the tree (their common ancestor).
+        solver_class: The class ``solver`` names, resolved (and tried) by the validation layer.
     """
 
     name: str
@@ -141,6 +143,7 @@ class Substructure:
     solver: object
     root: int
     idle: tuple[str, ...] = ()
+    solver_class: type | None = None
 
     @property
     def solver_label(self) -> str:

@@ -23,6 +23,7 @@ from cad2sim.io.spec_yaml import read_yaml
 from cad2sim.model.model import Inertial, Model, Substructure
 from cad2sim.model.naming import InterestFrameName, parse_frame_name
 from cad2sim.validation.checks import check_frames, check_substructures, check_tree
+from cad2sim.validation.loops import resolve_loops
 
 SPEC_YAML = "mechanism.yaml"
 SPEC_PYTHON = "mechanism.py"
@@ -31,8 +32,12 @@ DYNAMICS = "dynamics.yaml"
 MESHES = "meshes"
 
 
-def load_model(folder: str | Path) -> Model:
-    """Read and validate the model folder; raise :class:`ModelError` listing every problem."""
+def load_model(folder: str | Path, trust: bool = False) -> Model:
+    """Read and validate the model folder; raise :class:`ModelError` listing every problem.
+
+    ``trust``: import solver modules that came with the folder (``module:Class`` beside a YAML
+    spec); a ``mechanism.py`` spec is code already and is always trusted.
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise ModelError(
@@ -121,6 +126,7 @@ def load_model(folder: str | Path) -> Model:
         no_mesh=no_mesh,
         sources=tuple(sources),
         folder=folder,
+        trust=trust or _spec_label(folder) == SPEC_PYTHON,
     )
 
 
@@ -144,7 +150,7 @@ def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
             continue
         T[:3, 3] *= parsed.units.to_m
         rows.append(FrameRow(name, T, n + 1))
-    return _assemble(parsed, "spec", rows, "frames", problems)
+    return _assemble(parsed, "spec", rows, "frames", problems, trust=True)
 
 
 def _assemble(
@@ -153,6 +159,7 @@ def _assemble(
     rows: list[FrameRow],
     frames_label: str,
     problems: list[Problem],
+    trust: bool,
     **files: Any,
 ) -> Model:
     """Run the cross-file checks, raise every problem found, or build the Model.
@@ -178,7 +185,7 @@ def _assemble(
     problems = problems + frame_problems + tree_problems
     if problems:
         raise ModelError(problems)
-    return Model(
+    model = Model(
         name=spec.name,
         units=spec.units,
         links=spec.links,
@@ -190,6 +197,10 @@ def _assemble(
         end_effectors=spec.end_effectors,
         **files,
     )
+    model, loop_problems = resolve_loops(model, spec_label, trust)
+    if loop_problems:
+        raise ModelError(loop_problems)
+    return model
 
 
 def _density_inertial(

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from cad2sim.kinematics.loops import symbolic
-from cad2sim.kinematics.loops.closure import LoopClosure, LoopSetupError
+from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopView
 from cad2sim.kinematics.loops.symbolic import Expr, variable
 from cad2sim.model.model import Joint
 from cad2sim.transforms import Array
@@ -42,7 +42,7 @@ class PlanarLoop:
 
     kinds: tuple[str, ...] = ("revolute",)
 
-    def __init__(self, loop: LoopClosure):
+    def __init__(self, loop: LoopView):
         self.loop = loop
         where = f"the {type(self).__name__} solver"
         joints = loop.joints
@@ -213,7 +213,7 @@ class FourBar(PlanarLoop):
 
     name = "fourbar"
 
-    def __init__(self, loop: LoopClosure):
+    def __init__(self, loop: LoopView):
         super().__init__(loop)
         r = self.roles
         self.A, self.B0 = self.point(r.ground, r.driven), self.point(r.driven, r.coupler)
@@ -243,7 +243,7 @@ class Parallelogram(PlanarLoop):
 
     name = "parallelogram"
 
-    def __init__(self, loop: LoopClosure):
+    def __init__(self, loop: LoopView):
         super().__init__(loop)
         r = self.roles
         A, B = self.point(r.ground, r.driven), self.point(r.driven, r.coupler)
@@ -270,7 +270,7 @@ class SliderCrank(PlanarLoop):
     def _joint_types(self) -> list[str]:
         return ["revolute", "revolute", "revolute", "prismatic"]
 
-    def __init__(self, loop: LoopClosure):
+    def __init__(self, loop: LoopView):
         super().__init__(loop)
         r = self.roles
         prismatic = next(j for j in loop.joints if j.type == "prismatic")

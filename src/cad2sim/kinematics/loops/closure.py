@@ -12,26 +12,24 @@ the cut joint's own variable.  At a closed configuration (E = I) σ_v is exactly
 what Newton's method and the implicit-function Jacobian need.
 
 Poses are computed relative to the substructure's root link (the loops' common tree ancestor),
-laid out configuration-last, (3, 4, N), like the tree traversal.  This object is also what plugin
-solvers receive: its attributes describe the substructure at the zero configuration.
+laid out configuration-last, (3, 4, N), like the tree traversal.  Plugin solvers receive its
+read-only :attr:`LoopClosure.view` (:mod:`cad2sim.kinematics.loops.protocol`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import NDArray
 
+from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopView
 from cad2sim.model.graph import body_pose, tree_path
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Joint, Model, Substructure, frozen
 from cad2sim.model.naming import JointKey
 from cad2sim.transforms import Array, identity, invert
-
-
-class LoopSetupError(ValueError):
-    """A substructure whose loops or solver cannot work; reported as a model problem."""
 
 
 @dataclass(frozen=True)
@@ -195,6 +193,22 @@ class LoopClosure:
         closes as well as the CAD's own frames agree)."""
         ok = (gaps[:, :, 0] <= self.tolerances.position) & (gaps[:, :, 1] <= self.tolerances.angle)
         return np.asarray(ok.all(axis=1))
+
+    @property
+    def view(self) -> LoopView:
+        """The substructure as a plugin solver sees it."""
+        return LoopView(
+            name=self.name,
+            root=self.root,
+            joints=self.joints,
+            cut_joints=self.cut_joints,
+            inputs=self.inputs,
+            passive=self.passive,
+            idle=self.idle,
+            frames=MappingProxyType(self.frames),
+            tolerances=self.tolerances,
+            gaps=self.gaps,
+        )
 
     def passive_derivative(self, inputs: Array, passive: Array) -> Array:
         """d passive / d inputs (N, passive, inputs), SI, at closed configurations: from the
