@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.cli import app
+from cad2sim.export import FORMATS
 from cad2sim.export.names import export_names
 from cad2sim.verify import verify
 from cad2sim.verify.engines import ENGINES
@@ -74,8 +75,9 @@ def test_reserved_and_clashing_names_are_mapped_once_for_every_format():
 
 @pytest.mark.parametrize("fmt", ENGINE_FORMATS)
 def test_awkward_names_load_and_agree_in_each_engine(fmt):
-    if not ENGINES[fmt].available():
-        pytest.skip(ENGINES[fmt].install)
+    engine = ENGINES[FORMATS[fmt].engine]
+    if not engine.available():
+        pytest.skip(engine.install)
     (check,) = verify(awkward_names(), [fmt], n=30, seed=1)
     assert check.passed, check
 
@@ -158,7 +160,7 @@ def test_verify_gives_every_format_a_row_and_exits_0_when_only_limits_of_formats
         def available():
             return False
 
-    monkeypatch.setitem(ENGINES, "mjcf", Missing())
+    monkeypatch.setitem(ENGINES, "mujoco", Missing())
     result = CliRunner().invoke(
         app,
         [
@@ -192,7 +194,7 @@ def test_verify_reports_an_engine_error_as_a_row_and_runs_the_others(monkeypatch
         def poses(path, structure, full, variables):
             raise ValueError("XML Error: repeated name 'world' in body\nElement 'body', line 7")
 
-    monkeypatch.setitem(ENGINES, "mjcf", Broken())
+    monkeypatch.setitem(ENGINES, "mujoco", Broken())
     result = CliRunner().invoke(
         app, ["verify", str(EXAMPLES / "scara"), "--to", "mjcf,urdf", "--n", "5"]
     )
@@ -202,3 +204,23 @@ def test_verify_reports_an_engine_error_as_a_row_and_runs_the_others(monkeypatch
     assert any(
         line.split()[:1] == ["urdf"] and "pass" in line for line in result.output.splitlines()
     )
+
+
+def test_all_formats_into_one_folder_transform_each_mesh_once(tmp_path, monkeypatch):
+    from cad2sim.export import assets
+
+    calls: list[int] = []
+    original = assets.mesh_in_body
+
+    def counted(model, link, T):
+        calls.append(link)
+        return original(model, link, T)
+
+    monkeypatch.setattr(assets, "mesh_in_body", counted)
+    mech = cad2sim.load(EXAMPLES / "palletizer")
+    mech.export("all", tmp_path / "out")
+    assert sorted(calls) == sorted(mech.model.meshes)  # once per link, not once per format
+    calls.clear()
+    checks = verify(mech, "all", n=5)
+    assert all(c.passed for c in checks if c.status != "skipped")
+    assert sorted(calls) == sorted(mech.model.meshes)  # verify shares one plan too

@@ -23,7 +23,6 @@ from cad2sim.cli.app import (
 )
 from cad2sim.export import FORMATS, parse_formats
 from cad2sim.verify import verify as verify_formats
-from cad2sim.verify.engines import ENGINES
 
 
 def _formats_option(known: list[str]) -> object:
@@ -65,7 +64,7 @@ def export(
 def verify(
     model: ModelArg,
     trust: TrustOption = False,
-    to: Annotated[list[str] | None, _formats_option(list(ENGINES))] = None,
+    to: Annotated[list[str] | None, _formats_option(list(FORMATS))] = None,
     n: Annotated[int, typer.Option("--n", help="Random configurations to compare.", min=1)] = 200,
     tolerance: Annotated[float, typer.Option(help="Largest error accepted (m and rad).")] = 1e-9,
 ) -> None:
@@ -74,7 +73,7 @@ def verify(
     Every format gets a row: pass, FAIL, error, skipped (engine missing) or not expressible
     (the format cannot state part of the model).  Exits 1 on a FAIL or an error.
     """
-    formats = _run(lambda: parse_formats(to or ["all"], ENGINES))
+    formats = _run(lambda: parse_formats(to or ["all"]))
     mech = load_model(model, trust)
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
         checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))

@@ -1,8 +1,9 @@
 """Exporters: the validated mechanism written for the simulators and tools that load it.
 
-``export(mech, formats, folder)`` builds what every format shares once — the bodies and one-axis
-joints (:mod:`structure`), the export names (:mod:`names`), each body's mass properties and mesh
-(:mod:`assets`, each mesh written once into ``meshes/``) — then runs each format's writer.  It
+``export(mech, formats, folder)`` builds what every format shares once, the plan
+(:mod:`plan`: the bodies and one-axis joints, the export names, each body's mass properties and
+mesh written once into ``meshes/``, the loops' follower equations), then runs each format's
+writer on it.  ``FORMATS`` is the one registry of formats: writer and verifying engine.  It
 writes into a temporary folder and moves the files into ``folder`` only when everything
 succeeded, so a failed export leaves nothing behind.
 """
@@ -17,23 +18,32 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cad2sim.errors import ExportError
-from cad2sim.export.assets import BodyAssets, body_assets
 from cad2sim.export.mjcf import write_mjcf
 from cad2sim.export.notes import Notes
 from cad2sim.export.openrave import write_openrave
+from cad2sim.export.plan import ExportPlan, build_plan
 from cad2sim.export.sdf import write_sdf
-from cad2sim.export.structure import Structure, build_structure
 from cad2sim.export.urdf import write_urdf
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
 
-Writer = Callable[["Mechanism", Structure, dict[str, BodyAssets], Path, Notes], Path]
-FORMATS: dict[str, Writer] = {
-    "openrave": write_openrave,
-    "urdf": write_urdf,
-    "mjcf": write_mjcf,
-    "sdf": write_sdf,
+Writer = Callable[[ExportPlan, Path, Notes], Path]
+
+
+@dataclass(frozen=True)
+class Format:
+    """One export format: its writer, and the engine :mod:`cad2sim.verify` proves it in."""
+
+    writer: Writer
+    engine: str  # a key of cad2sim.verify.engines.ENGINES
+
+
+FORMATS: dict[str, Format] = {
+    "openrave": Format(write_openrave, "openrave-reader"),
+    "urdf": Format(write_urdf, "pinocchio"),
+    "mjcf": Format(write_mjcf, "mujoco"),
+    "sdf": Format(write_sdf, "drake"),
 }
 
 
@@ -68,6 +78,12 @@ def parse_formats(formats: str | Iterable[str], known: Iterable[str] = FORMATS) 
     return [n for n in known if n in wanted]
 
 
+def write_format(plan: ExportPlan, fmt: str, folder: Path) -> tuple[Path, Notes]:
+    """Write one format of a plan into ``folder`` (where the plan put its meshes)."""
+    notes = Notes()
+    return FORMATS[fmt].writer(plan, folder, notes), notes
+
+
 def export(mech: Mechanism, formats: str | Iterable[str], folder: str | Path) -> ExportResult:
     """Write ``mech`` as ``formats`` (``"all"``, ``"urdf"``, ``"urdf,mjcf"`` or a list) into
     ``folder``.
@@ -77,24 +93,19 @@ def export(mech: Mechanism, formats: str | Iterable[str], folder: str | Path) ->
     """
     names = parse_formats(formats)
     folder = Path(folder)
-    structure = build_structure(mech)
-    result = ExportResult(renamed=dict(structure.names.renamed))
-    if result.renamed:
-        result.warnings.append(
-            "renamed for the formats' reserved names and clashes: "
-            + ", ".join(f"{a} -> {b}" for a, b in result.renamed.items())
-        )
     folder.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder.parent, prefix=".cad2sim-export-") as tmp:
         staging = Path(tmp)
-        shared = Notes()
-        assets = {
-            b.name: body_assets(mech.model, b, staging, shared.warnings) for b in structure.bodies
-        }
-        result.warnings += list(dict.fromkeys(shared.warnings))
+        plan = build_plan(mech, staging)
+        result = ExportResult(renamed=dict(plan.structure.names.renamed))
+        if result.renamed:
+            result.warnings.append(
+                "renamed for the formats' reserved names and clashes: "
+                + ", ".join(f"{a} -> {b}" for a, b in result.renamed.items())
+            )
+        result.warnings += plan.warnings
         for name in names:
-            notes = Notes()
-            main = FORMATS[name](mech, structure, assets, staging, notes)
+            main, notes = write_format(plan, name, staging)
             result.main[name] = folder / main.relative_to(staging)
             result.warnings += [f"{name}: {w}" for w in dict.fromkeys(notes.warnings)]
             if notes.inexpressible:

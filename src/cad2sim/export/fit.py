@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.linear import linear_followers
 from cad2sim.export.xml import number
 from cad2sim.kinematics.loops.closed_form import FourBar, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
@@ -42,12 +41,13 @@ class Follower:
     range: tuple[float, float]
 
 
-def followers(mech: Mechanism) -> tuple[dict[str, Follower], list[str]]:
+def followers(
+    mech: Mechanism, linear: dict[str, tuple[str, float]]
+) -> tuple[dict[str, Follower], list[str]]:
     """Every passive variable of a single-input loop as an explicit function, and notes on what
-    could not be expressed."""
+    could not be expressed; ``linear``: the exactly linear ones (:mod:`cad2sim.export.linear`)."""
     out: dict[str, Follower] = {}
     notes: list[str] = []
-    linear = linear_followers(mech)
     for sub in mech.model.substructures:
         if len(sub.inputs) != 1:
             notes.append(

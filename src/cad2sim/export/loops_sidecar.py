@@ -4,20 +4,16 @@ run time (the cut joint, its two frames in their links, inputs, passive joints, 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import yaml
 
 from cad2sim.export.structure import Structure
 from cad2sim.export.xml import number
-from cad2sim.model.model import Substructure
-
-if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+from cad2sim.model.model import Model, Substructure
 
 
 def write_sidecar(
-    mech: Mechanism, structure: Structure, path: Path, substructures: list[Substructure]
+    model: Model, structure: Structure, path: Path, substructures: list[Substructure]
 ) -> None:
     joint_name = {j.variable: j.name for j in structure.joints if j.mimics is None}
     loops = []
@@ -47,7 +43,7 @@ def write_sidecar(
                 "solver": sub.solver_label,
             }
         )
-    document = {"model": mech.name, "units": "m, rad; frames as 3x4 [R | p] rows", "loops": loops}
+    document = {"model": model.name, "units": "m, rad; frames as 3x4 [R | p] rows", "loops": loops}
     path.write_text(
         "# Closed loops of this model that the exported file cannot express.\n"
         + yaml.safe_dump(document, sort_keys=False)

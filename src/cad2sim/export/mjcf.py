@@ -17,26 +17,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.errors import InexpressibleError
-from cad2sim.export.assets import BodyAssets
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, matrix_to_quat
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+    from cad2sim.export.plan import ExportPlan
 
 CONNECT_SPACING = 0.05  # m between the two connect points of a revolute cut joint
 
 
-def write_mjcf(
-    mech: Mechanism,
-    structure: Structure,
-    per_body: dict[str, BodyAssets],
-    folder: Path,
-    notes: Notes,
-) -> Path:
-    model = mech.model
+def write_mjcf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
+    model, structure = plan.model, plan.structure
     root = element(None, "mujoco", model=model.name)
     element(
         root,
@@ -66,7 +59,7 @@ def write_mjcf(
             quat=numbers(matrix_to_quat(origin[:3, :3])),
         )
         nodes[body.name] = node
-        assets = per_body[body.name]
+        assets = plan.assets[body.name]
         inertial = assets.inertial
         I = inertial.inertia
         element(

@@ -15,39 +15,31 @@ frames become ``<Manipulator>``s.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import BodyAssets, LinkInertial, placeholder
-from cad2sim.export.fit import followers
+from cad2sim.export.assets import LinkInertial, placeholder
 from cad2sim.export.notes import Notes
-from cad2sim.export.structure import EngineJoint, Structure
+from cad2sim.export.structure import EngineJoint
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+    from cad2sim.export.plan import ExportPlan
 
 
-def write_openrave(
-    mech: Mechanism,
-    structure: Structure,
-    per_body: dict[str, BodyAssets],
-    folder: Path,
-    notes: Notes,
-) -> Path:
-    model = mech.model
+def write_openrave(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
+    model, structure = plan.model, plan.structure
     robot = element(None, "Robot", name=model.name)
     body_node = element(robot, "KinBody", name=model.name)
     effectors = {e.frame: e for e in model.end_effectors}
     for body in structure.bodies:
         node = element(body_node, "Body", name=body.name, type="dynamic")
         _pose(node, body.T_world_body)
-        assets = per_body[body.name]
+        assets = plan.assets[body.name]
         if assets.mesh is not None:
             geom = element(node, "Geom", type="trimesh")
             element(geom, "Render", assets.mesh)
@@ -58,7 +50,7 @@ def write_openrave(
         node = element(body_node, "Body", name=frame.name, type="dynamic")
         _pose(node, structure.body(frame.body).T_world_body @ frame.T_body_frame)
         _mass(node, placeholder())
-    equations, unexpressed = followers(mech)
+    equations, unexpressed = plan.followers
     notes.inexpressible += unexpressed
     unfollowed: list[str] = []  # passive joints without an equation
     engine_name = {
@@ -131,12 +123,7 @@ def _joint(
                 )
         else:
             unfollowed.append(joint.name)
-    if (
-        kind == "hinge"
-        and joint.kind != "fixed"
-        and (limits is None or not all(math.isfinite(v) for v in limits))
-        and joint.mimics is None
-    ):
+    if joint.continuous:
         attributes["circular"] = "true"
         limits = None
     node = element(parent, "Joint", **attributes)

@@ -18,42 +18,33 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import BodyAssets, LinkInertial
+from cad2sim.export.assets import LinkInertial
 from cad2sim.export.notes import Notes
-from cad2sim.export.structure import Structure
-from cad2sim.export.urdf import UNLIMITED_SLIDE
+from cad2sim.export.structure import UNLIMITED_SLIDE
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, invert, rpy
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+    from cad2sim.export.plan import ExportPlan
 
 CUT_PREFIX = "cut_"  # names of the loop-closing joints: cut_J_3_4
 
 
-def write_sdf(
-    mech: Mechanism,
-    structure: Structure,
-    per_body: dict[str, BodyAssets],
-    folder: Path,
-    notes: Notes,
-) -> Path:
-    model = mech.model
+def write_sdf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
+    model, structure = plan.model, plan.structure
     root = element(None, "sdf", version="1.9")
     node = element(root, "model", name=model.name)
     for body in structure.bodies:
         link = element(node, "link", name=body.name)
         element(link, "pose", _pose(body.T_world_body))
-        assets = per_body[body.name]
+        assets = plan.assets[body.name]
         _inertial(link, assets.inertial)
         if assets.mesh is not None:
             for tag in ("visual", "collision"):
                 geometry = element(element(link, tag, name=tag), "geometry")
                 element(element(geometry, "mesh"), "uri", assets.mesh)
     for joint in structure.joints:
-        kind = joint.kind
-        if kind == "revolute" and joint.limits is None and joint.mimics is None:
-            kind = "continuous"
+        kind = "continuous" if joint.continuous else joint.kind
         j = element(node, "joint", name=joint.name, type=kind)
         element(j, "parent", joint.parent)
         element(j, "child", joint.child)

@@ -15,6 +15,7 @@ CAD's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -30,6 +31,7 @@ if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
 
 AXES = ("x", "y", "z")
+UNLIMITED_SLIDE = 1000.0  # m: for formats that need limits on a slider whose spec gives none
 
 
 @dataclass(frozen=True)
@@ -60,6 +62,13 @@ class EngineJoint:
     velocity: float | None = None
     effort: float | None = None
     passive: bool = False  # a passive variable of a closed loop
+
+    @property
+    def continuous(self) -> bool:
+        """A hinge that turns without limits: URDF's and SDFormat's ``continuous``, OpenRAVE's
+        ``circular``; a screw's slide never is one."""
+        unlimited = self.limits is None or not all(math.isfinite(v) for v in self.limits)
+        return self.kind == "revolute" and self.mimics is None and unlimited
 
 
 @dataclass(frozen=True)

@@ -16,34 +16,24 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.export.assets import BodyAssets
-from cad2sim.export.linear import linear_followers
 from cad2sim.export.loops_sidecar import write_sidecar
 from cad2sim.export.notes import Notes
-from cad2sim.export.structure import EngineJoint, Structure
+from cad2sim.export.structure import UNLIMITED_SLIDE, EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array, rpy
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
-
-UNLIMITED_SLIDE = 1000.0  # m: URDF needs limits on prismatic joints; used when the spec has none
+    from cad2sim.export.plan import ExportPlan
 
 
-def write_urdf(
-    mech: Mechanism,
-    structure: Structure,
-    per_body: dict[str, BodyAssets],
-    folder: Path,
-    notes: Notes,
-) -> Path:
-    model = mech.model
+def write_urdf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
+    model, structure = plan.model, plan.structure
     robot = element(None, "robot", name=model.name)
     for body in structure.bodies:
         link = element(robot, "link", name=body.name)
         if body.link is None:
             continue  # massless intermediate link of a multi-axis joint
-        assets = per_body[body.name]
+        assets = plan.assets[body.name]
         inertial = assets.inertial
         node = element(link, "inertial")
         _origin(node, _translation(inertial.com))
@@ -63,7 +53,7 @@ def write_urdf(
             for tag in ("visual", "collision"):
                 geometry = element(element(link, tag), "geometry")
                 element(geometry, "mesh", filename=assets.mesh)
-    followers = linear_followers(mech)
+    followers = plan.linear
     missing_limits = []
     for joint in structure.joints:
         node = element(robot, "joint", name=joint.name, type=_type(joint))
@@ -101,7 +91,7 @@ def write_urdf(
         _origin(node, frame.T_body_frame)
     open_loops = [s for s in model.substructures if any(v not in followers for v in s.passive)]
     if open_loops:
-        write_sidecar(mech, structure, folder / f"{model.name}.loops.yaml", open_loops)
+        write_sidecar(model, structure, folder / f"{model.name}.loops.yaml", open_loops)
         notes.warnings.append(
             f"URDF cannot close loops: {', '.join(s.name for s in open_loops)} written "
             f"open (passive joints as regular joints), described in "
@@ -113,9 +103,7 @@ def write_urdf(
 
 
 def _type(joint: EngineJoint) -> str:
-    if joint.kind == "revolute" and joint.limits is None and joint.mimics is None:
-        return "continuous"
-    return joint.kind
+    return "continuous" if joint.continuous else joint.kind
 
 
 def _mimic(

@@ -12,8 +12,9 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from cad2sim.errors import Cad2SimError, InexpressibleError
-from cad2sim.export import export, parse_formats
-from cad2sim.export.structure import Structure, build_structure
+from cad2sim.export import FORMATS, parse_formats, write_format
+from cad2sim.export.plan import ExportPlan, build_plan
+from cad2sim.export.structure import Structure
 from cad2sim.model.graph import entering_frame
 from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, EnginePoses
@@ -62,57 +63,48 @@ def verify(
     tolerance: float = 1e-9,
     seed: int = 0,
 ) -> list[Check]:
-    """Export to a temporary folder and check every format in its engine, one :class:`Check`
-    per format whatever happens to the others.
+    """Export to a temporary folder (one plan for every format) and check every format in its
+    engine, one :class:`Check` per format whatever happens to the others.
 
     Raises:
         ExportError: an unknown format name.
         Cad2SimError: ``n`` is not positive, or too few configurations can be assembled.
     """
-    names = parse_formats(formats, ENGINES)
+    names = parse_formats(formats)
     if n < 1:
         raise Cad2SimError(f"the number of configurations must be at least 1, found {n}")
     q = mech.sample(n, np.random.default_rng(seed))
     full = mech.solve(q)
-    structure = build_structure(mech)
-    checks = []
     with tempfile.TemporaryDirectory(prefix="cad2sim-verify-") as tmp:
-        for fmt in names:
-            checks.append(_check_format(mech, structure, fmt, Path(tmp) / fmt, q, full, tolerance))
-    return checks
+        folder = Path(tmp)
+        plan = build_plan(mech, folder)
+        return [_check_format(plan, fmt, folder, q, full, tolerance) for fmt in names]
 
 
 def _check_format(
-    mech: Mechanism,
-    structure: Structure,
-    fmt: str,
-    folder: Path,
-    q: Array,
-    full: Array,
-    tolerance: float,
+    plan: ExportPlan, fmt: str, folder: Path, q: Array, full: Array, tolerance: float
 ) -> Check:
-    engine = ENGINES[fmt]
+    engine = ENGINES[FORMATS[fmt].engine]
     if not engine.available():
-        return Check(fmt, engine.name, "skipped", reason=f"{engine.install}")
+        return Check(fmt, engine.name, "skipped", reason=engine.install)
     try:
-        result = export(mech, fmt, folder)
+        path, notes = write_format(plan, fmt, folder)
     except InexpressibleError as error:
         return Check(fmt, engine.name, "not expressible", reason=str(error))
     except Cad2SimError as error:
         return Check(fmt, engine.name, "error", reason=f"export: {error}")
-    if fmt in result.inexpressible:
-        return Check(
-            fmt, engine.name, "not expressible", reason="; ".join(result.inexpressible[fmt])
-        )
+    if notes.inexpressible:
+        return Check(fmt, engine.name, "not expressible", reason="; ".join(notes.inexpressible))
+    mech, structure = plan.mech, plan.structure
     try:
-        poses = engine.poses(result.main[fmt], structure, full, mech.variables)
+        poses = engine.poses(path, structure, full, mech.variables)
     except Exception as error:  # an engine refusing the file is a finding, not a crash
         message = str(error).strip().splitlines()
         return Check(
             fmt,
             engine.name,
             "error",
-            reason=f"{engine.name} on {result.main[fmt].name}: {type(error).__name__}: "
+            reason=f"{engine.name} on {path.name}: {type(error).__name__}: "
             f"{message[0] if message else ''}",
         )
     return _compare(mech, structure, fmt, engine.name, q, poses, tolerance)

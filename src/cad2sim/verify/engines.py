@@ -196,9 +196,9 @@ class OpenRaveReader:
         return EnginePoses(out)
 
 
-ENGINES: dict[str, Engine] = {
-    "urdf": Pinocchio(),
-    "mjcf": MuJoCo(),
-    "sdf": Drake(),
-    "openrave": OpenRaveReader(),
+ENGINES: dict[str, Engine] = {  # by name; cad2sim.export.FORMATS says which loads which format
+    "pinocchio": Pinocchio(),
+    "mujoco": MuJoCo(),
+    "drake": Drake(),
+    "openrave-reader": OpenRaveReader(),
 }
