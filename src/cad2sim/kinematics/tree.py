@@ -14,7 +14,7 @@ and the regular traversal evaluates, for a batch of configurations, from the bas
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,20 +23,65 @@ from cad2sim.errors import InputError
 from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Model, frozen
+from cad2sim.model.naming import JointKey
 from cad2sim.transforms import Array, identity, invert
 
 
 @dataclass(frozen=True)
-class _Step:
-    """One tree joint of the traversal: link ``child`` entered from link ``parent``."""
+class Step:
+    """One tree joint of a traversal: link ``child`` entered from link ``parent``."""
 
     parent: int
     child: int
-    K: Array  # (4, 4)
-    K_T: Array  # K transposed, for the configuration-last product
+    K_T: Array  # (4, 4): E_parent(0)^-1 · E_child(0), transposed (configuration-last product)
     motions: tuple[Motion, ...]
-    columns: slice  # the joint's variables in q (contiguous: q is sorted by joint)
-    entering: str  # name of F_i_j_j
+    columns: slice  # the joint's variables in the traversal's configuration vector (contiguous)
+    entering: str  # name of F_i_j_j, the child's body frame
+
+
+def tree_steps(model: Model, keys: Iterable[JointKey], column: Mapping[str, int]) -> list[Step]:
+    """The steps of the tree joints ``keys``, parents before children; ``column`` places each
+    variable in the configuration vector the traversal is given (the model's, or a loop's)."""
+    out = []
+    for i, j in sorted(keys, key=lambda key: key[1]):  # T-compatible: parents come first
+        joint = model.joint[(i, j)]
+        start = column[joint.variables[0].name] if joint.variables else 0
+        K = invert(body_pose(model, i)) @ body_pose(model, j)
+        out.append(
+            Step(
+                i,
+                j,
+                frozen(K.T),
+                joint.motions,
+                slice(start, start + len(joint.variables)),
+                joint.frame(j),
+            )
+        )
+    return out
+
+
+def walk(
+    steps: Sequence[Step], q: Array, start: int, twists: Array | None = None
+) -> dict[int, Array]:
+    """Poses (3, 4, N) of every step's child relative to link ``start``'s body frame, for
+    configurations ``q`` (N, variables); with ``twists`` (variables, 6, N), each variable's
+    spatial twist in ``start``'s axes is recorded into it."""
+    n = q.shape[0]
+    poses = {start: np.repeat(identity()[:3, :, None], n, axis=2)}
+    for step in steps:
+        P = np.matmul(step.K_T, poses[step.parent])
+        poses[step.child] = move(P, step.motions, q, step.columns, twists)
+    return poses
+
+
+def move(
+    P: Array, motions: tuple[Motion, ...], q: Array, columns: slice, twists: Array | None
+) -> Array:
+    """Apply a joint's motions to P (3, 4, N) in place, recording twists when asked."""
+    if twists is None:
+        return apply_motions(P, motions, q[:, columns])
+    rows = tuple(range(columns.start, columns.stop))
+    return apply_motions_recording(P, motions, q[:, columns], rows, twists)
 
 
 class TreeKinematics:
@@ -51,26 +96,10 @@ class TreeKinematics:
         self.model = model
         self.variables = tuple(v.name for v in model.variables)
         column = {name: n for n, name in enumerate(self.variables)}
-        entering = {link.index: body_pose(model, link.index) for link in model.links}
-        self._steps: dict[int, _Step] = {}
-        for key in model.tree:
-            i, j = key
-            joint = model.joint[key]
-            variables = joint.variables
-            start = column[variables[0].name] if variables else 0
-            K = invert(entering[i]) @ entering[j]
-            self._steps[j] = _Step(
-                parent=i,
-                child=j,
-                K=frozen(K),
-                K_T=frozen(K.T),
-                motions=joint.motions,
-                columns=slice(start, start + len(variables)),
-                entering=joint.frame(j),
-            )
+        self._steps = {step.child: step for step in tree_steps(model, model.tree, column)}
         self._frame_link = {f.name: f.link for f in model.frames}
         self._offset_T = {
-            f.name: frozen((invert(entering[f.link]) @ f.pose).T) for f in model.frames
+            f.name: frozen((invert(body_pose(model, f.link)) @ f.pose).T) for f in model.frames
         }
 
     @property
@@ -128,7 +157,7 @@ class TreeKinematics:
                 P = spare.pop() if spare else np.empty((3, 4, n))
                 scratch.add(child)
             if step.parent == BASE:
-                P[...] = step.K[:3, :, None]
+                P[...] = step.K_T.T[:3, :, None]
             else:
                 np.matmul(step.K_T, poses[step.parent], out=P)
                 children[step.parent] -= 1
@@ -152,11 +181,7 @@ class TreeKinematics:
             link = self._steps[link].parent
         n = Q.shape[0]
         twists = np.zeros((self.dof, 6, n))
-        P = np.repeat(identity()[:3, :, None], n, axis=2)
-        for step in reversed(path):
-            P = np.matmul(step.K_T, P)
-            columns = tuple(range(step.columns.start, step.columns.stop))
-            apply_motions_recording(P, step.motions, Q[:, step.columns], columns, twists)
+        P = walk(path[::-1], Q, BASE, twists)[self._frame_link[name]]
         pose = np.zeros((n, 4, 4))
         pose[:, :3] = np.matmul(self._offset_T[name], P).transpose(2, 0, 1)
         pose[:, 3, 3] = 1.0

@@ -25,20 +25,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopView
+from cad2sim.kinematics.tree import move, tree_steps, walk
 from cad2sim.model.graph import body_pose, tree_path
-from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
+from cad2sim.model.joints import Motion
 from cad2sim.model.model import Joint, Model, Substructure, frozen
 from cad2sim.model.naming import JointKey
-from cad2sim.transforms import Array, identity, invert
-
-
-@dataclass(frozen=True)
-class _Step:
-    parent: int
-    child: int
-    K_T: Array  # (4, 4): E_parent(0)^-1 · E_child(0), transposed
-    motions: tuple[Motion, ...]
-    columns: tuple[int, ...]  # local variable index of each of the joint's variables
+from cad2sim.transforms import Array, invert
 
 
 @dataclass(frozen=True)
@@ -49,7 +41,7 @@ class _Cut:
     offset_a_T: Array  # E_a(0)^-1 · P_{F_a_b_a}(0) · D_ab, transposed
     offset_b_T: Array  # E_b(0)^-1 · P_{F_a_b_b}(0), transposed
     motions: tuple[Motion, ...]
-    columns: tuple[int, ...]
+    columns: slice
     sign: Array  # (n_variables,): +1 on the path to b, -1 on the path to a, 0 elsewhere
 
 
@@ -82,21 +74,13 @@ class LoopClosure:
         self.frames = {j.frame(k): model.frame[j.frame(k)].pose for j in self.joints for k in j.key}
         column = {name: n for n, name in enumerate(self.variables)}
 
-        def columns(joint: Joint) -> tuple[int, ...]:
-            return tuple(column[v.name] for v in joint.variables)
+        def columns(joint: Joint) -> slice:
+            start = column[joint.variables[0].name] if joint.variables else 0
+            return slice(start, start + len(joint.variables))
 
         tree = [j.key for j in self.joints if j.key not in set(self.cut_joints)]
         entering = {link.index: body_pose(model, link.index) for link in model.links}
-        self._steps = [
-            _Step(
-                i,
-                j,
-                frozen((invert(entering[i]) @ entering[j]).T),
-                model.joint[(i, j)].motions,
-                columns(model.joint[(i, j)]),
-            )
-            for i, j in sorted(tree, key=lambda k: k[1])
-        ]
+        self._steps = tree_steps(model, tree, column)  # the tree kernel, on the loop's variables
         self._cuts = []
         for key in self.cut_joints:
             a, b = key
@@ -105,7 +89,7 @@ class LoopClosure:
             sign = np.zeros(len(self.variables))
             for path, s in ((to_a, -1.0), (to_b, 1.0)):
                 for k in path:
-                    sign[list(columns(model.joint[k]))] = s
+                    sign[columns(model.joint[k])] = s
             P_b = self.frames[joint.frame(b)]
             self._cuts.append(
                 _Cut(
@@ -237,18 +221,15 @@ class LoopClosure:
 
     def _evaluate(self, x: Array, with_jacobian: bool) -> tuple[Array, Array | None]:
         n = x.shape[0]
-        poses: dict[int, Array] = {self.root: np.repeat(identity()[:3, :, None], n, axis=2)}
         twists = np.zeros((len(self.variables), 6, n)) if with_jacobian else None
-        for step in self._steps:
-            P = np.matmul(step.K_T, poses[step.parent])
-            poses[step.child] = _move(P, step.motions, x, step.columns, twists)
+        poses = walk(self._steps, x, self.root, twists)
         residual = np.empty((6 * len(self._cuts), n))
         jacobian = (
             np.empty((6 * len(self._cuts), len(self.variables), n)) if with_jacobian else None
         )
         for c, cut in enumerate(self._cuts):
             cut_twists = np.zeros_like(twists) if twists is not None else None
-            W = _move(
+            W = move(
                 np.matmul(cut.offset_a_T, poses[cut.a]), cut.motions, x, cut.columns, cut_twists
             )
             P_b = np.matmul(cut.offset_b_T, poses[cut.b])
@@ -280,20 +261,6 @@ def _cross(a: Array, b: Array) -> Array:
         ],
         axis=1,
     )
-
-
-def _move(
-    P: Array,
-    motions: tuple[Motion, ...],
-    x: Array,
-    columns: tuple[int, ...],
-    twists: Array | None,
-) -> Array:
-    """Apply a joint's motions to P (3, 4, N) in place, recording twists when asked."""
-    q = x[:, list(columns)]
-    if twists is None:
-        return apply_motions(P, motions, q)
-    return apply_motions_recording(P, motions, q, columns, twists)
 
 
 def rotation_vector(R: Array) -> Array:
