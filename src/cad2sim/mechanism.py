@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.errors import Cad2SimError, LimitWarning
-from cad2sim.kinematics.assembly import Assembly
+from cad2sim.kinematics.assembly import Assembly, OnFailure
 from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
@@ -75,7 +75,7 @@ class Mechanism:
         out.setflags(write=False)
         return out
 
-    def solve(self, q: Array | Iterable[float], on_failure: str = "raise") -> Array:
+    def solve(self, q: Array | Iterable[float], on_failure: OnFailure = "raise") -> Array:
         """The full configuration vector for coordinates ``q`` (dof,) or (N, dof).
 
         Passive variables of closed loops are filled in by their substructure's solver.  A
@@ -91,7 +91,7 @@ class Mechanism:
         self,
         q: Array | Iterable[float],
         frames: Iterable[str] | None = None,
-        on_failure: str = "raise",
+        on_failure: OnFailure = "raise",
     ) -> dict[str, Array]:
         """Frame poses ``T_world_frame`` for coordinates ``q`` (dof,) or (N, dof).
 

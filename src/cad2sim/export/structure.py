@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -49,7 +49,7 @@ class EngineJoint:
     """One-axis joint: the child's frame is parent · origin · motion(value · multiplier)."""
 
     name: str
-    kind: str  # "revolute", "prismatic" or "fixed"
+    kind: Literal["revolute", "prismatic", "fixed"]
     parent: str
     child: str
     origin: Array  # T_parent_child at the zero configuration

@@ -8,6 +8,7 @@ caught here and reported with the substructure, the inputs and the residual left
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,7 +20,8 @@ from cad2sim.kinematics.loops.registry import BUILTIN, make_solver, solver_name
 from cad2sim.model.model import Model
 from cad2sim.transforms import Array
 
-ON_FAILURE = ("raise", "nan")
+OnFailure = Literal["raise", "nan"]
+ON_FAILURE = get_args(OnFailure)
 
 
 @dataclass(frozen=True)
@@ -58,7 +60,7 @@ class Assembly:
                 )
             )
 
-    def solve(self, q: Array, on_failure: str = "raise") -> Array:
+    def solve(self, q: Array, on_failure: OnFailure = "raise") -> Array:
         """Full configuration vectors (N, variables) for independent coordinates q (N, dof)."""
         if on_failure not in ON_FAILURE:
             raise ValueError(f"on_failure must be one of {ON_FAILURE}, found {on_failure!r}")

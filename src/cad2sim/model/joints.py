@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -17,13 +18,19 @@ from cad2sim.transforms import Array, identity
 
 X, Y, Z = 0, 1, 2
 
+JointTypeName = Literal[
+    "fixed", "revolute", "prismatic", "screw", "cylindrical", "spherical", "planar"
+]
+MotionKind = Literal["rot", "trans"]
+Quantity = Literal["angle", "length"]  # of a joint variable: rad or m
+
 
 @dataclass(frozen=True)
 class Motion:
     """An elementary motion: rotate about (``"rot"``) or translate along (``"trans"``) ``axis`` by
     ``scale * q[variable]``."""
 
-    kind: str
+    kind: MotionKind
     axis: int
     variable: int
     scale: float = 1.0
@@ -36,8 +43,8 @@ class JointType:
     ``parameters`` names the required parameters (all lengths, SI) that ``motions`` takes.
     """
 
-    name: str
-    quantities: tuple[str, ...]
+    name: JointTypeName
+    quantities: tuple[Quantity, ...]
     motions: Callable[[Mapping[str, float]], tuple[Motion, ...]]
     parameters: tuple[str, ...] = ()
 
@@ -74,7 +81,7 @@ def _planar(_: Mapping[str, float]) -> tuple[Motion, ...]:
     return (Motion("trans", X, 0), Motion("trans", Y, 1), Motion("rot", Z, 2))
 
 
-JOINT_TYPES: dict[str, JointType] = {
+JOINT_TYPES: dict[JointTypeName, JointType] = {
     t.name: t
     for t in (
         JointType("fixed", (), _fixed),
@@ -86,6 +93,7 @@ JOINT_TYPES: dict[str, JointType] = {
         JointType("planar", ("length", "length", "angle"), _planar),
     )
 }
+assert set(JOINT_TYPES) == set(get_args(JointTypeName))  # one list of names
 
 # Plane (a, b) of a rotation about each axis: column a turns towards column b.
 _ROTATION_PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}

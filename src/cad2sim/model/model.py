@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from cad2sim.model.joints import JOINT_TYPES, JointType, Motion
+from cad2sim.model.joints import JOINT_TYPES, JointType, JointTypeName, Motion, Quantity
 from cad2sim.model.naming import JointKey, joint_frame, joint_label, variable_name
 from cad2sim.transforms import Array
 from cad2sim.units import Units
@@ -56,7 +56,7 @@ class Variable:
     name: str
     joint: JointKey
     k: int
-    quantity: str  # "angle" (rad) or "length" (m)
+    quantity: Quantity  # "angle" (rad) or "length" (m)
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ class Joint:
     """Joint J_ij between links i < j; limits, velocity and effort per variable, SI, or None."""
 
     key: JointKey
-    type: str
+    type: JointTypeName
     name: str
     parameters: Mapping[str, float] = field(default_factory=dict)
     limits: tuple[tuple[float, float] | None, ...] = ()
