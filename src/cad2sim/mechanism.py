@@ -81,6 +81,10 @@ class Mechanism:
         Passive variables of closed loops are filled in by their substructure's solver.  A
         configuration that cannot be assembled raises :class:`cad2sim.AssemblyError`, or, with
         ``on_failure="nan"``, gets NaN passive variables.
+
+        Raises:
+            InputError: ``q`` does not have the shape (dof,) or (N, dof).
+            AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
         Q, single = self._batch(q)
         self._warn_outside_limits(Q)
@@ -102,6 +106,10 @@ class Mechanism:
 
         Returns:
             Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters.
+
+        Raises:
+            InputError: ``q`` has the wrong shape, or a frame is unknown.
+            AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
         Q, single = self._batch(q)
         self._warn_outside_limits(Q)
@@ -114,6 +122,10 @@ class Mechanism:
         Rows are the frame origin's linear velocity then the angular velocity, both in world
         axes, per unit velocity of each coordinate; closed loops included (their passive
         variables follow the inputs by the implicit function theorem).
+
+        Raises:
+            InputError: ``q`` has the wrong shape, or the frame is unknown.
+            AssemblyError: a configuration cannot be assembled.
         """
         Q, single = self._batch(q)
         self._warn_outside_limits(Q)
