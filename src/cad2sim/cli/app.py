@@ -27,6 +27,7 @@ from cad2sim.display import value_text, zero_of
 from cad2sim.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.model.model import Variable
+from cad2sim.text import inert
 from cad2sim.units import SI, Units
 
 app = typer.Typer(
@@ -83,22 +84,23 @@ def _run(action: Callable[[], T]) -> T:
             if message not in _said:  # once per command, however many calls it makes
                 _said.add(message)
                 err.print("[yellow]warning:[/] ", end="")
-                err.print(message, markup=False)
+                err.print(inert(message), markup=False)
         return result
     except ModelError as error:
         count = len(error.problems)
         err.print(f"[bold red]error:[/] the model has {count} problem{'s' * (count != 1)}:")
         for problem in error.problems:
-            err.print(f"  - {problem}", markup=False)
+            err.print(f"  - {inert(str(problem))}", markup=False)
         raise typer.Exit(2) from None
     except (Cad2SimError, OSError) as error:
         err.print("[bold red]error:[/] ", end="")
-        err.print(str(error), markup=False)
+        err.print(inert(str(error)), markup=False)
         raise typer.Exit(1) from None
     except Exception as error:
         err.print("[bold red]internal error:[/] ", end="")
         err.print(
-            f"{type(error).__name__}: {error} (please report this with the model)", markup=False
+            inert(f"{type(error).__name__}: {error} (please report this with the model)"),
+            markup=False,
         )
         raise typer.Exit(1) from None
 
@@ -116,7 +118,7 @@ TrustOption = Annotated[
 def load_model(folder: Path, trust: bool = False) -> Mechanism:
     """Load a model folder for a command, with a status line while it reads (a CAD model's
     first load tessellates its shapes: seconds)."""
-    with err.status(f"reading {escape(str(folder))}"):
+    with err.status(f"reading {escape(inert(str(folder)))}"):
         return _run(lambda: load(folder, trust))
 
 

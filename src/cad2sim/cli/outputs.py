@@ -22,6 +22,7 @@ from cad2sim.cli.app import (
     table,
 )
 from cad2sim.export import FORMATS, parse_formats
+from cad2sim.text import inert
 from cad2sim.verify import verify as verify_formats
 
 
@@ -49,15 +50,15 @@ def export(
     with err.status(f"exporting {mech.name} as {', '.join(formats)}"):
         result = _run(lambda: mech.export(formats, output))
     for warning in result.warnings:
-        err.print(f"[yellow]warning:[/] {escape(warning)}")
+        err.print(f"[yellow]warning:[/] {escape(inert(warning))}")
     for fmt, lines in result.inexpressible.items():
         for line in lines:
-            err.print(f"[yellow]warning:[/] {fmt}: {escape(line)}")
+            err.print(f"[yellow]warning:[/] {fmt}: {escape(inert(line))}")
     for fmt, path in result.main.items():
-        out.print(f"{fmt}: {escape(str(path))}")
+        out.print(f"{fmt}: {escape(inert(str(path)))}")
     meshes = [p for p in result.files if p.parent.name == "meshes"]
     if meshes:
-        out.print(f"meshes: {len(set(meshes))} files in {escape(str(meshes[0].parent))}")
+        out.print(f"meshes: {len(set(meshes))} files in {escape(inert(str(meshes[0].parent)))}")
 
 
 @app.command()
@@ -101,7 +102,7 @@ def verify(
     out.print(results)
     for c in checks:
         if c.reason:
-            out.print(f"{c.format}: {c.status}: {escape(c.reason)}")
+            out.print(f"{c.format}: {c.status}: {escape(inert(c.reason))}")
     if any(c.failed for c in checks):
         raise typer.Exit(1)
 
@@ -134,10 +135,10 @@ def doc(
     mech = load_model(model, trust)
     with err.status(f"writing the report of {mech.name}" + (" and compiling it" if pdf else "")):
         report = _run(lambda: write_report(mech, output, pdf=pdf))
-    out.print(f"tex: {report.tex}")
-    out.print(f"figures: {len(report.figures)} in {report.tex.parent}")
+    out.print(f"tex: {escape(inert(str(report.tex)))}")
+    out.print(f"figures: {len(report.figures)} in {escape(inert(str(report.tex.parent)))}")
     if report.pdf is not None:
-        out.print(f"pdf: {report.pdf}")
+        out.print(f"pdf: {escape(inert(str(report.pdf)))}")
 
 
 @app.command()
@@ -158,7 +159,7 @@ def show(
     values = _run(lambda: _parse_q(q, mech, si=False))
     config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
     _run(lambda: mech.solve(config))  # a configuration that cannot be assembled: one line
-    out.print(f"picture: {_run(lambda: picture(mech, [config], output))}")
+    out.print(f"picture: {escape(inert(str(_run(lambda: picture(mech, [config], output)))))}")
 
 
 @app.command("import-freecad")
@@ -172,9 +173,9 @@ def import_freecad_command(
     with err.status(f"reading {assembly.name}"):
         notes = _run(lambda: import_freecad(assembly, output))
     for note in notes:
-        err.print(f"[yellow]note:[/] {escape(note)}")
+        err.print(f"[yellow]note:[/] {escape(inert(note))}")
     out.print(
-        f"model draft: {output} (mechanism.yaml, frames.csv"
+        f"model draft: {escape(inert(str(output)))} (mechanism.yaml, frames.csv"
         f"{', meshes/' if (output / 'meshes').is_dir() else ''}); complete the joint types "
-        f"in mechanism.yaml, then: cad2sim check {output}"
+        f"in mechanism.yaml, then: cad2sim check {escape(inert(str(output)))}"
     )

@@ -34,6 +34,7 @@ from cad2sim.io.spec import Spec
 from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
+from cad2sim.text import shown
 from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
@@ -81,7 +82,7 @@ def open_cad(path: Path) -> CadFile:
                             path.name,
                             "",
                             f"has no named coordinate system "
-                            f"{key!r}; it has "
+                            f"{shown(key)}; it has "
                             f"{', '.join(named) or 'none'}",
                         )
                     ]
@@ -144,7 +145,8 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
                 Problem(
                     label,
                     f"frames.{name}",
-                    f"{cad_frame!r}: {p.message} ({p.file}{', ' + p.where if p.where else ''})",
+                    f"{shown(cad_frame)}"
+                    f": {p.message} ({p.file}{', ' + p.where if p.where else ''})",
                 )
                 for p in error.problems
             ]

@@ -13,6 +13,7 @@ from cad2sim.errors import Problem
 from cad2sim.io.spec_yaml import read_yaml
 from cad2sim.io.values import Reporter
 from cad2sim.model.model import Inertial, Link, frozen
+from cad2sim.text import shown
 from cad2sim.units import Units
 
 FIELDS = ("mass", "com", "inertia")
@@ -69,7 +70,7 @@ def _density(body: Mapping, r: Reporter, where: str) -> float | None:
 
 def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial | None:
     if not isinstance(body, Mapping):
-        r.add(where, f"expected {{mass, com, inertia}}, found {body!r}")
+        r.add(where, f"expected {{mass, com, inertia}}, found {shown(body)}")
         return None
     r.unknown_keys(dict(body), FIELDS, where)
     missing = [f for f in FIELDS if f not in body]

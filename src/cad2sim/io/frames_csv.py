@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import Problem
+from cad2sim.text import shown
 from cad2sim.transforms import Array, from_rt, nearest_rotation, quat_to_matrix
 from cad2sim.units import Units
 
@@ -107,10 +108,10 @@ def _numbers(
         try:
             value = float(cell)
         except ValueError:
-            bad.append(f"{column}={cell!r} is not a number")
+            bad.append(f"{column}={shown(cell)} is not a number")
             continue
         if not math.isfinite(value):
-            bad.append(f"{column}={cell!r} is not finite")
+            bad.append(f"{column}={shown(cell)} is not finite")
         values.append(value)
     if bad:
         problems.append(Problem(label, where, "; ".join(bad)))

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
+from cad2sim.text import shown
 from cad2sim.transforms import Array, from_rt, invert, quat_to_matrix
 
 PARENT_ASSEMBLY = "Parent Assembly"
@@ -196,7 +197,7 @@ class FcAssembly:
             return self.document.local(name)
         links = {o.name: o for o in self.links}
         if owner not in links:
-            raise self.document.error(owner, f"is not a link of the assembly (in {path!r})")
+            raise self.document.error(owner, f"is not a link of the assembly (in {shown(path)})")
         link = links[owner]
         document, root = self.linked(link)
         if name not in document.objects:
@@ -205,7 +206,7 @@ class FcAssembly:
                     Problem(
                         document.path.name,
                         f"object {name}",
-                        f"no such LCS (named by {path!r} in {self.path.name})",
+                        f"no such LCS (named by {shown(path)} in {self.path.name})",
                     )
                 ]
             )

@@ -21,6 +21,7 @@ from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
 from cad2sim.model.model import EndEffector, Joint, Link, Tolerances
 from cad2sim.model.naming import IDENTIFIER, JointKey, joint_label, parse_joint_key
+from cad2sim.text import shown
 from cad2sim.units import DEFAULTS, KINDS, Units
 
 SPEC_FIELDS = (
@@ -61,7 +62,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     it lacks the links or joints needed to check the other files."""
     r = Reporter(file)
     if not isinstance(raw, Mapping):
-        r.add("", f"expected a mapping with fields {', '.join(SPEC_FIELDS)}, found {raw!r}")
+        r.add("", f"expected a mapping with fields {', '.join(SPEC_FIELDS)}, found {shown(raw)}")
         return None, r.problems
     r.unknown_keys(dict(raw), SPEC_FIELDS, "top level")
     name = _name(raw.get("name"), r)
@@ -93,20 +94,22 @@ def _name(value: object, r: Reporter) -> str:
     if value is None:
         r.add("name", "missing; expected a model name of letters, digits and _")
     elif not isinstance(value, str) or not IDENTIFIER.fullmatch(value):
-        r.add("name", f"expected letters, digits and _ only ([A-Za-z0-9_]+), found {value!r}")
+        r.add("name", f"expected letters, digits and _ only ([A-Za-z0-9_]+), found {shown(value)}")
     return str(value)
 
 
 def _units(value: object, r: Reporter) -> Units:
     if not isinstance(value, Mapping):
-        r.add("units", f"expected a mapping such as {{length: mm, angle: deg}}, found {value!r}")
+        r.add(
+            "units", f"expected a mapping such as {{length: mm, angle: deg}}, found {shown(value)}"
+        )
         return Units()
     r.unknown_keys(dict(value), tuple(KINDS), "units")
     chosen = dict(DEFAULTS)
     for kind, table in KINDS.items():
         unit = value.get(kind, DEFAULTS[kind])
         if unit not in table:
-            r.add(f"units.{kind}", f"expected one of {'|'.join(table)}, found {unit!r}")
+            r.add(f"units.{kind}", f"expected one of {'|'.join(table)}, found {shown(unit)}")
         else:
             chosen[kind] = unit
     return Units(**chosen)
@@ -114,19 +117,22 @@ def _units(value: object, r: Reporter) -> Units:
 
 def _links(value: object, r: Reporter) -> tuple[Link, ...]:
     if not isinstance(value, Mapping) or not value:
-        r.add("links", f"expected a mapping of link number -> name (1: base, ...), found {value!r}")
+        r.add(
+            "links",
+            f"expected a mapping of link number -> name (1: base, ...), found {shown(value)}",
+        )
         return ()
     links: list[Link] = []
     names: dict[str, int] = {}
     for number, name in value.items():
         if isinstance(number, bool) or not isinstance(number, int) or number < 1:
-            r.add(f"links.{number}", f"link numbers must be integers >= 1, found {number!r}")
+            r.add(f"links.{number}", f"link numbers must be integers >= 1, found {shown(number)}")
             continue
         if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-            r.add(f"link {number}", f"name must be letters, digits and _ only, found {name!r}")
+            r.add(f"link {number}", f"name must be letters, digits and _ only, found {shown(name)}")
             continue
         if name in names:
-            r.add(f"link {number}", f"name {name!r} is already used by link {names[name]}")
+            r.add(f"link {number}", f"name {shown(name)} is already used by link {names[name]}")
         names[name] = number
         links.append(Link(number, name))
     numbers = sorted(link.index for link in links)
@@ -140,7 +146,7 @@ def _joints(
     value: object, links: set[int], units: Units, r: Reporter
 ) -> tuple[tuple[Joint, ...], set[JointKey]]:
     if not isinstance(value, Mapping) or not value:
-        r.add("joints", f"expected a mapping of 'i-j' -> {{type: ...}}, found {value!r}")
+        r.add("joints", f"expected a mapping of 'i-j' -> {{type: ...}}, found {shown(value)}")
         return (), set()
     joints: dict[JointKey, Joint] = {}
     unreadable: set[JointKey] = set()
@@ -170,17 +176,17 @@ def _joints(
 
 def _joint(key: JointKey, body: object, units: Units, r: Reporter, where: str) -> Joint | None:
     if not isinstance(body, Mapping):
-        r.add(where, f"expected a mapping such as {{type: revolute}}, found {body!r}")
+        r.add(where, f"expected a mapping such as {{type: revolute}}, found {shown(body)}")
         return None
     r.unknown_keys(dict(body), JOINT_FIELDS, where)
     type_name = body.get("type")
     if type_name not in JOINT_TYPES:
-        r.add(where, f"type must be one of {', '.join(JOINT_TYPES)}, found {type_name!r}")
+        r.add(where, f"type must be one of {', '.join(JOINT_TYPES)}, found {shown(type_name)}")
         return None
     kind = JOINT_TYPES[type_name]
     name = body.get("name", f"J_{key[0]}_{key[1]}")
     if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-        r.add(where, f"name must be letters, digits and _ only, found {name!r}")
+        r.add(where, f"name must be letters, digits and _ only, found {shown(name)}")
     parameters: dict[str, float] = {}
     for parameter in kind.parameters:
         if parameter not in body:
@@ -221,7 +227,8 @@ def _limits(
     pairs = [value] if dof == 1 else value
     if not isinstance(pairs, list | tuple) or len(pairs) != dof:
         r.add(
-            where, f"limits must be {dof} pairs [lower, upper] (one per variable), found {value!r}"
+            where,
+            f"limits must be {dof} pairs [lower, upper] (one per variable), found {shown(value)}",
         )
         return (None,) * dof
     out: list[tuple[float, float] | None] = []
@@ -253,7 +260,7 @@ def _per_variable(
         return ()
     values = value if isinstance(value, list | tuple) else [value] * dof
     if len(values) != dof:
-        r.add(where, f"{what} must be one number or {dof} (one per variable), found {value!r}")
+        r.add(where, f"{what} must be one number or {dof} (one per variable), found {shown(value)}")
         return (None,) * dof
     out: list[float | None] = []
     for v, factor in zip(values, factors, strict=True):
@@ -268,13 +275,13 @@ def _tree(value: object, r: Reporter) -> tuple[JointKey, ...] | None:
     if value is None:
         return None
     if not isinstance(value, list | tuple):
-        r.add("tree", f"expected a list of joints such as [1-2, 2-3], found {value!r}")
+        r.add("tree", f"expected a list of joints such as [1-2, 2-3], found {shown(value)}")
         return None
     keys: list[JointKey] = []
     for item in value:
         key = parse_joint_key(item)
         if key is None:
-            r.add("tree", f"entries must be joints written 'i-j', found {item!r}")
+            r.add("tree", f"entries must be joints written 'i-j', found {shown(item)}")
         else:
             keys.append(key)
     return tuple(keys)
@@ -282,7 +289,7 @@ def _tree(value: object, r: Reporter) -> tuple[JointKey, ...] | None:
 
 def _tolerances(value: object, units: Units, r: Reporter) -> Tolerances:
     if not isinstance(value, Mapping):
-        r.add("tolerances", f"expected {{position: ..., angle: ...}}, found {value!r}")
+        r.add("tolerances", f"expected {{position: ..., angle: ...}}, found {shown(value)}")
         return Tolerances()
     r.unknown_keys(dict(value), ("position", "angle"), "tolerances")
     default = Tolerances()

@@ -12,6 +12,7 @@ import numpy as np
 from cad2sim.io.values import Reporter
 from cad2sim.model.model import EndEffector, Link, frozen
 from cad2sim.model.naming import IDENTIFIER, JointKey, parse_joint_key
+from cad2sim.text import shown
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
 
@@ -46,26 +47,27 @@ class CadSource:
 def parse_substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
     if not isinstance(value, list | tuple):
         r.add(
-            "substructures", f"expected a list of {{name, joints, inputs, solver}}, found {value!r}"
+            "substructures",
+            f"expected a list of {{name, joints, inputs, solver}}, found {shown(value)}",
         )
         return ()
     out: list[SubstructureSpec] = []
     for n, body in enumerate(value):
         where = f"substructures[{n}]"
         if not isinstance(body, Mapping):
-            r.add(where, f"expected {{name, joints, inputs, solver}}, found {body!r}")
+            r.add(where, f"expected {{name, joints, inputs, solver}}, found {shown(body)}")
             continue
         r.unknown_keys(dict(body), SUBSTRUCTURE_FIELDS, where)
         name = body.get("name")
         if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-            r.add(where, f"name must be letters, digits and _ only, found {name!r}")
+            r.add(where, f"name must be letters, digits and _ only, found {shown(name)}")
             continue
         where = f"substructure {name}"
         joints = []
         for item in body.get("joints") or []:
             key = parse_joint_key(item)
             if key is None:
-                r.add(where, f"joints must be written 'i-j', found {item!r}")
+                r.add(where, f"joints must be written 'i-j', found {shown(item)}")
             else:
                 joints.append(key)
         if not joints:
@@ -73,7 +75,8 @@ def parse_substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, .
         inputs = body.get("inputs") or []
         if not isinstance(inputs, list | tuple) or not all(isinstance(v, str) for v in inputs):
             r.add(
-                where, f"inputs must be a list of variable names such as [q_1_2], found {inputs!r}"
+                where,
+                f"inputs must be a list of variable names such as [q_1_2], found {shown(inputs)}",
             )
             inputs = []
         solver = body.get("solver", "auto")
@@ -81,11 +84,11 @@ def parse_substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, .
             r.add(
                 where,
                 f"solver must be 'auto', a built-in solver's name, 'module:Class' or a "
-                f"class, found {solver!r}",
+                f"class, found {shown(solver)}",
             )
         idle = body.get("idle") or []
         if not isinstance(idle, list | tuple) or not all(isinstance(v, str) for v in idle):
-            r.add(where, f"idle must be a list of variable names, found {idle!r}")
+            r.add(where, f"idle must be a list of variable names, found {shown(idle)}")
             idle = []
         out.append(SubstructureSpec(name, tuple(joints), tuple(inputs), solver, tuple(idle)))
     return tuple(out)
@@ -101,7 +104,8 @@ def parse_end_effectors(
     if not isinstance(entries, Mapping):
         r.add(
             "end_effectors",
-            f"expected a list of frames or a mapping frame -> {{base, direction}}, found {value!r}",
+            f"expected a list of frames or a mapping frame -> {{base, direction}}"
+            f", found {shown(value)}",
         )
         return ()
     by_name = {link.name: link.index for link in links}
@@ -110,13 +114,13 @@ def parse_end_effectors(
         where = f"end_effectors.{frame}"
         body = body or {}
         if not isinstance(body, Mapping):
-            r.add(where, f"expected {{base, direction}}, found {body!r}")
+            r.add(where, f"expected {{base, direction}}, found {shown(body)}")
             continue
         r.unknown_keys(dict(body), ("base", "direction"), where)
         base = body.get("base", 1)
         base = by_name.get(base, base)
         if base not in by_name.values():
-            r.add(where, f"base must be a link (number or name), found {body.get('base')!r}")
+            r.add(where, f"base must be a link (number or name), found {shown(body.get('base'))}")
             continue
         direction = r.vector(body.get("direction", [0, 0, 1]), 3, where, "direction")
         if direction is None:
@@ -140,7 +144,8 @@ def parse_cad(
     if not isinstance(value, Mapping) or not isinstance(value.get("file"), str):
         r.add(
             "cad",
-            f"expected {{file: assembly.FCStd, parts: {{link: [part, ...]}}}}, found {value!r}",
+            f"expected {{file: assembly.FCStd, parts: {{link: [part, ...]}}}}"
+            f", found {shown(value)}",
         )
         return None
     r.unknown_keys(dict(value), ("file", "parts"), "cad")
@@ -148,7 +153,7 @@ def parse_cad(
     parts: dict[str, tuple[str, ...]] = {}
     raw_parts = value.get("parts") or {}
     if not isinstance(raw_parts, Mapping):
-        r.add("cad.parts", f"expected link -> [CAD part, ...], found {raw_parts!r}")
+        r.add("cad.parts", f"expected link -> [CAD part, ...], found {shown(raw_parts)}")
         raw_parts = {}
     for link, items in raw_parts.items():
         if link not in names:
@@ -156,7 +161,7 @@ def parse_cad(
             continue
         items = [items] if isinstance(items, str) else items
         if not isinstance(items, list | tuple) or not all(isinstance(i, str) for i in items):
-            r.add(f"cad.parts.{link}", f"expected a list of CAD part names, found {items!r}")
+            r.add(f"cad.parts.{link}", f"expected a list of CAD part names, found {shown(items)}")
             continue
         parts[str(link)] = tuple(items)
     mapping: dict[str, str] = {}

@@ -12,6 +12,9 @@ from typing import Any
 import yaml
 
 from cad2sim.errors import Problem
+from cad2sim.text import shown
+
+MAX_VALUES = 100_000  # values a YAML input may expand to: a spec has hundreds, an alias bomb 1e9
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -26,7 +29,7 @@ class _StrictLoader(yaml.SafeLoader):
                 raise yaml.constructor.ConstructorError(
                     None,
                     None,
-                    f"key {key!r} given twice (first on line {seen[key]})",
+                    f"key {shown(key)} given twice (first on line {seen[key]})",
                     key_node.start_mark,
                 )
             seen[key] = line
@@ -40,7 +43,9 @@ def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
     except (OSError, UnicodeDecodeError) as error:
         return None, [Problem(label, "", f"cannot be read: {error}")]
     try:
-        return yaml.load(text, Loader=_StrictLoader), []
+        data = yaml.load(text, Loader=_StrictLoader)
+    except RecursionError:
+        return None, [Problem(label, "", "nested too deeply to read (thousands of levels)")]
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -49,4 +54,31 @@ def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
             message = f"{message}; tags that build Python objects are not allowed"
         return None, [Problem(label, where, f"malformed YAML: {message}")]
     except yaml.YAMLError as error:
-        return None, [Problem(label, "", f"malformed YAML: {error}")]
+        return None, [Problem(label, "", f"malformed YAML: {shown(str(error))}")]
+    if _expands_beyond(data, MAX_VALUES):
+        return None, [
+            Problem(
+                label,
+                "",
+                f"expands to more than {MAX_VALUES} values through its aliases (&/*): not "
+                f"a mechanism spec (an alias bomb?)",
+            )
+        ]
+    return data, []
+
+
+def _expands_beyond(data: object, limit: int) -> bool:
+    """Whether ``data`` holds more than ``limit`` values, counting a shared (aliased) value each
+    time it occurs, as a reader walking it would; stops as soon as it knows."""
+    count, stack = 0, [data]
+    while stack:
+        value = stack.pop()
+        count += 1
+        if count > limit:
+            return True
+        if isinstance(value, dict):
+            stack.extend(value.keys())
+            stack.extend(value.values())
+        elif isinstance(value, list | tuple):
+            stack.extend(value)
+    return False

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from cad2sim.errors import Problem
+from cad2sim.text import shown
 
 
 class Reporter:
@@ -24,17 +25,17 @@ class Reporter:
     def number(self, value: object, where: str, what: str) -> float | None:
         """``value`` as a finite float, or a problem naming ``what`` was expected."""
         if isinstance(value, bool) or not isinstance(value, int | float):
-            self.add(where, f"{what} must be a number, found {value!r}")
+            self.add(where, f"{what} must be a number, found {shown(value)}")
             return None
         if not math.isfinite(value):
-            self.add(where, f"{what} must be finite, found {value!r}")
+            self.add(where, f"{what} must be finite, found {shown(value)}")
             return None
         return float(value)
 
     def vector(self, value: object, size: int, where: str, what: str) -> list[float] | None:
         """``value`` as a list of ``size`` finite floats."""
         if not isinstance(value, list | tuple) or len(value) != size:
-            self.add(where, f"{what} must be a list of {size} numbers, found {value!r}")
+            self.add(where, f"{what} must be a list of {size} numbers, found {shown(value)}")
             return None
         numbers = [self.number(v, where, f"{what}[{n}]") for n, v in enumerate(value)]
         return None if any(v is None for v in numbers) else [float(v) for v in numbers]  # type: ignore[arg-type]
@@ -42,4 +43,6 @@ class Reporter:
     def unknown_keys(self, mapping: dict, allowed: tuple[str, ...], where: str) -> None:
         for key in mapping:
             if key not in allowed:
-                self.add(where, f"unknown field {key!r}; expected one of: {', '.join(allowed)}")
+                self.add(
+                    where, f"unknown field {shown(key)}; expected one of: {', '.join(allowed)}"
+                )
