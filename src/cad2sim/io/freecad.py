@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -83,6 +84,31 @@ class FcDocument:
         return ModelError([Problem(self.path.name, f"object {name}", message)])
 
 
+MAX_DOCUMENT = 64 << 20  # bytes of Document.xml (the largest real ones are a few MB)
+MAX_SHAPE = 512 << 20  # bytes of one stored BRep shape
+MAX_RATIO = 200  # inflated / compressed size: XML and BRep text compress 5-20x, bombs 1000x
+
+
+def read_member(archive: zipfile.ZipFile, name: str, label: str, limit: int) -> bytes:
+    """A member of an .FCStd zip, refused (ModelError naming it) when it would inflate beyond
+    ``limit`` bytes or by more than ``MAX_RATIO`` (a zip bomb).  zipfile never yields more than
+    the size the member's header declares, so checking that size bounds the work."""
+    info = archive.getinfo(name)
+    ratio = info.file_size / max(info.compress_size, 1)
+    if info.file_size > limit or (info.file_size > 1 << 20 and ratio > MAX_RATIO):
+        raise ModelError(
+            [
+                Problem(
+                    label,
+                    name,
+                    f"inflates to {info.file_size} bytes from {info.compress_size} (limit "
+                    f"{limit} bytes, ratio {MAX_RATIO}): refused as a zip bomb",
+                )
+            ]
+        )
+    return archive.read(info)
+
+
 def read_document(path: Path) -> FcDocument:
     """Parse an .FCStd file's Document.xml."""
     label = path.name
@@ -92,10 +118,10 @@ def read_document(path: Path) -> FcDocument:
         with zipfile.ZipFile(path) as archive:
             if "Document.xml" not in archive.namelist():
                 raise ModelError([Problem(label, "", "holds no Document.xml: not a FreeCAD file")])
-            root = ET.fromstring(archive.read("Document.xml"))
-    except zipfile.BadZipFile:
+            root = ET.fromstring(read_member(archive, "Document.xml", label, MAX_DOCUMENT))
+    except (zipfile.BadZipFile, zlib.error, EOFError) as error:
         raise ModelError(
-            [Problem(label, "", "is not a zip archive: not a FreeCAD .FCStd file")]
+            [Problem(label, "", f"is not a zip archive ({shown(str(error))}): not a FreeCAD file")]
         ) from None
     except ET.ParseError as error:
         raise ModelError([Problem(label, "Document.xml", f"malformed XML: {error}")]) from None

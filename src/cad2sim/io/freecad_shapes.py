@@ -14,7 +14,14 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from cad2sim.io.freecad import LINK_TYPE, FcAssembly, FcDocument, FcObject
+from cad2sim.io.freecad import (
+    LINK_TYPE,
+    MAX_SHAPE,
+    FcAssembly,
+    FcDocument,
+    FcObject,
+    read_member,
+)
 from cad2sim.io.occ import moved, ocp_available, tessellate
 from cad2sim.io.shape_cache import file_digest
 from cad2sim.transforms import Array
@@ -119,7 +126,7 @@ def _read_brep(document: FcDocument, shape_file: str) -> object | None:
         if shape_file not in archive.namelist():
             return None
         path = Path(tmp) / "shape.brp"
-        path.write_bytes(archive.read(shape_file))
+        path.write_bytes(read_member(archive, shape_file, document.path.name, MAX_SHAPE))
         shape = TopoDS_Shape()
         BRepTools.Read_s(shape, str(path), BRep_Builder())
     return None if shape.IsNull() else shape
