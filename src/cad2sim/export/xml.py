@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from pathlib import Path
@@ -34,6 +35,24 @@ def element(
 
 
 def write(root: ET.Element, path: Path) -> None:
+    """Write indented XML.  ElementTree indents and serializes recursively, one call per level:
+    a long chain written as nested bodies (MJCF) is given the room its depth needs."""
     tree = ET.ElementTree(root)
-    ET.indent(tree, space="  ")
-    tree.write(path, encoding="utf-8", xml_declaration=True)
+    needed = 4 * _depth(root) + 200
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, needed))
+    try:
+        ET.indent(tree, space="  ")
+        tree.write(path, encoding="utf-8", xml_declaration=True)
+    finally:
+        sys.setrecursionlimit(limit)
+
+
+def _depth(root: ET.Element) -> int:
+    """How deeply elements nest below ``root``, counted without recursion."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        node, level = stack.pop()
+        deepest = max(deepest, level)
+        stack.extend((child, level + 1) for child in node)
+    return deepest

@@ -161,8 +161,7 @@ def read_document(path: Path) -> FcDocument:
     for obj in objects.values():
         for child in obj.group:
             container.setdefault(child, obj.name)
-        if obj.type == "PartDesign::Body":  # a Body's features sit in it too
-            pass
+    _check_containers(label, container)
     return FcDocument(path, objects, container)
 
 
@@ -252,6 +251,24 @@ class FcAssembly:
     def _container_pose(self, name: str) -> Array:
         container = self.document.container.get(name)
         return self.document.local(container) if container else np.eye(4)
+
+
+def _check_containers(label: str, container: dict[str, str]) -> None:
+    """Groups must nest: a group that contains itself, directly or through others, is refused
+    (every walk up the containers would never end)."""
+    done: set[str] = set()
+    for start in container:
+        chain: list[str] = []
+        name: str | None = start
+        while name is not None and name not in done:
+            if name in chain:
+                loop = " -> ".join(chain[chain.index(name) :] + [name])
+                raise ModelError(
+                    [Problem(label, f"object {name}", f"groups contain each other: {shown(loop)}")]
+                )
+            chain.append(name)
+            name = container.get(name)
+        done.update(chain)
 
 
 def _string(node: ET.Element | None) -> str | None:

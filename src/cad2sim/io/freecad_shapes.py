@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from cad2sim.errors import ModelError, Problem
 from cad2sim.io.freecad import (
     LINK_TYPE,
     MAX_SHAPE,
@@ -93,11 +94,23 @@ def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:
 
 
 def _stored(
-    assembly: FcAssembly, document: FcDocument, root: str, T_world_root: Array
+    assembly: FcAssembly,
+    document: FcDocument,
+    root: str,
+    T_world_root: Array,
+    inside: tuple[tuple[Path, str], ...] = (),
 ) -> list[tuple[tuple[FcDocument, str], Array]]:
     """The stored shapes that make up ``root`` and where each sits, through links into other
     documents (a part may itself be an assembly).  A Body's stored shape carries the Body's
-    placement; a feature's is relative to its container; a link places its own root."""
+    placement; a feature's is relative to its container; a link places its own root.  Links
+    that place each other in a circle are refused."""
+    here = (document.path.resolve(), root)
+    if here in inside:
+        loop = " -> ".join(f"{path.name}#{name}" for path, name in (*inside, here))
+        raise ModelError(
+            [Problem(document.path.name, f"object {root}", f"links form a cycle: {loop}")]
+        )
+    inside = (*inside, here)
     obj = document.objects[root]
     if obj.type == "PartDesign::Body":
         inverse = np.linalg.inv(obj.placement) if obj.placement is not None else np.eye(4)
@@ -112,7 +125,7 @@ def _stored(
         elif child.type == LINK_TYPE and child.linked is not None:
             linked, linked_root = assembly.linked_from(document, child)
             placement = child.placement if child.placement is not None else np.eye(4)
-            out += _stored(assembly, linked, linked_root, T_world_root @ placement)
+            out += _stored(assembly, linked, linked_root, T_world_root @ placement, inside)
     return out
 
 
