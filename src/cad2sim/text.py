@@ -30,3 +30,9 @@ def shown(value: object) -> str:
     """A value as quoted in a message: its repr, bounded in work and length, inert."""
     text = inert(_REPR.repr(value))
     return text if len(text) <= MAX_SHOWN else text[: MAX_SHOWN - 3] + "..."
+
+
+def shown_name(name: str) -> str:
+    """A name from a file as shown in a message: unquoted, inert, at most ``MAX_SHOWN`` long."""
+    text = inert(name)
+    return text if len(text) <= MAX_SHOWN else text[: MAX_SHOWN - 3] + "..."

@@ -68,11 +68,13 @@ def matrix_to_quat(R: ArrayLike) -> Array:
 
 
 def nearest_rotation(M: ArrayLike) -> Array:
-    """The rotation matrix closest to ``M`` in the Frobenius norm (polar decomposition via SVD)."""
+    """The rotation matrices closest to ``M`` (..., 3, 3) in the Frobenius norm (polar
+    decomposition via SVD, the last singular direction flipped where that gives det = 1)."""
     U, _, Vt = np.linalg.svd(np.asarray(M, dtype=float))
-    D = np.eye(3)
-    D[2, 2] = np.sign(np.linalg.det(U @ Vt))
-    return U @ D @ Vt
+    flip = np.where(np.linalg.det(U @ Vt) < 0, -1.0, 1.0)
+    U = U.copy()
+    U[..., :, 2] *= flip[..., None]
+    return U @ Vt
 
 
 def rotation_angle(R: ArrayLike) -> Array:

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import Problem
-from cad2sim.text import shown
-from cad2sim.transforms import Array, from_rt, nearest_rotation, quat_to_matrix
+from cad2sim.text import shown, shown_name
+from cad2sim.transforms import Array, nearest_rotation, quat_to_matrix
 from cad2sim.units import Units
 
 POSITION = ["x", "y", "z"]
@@ -62,7 +62,9 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
             )
         ]
     problems: list[Problem] = []
-    rows: list[FrameRow] = []
+    names: list[str] = []
+    lines_of: list[int] = []
+    table: list[list[float]] = []
     first_line: dict[str, int] = {}
     for line, cells in numbered[1:]:
         where = f"line {line}"
@@ -72,22 +74,38 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
             )
             continue
         name = cells[0]
-        values = _numbers(cells[1:], columns[1:], label, f"{where} ({name})", problems)
-        if values is None:
+        values, bad = _numbers(cells[1:], columns[1:])
+        if bad:
+            problems.append(Problem(label, f"{where} ({shown_name(name)})", bad))
             continue
         if name in first_line:
             problems.append(
                 Problem(
                     label,
                     f"{where}",
-                    f"frame {name} is listed twice (first on line {first_line[name]})",
+                    f"frame {shown_name(name)} is listed twice (first on line {first_line[name]})",
                 )
             )
             continue
         first_line[name] = line
-        R = _rotation(values[3:], rotation, label, f"{where} ({name})", problems)
-        if R is not None:
-            rows.append(FrameRow(name, from_rt(R, np.array(values[:3]) * units.to_m), line))
+        names.append(name)
+        lines_of.append(line)
+        table.append(values)
+    if not table:
+        return [], problems
+    values_array = np.array(table)
+    rotations, bad = _rotations(values_array[:, 3:], rotation)
+    for k, message in bad.items():
+        problems.append(Problem(label, f"line {lines_of[k]} ({shown_name(names[k])})", message))
+    poses = np.zeros((len(table), 4, 4))
+    poses[:, :3, :3] = rotations
+    poses[:, :3, 3] = values_array[:, :3] * units.to_m
+    poses[:, 3, 3] = 1.0
+    rows = [
+        FrameRow(name, poses[k], line)
+        for k, (name, line) in enumerate(zip(names, lines_of, strict=True))
+        if k not in bad
+    ]
     return rows, problems
 
 
@@ -99,54 +117,44 @@ def _rotation_columns(columns: list[str]) -> str | None:
     return None
 
 
-def _numbers(
-    cells: list[str], columns: list[str], label: str, where: str, problems: list[Problem]
-) -> list[float] | None:
-    values: list[float] = []
+def _numbers(cells: list[str], columns: list[str]) -> tuple[list[float], str]:
+    """The cells as finite floats, or what is wrong with them ("" when nothing)."""
+    try:
+        values = [float(cell) for cell in cells]
+    except ValueError:
+        values = []
+    if values and all(math.isfinite(v) for v in values):
+        return values, ""
     bad = []
     for cell, column in zip(cells, columns, strict=True):
         try:
-            value = float(cell)
+            if not math.isfinite(float(cell)):
+                bad.append(f"{column}={shown(cell)} is not finite")
         except ValueError:
             bad.append(f"{column}={shown(cell)} is not a number")
-            continue
-        if not math.isfinite(value):
-            bad.append(f"{column}={shown(cell)} is not finite")
-        values.append(value)
-    if bad:
-        problems.append(Problem(label, where, "; ".join(bad)))
-        return None
-    return values
+    return [], "; ".join(bad)
 
 
-def _rotation(
-    values: list[float], kind: str, label: str, where: str, problems: list[Problem]
-) -> Array | None:
+def _rotations(values: Array, kind: str) -> tuple[Array, dict[int, str]]:
+    """Rotation matrices (N, 3, 3) from the rotation columns of every row, CAD rounding taken
+    out, and the rows that are no rotation (row -> why), all rows at once."""
+    bad: dict[int, str] = {}
     if kind == "quaternion":
-        norm = float(np.linalg.norm(values))
-        if abs(norm - 1.0) > ROTATION_TOLERANCE:
-            problems.append(
-                Problem(
-                    label,
-                    where,
-                    f"quaternion has norm {norm:.6g}; expected a "
-                    f"unit quaternion (within {ROTATION_TOLERANCE})",
-                )
+        norms = np.linalg.norm(values, axis=1)
+        for k in np.flatnonzero(np.abs(norms - 1.0) > ROTATION_TOLERANCE):
+            bad[int(k)] = (
+                f"quaternion has norm {norms[k]:.6g}; expected a unit quaternion "
+                f"(within {ROTATION_TOLERANCE})"
             )
-            return None
-        return quat_to_matrix(values)
-    M = np.array(values).reshape(3, 3)
-    deviation = float(np.abs(M.T @ M - np.eye(3)).max())
-    det = float(np.linalg.det(M))
-    if deviation > ROTATION_TOLERANCE or det < 0:
-        problems.append(
-            Problem(
-                label,
-                where,
-                f"r11..r33 is not a rotation matrix: |R^T R - I| = "
-                f"{deviation:.3g} (tolerance {ROTATION_TOLERANCE}), "
-                f"det = {det:.6g} (expected 1)",
-            )
+        safe = np.where(norms[:, None] > 0, values, [1.0, 0.0, 0.0, 0.0])
+        return quat_to_matrix(safe), bad
+    M = values.reshape(-1, 3, 3)
+    deviation = np.abs(np.swapaxes(M, 1, 2) @ M - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(M)
+    for k in np.flatnonzero((deviation > ROTATION_TOLERANCE) | (det < 0)):
+        bad[int(k)] = (
+            f"r11..r33 is not a rotation matrix: |R^T R - I| = {deviation[k]:.3g} "
+            f"(tolerance {ROTATION_TOLERANCE}), det = {det[k]:.6g} (expected 1)"
         )
-        return None
-    return nearest_rotation(M)
+    good = np.where(((deviation <= ROTATION_TOLERANCE) & (det >= 0))[:, None, None], M, np.eye(3))
+    return nearest_rotation(good), bad

@@ -98,9 +98,8 @@ class TreeKinematics:
         column = {name: n for n, name in enumerate(self.variables)}
         self._steps = {step.child: step for step in tree_steps(model, model.tree, column)}
         self._frame_link = {f.name: f.link for f in model.frames}
-        self._offset_T = {
-            f.name: frozen((invert(body_pose(model, f.link)) @ f.pose).T) for f in model.frames
-        }
+        body_inverse = {link.index: invert(body_pose(model, link.index)) for link in model.links}
+        self._offset_T = {f.name: frozen((body_inverse[f.link] @ f.pose).T) for f in model.frames}
 
     @property
     def dof(self) -> int:
