@@ -7,6 +7,7 @@ rotation are rejected.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 from dataclasses import dataclass
@@ -62,27 +63,26 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
             )
         ]
     problems: list[Problem] = []
+    body = numbered[1:]
+    complete = [(line, cells) for line, cells in body if len(cells) == len(columns)]
+    problems += [
+        Problem(label, f"line {line}", f"expected {len(columns)} columns, found {len(cells)}")
+        for line, cells in body
+        if len(cells) != len(columns)
+    ]
+    table, usable = _table(complete, columns, label, problems)
     names: list[str] = []
     lines_of: list[int] = []
-    table: list[list[float]] = []
+    kept: list[int] = []
     first_line: dict[str, int] = {}
-    for line, cells in numbered[1:]:
-        where = f"line {line}"
-        if len(cells) != len(columns):
-            problems.append(
-                Problem(label, where, f"expected {len(columns)} columns, found {len(cells)}")
-            )
-            continue
+    for k in usable:
+        line, cells = complete[k]
         name = cells[0]
-        values, bad = _numbers(cells[1:], columns[1:])
-        if bad:
-            problems.append(Problem(label, f"{where} ({shown_name(name)})", bad))
-            continue
         if name in first_line:
             problems.append(
                 Problem(
                     label,
-                    f"{where}",
+                    f"line {line}",
                     f"frame {shown_name(name)} is listed twice (first on line {first_line[name]})",
                 )
             )
@@ -90,14 +90,14 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
         first_line[name] = line
         names.append(name)
         lines_of.append(line)
-        table.append(values)
-    if not table:
+        kept.append(k)
+    if not kept:
         return [], problems
-    values_array = np.array(table)
+    values_array = table[kept]
     rotations, bad = _rotations(values_array[:, 3:], rotation)
     for k, message in bad.items():
         problems.append(Problem(label, f"line {lines_of[k]} ({shown_name(names[k])})", message))
-    poses = np.zeros((len(table), 4, 4))
+    poses = np.zeros((len(kept), 4, 4))
     poses[:, :3, :3] = rotations
     poses[:, :3, 3] = values_array[:, :3] * units.to_m
     poses[:, 3, 3] = 1.0
@@ -117,22 +117,37 @@ def _rotation_columns(columns: list[str]) -> str | None:
     return None
 
 
-def _numbers(cells: list[str], columns: list[str]) -> tuple[list[float], str]:
-    """The cells as finite floats, or what is wrong with them ("" when nothing)."""
+def _table(
+    rows: list[tuple[int, list[str]]], columns: list[str], label: str, problems: list[Problem]
+) -> tuple[Array, list[int]]:
+    """The numeric cells of every row as one (N, columns) array, parsed by numpy in one pass,
+    and the rows whose cells are all finite numbers; each other row is one problem."""
     try:
-        values = [float(cell) for cell in cells]
-    except ValueError:
-        values = []
-    if values and all(math.isfinite(v) for v in values):
-        return values, ""
+        table = np.array([cells[1:] for _, cells in rows], dtype=float).reshape(len(rows), -1)
+    except ValueError:  # some cell is no number: find which, row by row (the slow path)
+        table = np.full((len(rows), len(columns) - 1), np.nan)
+        for k, (_, cells) in enumerate(rows):
+            with contextlib.suppress(ValueError):  # the row stays NaN: reported below
+                table[k] = [float(cell) for cell in cells[1:]]
+    finite = np.isfinite(table).all(axis=1)
+    for k in np.flatnonzero(~finite):
+        line, cells = rows[k]
+        problems.append(
+            Problem(label, f"line {line} ({shown_name(cells[0])})", _bad_cells(cells, columns))
+        )
+    return table, [int(k) for k in np.flatnonzero(finite)]
+
+
+def _bad_cells(cells: list[str], columns: list[str]) -> str:
+    """What is wrong with a row's numeric cells."""
     bad = []
-    for cell, column in zip(cells, columns, strict=True):
+    for cell, column in zip(cells[1:], columns[1:], strict=True):
         try:
             if not math.isfinite(float(cell)):
                 bad.append(f"{column}={shown(cell)} is not finite")
         except ValueError:
             bad.append(f"{column}={shown(cell)} is not a number")
-    return [], "; ".join(bad)
+    return "; ".join(bad)
 
 
 def _rotations(values: Array, kind: str) -> tuple[Array, dict[int, str]]:

@@ -98,8 +98,13 @@ class TreeKinematics:
         column = {name: n for n, name in enumerate(self.variables)}
         self._steps = {step.child: step for step in tree_steps(model, model.tree, column)}
         self._frame_link = {f.name: f.link for f in model.frames}
-        body_inverse = {link.index: invert(body_pose(model, link.index)) for link in model.links}
-        self._offset_T = {f.name: frozen((body_inverse[f.link] @ f.pose).T) for f in model.frames}
+        body_inverse = np.array([invert(body_pose(model, link.index)) for link in model.links])
+        slot = {link.index: k for k, link in enumerate(model.links)}
+        poses = np.array([f.pose for f in model.frames]).reshape(-1, 4, 4)
+        links = np.array([slot[f.link] for f in model.frames], dtype=int)
+        # every frame's offset from its link's body frame, transposed, in one read-only block
+        block = frozen(np.swapaxes(body_inverse[links] @ poses, 1, 2))
+        self._offset_T = {f.name: block[k] for k, f in enumerate(model.frames)}
 
     @property
     def dof(self) -> int:

@@ -172,7 +172,11 @@ def _assemble(
     if not tree_problems and not spec.unreadable_joints:
         substructures, loop_problems = check_substructures(spec, tree, spec_label)
         tree_problems += loop_problems
-    names = {f.name for f in frames if isinstance(parse_frame_name(f.name), InterestFrameName)}
+    names = (
+        {f.name for f in frames if isinstance(parse_frame_name(f.name), InterestFrameName)}
+        if spec.end_effectors
+        else set()
+    )
     for effector in spec.end_effectors:
         if effector.frame not in names:
             frame_problems.append(

@@ -8,6 +8,8 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 
+import numpy as np
+
 from cad2sim.errors import Problem
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.spec import Spec
@@ -21,6 +23,7 @@ from cad2sim.model.naming import (
     parse_frame_name,
 )
 from cad2sim.model.placement import pair_deviation
+from cad2sim.text import shown_name
 from cad2sim.units import Units
 
 
@@ -31,11 +34,14 @@ def check_frames(
     problems: list[Problem] = []
     links = {link.index for link in spec.links}
     joints = {j.key: j for j in spec.joints}
-    frames: list[Frame] = []
+    accepted: list[tuple[FrameRow, int]] = []  # each good row and its link
     for row in rows:
-        where = row.where or f"line {row.line} ({row.name})"
-        file = row.file or label
         parsed = parse_frame_name(row.name)
+        if isinstance(parsed, InterestFrameName) and parsed.link in links:
+            accepted.append((row, parsed.link))  # the common case, without building messages
+            continue
+        where = row.where or f"line {row.line} ({shown_name(row.name)})"
+        file = row.file or label
         if parsed is None:
             problems.append(
                 Problem(
@@ -73,18 +79,15 @@ def check_frames(
                     Problem(file, where, f"extra frame: the spec has no joint {joint_label(key)}")
                 )
             else:
-                frames.append(Frame(row.name, parsed.k, frozen(row.pose)))
+                accepted.append((row, parsed.k))
         elif isinstance(parsed, InterestFrameName):
-            if parsed.link not in links:
-                problems.append(
-                    Problem(
-                        file,
-                        where,
-                        f"refers to unknown link {parsed.link}; links are {sorted(links)}",
-                    )
+            problems.append(
+                Problem(
+                    file, where, f"refers to unknown link {parsed.link}; links are {sorted(links)}"
                 )
-            else:
-                frames.append(Frame(row.name, parsed.link, frozen(row.pose)))
+            )
+    poses = frozen(np.array([row.pose for row, _ in accepted]).reshape(-1, 4, 4))  # one block
+    frames = [Frame(row.name, link, poses[k]) for k, (row, link) in enumerate(accepted)]
     by_name = {f.name: f for f in frames}
     for joint in spec.joints:
         missing = [joint.frame(k) for k in joint.key if joint.frame(k) not in by_name]
