@@ -39,18 +39,20 @@ class FrameRow:
 def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], list[Problem]]:
     """Parse the frames table; positions are converted from ``units.length`` to meters."""
     try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            lines = list(csv.reader(handle))
+        text = path.read_text(encoding="utf-8-sig")
+        content = [
+            (n + 1, line)
+            for n, line in enumerate(text.splitlines())
+            if line.strip() and not line.lstrip().startswith("#")
+        ]
+        rows = csv.reader([line for _, line in content])  # the cells, split in C
+        numbered = [(n, cells) for (n, _), cells in zip(content, rows, strict=True)]
     except (OSError, UnicodeDecodeError, csv.Error) as error:
-        return [], [Problem(label, "", f"cannot be read: {error}")]
-    numbered = [
-        (n + 1, [c.strip() for c in row])
-        for n, row in enumerate(lines)
-        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
-    ]
+        return [], [Problem(label, "", f"cannot be read: {shown(str(error))}")]
     if not numbered:
         return [], [Problem(label, "", "is empty; expected a header row and one row per frame")]
     header_line, header = numbered[0]
+    header = [c.strip() for c in header]
     columns = [c.lower() for c in header]
     rotation = _rotation_columns(columns)
     if columns[:4] != ["frame", *POSITION] or rotation is None:
@@ -77,7 +79,7 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
     first_line: dict[str, int] = {}
     for k in usable:
         line, cells = complete[k]
-        name = cells[0]
+        name = cells[0].strip()
         if name in first_line:
             problems.append(
                 Problem(
