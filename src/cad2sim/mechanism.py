@@ -133,17 +133,19 @@ class Mechanism:
         J = frame_jacobian(self._tree, self._assembly, full, frame)
         return J[0] if single else J
 
-    def export(self, formats: str | Iterable[str], folder: str | Path) -> ExportResult:
+    def export(
+        self, formats: str | Iterable[str], folder: str | Path, force: bool = False
+    ) -> ExportResult:
         """Write the mechanism as ``formats`` (``"urdf"``, ``"urdf,mjcf"``, a list, or
-        ``"all"``) into ``folder``; see :mod:`cad2sim.export`.  Nothing is left behind when it
-        fails.
+        ``"all"``) into ``folder``; see :mod:`cad2sim.export`.  Whole or not at all; files
+        cad2sim did not write are replaced only with ``force``.
 
         Raises:
             ExportError: an unknown format, or a model a format cannot be written for.
         """
         from cad2sim.export import export  # exporters sit above the mechanism: imported on use
 
-        return export(self, formats, folder)
+        return export(self, formats, folder, force)
 
     def sample(self, n: int, rng: np.random.Generator | None = None) -> Array:
         """``n`` assemblable configurations (n, dof) within the limits (±π where a coordinate

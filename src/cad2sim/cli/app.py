@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import re
+import signal
 import sys
 import warnings
 from collections.abc import Callable
@@ -40,10 +41,12 @@ app = typer.Typer(
 # Piped output is not cut at 80 columns: tables take the width they need.
 
 
-out = Console(highlight=False, width=None if sys.stdout.isatty() else 200)
+out = Console(highlight=False, soft_wrap=True, width=None if sys.stdout.isatty() else 200)
 
 
-err = Console(stderr=True, highlight=False, width=None if sys.stderr.isatty() else 200)
+err = Console(
+    stderr=True, highlight=False, soft_wrap=True, width=None if sys.stderr.isatty() else 200
+)
 
 
 ModelArg = Annotated[
@@ -122,6 +125,10 @@ def load_model(folder: Path, trust: bool = False) -> Mechanism:
         return _run(lambda: load(folder, trust))
 
 
+def _terminate(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
 def _version(value: bool) -> None:
     if value:
         out.print(f"cad2sim {__version__}")
@@ -139,6 +146,9 @@ def main(
 ) -> None:
     """cad2sim: check a CAD model's frames and compute its forward kinematics."""
     _said.clear()
+    # SIGTERM unwinds like Ctrl-C: staging folders are removed and a half-installed output is
+    # put back, so a stopped command leaves nothing behind
+    signal.signal(signal.SIGTERM, _terminate)
 
 
 def _factors(variables: tuple[Variable, ...], u: Units, si: bool) -> np.ndarray:

@@ -43,12 +43,15 @@ def export(
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
         "out"
     ),
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
+    ] = False,
 ) -> None:
     """Write the model for simulators (URDF, MJCF, ...) with its meshes, SI units."""
     formats = _run(lambda: parse_formats(to or ["all"]))
     mech = load_model(model, trust)
     with err.status(f"exporting {mech.name} as {', '.join(formats)}"):
-        result = _run(lambda: mech.export(formats, output))
+        result = _run(lambda: mech.export(formats, output, force))
     for warning in result.warnings:
         err.print(f"[yellow]warning:[/] {escape(inert(warning))}")
     for fmt, lines in result.inexpressible.items():
@@ -166,12 +169,15 @@ def show(
 def import_freecad_command(
     assembly: Annotated[Path, typer.Argument(help="An Assembly4 assembly (.FCStd).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
+    ] = False,
 ) -> None:
     """Draft a model folder (frames.csv, mechanism.yaml, meshes) from a FreeCAD assembly."""
     from cad2sim.drafts.freecad import import_freecad
 
     with err.status(f"reading {assembly.name}"):
-        notes = _run(lambda: import_freecad(assembly, output))
+        notes = _run(lambda: import_freecad(assembly, output, force))
     for note in notes:
         err.print(f"[yellow]note:[/] {escape(inert(note))}")
     out.print(

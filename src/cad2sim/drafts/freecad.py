@@ -11,7 +11,6 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 from __future__ import annotations
 
 import re
-import shutil
 import tempfile
 from collections import Counter, deque
 from pathlib import Path
@@ -22,15 +21,20 @@ import yaml
 from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
+from cad2sim.staging import install
 from cad2sim.transforms import Array, matrix_to_quat
 from cad2sim.validation import load_model
 
 
-def import_freecad(path: Path, folder: Path) -> list[str]:
+def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
     """Write the draft model folder; returns notes for the user (what was guessed or skipped).
+
+    The draft is installed whole (:mod:`cad2sim.staging`): into an existing folder only
+    over files an earlier draft wrote, unless ``force``; nothing else there is touched.
 
     Raises:
         ModelError: the file cannot be read, or holds no parts to draft links from.
+        ExportError: files cad2sim did not write are in the way (without ``force``).
     """
     assembly = FcAssembly(path)
     links = assembly.links
@@ -126,12 +130,7 @@ def import_freecad(path: Path, folder: Path) -> list[str]:
                 f"the draft of {Path(path).name} does not pass its own check (please report "
                 f"this with the file): {'; '.join(map(str, error.problems))}"
             ) from None
-        folder.mkdir(parents=True, exist_ok=True)
-        for item in staging.iterdir():
-            target = folder / item.name
-            if target.is_dir():
-                shutil.rmtree(target)
-            shutil.move(str(item), target)
+        install(staging, folder, force)
     return notes
 
 

@@ -10,7 +10,6 @@ succeeded, so a failed export leaves nothing behind.
 
 from __future__ import annotations
 
-import shutil
 import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -24,6 +23,7 @@ from cad2sim.export.openrave import write_openrave
 from cad2sim.export.plan import ExportPlan, build_plan
 from cad2sim.export.sdf import write_sdf
 from cad2sim.export.urdf import write_urdf
+from cad2sim.staging import check_output, install
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -84,15 +84,20 @@ def write_format(plan: ExportPlan, fmt: str, folder: Path) -> tuple[Path, Notes]
     return FORMATS[fmt].writer(plan, folder, notes), notes
 
 
-def export(mech: Mechanism, formats: str | Iterable[str], folder: str | Path) -> ExportResult:
+def export(
+    mech: Mechanism, formats: str | Iterable[str], folder: str | Path, force: bool = False
+) -> ExportResult:
     """Write ``mech`` as ``formats`` (``"all"``, ``"urdf"``, ``"urdf,mjcf"`` or a list) into
-    ``folder``.
+    ``folder``, whole or not at all (:mod:`cad2sim.staging`): a re-export replaces the
+    files of the previous one; files cad2sim did not write are replaced only with ``force``.
 
     Raises:
-        ExportError: an unknown format, or a model a format cannot be written for.
+        ExportError: an unknown format, a model a format cannot be written for, an output inside
+            the model folder, or files in the way.
     """
     names = parse_formats(formats)
     folder = Path(folder)
+    check_output(folder, mech.model.folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder.parent, prefix=".cad2sim-export-") as tmp:
         staging = Path(tmp)
@@ -110,11 +115,5 @@ def export(mech: Mechanism, formats: str | Iterable[str], folder: str | Path) ->
             result.warnings += [f"{name}: {w}" for w in dict.fromkeys(notes.warnings)]
             if notes.inexpressible:
                 result.inexpressible[name] = list(dict.fromkeys(notes.inexpressible))
-        folder.mkdir(parents=True, exist_ok=True)
-        for path in sorted(staging.rglob("*")):
-            if path.is_file():
-                target = folder / path.relative_to(staging)
-                target.parent.mkdir(parents=True, exist_ok=True)
-                shutil.move(str(path), target)
-                result.files.append(target)
+        result.files = install(staging, folder, force)
     return result

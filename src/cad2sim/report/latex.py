@@ -19,6 +19,7 @@ from cad2sim.mechanism import Mechanism
 from cad2sim.render import configuration_text, picture
 from cad2sim.report.content import build_content
 from cad2sim.report.tex import UNITS, escape, num
+from cad2sim.staging import install
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -52,14 +53,14 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
             if pdf:
                 compile_pdf(tex)
         except LatexError as error:
-            _move(staging, folder, (".tex", ".png", ".log"))
+            _install(staging, folder, (".tex", ".png", ".log"))
             kept = f"{folder / tex.name}" + (
                 f", log {folder / tex.with_suffix('.log').name}"
                 if (folder / tex.with_suffix(".log").name).is_file()
                 else ""
             )
             raise LatexError(f"{error}; kept the report's source: {kept}") from None
-        _move(staging, folder, (".tex", ".pdf", ".png"))
+        _install(staging, folder, (".tex", ".pdf", ".png"))
     return Report(
         folder / tex.name,
         [folder / f["file"] for f in figures],
@@ -67,11 +68,12 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
     )
 
 
-def _move(staging: Path, folder: Path, suffixes: tuple[str, ...]) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
+def _install(staging: Path, folder: Path, suffixes: tuple[str, ...]) -> None:
+    """Put the report's files in place as one step (pdflatex's other files stay behind)."""
     for path in staging.iterdir():
-        if path.suffix in suffixes:
-            shutil.move(str(path), folder / path.name)
+        if path.suffix not in suffixes:
+            path.unlink()
+    install(staging, folder)
 
 
 def compile_pdf(tex: Path) -> Path:

@@ -1,0 +1,114 @@
+"""Putting a staged output in place: whole or not at all, and never over files cad2sim did not
+write.
+
+Everything is written into a staging folder first.  Installing then checks every target before
+touching any: a file that exists and is not listed in the folder's manifest (the files an earlier
+cad2sim run wrote there) is refused unless ``force``; a folder where a file is meant is refused;
+an output inside the model folder is refused.  Then the old files are moved aside, the new ones
+moved in, files of the previous run that this one no longer writes are removed, and the manifest
+is rewritten; a failure on the way puts the old files back.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from cad2sim.errors import ExportError
+from cad2sim.text import inert
+
+MANIFEST = ".cad2sim-manifest.json"
+
+
+def check_output(folder: Path, model_folder: Path | None) -> None:
+    """Refuse an output folder that is, or is inside, the model folder (exports would overwrite
+    the model's own meshes)."""
+    if model_folder is None:
+        return
+    target, model = folder.resolve(), model_folder.resolve()
+    if target == model or model in target.parents:
+        raise ExportError(
+            f"the output {inert(str(folder))} is inside the model folder "
+            f"{inert(str(model_folder))}: writing there would overwrite the model's own files; "
+            f"choose a folder outside it"
+        )
+
+
+def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
+    """Move every file of ``staging`` into ``folder`` as one step; returns the installed files.
+
+    Raises:
+        ExportError: a target is a folder, or a file cad2sim did not write (without ``force``).
+    """
+    new = sorted(p.relative_to(staging) for p in staging.rglob("*") if p.is_file())
+    previous = _manifest(folder)
+    problems = []
+    for relative in new:
+        target = folder / relative
+        for parent in [*reversed(relative.parents[:-1])]:
+            if (folder / parent).exists() and not (folder / parent).is_dir():
+                problems.append(f"{inert(str(folder / parent))} is a file where a folder is meant")
+        if target.is_dir() and not target.is_symlink():
+            problems.append(f"{inert(str(target))} is a folder where a file is meant")
+        elif (target.exists() or target.is_symlink()) and relative not in previous and not force:
+            problems.append(f"{inert(str(target))} exists and was not written by cad2sim")
+    if problems:
+        raise ExportError(
+            f"not writing into {inert(str(folder))}: {'; '.join(sorted(set(problems)))} "
+            f"(use --force to replace files cad2sim did not write)"
+        )
+    stale = [p for p in previous if p not in set(new) and (folder / p).is_file()]
+    folder.mkdir(parents=True, exist_ok=True)
+    backup = Path(tempfile.mkdtemp(dir=folder, prefix=".cad2sim-old-"))
+    moved: list[Path] = []  # targets whose old version is in the backup
+    placed: list[Path] = []
+    try:
+        for relative in [*new, *stale]:
+            target = folder / relative
+            if target.exists() or target.is_symlink():
+                (backup / relative).parent.mkdir(parents=True, exist_ok=True)
+                os.replace(target, backup / relative)  # a symlink is moved, never followed
+                moved.append(relative)
+        for relative in new:
+            target = folder / relative
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(staging / relative, target)
+            placed.append(relative)
+        _write_manifest(folder, new)
+    except BaseException:
+        for relative in placed:
+            (folder / relative).unlink(missing_ok=True)
+        for relative in moved:
+            os.replace(backup / relative, folder / relative)
+        raise
+    finally:
+        shutil.rmtree(backup, ignore_errors=True)
+    return [folder / relative for relative in new]
+
+
+def _manifest(folder: Path) -> set[Path]:
+    """The files an earlier cad2sim run wrote into ``folder`` (none when there is no manifest or
+    it cannot be read)."""
+    path = folder / MANIFEST
+    if not path.is_file() or path.is_symlink():
+        return set()
+    try:
+        listed = json.loads(path.read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return set()
+    out = set()
+    for item in listed if isinstance(listed, list) else []:
+        relative = Path(str(item))
+        if not relative.is_absolute() and ".." not in relative.parts:  # only inside the folder
+            out.add(relative)
+    return out
+
+
+def _write_manifest(folder: Path, files: list[Path]) -> None:
+    handle, tmp = tempfile.mkstemp(dir=folder, prefix=".cad2sim-manifest-")
+    with os.fdopen(handle, "w") as stream:
+        json.dump({"written by": "cad2sim", "files": [p.as_posix() for p in files]}, stream)
+    os.replace(tmp, folder / MANIFEST)
