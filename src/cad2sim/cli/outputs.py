@@ -110,6 +110,8 @@ def verify(
         raise typer.Exit(1)
 
 
+PICTURE_SUFFIXES = (".png", ".pdf", ".svg")
+
 STATUS_STYLE = {
     "pass": "[green]{}[/]",
     "FAIL": "[bold red]{}[/]",
@@ -158,6 +160,15 @@ def show(
     """Draw the mechanism at a configuration into a picture."""
     from cad2sim.render import picture
 
+    if output.suffix.lower() not in PICTURE_SUFFIXES:
+        err.print(
+            f"[bold red]error:[/] {escape(inert(str(output)))}: a picture is written as "
+            f"{', '.join(PICTURE_SUFFIXES)}; found {escape(inert(output.suffix or 'no suffix'))}"
+        )
+        raise typer.Exit(1)
+    if output.is_dir():
+        err.print(f"[bold red]error:[/] {escape(inert(str(output)))} is a folder, not a file")
+        raise typer.Exit(1)
     mech = load_model(model, trust)
     values = _run(lambda: _parse_q(q, mech, si=False))
     config = values * _factors(mech.model.coordinates, mech.model.units, si=False)

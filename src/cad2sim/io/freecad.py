@@ -11,6 +11,7 @@ assembly's frame.
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 import zipfile
 import zlib
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.text import shown
+from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array, from_rt, invert, quat_to_matrix
 
 PARENT_ASSEMBLY = "Parent Assembly"
@@ -136,7 +137,7 @@ def read_document(path: Path) -> FcDocument:
             name,
             types.get(name) or "",
             _string(properties.get("Label")) or name,
-            _placement(properties.get("Placement")),
+            _placement(properties.get("Placement"), label, name),
         )
         group = properties.get("Group")
         if group is not None:
@@ -152,7 +153,7 @@ def read_document(path: Path) -> FcDocument:
                     obj.linked = ("", link.get("value", ""))
         obj.attached_to = _string(properties.get("AttachedTo"))
         obj.attached_by = _string(properties.get("AttachedBy"))
-        obj.offset = _placement(properties.get("AttachmentOffset"))
+        obj.offset = _placement(properties.get("AttachmentOffset"), label, name)
         shape = properties.get("Shape")
         part = shape.find("Part") if shape is not None else None
         if part is not None:
@@ -278,11 +279,31 @@ def _string(node: ET.Element | None) -> str | None:
     return None if string is None else string.get("value")
 
 
-def _placement(node: ET.Element | None) -> Array | None:
+PLACEMENT_FIELDS = ("Px", "Py", "Pz", "Q0", "Q1", "Q2", "Q3")
+
+
+def _placement(node: ET.Element | None, label: str, name: str) -> Array | None:
+    """A PropertyPlacement as a pose (mm); a missing, non-numeric or non-finite field, or a zero
+    quaternion, is a ModelError naming the object and the field."""
     if node is None:
         return None
     p = node.find("PropertyPlacement")
     if p is None:
         return None
-    x, y, z, w = (float(p.get(k, "0")) for k in ("Q0", "Q1", "Q2", "Q3"))
-    return from_rt(quat_to_matrix([w, x, y, z]), [float(p.get(k, "0")) for k in ("Px", "Py", "Pz")])
+    values, bad = [], []
+    for key in PLACEMENT_FIELDS:
+        text = p.get(key)
+        try:
+            value = float(text) if text is not None else math.nan
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value):
+            bad.append(f"{key}={shown(text)}" if text is not None else f"{key} missing")
+        values.append(value)
+    x, y, z, w = values[3:]
+    if not bad and x * x + y * y + z * z + w * w == 0:
+        bad.append("Q0..Q3 are all 0 (no rotation)")
+    if bad:
+        where = f"object {shown_name(name)} Placement"
+        raise ModelError([Problem(label, where, f"expected finite numbers: {', '.join(bad)}")])
+    return from_rt(quat_to_matrix([w, x, y, z]), values[:3])

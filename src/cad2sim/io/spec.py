@@ -20,7 +20,7 @@ from cad2sim.io.spec_sections import (
 from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
 from cad2sim.model.model import EndEffector, Joint, Link, Tolerances
-from cad2sim.model.naming import IDENTIFIER, JointKey, joint_label, parse_joint_key
+from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, joint_label, parse_joint_key
 from cad2sim.text import shown
 from cad2sim.units import DEFAULTS, KINDS, Units
 
@@ -94,7 +94,10 @@ def _name(value: object, r: Reporter) -> str:
     if value is None:
         r.add("name", "missing; expected a model name of letters, digits and _")
     elif not isinstance(value, str) or not IDENTIFIER.fullmatch(value):
-        r.add("name", f"expected letters, digits and _ only ([A-Za-z0-9_]+), found {shown(value)}")
+        r.add(
+            "name",
+            f"expected {NAME_RULE}, found {shown(value)}",
+        )
     return str(value)
 
 
@@ -129,7 +132,10 @@ def _links(value: object, r: Reporter) -> tuple[Link, ...]:
             r.add(f"links.{number}", f"link numbers must be integers >= 1, found {shown(number)}")
             continue
         if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-            r.add(f"link {number}", f"name must be letters, digits and _ only, found {shown(name)}")
+            r.add(
+                f"link {number}",
+                f"name must be {NAME_RULE}, found {shown(name)}",
+            )
             continue
         if name in names:
             r.add(f"link {number}", f"name {shown(name)} is already used by link {names[name]}")
@@ -186,14 +192,16 @@ def _joint(key: JointKey, body: object, units: Units, r: Reporter, where: str) -
     kind = JOINT_TYPES[type_name]
     name = body.get("name", f"J_{key[0]}_{key[1]}")
     if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-        r.add(where, f"name must be letters, digits and _ only, found {shown(name)}")
+        r.add(where, f"name must be {NAME_RULE}, found {shown(name)}")
     parameters: dict[str, float] = {}
     for parameter in kind.parameters:
         if parameter not in body:
             r.add(where, f"a {type_name} joint needs '{parameter}' (length per turn)")
             continue
         number = r.number(body[parameter], where, parameter)
-        if number is not None:
+        if number is not None and number == 0:
+            r.add(where, f"'{parameter}' must not be 0 (a screw that does not advance)")
+        elif number is not None:
             parameters[parameter] = number * units.to_m
     for parameter in ("lead",):
         if parameter in body and parameter not in kind.parameters:

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 from cad2sim.errors import Problem
 from cad2sim.io.spec import SPEC_FIELDS
+from cad2sim.text import shown
 
 
 class MechanismSpec:
@@ -60,10 +61,14 @@ def read_python_spec(path: Path, label: str) -> tuple[dict[str, Any] | None, lis
             loader_spec.loader.exec_module(module)
         finally:
             sys.modules.pop(module_name, None)
-    except Exception as error:
-        line = traceback.extract_tb(error.__traceback__)[-1].lineno if error.__traceback__ else None
-        where = f"line {line}" if line else ""
-        return None, [Problem(label, where, f"raised {type(error).__name__}: {error}")]
+    except KeyboardInterrupt:
+        raise
+    except BaseException as error:  # sys.exit or the like in the spec: reported, not obeyed
+        frames = traceback.extract_tb(error.__traceback__)
+        own = [f for f in frames if Path(f.filename).resolve() == path.resolve()]
+        where = f"line {own[-1].lineno}" if own else ""  # the user's line, not a library's
+        message = f"raised {type(error).__name__}: {shown(str(error))}"
+        return None, [Problem(label, where, message)]
     classes = [
         obj
         for obj in vars(module).values()

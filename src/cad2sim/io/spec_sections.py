@@ -11,7 +11,7 @@ import numpy as np
 
 from cad2sim.io.values import Reporter
 from cad2sim.model.model import EndEffector, Link, frozen
-from cad2sim.model.naming import IDENTIFIER, JointKey, parse_joint_key
+from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, parse_joint_key
 from cad2sim.text import shown
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
@@ -60,11 +60,15 @@ def parse_substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, .
         r.unknown_keys(dict(body), SUBSTRUCTURE_FIELDS, where)
         name = body.get("name")
         if not isinstance(name, str) or not IDENTIFIER.fullmatch(name):
-            r.add(where, f"name must be letters, digits and _ only, found {shown(name)}")
+            r.add(where, f"name must be {NAME_RULE}, found {shown(name)}")
             continue
         where = f"substructure {name}"
         joints = []
-        for item in body.get("joints") or []:
+        listed = body.get("joints") or []
+        if not isinstance(listed, list | tuple):
+            r.add(where, f"joints must be a list such as [1-2, 2-3], found {shown(listed)}")
+            listed = []
+        for item in listed:
             key = parse_joint_key(item)
             if key is None:
                 r.add(where, f"joints must be written 'i-j', found {shown(item)}")
@@ -100,6 +104,9 @@ def parse_end_effectors(
     """``[F_7_tool]`` or ``{F_7_tool: {base: 1, direction: [0, 0, 1]}}``: frames of interest that
     are end-effectors (OpenRAVE manipulators), with the chain's base link and the approach
     direction in the frame (default: base link 1, direction z)."""
+    if isinstance(value, list | tuple) and not all(isinstance(v, str) for v in value):
+        r.add("end_effectors", f"expected a list of frame names, found {shown(value)}")
+        return ()
     entries = {name: {} for name in value} if isinstance(value, list | tuple) else value
     if not isinstance(entries, Mapping):
         r.add(

@@ -1,7 +1,9 @@
 """Read ``mechanism.yaml`` (and other YAML inputs) safely, with line numbers in every error.
 
 Only plain YAML is accepted: a tag that would construct a Python object or run code is reported
-as an error and never executed.  Duplicate keys, which PyYAML silently overwrites, are errors too.
+as an error and never executed.  Duplicate keys, which PyYAML silently overwrites, and keys that
+are lists or mappings are errors too; merge keys (``<<: *defaults``) are standard and resolved.
+Inputs are bounded: alias bombs and thousands of nesting levels are refused with a message.
 """
 
 from __future__ import annotations
@@ -21,8 +23,17 @@ class _StrictLoader(yaml.SafeLoader):
     """A SafeLoader that rejects duplicate mapping keys."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        self.flatten_mapping(node)  # merge keys (<<: *defaults) are standard YAML: resolve them
         seen: dict[Any, int] = {}
         for key_node, _ in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    "mapping keys must be plain values (numbers, names, 'i-j'), not lists or "
+                    "mappings",
+                    key_node.start_mark,
+                )
             key = self.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
             line = key_node.start_mark.line + 1
             if key in seen:
@@ -55,6 +66,8 @@ def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
         return None, [Problem(label, where, f"malformed YAML: {message}")]
     except yaml.YAMLError as error:
         return None, [Problem(label, "", f"malformed YAML: {shown(str(error))}")]
+    if data is None:
+        return None, [Problem(label, "", "is empty")]
     if _expands_beyond(data, MAX_VALUES):
         return None, [
             Problem(

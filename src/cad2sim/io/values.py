@@ -27,10 +27,15 @@ class Reporter:
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.add(where, f"{what} must be a number, found {shown(value)}")
             return None
-        if not math.isfinite(value):
+        try:
+            number = float(value)
+        except OverflowError:
+            self.add(where, f"{what} is too large for a number, found {shown(value)}")
+            return None
+        if not math.isfinite(number):
             self.add(where, f"{what} must be finite, found {shown(value)}")
             return None
-        return float(value)
+        return number
 
     def vector(self, value: object, size: int, where: str, what: str) -> list[float] | None:
         """``value`` as a list of ``size`` finite floats."""

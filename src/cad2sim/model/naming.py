@@ -8,10 +8,13 @@ from dataclasses import dataclass
 
 JointKey = tuple[int, int]
 
-_JOINT_FRAME = re.compile(r"F_(\d+)_(\d+)_(\d+)")
-_INTEREST_FRAME = re.compile(r"F_(\d+)_([A-Za-z][A-Za-z0-9_]*)")
-_JOINT_KEY = re.compile(r"\s*(\d+)\s*-\s*(\d+)\s*")
-IDENTIFIER = re.compile(r"[A-Za-z0-9_]+")
+MAX_NAME = 100  # characters of a name: every file an exporter writes for it fits a file system
+# ASCII only: \d alone would take other scripts' digits (F_٣_x) as link numbers
+_JOINT_FRAME = re.compile(r"F_([0-9]{1,6})_([0-9]{1,6})_([0-9]{1,6})", re.ASCII)
+_INTEREST_FRAME = re.compile(rf"F_([0-9]{{1,6}})_([A-Za-z][A-Za-z0-9_]{{0,{MAX_NAME}}})", re.ASCII)
+_JOINT_KEY = re.compile(r"\s*([0-9]{1,6})\s*-\s*([0-9]{1,6})\s*", re.ASCII)
+IDENTIFIER = re.compile(rf"[A-Za-z0-9_]{{1,{MAX_NAME}}}", re.ASCII)
+NAME_RULE = f"letters, digits and _ only (at most {MAX_NAME})"  # what IDENTIFIER accepts, said
 
 
 @dataclass(frozen=True)
