@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 from cad2sim.errors import Problem
 from cad2sim.io.spec import SPEC_FIELDS
-from cad2sim.text import shown
+from cad2sim.text import shown_name
 
 
 class MechanismSpec:
@@ -67,7 +67,7 @@ def read_python_spec(path: Path, label: str) -> tuple[dict[str, Any] | None, lis
         frames = traceback.extract_tb(error.__traceback__)
         own = [f for f in frames if Path(f.filename).resolve() == path.resolve()]
         where = f"line {own[-1].lineno}" if own else ""  # the user's line, not a library's
-        message = f"raised {type(error).__name__}: {shown(str(error))}"
+        message = f"raised {type(error).__name__}: {shown_name(str(error))}"
         return None, [Problem(label, where, message)]
     classes = [
         obj
