@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import PurePosixPath
 
 import numpy as np
 
@@ -156,6 +157,14 @@ def parse_cad(
         )
         return None
     r.unknown_keys(dict(value), ("file", "parts"), "cad")
+    file = PurePosixPath(value["file"].replace("\\", "/"))
+    if file.is_absolute() or ".." in file.parts or not file.parts:
+        r.add(
+            "cad.file",
+            f"must be a path inside the model folder (no '..', not absolute), found "
+            f"{shown(value['file'])}",
+        )
+        return None
     names = {link.name for link in links}
     parts: dict[str, tuple[str, ...]] = {}
     raw_parts = value.get("parts") or {}

@@ -23,9 +23,10 @@ class _StrictLoader(yaml.SafeLoader):
     """A SafeLoader that rejects duplicate mapping keys."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        self.flatten_mapping(node)  # merge keys (<<: *defaults) are standard YAML: resolve them
         seen: dict[Any, int] = {}
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # resolved below; the mapping's own keys override what it merges
             if not isinstance(key_node, yaml.ScalarNode):
                 raise yaml.constructor.ConstructorError(
                     None,
@@ -44,6 +45,7 @@ class _StrictLoader(yaml.SafeLoader):
                     key_node.start_mark,
                 )
             seen[key] = line
+        self.flatten_mapping(node)  # merge keys (<<: *defaults) are standard YAML
         return super().construct_mapping(node, deep=deep)
 
 
