@@ -142,3 +142,23 @@ frames:
             (folder / "mechanism.yaml").read_text().replace("#mount", "#tool")
         )
         cad2sim.load(folder)
+
+
+def test_broken_named_placements_are_located_problems(tmp_path):
+    from cad2sim.io.step import named_placements
+
+    path = tmp_path / "bad.step"
+    path.write_text(
+        "ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(0.,0.,0.));\n#2=DIRECTION('',(0.,0.,0.));\n"
+        "#3=DIRECTION('',(1.,0.,0.));\n#4=AXIS2_PLACEMENT_3D('zero',#1,#2,#3);\n"
+        "#5=AXIS2_PLACEMENT_3D('missing',#1,#99,#3);\n#6=CARTESIAN_POINT('',(1.,2.));\n"
+        "#7=AXIS2_PLACEMENT_3D('flat',#6,#3,#2);\nENDSEC;\nEND-ISO-10303-21;\n"
+    )
+    with pytest.raises(cad2sim.ModelError) as error:
+        named_placements(path)
+    messages = [str(p) for p in error.value.problems]
+    assert messages == [
+        "bad.step: #4 (zero): its axis is zero or its ref_direction is zero or along it",
+        "bad.step: #5 (missing): its axis '#99' is no entity of the file",
+        "bad.step: #7 (flat): its location '#6' is not three finite numbers: \"'',(1.,2.)\"",
+    ]

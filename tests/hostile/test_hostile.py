@@ -125,6 +125,17 @@ def lcs(name: str, px: str = "0", q0: str | None = "0") -> tuple[str, str]:
     )
 
 
+def step_model(folder: Path) -> list[str]:
+    model = folder / "model"
+    model.mkdir()
+    (model / "x.step").write_text("ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(0.,0.,0.));\n")
+    (model / "mechanism.yaml").write_text(
+        "name: m\nlinks: {1: base, 2: arm}\njoints: {1-2: {type: revolute}}\n"
+        "cad: {file: x.step}\nframes: {F_1_2_1: 'x.step#a', F_1_2_2: 'x.step#a'}\n"
+    )
+    return ["check", str(model)]
+
+
 def chain_model(folder: Path, n: int) -> Path:
     model = folder / "model"
     model.mkdir()
@@ -492,6 +503,12 @@ CASES = [
         )[2],
         2,
         "cad.file: must be a path inside the model folder",
+    ),
+    Case(
+        "step unreadable (OpenCASCADE's coloured messages silenced)",
+        step_model,
+        2,
+        "x.step: cannot be read as STEP",
     ),
     # --- import-freecad ---
     Case(

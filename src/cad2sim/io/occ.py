@@ -3,13 +3,36 @@ shapes.  OpenCASCADE (cadquery-ocp) is the ``cad2sim[cad]`` extra; these import 
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import os
+import sys
+from collections.abc import Iterator
 
 import numpy as np
 
 from cad2sim.transforms import Array
 
 DEFLECTION = 0.05  # mm: tessellation's largest distance from the true surface
+
+
+@contextlib.contextmanager
+def silenced() -> Iterator[None]:
+    """OpenCASCADE's messages (coloured, with escape codes) written at the C level to stdout and
+    stderr are swallowed while the block runs: what a file says must not reach the terminal."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with open(os.devnull, "wb") as null:
+        os.dup2(null.fileno(), 1)
+        os.dup2(null.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
 
 
 def ocp_available() -> bool:

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.occ import moved
+from cad2sim.io.occ import moved, silenced
+from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array
 
 _ENTITY = re.compile(r"#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*?)\)\s*;", re.S)
@@ -44,7 +45,9 @@ def read_step(path: Path) -> list[StepPart]:
     document = TDocStd_Document(TCollection_ExtendedString("cad2sim"))
     reader = STEPCAFControl_Reader()
     reader.SetNameMode(True)
-    if reader.ReadFile(str(path)) != IFSelect_RetDone or not reader.Transfer(document):
+    with silenced():
+        read = reader.ReadFile(str(path)) == IFSelect_RetDone and reader.Transfer(document)
+    if not read:
         raise ModelError([Problem(path.name, "", "cannot be read as STEP")])
     tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
     parts: list[StepPart] = []
@@ -73,26 +76,32 @@ def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> No
 
 
 def named_placements(path: Path) -> dict[str, Array]:
-    """Named ``AXIS2_PLACEMENT_3D`` entities: name -> pose (mm) as written."""
+    """Named ``AXIS2_PLACEMENT_3D`` entities: name -> pose (mm) as written.
+
+    Raises:
+        ModelError: every named placement that refers to a missing entity, has a point or a
+            direction that is not three finite numbers, or a zero-length direction.
+    """
     text = path.read_text(errors="replace")
     entities = {int(m[1]): (m[2], m[3]) for m in _ENTITY.finditer(text)}
-
-    def values(ref: str) -> list[float]:
-        _, args = entities[int(ref.strip().lstrip("#"))]
-        numbers = re.search(r"\(([^()]*)\)\s*$", args)
-        return [float(v) for v in numbers[1].split(",")] if numbers else []
-
+    problems: list[Problem] = []
     out = {}
-    for kind, args in entities.values():
+    for number, (kind, args) in entities.items():
         if kind != "AXIS2_PLACEMENT_3D":
             continue
         name, *refs = [a.strip() for a in args.split(",")]
         name = name.strip("'")
         if not name or len(refs) != 3:
             continue
-        origin = values(refs[0])
-        z = np.array(values(refs[1]) if refs[1] != "$" else [0, 0, 1.0])
-        x = np.array(values(refs[2]) if refs[2] != "$" else [1.0, 0, 0])
+        try:
+            origin = _triple(entities, refs[0], "location")
+            z = _triple(entities, refs[1], "axis") if refs[1] != "$" else np.array([0, 0, 1.0])
+            x = _triple(entities, refs[2], "ref_direction") if refs[2] != "$" else np.eye(3)[0]
+            if np.linalg.norm(z) == 0 or np.linalg.norm(x - (x @ z) * z / (z @ z)) == 0:
+                raise ValueError("its axis is zero or its ref_direction is zero or along it")
+        except ValueError as error:
+            problems.append(Problem(path.name, f"#{number} ({shown_name(name)})", str(error)))
+            continue
         z = z / np.linalg.norm(z)
         x = x - (x @ z) * z
         x = x / np.linalg.norm(x)
@@ -100,7 +109,25 @@ def named_placements(path: Path) -> dict[str, Array]:
         T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
         T[:3, 3] = origin
         out[name] = T
+    if problems:
+        raise ModelError(problems)
     return out
+
+
+def _triple(entities: dict[int, tuple[str, str]], ref: str, what: str) -> Array:
+    """The three numbers of the CARTESIAN_POINT or DIRECTION ``ref`` points at."""
+    try:
+        entity = entities[int(ref.strip().lstrip("#"))]
+    except (KeyError, ValueError):
+        raise ValueError(f"its {what} {shown(ref)} is no entity of the file") from None
+    numbers = re.search(r"\(([^()]*)\)\s*$", entity[1])
+    try:
+        values = [float(v) for v in numbers[1].split(",")] if numbers else []
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise ValueError(f"its {what} {shown(ref)} is not three finite numbers: {shown(entity[1])}")
+    return np.array(values)
 
 
 def _sequence(fill: object) -> list:
