@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,19 +41,12 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
     """Parse the frames table; positions are converted from ``units.length`` to meters."""
     try:
         text = path.read_text(encoding="utf-8-sig")
-        content = [
-            (n + 1, line)
-            for n, line in enumerate(text.splitlines())
-            if line.strip() and not line.lstrip().startswith("#")
-        ]
-        rows = csv.reader([line for _, line in content])  # the cells, split in C
-        numbered = [(n, cells) for (n, _), cells in zip(content, rows, strict=True)]
+        found = _header(text)
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         return [], [Problem(label, "", f"cannot be read: {shown(str(error))}")]
-    if not numbered:
+    if found is None:
         return [], [Problem(label, "", "is empty; expected a header row and one row per frame")]
-    header_line, header = numbered[0]
-    header = [c.strip() for c in header]
+    header_line, header = found
     columns = [c.lower() for c in header]
     rotation = _rotation_columns(columns)
     if columns[:4] != ["frame", *POSITION] or rotation is None:
@@ -61,11 +55,60 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
                 label,
                 f"line {header_line}",
                 "header must be frame,x,y,z followed by qw,qx,qy,qz or r11,...,r33; "
-                f"found {','.join(header)}",
+                f"found {shown_name(','.join(header))}",
             )
         ]
+    fast = _simple_table(text, header_line, len(columns))
     problems: list[Problem] = []
-    body = numbered[1:]
+    if fast is not None:
+        names, values_array = fast
+        lines_of = list(range(header_line + 1, header_line + 1 + len(names)))
+    else:
+        try:
+            body = _numbered_rows(text)[1:]
+        except csv.Error as error:
+            return [], [Problem(label, "", f"cannot be read: {shown(str(error))}")]
+        names, lines_of, values_array = _careful_table(body, columns, label, problems)
+        if not names:
+            return [], problems
+    rotations, bad = _rotations(values_array[:, 3:], rotation)
+    for k, message in bad.items():
+        problems.append(Problem(label, f"line {lines_of[k]} ({shown_name(names[k])})", message))
+    poses = np.zeros((len(names), 4, 4))
+    poses[:, :3, :3] = rotations
+    poses[:, :3, 3] = values_array[:, :3] * units.to_m
+    poses[:, 3, 3] = 1.0
+    rows = [
+        FrameRow(name, poses[k], line)
+        for k, (name, line) in enumerate(zip(names, lines_of, strict=True))
+        if k not in bad
+    ]
+    return rows, problems
+
+
+def _header(text: str) -> tuple[int, list[str]] | None:
+    """The first line that is neither blank nor a comment: its number and its cells."""
+    for n, line in enumerate(io.StringIO(text)):  # lazily: the header is near the top
+        if line.strip() and not line.lstrip().startswith("#"):
+            return n + 1, [c.strip() for c in next(csv.reader([line]))]
+    return None
+
+
+def _numbered_rows(text: str) -> list[tuple[int, list[str]]]:
+    """Every line that is neither blank nor a comment, with its number, split into cells."""
+    content = [
+        (n + 1, line)
+        for n, line in enumerate(text.splitlines())
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    rows = csv.reader([line for _, line in content])  # the cells, split in C
+    return [(n, cells) for (n, _), cells in zip(content, rows, strict=True)]
+
+
+def _careful_table(
+    body: list[tuple[int, list[str]]], columns: list[str], label: str, problems: list[Problem]
+) -> tuple[list[str], list[int], Array]:
+    """Names, line numbers and numbers of the good rows, every bad row one problem."""
     complete = [(line, cells) for line, cells in body if len(cells) == len(columns)]
     problems += [
         Problem(label, f"line {line}", f"expected {len(columns)} columns, found {len(cells)}")
@@ -94,21 +137,28 @@ def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], l
         lines_of.append(line)
         kept.append(k)
     if not kept:
-        return [], problems
-    values_array = table[kept]
-    rotations, bad = _rotations(values_array[:, 3:], rotation)
-    for k, message in bad.items():
-        problems.append(Problem(label, f"line {lines_of[k]} ({shown_name(names[k])})", message))
-    poses = np.zeros((len(kept), 4, 4))
-    poses[:, :3, :3] = rotations
-    poses[:, :3, 3] = values_array[:, :3] * units.to_m
-    poses[:, 3, 3] = 1.0
-    rows = [
-        FrameRow(name, poses[k], line)
-        for k, (name, line) in enumerate(zip(names, lines_of, strict=True))
-        if k not in bad
-    ]
-    return rows, problems
+        return [], [], np.zeros((0, len(columns) - 1))
+    return names, lines_of, table[kept]
+
+
+def _simple_table(text: str, header_line: int, width: int) -> tuple[list[str], Array] | None:
+    """The common case in one pass of numpy's reader: after the header only data rows (no
+    comments, blank lines or quotes), every number finite, every name once.  None when the file
+    is not that simple; the careful path then finds and reports every problem."""
+    body = text.split("\n", header_line)[-1] if text.count("\n") >= header_line else ""
+    lines = body.splitlines()
+    if not lines or '"' in body or "#" in body or any(not line.strip() for line in lines):
+        return None
+    try:
+        values = np.loadtxt(
+            io.StringIO(body), delimiter=",", usecols=range(1, width), dtype=float, ndmin=2
+        )
+    except ValueError:
+        return None
+    names = [line.partition(",")[0].strip() for line in lines]
+    if len(values) != len(names) or not np.isfinite(values).all() or len(set(names)) < len(names):
+        return None
+    return names, values
 
 
 def _rotation_columns(columns: list[str]) -> str | None:
