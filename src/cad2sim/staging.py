@@ -11,16 +11,56 @@ is rewritten; a failure on the way puts the old files back.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from cad2sim.errors import ExportError
 from cad2sim.text import inert
 
 MANIFEST = ".cad2sim-manifest.json"
+
+# What a SIGTERM must clean up: this process's staging folders, and whether an install is moving
+# files right now (then the stop waits for it to finish or roll back).  Raising from the signal
+# handler is not enough: libraries catch BaseException (trimesh while it imports its optional
+# parts), which would swallow the stop.
+_staging: set[Path] = set()
+_installing = False
+_stop_requested: int | None = None
+
+
+@contextlib.contextmanager
+def staged(parent: Path, prefix: str) -> Iterator[Path]:
+    """A staging folder in ``parent`` (beside the output, so the final moves are renames),
+    removed afterwards whatever happens, SIGTERM included."""
+    parent.mkdir(parents=True, exist_ok=True)
+    path = Path(tempfile.mkdtemp(dir=parent, prefix=prefix))
+    _staging.add(path)
+    try:
+        yield path
+    finally:
+        shutil.rmtree(path, ignore_errors=True)
+        _staging.discard(path)
+
+
+def terminate(signum: int, frame: object) -> None:
+    """SIGTERM: remove every staging folder and exit at once — unless files are being moved into
+    place, then right after that step finishes (or is rolled back)."""
+    global _stop_requested
+    if _installing:
+        _stop_requested = signum
+        return
+    _exit(signum)
+
+
+def _exit(signum: int) -> None:
+    for path in list(_staging):
+        shutil.rmtree(path, ignore_errors=True)
+    os._exit(128 + signum)
 
 
 def check_output(folder: Path, model_folder: Path | None) -> None:
@@ -62,6 +102,8 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
         )
     stale = [p for p in previous if p not in set(new) and (folder / p).is_file()]
     folder.mkdir(parents=True, exist_ok=True)
+    global _installing
+    _installing = True
     backup = Path(tempfile.mkdtemp(dir=folder, prefix=".cad2sim-old-"))
     moved: list[Path] = []  # targets whose old version is in the backup
     placed: list[Path] = []
@@ -86,6 +128,9 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
         raise
     finally:
         shutil.rmtree(backup, ignore_errors=True)
+        _installing = False
+        if _stop_requested is not None:
+            _exit(_stop_requested)
     return [folder / relative for relative in new]
 
 

@@ -28,6 +28,7 @@ from cad2sim.display import value_text, zero_of
 from cad2sim.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.model.model import Variable
+from cad2sim.staging import terminate
 from cad2sim.text import inert
 from cad2sim.units import SI, Units
 
@@ -125,10 +126,6 @@ def load_model(folder: Path, trust: bool = False) -> Mechanism:
         return _run(lambda: load(folder, trust))
 
 
-def _terminate(signum: int, frame: object) -> None:
-    raise SystemExit(128 + signum)
-
-
 def _version(value: bool) -> None:
     if value:
         out.print(f"cad2sim {__version__}")
@@ -146,9 +143,9 @@ def main(
 ) -> None:
     """cad2sim: check a CAD model's frames and compute its forward kinematics."""
     _said.clear()
-    # SIGTERM unwinds like Ctrl-C: staging folders are removed and a half-installed output is
-    # put back, so a stopped command leaves nothing behind
-    signal.signal(signal.SIGTERM, _terminate)
+    # SIGTERM leaves nothing behind: staging folders are removed, an install in progress
+    # finishes or is put back first (cad2sim.staging)
+    signal.signal(signal.SIGTERM, terminate)
 
 
 def _factors(variables: tuple[Variable, ...], u: Units, si: bool) -> np.ndarray:

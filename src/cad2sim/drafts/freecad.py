@@ -11,7 +11,6 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 from __future__ import annotations
 
 import re
-import tempfile
 from collections import Counter, deque
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import yaml
 from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
-from cad2sim.staging import install
+from cad2sim.staging import install, staged
 from cad2sim.transforms import Array, matrix_to_quat
 from cad2sim.validation import load_model
 
@@ -109,8 +108,7 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         frames[frame] = pose
     staging_parent = folder.parent
     staging_parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=staging_parent, prefix=".cad2sim-import-") as tmp:
-        staging = Path(tmp)
+    with staged(staging_parent, ".cad2sim-import-") as staging:
         _write_frames(staging / "frames.csv", frames)
         (staging / "mechanism.yaml").write_text(
             _spec(path, names, order, by_name, joint_lines, number, parent_of)

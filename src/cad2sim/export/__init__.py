@@ -10,7 +10,6 @@ succeeded, so a failed export leaves nothing behind.
 
 from __future__ import annotations
 
-import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +22,7 @@ from cad2sim.export.openrave import write_openrave
 from cad2sim.export.plan import ExportPlan, build_plan
 from cad2sim.export.sdf import write_sdf
 from cad2sim.export.urdf import write_urdf
-from cad2sim.staging import check_output, install
+from cad2sim.staging import check_output, install, staged
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -99,8 +98,7 @@ def export(
     folder = Path(folder)
     check_output(folder, mech.model.folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder.parent, prefix=".cad2sim-export-") as tmp:
-        staging = Path(tmp)
+    with staged(folder.parent, ".cad2sim-export-") as staging:
         plan = build_plan(mech, staging)
         result = ExportResult(renamed=dict(plan.structure.names.renamed))
         if result.renamed:

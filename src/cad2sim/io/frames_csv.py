@@ -28,7 +28,7 @@ MATRIX = [f"r{a}{b}" for a in (1, 2, 3) for b in (1, 2, 3)]
 ROTATION_TOLERANCE = 1e-3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # slots: a table may hold a million of them
 class FrameRow:
     name: str
     pose: Array  # (4, 4), meters

@@ -104,7 +104,8 @@ class TreeKinematics:
         links = np.array([slot[f.link] for f in model.frames], dtype=int)
         # every frame's offset from its link's body frame, transposed, in one read-only block
         block = frozen(np.swapaxes(body_inverse[links] @ poses, 1, 2))
-        self._offset_T = {f.name: block[k] for k, f in enumerate(model.frames)}
+        self._offsets_T = block
+        self._offset_index = {f.name: k for k, f in enumerate(model.frames)}
 
     @property
     def dof(self) -> int:
@@ -129,9 +130,9 @@ class TreeKinematics:
         for name in names:
             link = self._frame_link[name]
             if link == BASE:
-                slots[name][...] = self._offset_T[name].T[:3, :, None]
+                slots[name][...] = self._offset_T(name).T[:3, :, None]
             elif name != self._steps[link].entering:  # entering frames are written already
-                np.matmul(self._offset_T[name], entering[link], out=slots[name])
+                np.matmul(self._offset_T(name), entering[link], out=slots[name])
         return {
             name: block[k, :, :, 0].copy() if single else block[k].transpose(2, 0, 1)
             for k, name in enumerate(names)
@@ -187,9 +188,13 @@ class TreeKinematics:
         twists = np.zeros((self.dof, 6, n))
         P = walk(path[::-1], Q, BASE, twists)[self._frame_link[name]]
         pose = np.zeros((n, 4, 4))
-        pose[:, :3] = np.matmul(self._offset_T[name], P).transpose(2, 0, 1)
+        pose[:, :3] = np.matmul(self._offset_T(name), P).transpose(2, 0, 1)
         pose[:, 3, 3] = 1.0
         return pose, twists
+
+    def _offset_T(self, frame: str) -> Array:
+        """The frame's constant offset from its link's body frame, transposed (4, 4)."""
+        return self._offsets_T[self._offset_index[frame]]
 
     def _batch(self, q: Array) -> tuple[Array, bool]:
         return as_batch(q, self.variables, "variables")

@@ -99,7 +99,7 @@ class Joint:
         return joint_frame(self.key, link)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # slots: a model may hold a million of them
 class Frame:
     """A frame fixed to ``link`` with its pose ``T_world_frame`` at the zero configuration."""
 

@@ -6,7 +6,6 @@ import datetime
 import re
 import shutil
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from cad2sim.mechanism import Mechanism
 from cad2sim.render import configuration_text, picture
 from cad2sim.report.content import build_content
 from cad2sim.report.tex import UNITS, escape, num
-from cad2sim.staging import install
+from cad2sim.staging import install, staged
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -44,8 +43,7 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
     """
     folder = Path(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder.parent, prefix=".cad2sim-doc-") as tmp:
-        staging = Path(tmp)
+    with staged(folder.parent, ".cad2sim-doc-") as staging:
         figures = _figures(mech, staging, seed)
         tex = staging / f"{mech.name}.tex"
         tex.write_text(_render(mech, figures))

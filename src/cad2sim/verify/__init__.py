@@ -16,6 +16,7 @@ from cad2sim.export import FORMATS, parse_formats, write_format
 from cad2sim.export.plan import ExportPlan, build_plan
 from cad2sim.export.structure import Structure
 from cad2sim.model.graph import entering_frame
+from cad2sim.staging import staged
 from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, EnginePoses
 
@@ -75,8 +76,7 @@ def verify(
         raise Cad2SimError(f"the number of configurations must be at least 1, found {n}")
     q = mech.sample(n, np.random.default_rng(seed))
     full = mech.solve(q)
-    with tempfile.TemporaryDirectory(prefix="cad2sim-verify-") as tmp:
-        folder = Path(tmp)
+    with staged(Path(tempfile.gettempdir()), "cad2sim-verify-") as folder:
         plan = build_plan(mech, folder)
         return [_check_format(plan, fmt, folder, q, full, tolerance) for fmt in names]
 
