@@ -26,7 +26,7 @@ LAYERS = [
     {"io", "kinematics"},
     {"validation"},
     {"mechanism"},
-    {"export", "render", "drafts"},
+    {"export", "render", "drafts", "codegen"},
     {"verify"},
     {"report"},
     {"cli"},

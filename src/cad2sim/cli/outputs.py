@@ -176,6 +176,26 @@ def show(
     out.print(f"picture: {escape(inert(str(_run(lambda: picture(mech, [config], output)))))}")
 
 
+@app.command()
+def codegen(
+    model: ModelArg,
+    trust: TrustOption = False,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
+        "kinematics"
+    ),
+    frames: Annotated[
+        str, typer.Option(metavar="F,...", help="Frames to generate (default all).")
+    ] = "",
+) -> None:
+    """Write the model's forward kinematics and Jacobians as dependency-free C99 source."""
+    from cad2sim.codegen import write_c
+
+    mech = load_model(model, trust)
+    wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
+    for path in _run(lambda: write_c(mech, output, wanted)):
+        out.print(f"{path.suffix[1:]}: {escape(inert(str(path)))}")
+
+
 @app.command("import-freecad")
 def import_freecad_command(
     assembly: Annotated[Path, typer.Argument(help="An Assembly4 assembly (.FCStd).")],

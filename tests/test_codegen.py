@@ -1,0 +1,96 @@
+"""Generated C kinematics, compiled with the system compiler, agree with the numpy path."""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import cad2sim
+from cad2sim.codegen import write_c
+from cad2sim.errors import ExportError
+from conftest import EXAMPLE_NAMES, EXAMPLES
+
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler (gcc)")
+TREES = [e for e in EXAMPLE_NAMES if not cad2sim.load(EXAMPLES / e).model.substructures]
+
+
+def compiled(mech, folder):
+    write_c(mech, folder)
+    name = mech.name.lower()
+    library = folder / f"lib{name}.so"
+    run = subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-O2",
+            "-shared",
+            "-fPIC",
+            "-o",
+            str(library),
+            str(folder / f"{name}_kinematics.c"),
+            "-lm",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    lib = ctypes.CDLL(str(library))
+    return lib, name
+
+
+@pytest.mark.parametrize("example", TREES)
+def test_generated_c_matches_the_numpy_fk_and_jacobian(example, tmp_path, rng):
+    mech = cad2sim.load(EXAMPLES / example)
+    lib, name = compiled(mech, tmp_path)
+    frames = mech.frames
+    limits = np.where(np.isfinite(mech.limits), mech.limits, np.sign(mech.limits) * np.pi)
+    Q = rng.uniform(limits[:, 0], limits[:, 1], (1000, mech.dof))
+    reference = mech.fk(Q)
+    T = np.zeros((len(frames), 16))
+    fk = getattr(lib, f"{name}_fk")
+    for n in range(len(Q)):
+        q = np.ascontiguousarray(Q[n])
+        assert fk(q.ctypes.data_as(ctypes.c_void_p), T.ctypes.data_as(ctypes.c_void_p)) == 0
+        for k, frame in enumerate(frames):
+            np.testing.assert_allclose(T[k].reshape(4, 4), reference[frame][n], rtol=0, atol=1e-12)
+    jacobian = getattr(lib, f"{name}_jacobian")
+    J = np.zeros(6 * mech.dof)
+    for k, frame in enumerate(frames):
+        expected = mech.jacobian(Q[:50], frame)
+        for n in range(50):
+            q = np.ascontiguousarray(Q[n])
+            jacobian(q.ctypes.data_as(ctypes.c_void_p), k, J.ctypes.data_as(ctypes.c_void_p))
+            np.testing.assert_allclose(J.reshape(6, mech.dof), expected[n], rtol=0, atol=1e-12)
+
+
+def test_the_header_names_coordinates_frames_and_limits(tmp_path):
+    mech = cad2sim.load(EXAMPLES / "scara")
+    lib, _ = compiled(mech, tmp_path)
+    header = (tmp_path / "scara_kinematics.h").read_text()
+    assert f"#define SCARA_DOF {mech.dof}" in header
+    assert f"#define SCARA_NFRAMES {len(mech.frames)}" in header
+    names = (ctypes.c_char_p * mech.dof).in_dll(lib, "scara_coordinate_names")
+    assert [n.decode() for n in names] == mech.coordinates
+    limits = np.ctypeslib.as_array((ctypes.c_double * (2 * mech.dof)).in_dll(lib, "scara_limits"))
+    np.testing.assert_allclose(limits.reshape(-1, 2), mech.limits)
+
+
+def test_generation_is_deterministic(tmp_path):
+    mech = cad2sim.load(EXAMPLES / "scara")
+    write_c(mech, tmp_path / "a")
+    write_c(mech, tmp_path / "b")
+    for file in ("scara_kinematics.c", "scara_kinematics.h"):
+        assert (tmp_path / "a" / file).read_text() == (tmp_path / "b" / file).read_text()
+
+
+def test_closed_loops_are_refused_with_the_substructure_named(tmp_path):
+    with pytest.raises(ExportError, match=r"closed-loop substructure.*linkage"):
+        write_c(cad2sim.load(EXAMPLES / "fourbar"), tmp_path)
