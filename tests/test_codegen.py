@@ -15,7 +15,8 @@ from cad2sim.errors import ExportError
 from conftest import EXAMPLE_NAMES, EXAMPLES
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler (gcc)")
-TREES = [e for e in EXAMPLE_NAMES if not cad2sim.load(EXAMPLES / e).model.substructures]
+LOOPS_WITHOUT_CLOSED_FORM = {"platform_3rrr", "rssr", "v4_engine"}
+GENERATED = [e for e in EXAMPLE_NAMES if e not in LOOPS_WITHOUT_CLOSED_FORM]
 
 
 def compiled(mech, folder):
@@ -46,13 +47,12 @@ def compiled(mech, folder):
     return lib, name
 
 
-@pytest.mark.parametrize("example", TREES)
+@pytest.mark.parametrize("example", GENERATED)
 def test_generated_c_matches_the_numpy_fk_and_jacobian(example, tmp_path, rng):
     mech = cad2sim.load(EXAMPLES / example)
     lib, name = compiled(mech, tmp_path)
     frames = mech.frames
-    limits = np.where(np.isfinite(mech.limits), mech.limits, np.sign(mech.limits) * np.pi)
-    Q = rng.uniform(limits[:, 0], limits[:, 1], (1000, mech.dof))
+    Q = mech.sample(1000, rng)  # assemblable configurations within the limits
     reference = mech.fk(Q)
     T = np.zeros((len(frames), 16))
     fk = getattr(lib, f"{name}_fk")
@@ -91,6 +91,11 @@ def test_generation_is_deterministic(tmp_path):
         assert (tmp_path / "a" / file).read_text() == (tmp_path / "b" / file).read_text()
 
 
-def test_closed_loops_are_refused_with_the_substructure_named(tmp_path):
-    with pytest.raises(ExportError, match=r"closed-loop substructure.*linkage"):
-        write_c(cad2sim.load(EXAMPLES / "fourbar"), tmp_path)
+@pytest.mark.parametrize("example", sorted(LOOPS_WITHOUT_CLOSED_FORM))
+def test_loops_without_a_closed_form_are_refused_by_name(example, tmp_path):
+    mech = cad2sim.load(EXAMPLES / example)
+    with pytest.raises(
+        ExportError, match=f"substructure {mech.model.substructures[0].name} has no"
+    ):
+        write_c(mech, tmp_path)
+    assert not list(tmp_path.iterdir())

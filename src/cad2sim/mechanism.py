@@ -23,6 +23,8 @@ if TYPE_CHECKING:
     from cad2sim.export import ExportResult
 from cad2sim.model.placement import PairDeviation, pair_deviation
 
+WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent
+
 
 class Mechanism:
     """A mechanism loaded from CAD frames and a spec, ready for forward kinematics.
@@ -36,6 +38,7 @@ class Mechanism:
         self.model = model
         self._tree = TreeKinematics(model)
         self._assembly = Assembly(model)
+        self._warned: set[str] = set()
 
     def __repr__(self) -> str:
         return (
@@ -211,8 +214,13 @@ class Mechanism:
         return f"outside the joint limits{where}: {', '.join(parts)}"
 
     def _warn_outside_limits(self, Q: Array) -> None:
+        """Warn about coordinates outside their limits: once per call, and at most
+        ``WARNINGS_PER_MECHANISM`` times per Mechanism, so that a loop of calls is not flooded."""
         message = self.outside_limits(Q)
-        if message is not None:
+        if message is None or message in self._warned:
+            return
+        self._warned.add(message)
+        if len(self._warned) <= WARNINGS_PER_MECHANISM:
             warnings.warn(LimitWarning(f"{self.name}: {message}"), stacklevel=3)
 
     def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:
