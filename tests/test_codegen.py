@@ -99,3 +99,62 @@ def test_loops_without_a_closed_form_are_refused_by_name(example, tmp_path):
     ):
         write_c(mech, tmp_path)
     assert not list(tmp_path.iterdir())
+
+
+CPP_MAIN = """
+#include <cstdio>
+#include "{name}_kinematics.hpp"
+int main() {{
+    {name}::Configuration q;
+    std::array<{name}::Pose, {name}::{upper}_NFRAMES> T;
+    std::array<double, 6 * {name}::{upper}_DOF> J;
+    while (true) {{
+        for (auto &value : q) if (std::scanf("%lf", &value) != 1) return 0;
+        int failed = {name}::fk(q, T) | {name}::jacobian(q, {name}::{upper}_NFRAMES - 1, J);
+        std::printf("%d", failed);
+        for (const auto &pose : T) for (double x : pose) std::printf(" %.17g", x);
+        for (double x : J) std::printf(" %.17g", x);
+        std::printf("\\n");
+    }}
+}}
+"""
+
+
+@pytest.mark.skipif(shutil.which("g++") is None, reason="no C++ compiler (g++)")
+@pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "camera_rig"])
+def test_the_header_only_cpp_matches_the_numpy_path(example, tmp_path, rng):
+    mech = cad2sim.load(EXAMPLES / example)
+    write_c(mech, tmp_path, lang="cpp")
+    name = mech.name.lower()
+    (tmp_path / "main.cpp").write_text(CPP_MAIN.format(name=name, upper=name.upper()))
+    run = subprocess.run(
+        [
+            "g++",
+            "-std=c++17",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-O2",
+            "-I",
+            str(tmp_path),
+            "-o",
+            str(tmp_path / "main"),
+            str(tmp_path / "main.cpp"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    Q = mech.sample(200, rng)
+    text = "\n".join(" ".join(f"{v:.17g}" for v in q) for q in Q)
+    result = subprocess.run([str(tmp_path / "main")], input=text, capture_output=True, text=True)
+    rows = np.array([[float(x) for x in line.split()] for line in result.stdout.splitlines()])
+    assert rows.shape[0] == len(Q) and (rows[:, 0] == 0).all()
+    frames = mech.frames
+    reference = mech.fk(Q)
+    for k, frame in enumerate(frames):
+        T = rows[:, 1 + 16 * k : 17 + 16 * k].reshape(-1, 4, 4)
+        np.testing.assert_allclose(T, reference[frame], rtol=0, atol=1e-12)
+    J = rows[:, 1 + 16 * len(frames) :].reshape(-1, 6, mech.dof)
+    np.testing.assert_allclose(J, mech.jacobian(Q, frames[-1]), rtol=0, atol=1e-12)

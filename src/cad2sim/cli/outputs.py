@@ -186,13 +186,16 @@ def codegen(
     frames: Annotated[
         str, typer.Option(metavar="F,...", help="Frames to generate (default all).")
     ] = "",
+    lang: Annotated[
+        str, typer.Option("--lang", metavar="c|cpp", help="C99 (.h + .c) or header-only C++17.")
+    ] = "c",
 ) -> None:
-    """Write the model's forward kinematics and Jacobians as dependency-free C99 source."""
+    """Write the model's forward kinematics and Jacobians as dependency-free C or C++ source."""
     from cad2sim.codegen import write_c
 
     mech = load_model(model, trust)
     wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
-    for path in _run(lambda: write_c(mech, output, wanted)):
+    for path in _run(lambda: write_c(mech, output, wanted, lang)):
         out.print(f"{path.suffix[1:]}: {escape(inert(str(path)))}")
 
 
