@@ -25,6 +25,8 @@ from cad2sim.export import FORMATS, parse_formats
 from cad2sim.text import inert
 from cad2sim.verify import verify as verify_formats
 
+OutputFolder = Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")]
+
 
 def _formats_option(known: list[str]) -> object:
     return typer.Option(
@@ -40,9 +42,7 @@ def export(
     model: ModelArg,
     trust: TrustOption = False,
     to: Annotated[list[str] | None, _formats_option(list(FORMATS))] = None,
-    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
-        "out"
-    ),
+    output: OutputFolder = Path("out"),
     force: Annotated[
         bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
     ] = False,
@@ -129,9 +129,7 @@ def _error_text(value: float | None) -> str:
 def doc(
     model: ModelArg,
     trust: TrustOption = False,
-    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
-        "doc"
-    ),
+    output: OutputFolder = Path("doc"),
     pdf: Annotated[bool, typer.Option("--pdf", help="Also compile it with pdflatex.")] = False,
 ) -> None:
     """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures)."""
@@ -180,9 +178,7 @@ def show(
 def codegen(
     model: ModelArg,
     trust: TrustOption = False,
-    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
-        "kinematics"
-    ),
+    output: OutputFolder = Path("kinematics"),
     frames: Annotated[
         str, typer.Option(metavar="F,...", help="Frames to generate (default all).")
     ] = "",
