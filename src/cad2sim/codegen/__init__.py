@@ -282,6 +282,7 @@ def _source(
     ]
     for k, frame in enumerate(frames):
         lines.append(_frame_function(mech, frame, k, steps, body_inverse, storage))
+    lines.append(_all_frames(mech, frames, steps, body_inverse, storage))
     nan_pose = "for (int i = 0; i < 16; ++i) T[i] = NAN;"
     public = f"{'inline ' if cpp else ''}int {prefix}"
     lines += [
@@ -298,7 +299,7 @@ def _source(
         f"{public}fk(const double q[], double T[][16]) {{",
         "    double v[NV], dv[NV];",
         "    int failed = assemble(q, v, dv);",
-        *(f"    frame_{k}(v, T[{k}], 0);" for k in range(len(frames))),
+        "    all_frames(v, T);",
         "    return failed;",
         "}",
         "",
@@ -367,6 +368,46 @@ def _jacobian_map(mech: Mechanism, column: dict, dof: int) -> list[str]:
 
 def _limit(value: float, sign: str) -> str:
     return _number(value) if np.isfinite(value) else f"{sign}INFINITY"
+
+
+def _all_frames(
+    mech: Mechanism, frames: list[str], steps: dict, body_inverse: dict, storage: str
+) -> str:
+    """``all_frames(v, T)``: every generated frame from one walk down the tree, each link's pose
+    computed once (only the links some frame needs)."""
+    model = mech.model
+    needed: set[int] = set()
+    for frame in frames:
+        link = model.frame[frame].link
+        while link != BASE and link not in needed:
+            needed.add(link)
+            link = steps[link].parent
+    w = _Writer()
+    w.lines.append(f"{storage} void all_frames(const double v[], double T[][16]) {{")
+    w.lines.append("    (void)v;")
+    pose = {BASE: w.times_constant(None, np.eye(4))}
+    for link in sorted(needed):  # T-compatible numbering: parents first
+        step = steps[link]
+        P = w.times_constant(pose[step.parent], step.K_T.T)
+        for motion in step.motions:
+            value = f"v[{step.columns.start + motion.variable}]"
+            if motion.scale != 1.0:
+                value = f"{_number(motion.scale)} * {value}"
+            if motion.kind == "rot":
+                w.rotate(P, motion.axis, value)
+            else:
+                w.translate(P, motion.axis, value)
+        pose[link] = P
+    for k, frame in enumerate(frames):
+        link = model.frame[frame].link
+        D = body_inverse[link] @ model.frame[frame].pose
+        w.lines.append(
+            f"    {{ static const double D[16] = {{{', '.join(_number(x) for x in D.ravel())}}};"
+        )
+        w.lines.append(f"      output({pose[link]}, D, T[{k}]); }}")
+    w.lines.append("}")
+    w.lines.append("")
+    return "\n".join(w.lines)
 
 
 def _frame_function(
