@@ -97,7 +97,7 @@ def draw(mech: Mechanism, q: Array, ax: Axes3D, title: str | None = None) -> Non
     ax.legend(
         handles=handles,
         loc="upper left",
-        bbox_to_anchor=(1.02, 1.0),
+        bbox_to_anchor=(1.15, 1.0),
         fontsize=7,
         frameon=False,
         title="links",

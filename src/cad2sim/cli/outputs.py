@@ -197,7 +197,9 @@ def codegen(
 
 @app.command("import-freecad")
 def import_freecad_command(
-    assembly: Annotated[Path, typer.Argument(help="An Assembly4 assembly (.FCStd).")],
+    assembly: Annotated[
+        Path, typer.Argument(metavar="ASSEMBLY", help="An Assembly4 assembly (.FCStd).")
+    ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
     force: Annotated[
         bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")

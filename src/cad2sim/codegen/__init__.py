@@ -31,21 +31,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim import __version__
+from cad2sim.codegen.c_source import source
 from cad2sim.errors import ExportError
 from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
-from cad2sim.kinematics.tree import tree_steps
-from cad2sim.model.graph import BASE, body_pose
-from cad2sim.model.joints import X, Y, Z
 from cad2sim.staging import install, staged
-from cad2sim.transforms import invert
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
     from cad2sim.model.model import Substructure
 
-PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}  # a rotation about an axis turns column a towards b
 CLOSED_FORMS = (Parallelogram, FourBar, SliderCrank)  # exact, tried in this order
 
 
@@ -71,7 +67,7 @@ def write_c(
     with staged(folder.parent, ".cad2sim-codegen-") as staging:
         if lang == "c":
             (staging / f"{name}_kinematics.h").write_text(_header(mech, wanted, name))
-            (staging / f"{name}_kinematics.c").write_text(_source(mech, wanted, name, loops))
+            (staging / f"{name}_kinematics.c").write_text(source(mech, wanted, name, loops))
         else:
             (staging / f"{name}_kinematics.hpp").write_text(_cpp(mech, wanted, name, loops))
         return install(staging, folder)
@@ -91,10 +87,6 @@ def _closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr]:
         f"substructure {sub.name} has no closed form (four-bar, parallelogram, slider-crank) to "
         f"generate; its solver ({sub.solver_label}) is not generated yet"
     )
-
-
-def _number(value: float) -> str:
-    return repr(float(value)) if value == value else "NAN"
 
 
 def _header(mech: Mechanism, frames: list[str], name: str) -> str:
@@ -165,7 +157,7 @@ def _cpp(mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict]) 
             f"inline constexpr int {upper}_DOF = {dof};",
             f"inline constexpr int {upper}_NFRAMES = {count};",
             f"inline constexpr int NV = {len(mech.model.variables)};",
-            _source(mech, frames, name, loops, cpp=True),
+            source(mech, frames, name, loops, cpp=True),
             "using Pose = std::array<double, 16>;",
             f"using Configuration = std::array<double, {dof}>;",
             f"inline int fk(const Configuration &q, std::array<Pose, {count}> &T) {{",
@@ -183,292 +175,3 @@ def _cpp(mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict]) 
             "",
         ]
     )
-
-
-class _Writer:
-    """Emits the statements of one traversal: 3x4 poses as 12 doubles, row-major."""
-
-    def __init__(self) -> None:
-        self.lines: list[str] = []
-        self.count = 0
-
-    def fresh(self) -> str:
-        self.count += 1
-        return f"p{self.count}"
-
-    def times_constant(self, P: str | None, K: np.ndarray) -> str:
-        """A new pose P · K (K constant 4x4), or K itself for the base (P None)."""
-        out = self.fresh()
-        cells = []
-        for r in range(3):
-            for c in range(4):
-                if P is None:
-                    cells.append(_number(K[r, c]))
-                    continue
-                terms = []
-                for k in range(4):
-                    factor = K[k, c] if k < 3 else (1.0 if c == 3 else 0.0)
-                    if factor == 0.0:
-                        continue
-                    cell = f"{P}[{4 * r + k}]"
-                    terms.append(cell if factor == 1.0 else f"{_number(factor)} * {cell}")
-                cells.append(" + ".join(terms) if terms else "0.0")
-        self.lines.append(f"    double {out}[12] = {{{', '.join(cells)}}};")
-        return out
-
-    def rotate(self, P: str, axis: int, angle: str) -> None:
-        a, b = PLANE[axis]
-        c, s = self.fresh(), self.fresh()
-        self.lines.append(f"    const double {c} = cos({angle}), {s} = sin({angle});")
-        for r in range(3):
-            ia, ib = 4 * r + a, 4 * r + b
-            self.lines.append(
-                f"    {{ const double a = {P}[{ia}], b = {P}[{ib}]; "
-                f"{P}[{ia}] = {c} * a + {s} * b; {P}[{ib}] = {c} * b - {s} * a; }}"
-            )
-
-    def translate(self, P: str, axis: int, value: str) -> None:
-        for r in range(3):
-            self.lines.append(f"    {P}[{4 * r + 3}] += {value} * {P}[{4 * r + axis}];")
-
-
-def _source(
-    mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict], cpp: bool = False
-) -> str:
-    """The C99 source; with ``cpp``, the same code as the body of a header-only C++17
-    namespace (inline functions, std::isnan, names without the model's prefix)."""
-    model = mech.model
-    upper = name.upper()
-    prefix = "" if cpp else f"{name}_"
-    column = {v.name: n for n, v in enumerate(model.variables)}
-    steps = {s.child: s for s in tree_steps(model, model.tree, column)}
-    body_inverse = {link.index: invert(body_pose(model, link.index)) for link in model.links}
-    nv, dof = len(model.variables), mech.dof
-    storage = "inline" if cpp else "static"
-    constant = "inline constexpr const" if cpp else "const"
-    lines = [
-        *(
-            []
-            if cpp
-            else [
-                f"/* Generated by cad2sim {__version__}: forward kinematics of {model.name}. */",
-                f'#include "{name}_kinematics.h"',
-                "#include <math.h>",
-                "#include <string.h>",
-                "",
-                f"#define NV {nv}  /* every joint variable, passive ones of loops included */",
-                "",
-            ]
-        ),
-        f"{constant} char *const {prefix}coordinate_names[{upper}_DOF] = {{"
-        + ", ".join(f'"{v.name}"' for v in model.coordinates)
-        + "};",
-        f"{constant} char *const {prefix}frame_names[{upper}_NFRAMES] = {{"
-        + ", ".join(f'"{f}"' for f in frames)
-        + "};",
-        f"{'inline constexpr' if cpp else 'const'} double {prefix}limits[{upper}_DOF][2] = {{"
-        + ", ".join(f"{{{_limit(low, '-')}, {_limit(high, '')}}}" for low, high in mech.limits)
-        + "};",
-        "",
-        f"{storage} void output(const double P[12], const double D[16], double T[16]) {{",
-        "    for (int r = 0; r < 3; ++r)",
-        "        for (int c = 0; c < 4; ++c)",
-        "            T[4 * r + c] = P[4 * r] * D[c] + P[4 * r + 1] * D[4 + c]"
-        " + P[4 * r + 2] * D[8 + c] + P[4 * r + 3] * D[12 + c];",
-        "    T[12] = 0.0; T[13] = 0.0; T[14] = 0.0; T[15] = 1.0;",
-        "}",
-        "",
-        *_assemble(mech, loops, column, storage, "std::isnan" if cpp else "isnan"),
-    ]
-    for k, frame in enumerate(frames):
-        lines.append(_frame_function(mech, frame, k, steps, body_inverse, storage))
-    lines.append(_all_frames(mech, frames, steps, body_inverse, storage))
-    nan_pose = "for (int i = 0; i < 16; ++i) T[i] = NAN;"
-    public = f"{'inline ' if cpp else ''}int {prefix}"
-    lines += [
-        f"{public}fk_frame(const double q[], int frame, double T[16]) {{",
-        "    double v[NV], dv[NV];",
-        "    if (frame < 0 || frame >= " + f"{upper}_NFRAMES) return -1;",
-        f"    if (assemble(q, v, dv)) {{ {nan_pose} return 1; }}",
-        "    switch (frame) {",
-        *(f"    case {k}: return frame_{k}(v, T, 0);" for k in range(len(frames))),
-        "    default: return -1;",
-        "    }",
-        "}",
-        "",
-        f"{public}fk(const double q[], double T[][16]) {{",
-        "    double v[NV], dv[NV];",
-        "    int failed = assemble(q, v, dv);",
-        "    all_frames(v, T);",
-        "    return failed;",
-        "}",
-        "",
-        f"{public}jacobian(const double q[], int frame, double J[]) {{",
-        "    double v[NV], dv[NV], T[16], Jv[6 * NV];",
-        "    if (frame < 0 || frame >= " + f"{upper}_NFRAMES) return -1;",
-        "    int failed = assemble(q, v, dv);",
-        "    switch (frame) {",
-        *(f"    case {k}: frame_{k}(v, T, Jv); break;" for k in range(len(frames))),
-        "    default: return -1;",
-        "    }",
-        *_jacobian_map(mech, column, dof),
-        "    return failed;",
-        "}",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def _assemble(
-    mech: Mechanism, loops: dict[str, dict[str, Expr]], column: dict, storage: str, isnan: str
-) -> list[str]:
-    """``assemble(q, v, dv)``: every variable from the coordinates, each passive one's derivative
-    by its loop's input in ``dv``; 1 (and NaN) where a loop cannot be assembled."""
-    model = mech.model
-    out = [f"{storage} int assemble(const double q[], double v[], double dv[]) {{"]
-    out.append("    for (int i = 0; i < NV; ++i) { v[i] = 0.0; dv[i] = 0.0; }")
-    for n, coordinate in enumerate(model.coordinates):
-        out.append(f"    v[{column[coordinate.name]}] = q[{n}];")
-    checks = []
-    for sub in model.substructures:
-        (u,) = sub.inputs
-        argument = f"v[{column[u]}]"
-        for variable, expression in loops[sub.name].items():
-            index = column[variable]
-            out.append(f"    v[{index}] = {expression.text(argument)};")
-            out.append(f"    dv[{index}] = {expression.derivative().text(argument)};")
-            checks.append(f"{isnan}(v[{index}])")
-    if checks:
-        out.append(f"    if ({' || '.join(checks)}) {{")
-        out.append("        for (int i = 0; i < NV; ++i) { v[i] = NAN; dv[i] = NAN; }")
-        out.append("        return 1;")
-        out.append("    }")
-    else:
-        out.append("    (void)dv;")
-    out += ["    return 0;", "}", ""]
-    return out
-
-
-def _jacobian_map(mech: Mechanism, column: dict, dof: int) -> list[str]:
-    """J (6 x DOF) from Jv (6 x NV): each coordinate's column, plus its loops' passive columns
-    times their derivatives (the chain rule through the closed forms)."""
-    model = mech.model
-    follows = {v: sub.inputs[0] for sub in model.substructures for v in sub.passive}
-    out = []
-    for n, coordinate in enumerate(model.coordinates):
-        terms = [f"Jv[r * NV + {column[coordinate.name]}]"]
-        terms += [
-            f"Jv[r * NV + {column[p]}] * dv[{column[p]}]"
-            for p, u in follows.items()
-            if u == coordinate.name
-        ]
-        out.append(f"    for (int r = 0; r < 6; ++r) J[r * {dof} + {n}] = {' + '.join(terms)};")
-    return out
-
-
-def _limit(value: float, sign: str) -> str:
-    return _number(value) if np.isfinite(value) else f"{sign}INFINITY"
-
-
-def _all_frames(
-    mech: Mechanism, frames: list[str], steps: dict, body_inverse: dict, storage: str
-) -> str:
-    """``all_frames(v, T)``: every generated frame from one walk down the tree, each link's pose
-    computed once (only the links some frame needs)."""
-    model = mech.model
-    needed: set[int] = set()
-    for frame in frames:
-        link = model.frame[frame].link
-        while link != BASE and link not in needed:
-            needed.add(link)
-            link = steps[link].parent
-    w = _Writer()
-    w.lines.append(f"{storage} void all_frames(const double v[], double T[][16]) {{")
-    w.lines.append("    (void)v;")
-    pose = {BASE: w.times_constant(None, np.eye(4))}
-    for link in sorted(needed):  # T-compatible numbering: parents first
-        step = steps[link]
-        P = w.times_constant(pose[step.parent], step.K_T.T)
-        for motion in step.motions:
-            value = f"v[{step.columns.start + motion.variable}]"
-            if motion.scale != 1.0:
-                value = f"{_number(motion.scale)} * {value}"
-            if motion.kind == "rot":
-                w.rotate(P, motion.axis, value)
-            else:
-                w.translate(P, motion.axis, value)
-        pose[link] = P
-    for k, frame in enumerate(frames):
-        link = model.frame[frame].link
-        D = body_inverse[link] @ model.frame[frame].pose
-        w.lines.append(
-            f"    {{ static const double D[16] = {{{', '.join(_number(x) for x in D.ravel())}}};"
-        )
-        w.lines.append(f"      output({pose[link]}, D, T[{k}]); }}")
-    w.lines.append("}")
-    w.lines.append("")
-    return "\n".join(w.lines)
-
-
-def _frame_function(
-    mech: Mechanism, frame: str, k: int, steps: dict, body_inverse: dict, storage: str
-) -> str:
-    """``frame_k(v, T, Jv)``: the frame's pose at the variables ``v`` and, when Jv is given, its
-    6 x NV Jacobian by every variable."""
-    model = mech.model
-    link = model.frame[frame].link
-    path = []
-    while link != BASE:
-        path.append(steps[link])
-        link = steps[link].parent
-    path.reverse()
-    dof = len(model.variables)
-    w = _Writer()
-    w.lines.append(f"{storage} int frame_{k}(const double v[], double T[16], double J[]) {{")
-    w.lines.append("    (void)v;  /* a frame on the base does not move */")
-    P = w.times_constant(None, np.eye(4))
-    twists = []  # (variable index, kind, axis, scale, pose name at that moment) for the Jacobian
-    for step in path:
-        P = w.times_constant(P, step.K_T.T)
-        for motion in step.motions:
-            index = step.columns.start + motion.variable
-            value = (
-                f"v[{index}]" if motion.scale == 1.0 else f"{_number(motion.scale)} * v[{index}]"
-            )
-            snapshot = w.fresh()
-            w.lines.append(
-                f"    double {snapshot}[12]; memcpy({snapshot}, {P}, sizeof {snapshot});"
-            )
-            twists.append((index, motion.kind, motion.axis, motion.scale, snapshot))
-            if motion.kind == "rot":
-                w.rotate(P, motion.axis, value)
-            else:
-                w.translate(P, motion.axis, value)
-    D = body_inverse[model.frame[frame].link] @ model.frame[frame].pose
-    w.lines.append(
-        f"    static const double D[16] = {{{', '.join(_number(v) for v in D.ravel())}}};"
-    )
-    w.lines.append(f"    output({P}, D, T);")
-    w.lines.append("    if (!J) return 0;")
-    w.lines.append(f"    for (int i = 0; i < {6 * dof}; ++i) J[i] = 0.0;")
-    for index, kind, axis, scale, S in twists:
-        # the motion's axis (column `axis` of the pose before it) and origin, world axes
-        a = [f"{S}[{4 * r + axis}]" for r in range(3)]
-        s = _number(scale)
-        if kind == "rot":
-            d = [f"(T[{4 * r + 3}] - {S}[{4 * r + 3}])" for r in range(3)]
-            linear = [
-                f"{a[1]} * {d[2]} - {a[2]} * {d[1]}",
-                f"{a[2]} * {d[0]} - {a[0]} * {d[2]}",
-                f"{a[0]} * {d[1]} - {a[1]} * {d[0]}",
-            ]
-            for r in range(3):
-                w.lines.append(f"    J[{r * dof + index}] += {s} * ({linear[r]});")
-                w.lines.append(f"    J[{(3 + r) * dof + index}] += {s} * {a[r]};")
-        else:
-            for r in range(3):
-                w.lines.append(f"    J[{r * dof + index}] += {s} * {a[r]};")
-    w.lines.append("    return 0;")
-    w.lines.append("}")
-    w.lines.append("")
-    return "\n".join(w.lines)
