@@ -213,6 +213,12 @@ class Mechanism:
         where = f" in {rows} of {len(Q)} configurations" if len(Q) > 1 else ""
         return f"outside the joint limits{where}: {', '.join(parts)}"
 
+    @cached_property
+    def _bounds(self) -> tuple[Array, Array]:
+        """The limits widened by round-off (1e-12 relative): what counts as outside."""
+        slack = 1e-12 * np.maximum(1.0, np.abs(self.limits))
+        return self.limits[:, 0] - slack[:, 0], self.limits[:, 1] + slack[:, 1]
+
     def _warn_outside_limits(self, Q: Array) -> None:
         """Warn about coordinates outside their limits: once per call, and at most
         ``WARNINGS_PER_MECHANISM`` times per Mechanism, so that a loop of calls is not flooded."""

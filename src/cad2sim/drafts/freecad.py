@@ -21,6 +21,7 @@ from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
 from cad2sim.staging import install, staged
+from cad2sim.text import inert
 from cad2sim.transforms import Array, matrix_to_quat
 from cad2sim.validation import load_model
 
@@ -144,7 +145,7 @@ def _spec(
     """The draft mechanism.yaml: every value emitted by the YAML emitter, names from the CAD
     only in comments (control characters escaped), so no label can add YAML of its own."""
     lines = [
-        f"# Draft written by cad2sim import-freecad from {_inert(Path(path).name)}: complete it.",
+        f"# Draft written by cad2sim import-freecad from {inert(Path(path).name)}: complete it.",
         "# Each Assembly4 attachment (a part's AttachedBy LCS on its parent's AttachedTo LCS) is",
         "# a two-frame joint pair in frames.csv. The joint types are GUESSED (revolute about the",
         "# LCS z axis): set each joint's type and limits. Every other LCS is a frame of interest.",
@@ -185,12 +186,7 @@ def _entry(key: object, value: object) -> str:
 
 
 def _comment(text: str) -> str:
-    return "   # " + _inert(text)
-
-
-def _inert(text: str) -> str:
-    """Text safe inside a YAML comment and a terminal: control characters escaped."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return "   # " + inert(text)
 
 
 def _nothing_to_draft(assembly: FcAssembly) -> str:

@@ -70,6 +70,3 @@ class LoopSolver(Protocol):
     """A substructure's solver: passive variables (N, passive) for inputs (N, inputs), SI."""
 
     def solve(self, inputs: Array) -> Array: ...
-
-
-LoopSolverClass = Callable[[LoopView], LoopSolver]
