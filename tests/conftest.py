@@ -64,9 +64,12 @@ def example_copy(tmp_path: Path):
 
 @pytest.fixture(autouse=True, scope="session")
 def private_shape_cache(tmp_path_factory: pytest.TempPathFactory):
-    """Tests use a shape cache of their own, never the user's (and start it empty)."""
+    """Tests use a cache of their own, never the user's (and start it empty), and the numpy
+    kinematics unless a test asks for the compiled kernel (tests/test_kernel.py), so that no
+    result depends on which kernels an earlier test left in the cache."""
     folder = tmp_path_factory.mktemp("shape-cache")
     patch = pytest.MonkeyPatch()
     patch.setenv("CAD2SIM_CACHE_DIR", str(folder))
+    patch.setenv("CAD2SIM_KERNEL", "numpy")
     yield folder
     patch.undo()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+import math
 import shutil
 import subprocess
 
@@ -158,3 +159,20 @@ def test_the_header_only_cpp_matches_the_numpy_path(example, tmp_path, rng):
         np.testing.assert_allclose(T, reference[frame], rtol=0, atol=1e-12)
     J = rows[:, 1 + 16 * len(frames) :].reshape(-1, 6, mech.dof)
     np.testing.assert_allclose(J, mech.jacobian(Q, frames[-1]), rtol=0, atol=1e-12)
+
+
+def test_a_loop_that_cannot_be_assembled_returns_1_and_nan(tmp_path):
+    from test_loops import planar_fourbar
+
+    # a triple rocker cannot point its input link away from the rocker (see test_loops)
+    mech = planar_fourbar(0.28, 0.35, 0.3, 0.4, math.radians(60))
+    lib, name = compiled(mech, tmp_path)
+    T = np.zeros((len(mech.frames), 16))
+    J = np.zeros(6 * mech.dof)
+    pointer = lambda a: a.ctypes.data_as(ctypes.c_void_p)  # noqa: E731
+    for angle, code in ((0.0, 0), (math.radians(120), 1)):
+        q = np.array([angle])
+        assert getattr(lib, f"{name}_fk")(pointer(q), pointer(T)) == code
+        assert getattr(lib, f"{name}_fk_frame")(pointer(q), 0, pointer(T[0])) == code
+        assert getattr(lib, f"{name}_jacobian")(pointer(q), 0, pointer(J)) == code
+        assert np.isnan(T).all() == bool(code) and np.isnan(J).all() == bool(code)

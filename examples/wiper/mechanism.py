@@ -15,8 +15,10 @@ class WiperSolver:
     name = "wiper_closed_form"
 
     def __init__(self, loop):
-        anchor = {key: loop.frames[f"F_{key[0]}_{key[1]}_{key[1]}"][:2, 3]
-                  for key in [(1, 2), (2, 3), (3, 4), (1, 4)]}
+        anchor = {
+            key: loop.frames[f"F_{key[0]}_{key[1]}_{key[1]}"][:2, 3]
+            for key in [(1, 2), (2, 3), (3, 4), (1, 4)]
+        }
         self.A, self.B0, self.C0, self.D = (anchor[k] for k in [(1, 2), (2, 3), (3, 4), (1, 4)])
         self.link = np.linalg.norm(self.C0 - self.B0)
         self.arm = np.linalg.norm(self.C0 - self.D)
@@ -52,6 +54,10 @@ class Wiper(cad2sim.MechanismSpec):
     }
     tree = [(1, 2), (2, 3), (1, 4)]
     substructures = [
-        {"name": "drive", "joints": [(1, 2), (2, 3), (3, 4), (1, 4)], "inputs": ["q_1_2"],
-         "solver": WiperSolver},
+        {
+            "name": "drive",
+            "joints": [(1, 2), (2, 3), (3, 4), (1, 4)],
+            "inputs": ["q_1_2"],
+            "solver": WiperSolver,
+        },
     ]

@@ -66,3 +66,8 @@ class Cad2SimWarning(UserWarning):
 
 class LimitWarning(Cad2SimWarning):
     """A configuration is outside the joint limits of the spec (it is computed all the same)."""
+
+
+class SlowPathWarning(Cad2SimWarning):
+    """The compiled kinematics are missing (no C compiler, a model it does not cover): the numpy
+    path answers, correctly but slower.  Said once per process and reason."""

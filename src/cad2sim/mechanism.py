@@ -2,28 +2,37 @@
 
 from __future__ import annotations
 
+import os
+import time
 import warnings
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError, LimitWarning
-from cad2sim.kinematics.assembly import Assembly, OnFailure
+from cad2sim.errors import Cad2SimError, LimitWarning, SlowPathWarning
+from cad2sim.kinematics.assembly import ON_FAILURE, Assembly, OnFailure
 from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
+from cad2sim.model.placement import PairDeviation, pair_deviation
 from cad2sim.transforms import Array
 from cad2sim.validation import load_model
 
 if TYPE_CHECKING:
+    from cad2sim.codegen.kernel import Kernel
     from cad2sim.export import ExportResult
-from cad2sim.model.placement import PairDeviation, pair_deviation
 
 WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent
+# Seconds of numpy kinematics after which a Mechanism compiles its kernel (the ski-rental rule:
+# compiling costs about as long, so neither a short script nor a long loop pays more than twice
+# what the better choice would have cost).
+COMPILE_AFTER = 1.0
+KernelChoice = Literal["auto", "numpy"]
+_said_slow: set[str] = set()  # why the compiled path is missing, said once per process
 
 
 class Mechanism:
@@ -34,11 +43,22 @@ class Mechanism:
     passive variables of closed loops included, is :attr:`variables`.
     """
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, kernel: KernelChoice | None = None):
+        """``kernel="numpy"`` keeps the kinematics on numpy; ``"auto"`` (the default, or
+        ``$CAD2SIM_KERNEL``) uses the compiled kernel when it is cached and compiles it once
+        this Mechanism has spent :data:`COMPILE_AFTER` seconds in numpy (see :meth:`compile`).
+        """
+        choice = kernel or os.environ.get("CAD2SIM_KERNEL") or "auto"
+        if choice not in ("auto", "numpy"):
+            raise ValueError(f"kernel must be 'auto' or 'numpy', found {choice!r}")
         self.model = model
         self._tree = TreeKinematics(model)
         self._assembly = Assembly(model)
         self._warned: set[str] = set()
+        self._kernel: Kernel | None = None
+        self._kernel_missing: str | None = "kept on numpy" if choice == "numpy" else None
+        self._kernel_looked_up = False
+        self._numpy_seconds = 0.0
 
     def __repr__(self) -> str:
         return (
@@ -90,8 +110,15 @@ class Mechanism:
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
         Q, single = self._batch(q)
+        kernel = self._compiled()
+        if kernel is not None and kernel.solves and on_failure in ON_FAILURE:
+            status, full = kernel.solve(Q)
+            if self._kernel_answered(status, Q, on_failure):
+                return full[0] if single else full
+        start = time.perf_counter()
         self._warn_outside_limits(Q)
         full = self._assembly.solve(Q, on_failure)
+        self._numpy_seconds += time.perf_counter() - start
         return full[0] if single else full
 
     def fk(
@@ -108,15 +135,32 @@ class Mechanism:
             on_failure: For closed loops: ``"raise"`` an AssemblyError, or ``"nan"`` poses.
 
         Returns:
-            Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters.
+            Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters.  With
+            ``on_failure="nan"``, every pose of a configuration that cannot be assembled is NaN.
 
         Raises:
             InputError: ``q`` has the wrong shape, or a frame is unknown.
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
         Q, single = self._batch(q)
+        names = None if frames is None else list(frames)
+        kernel = self._compiled()
+        answer = None if kernel is None or on_failure not in ON_FAILURE else kernel.fk(Q, names)
+        if answer is not None and self._kernel_answered(answer[0], Q, on_failure):
+            T = answer[1]
+            order = kernel.frames if names is None else names  # type: ignore[union-attr]
+            if single:
+                return {name: T[k, 0] for k, name in enumerate(order)}
+            return {name: T[k] for k, name in enumerate(order)}
+        start = time.perf_counter()
         self._warn_outside_limits(Q)
-        poses = self._tree.fk(self._assembly.solve(Q, on_failure), frames)
+        full = self._assembly.solve(Q, on_failure)
+        poses = self._tree.fk(full, names)
+        failed = np.isnan(full).any(axis=1)
+        if failed.any():
+            for T in poses.values():
+                T[failed] = np.nan
+        self._numpy_seconds += time.perf_counter() - start
         return {name: T[0] for name, T in poses.items()} if single else poses
 
     def jacobian(self, q: Array | Iterable[float], frame: str) -> Array:
@@ -131,10 +175,39 @@ class Mechanism:
             AssemblyError: a configuration cannot be assembled.
         """
         Q, single = self._batch(q)
+        kernel = self._compiled()
+        if kernel is not None and frame in kernel.index:
+            status, J = kernel.jacobian(Q, frame)
+            if self._kernel_answered(status, Q, "raise"):
+                return J[0] if single else J
+        start = time.perf_counter()
         self._warn_outside_limits(Q)
         full = self._assembly.solve(Q)
         J = frame_jacobian(self._tree, self._assembly, full, frame)
+        self._numpy_seconds += time.perf_counter() - start
         return J[0] if single else J
+
+    def compile(self) -> None:
+        """Use the compiled kernel from now on: loaded from the user cache, or generated and
+        compiled into it (about a second, once per model).  fk, jacobian and solve then run
+        the model's generated C (:mod:`cad2sim.codegen`) and agree with numpy to 1e-12.
+
+        Raises:
+            Cad2SimError: why this model cannot be compiled here (no C compiler, a loop with no
+                closed form, too many frames), and it stays on numpy.
+        """
+        from cad2sim.codegen.kernel import KernelUnavailableError, build
+
+        try:
+            self._kernel = build(self, self._bounds)
+        except KernelUnavailableError as error:
+            raise Cad2SimError(f"{self.name}: no compiled kinematics: {error}") from None
+        self._kernel_missing = None
+
+    @property
+    def kernel(self) -> str:
+        """Which kinematics answer: ``"compiled"`` or ``"numpy"``."""
+        return "numpy" if self._kernel is None else "compiled"
 
     def export(
         self, formats: str | Iterable[str], folder: str | Path, force: bool = False
@@ -219,7 +292,7 @@ class Mechanism:
         slack = 1e-12 * np.maximum(1.0, np.abs(self.limits))
         return self.limits[:, 0] - slack[:, 0], self.limits[:, 1] + slack[:, 1]
 
-    def _warn_outside_limits(self, Q: Array) -> None:
+    def _warn_outside_limits(self, Q: Array, stacklevel: int = 3) -> None:
         """Warn about coordinates outside their limits: once per call, and at most
         ``WARNINGS_PER_MECHANISM`` times per Mechanism, so that a loop of calls is not flooded."""
         message = self.outside_limits(Q)
@@ -227,13 +300,50 @@ class Mechanism:
             return
         self._warned.add(message)
         if len(self._warned) <= WARNINGS_PER_MECHANISM:
-            warnings.warn(LimitWarning(f"{self.name}: {message}"), stacklevel=3)
+            warnings.warn(LimitWarning(f"{self.name}: {message}"), stacklevel=stacklevel)
+
+    def _compiled(self) -> Kernel | None:
+        """The compiled kernel when it is there: looked up in the cache at the first call, and
+        compiled once numpy has taken :data:`COMPILE_AFTER` seconds; None where there is none."""
+        if self._kernel is not None or self._kernel_missing is not None:
+            return self._kernel
+        rented_enough = self._numpy_seconds >= COMPILE_AFTER
+        if self._kernel_looked_up and not rented_enough:
+            return None
+        from cad2sim.codegen.kernel import KernelUnavailableError, build
+
+        self._kernel_looked_up = True
+        try:
+            self._kernel = build(self, self._bounds, compile_missing=rented_enough)
+        except KernelUnavailableError as error:
+            self._kernel_missing = str(error)
+            if rented_enough and self._kernel_missing not in _said_slow:
+                _said_slow.add(self._kernel_missing)
+                warnings.warn(
+                    SlowPathWarning(
+                        f"{self.name}: the kinematics run on the numpy path, 10-100x slower "
+                        f"per call than the compiled one: {error}"
+                    ),
+                    stacklevel=3,
+                )
+        return self._kernel
+
+    def _kernel_answered(self, status: int, Q: Array, on_failure: OnFailure) -> bool:
+        """Whether the kernel's answer stands: its limit bit warns here; a configuration that
+        cannot be assembled goes to numpy to be explained when it must raise."""
+        if not status:
+            return True
+        from cad2sim.codegen.kernel import FAILED, OUTSIDE
+
+        if status & OUTSIDE:
+            self._warn_outside_limits(Q, stacklevel=4)
+        return not (status & FAILED and on_failure == "raise")
 
     def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:
         return as_batch(q, self.coordinates, "coordinates")
 
 
-def load(folder: str | Path, trust: bool = False) -> Mechanism:
+def load(folder: str | Path, trust: bool = False, kernel: KernelChoice | None = None) -> Mechanism:
     """Load and validate a model folder.
 
     Args:
@@ -241,8 +351,9 @@ def load(folder: str | Path, trust: bool = False) -> Mechanism:
         trust: Allow importing solver modules that came with the folder (``solver:
             "module:Class"`` with ``module.py`` beside a YAML spec): that runs their code.  A
             ``mechanism.py`` spec is code already and always runs.
+        kernel: ``"numpy"`` to keep the kinematics off the compiled path; see :class:`Mechanism`.
 
     Raises:
         ModelError: every problem found in the folder.
     """
-    return Mechanism(load_model(folder, trust))
+    return Mechanism(load_model(folder, trust), kernel)

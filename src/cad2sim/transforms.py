@@ -52,7 +52,9 @@ def quat_to_matrix(q: ArrayLike) -> Array:
 
 
 def matrix_to_quat(R: ArrayLike) -> Array:
-    """Unit quaternions (w, x, y, z) with w >= 0 from one rotation matrix (3, 3)."""
+    """The unit quaternion (w, x, y, z) of one rotation matrix (3, 3), signed so that its first
+    component that is not round-off (w, else x, ...) is positive: q and -q are one rotation,
+    and at w = 0 an eigenvector's sign would otherwise depend on the LAPACK build."""
     R = np.asarray(R, dtype=float)
     # The eigenvector of the symmetric 4x4 K matrix (Bar-Itzhack) is robust near every angle.
     K = np.array(
@@ -64,7 +66,8 @@ def matrix_to_quat(R: ArrayLike) -> Array:
         ]
     )
     q = np.linalg.eigh(K)[1][:, -1]
-    return q if q[0] >= 0 else -q
+    leading = q[np.flatnonzero(np.abs(q) > 1e-12)[0]]
+    return q if leading > 0 else -q
 
 
 def nearest_rotation(M: ArrayLike) -> Array:

@@ -60,17 +60,26 @@ def write_c(
     if unknown:
         raise ExportError(f"unknown frame(s) {', '.join(unknown)}")
     name = model.name.lower()
-    loops = {sub.name: _closed_form(mech, sub) for sub in model.substructures}
+    loops = closed_forms(mech)
     if lang not in ("c", "cpp"):
         raise ExportError(f"unknown language {lang!r}; expected c or cpp")
     folder = Path(folder)
     with staged(folder.parent, ".cad2sim-codegen-") as staging:
         if lang == "c":
-            (staging / f"{name}_kinematics.h").write_text(_header(mech, wanted, name))
+            (staging / f"{name}_kinematics.h").write_text(header(mech, wanted, name))
             (staging / f"{name}_kinematics.c").write_text(source(mech, wanted, name, loops))
         else:
             (staging / f"{name}_kinematics.hpp").write_text(_cpp(mech, wanted, name, loops))
         return install(staging, folder)
+
+
+def closed_forms(mech: Mechanism) -> dict[str, dict[str, Expr]]:
+    """Every substructure's passive variables as exact expressions of its input.
+
+    Raises:
+        ExportError: a substructure has no closed form.
+    """
+    return {sub.name: _closed_form(mech, sub) for sub in mech.model.substructures}
 
 
 def _closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr]:
@@ -89,7 +98,9 @@ def _closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr]:
     )
 
 
-def _header(mech: Mechanism, frames: list[str], name: str) -> str:
+def header(mech: Mechanism, frames: list[str], name: str) -> str:
+    """The C header: a comment with the coordinates, limits, frames and source checksums, then
+    the interface."""
     model = mech.model
     upper = name.upper()
     u = model.units
@@ -142,7 +153,7 @@ def _cpp(mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict]) 
     """The header-only C++17 file: the C code's statements in ``namespace <name>``, plus
     std::array overloads of fk, fk_frame and jacobian."""
     upper = name.upper()
-    comment = _header(mech, frames, name).split(" */", 1)[0] + " */"
+    comment = header(mech, frames, name).split(" */", 1)[0] + " */"
     dof, count = mech.dof, len(frames)
     return "\n".join(
         [

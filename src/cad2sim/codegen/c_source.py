@@ -142,9 +142,14 @@ def source(
         "",
         f"{public}fk(const double q[], double T[][16]) {{",
         "    double v[NV], dv[NV];",
-        "    int failed = assemble(q, v, dv);",
+        "    if (assemble(q, v, dv)) {",
+        f"        for (int k = 0; k < {upper}_NFRAMES; ++k) {{ double *P = T[k]; "
+        + nan_pose.replace("T[i]", "P[i]")
+        + " }",
+        "        return 1;",
+        "    }",
         "    all_frames(v, T);",
-        "    return failed;",
+        "    return 0;",
         "}",
         "",
         f"{public}jacobian(const double q[], int frame, double J[]) {{",
@@ -156,6 +161,7 @@ def source(
         "    default: return -1;",
         "    }",
         *_jacobian_map(mech, column, dof),
+        f"    if (failed) for (int i = 0; i < {6 * dof}; ++i) J[i] = NAN;",
         "    return failed;",
         "}",
         "",
@@ -169,27 +175,35 @@ def _assemble(
     """``assemble(q, v, dv)``: every variable from the coordinates, each passive one's derivative
     by its loop's input in ``dv``; 1 (and NaN) where a loop cannot be assembled."""
     model = mech.model
-    out = [f"{storage} int assemble(const double q[], double v[], double dv[]) {{"]
+    out = [
+        f"{storage} double wrap_angle(double a) {{",
+        "    return a - 6.283185307179586 * floor((a + 3.141592653589793) / 6.283185307179586);",
+        "}",
+        "",
+        f"{storage} int assemble(const double q[], double v[], double dv[]) {{",
+    ]
     out.append("    for (int i = 0; i < NV; ++i) { v[i] = 0.0; dv[i] = 0.0; }")
     for n, coordinate in enumerate(model.coordinates):
         out.append(f"    v[{column[coordinate.name]}] = q[{n}];")
-    checks = []
+    out.append("    int failed = 0;")
     for sub in model.substructures:
         (u,) = sub.inputs
         argument = f"v[{column[u]}]"
-        for variable, expression in loops[sub.name].items():
-            index = column[variable]
-            out.append(f"    v[{index}] = {expression.text(argument)};")
+        indices = [column[variable] for variable in loops[sub.name]]
+        for index, expression in zip(indices, loops[sub.name].values(), strict=True):
+            value = expression.text(argument)
+            if model.variables[index].quantity == "angle":  # to [-pi, pi), as numpy's solvers
+                value = f"wrap_angle({value})"
+            out.append(f"    v[{index}] = {value};")
             out.append(f"    dv[{index}] = {expression.derivative().text(argument)};")
-            checks.append(f"{isnan}(v[{index}])")
-    if checks:
-        out.append(f"    if ({' || '.join(checks)}) {{")
-        out.append("        for (int i = 0; i < NV; ++i) { v[i] = NAN; dv[i] = NAN; }")
-        out.append("        return 1;")
+        # a loop that cannot be assembled leaves its own passive variables NaN, as numpy does
+        out.append(f"    if ({' || '.join(f'{isnan}(v[{i}])' for i in indices)}) {{")
+        out.append("        failed = 1;")
+        out += [f"        v[{i}] = NAN; dv[{i}] = NAN;" for i in indices]
         out.append("    }")
-    else:
+    if not model.substructures:
         out.append("    (void)dv;")
-    out += ["    return 0;", "}", ""]
+    out += ["    return failed;", "}", ""]
     return out
 
 

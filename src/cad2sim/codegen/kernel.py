@@ -1,0 +1,373 @@
+"""The compiled fast path behind ``Mechanism.fk``, ``jacobian`` and ``solve``.
+
+The model's generated C (:mod:`cad2sim.codegen.c_source`) plus a few batch loops is compiled with
+the system's C compiler into a shared library in the user cache folder, named by a SHA-256 of
+its source, and called through ctypes (which lets go of the GIL, so large batches run on every
+core).  A C compiler is never required: without one, or for a model the generator does not
+cover (a loop without a closed form), the numpy kinematics run, and are the reference the
+compiled path is tested against.
+
+Why generated C and not a JIT: the generator already folds the initial traversal into
+constants and is tested to 1e-12 against numpy, so the kernel is the same code users compile
+themselves; numba would add an LLVM wheel of 100+ MB to the install for a second
+implementation of the same traversal.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import tempfile
+import threading
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cad2sim.codegen.c_source import number, source
+from cad2sim.errors import Cad2SimError, ExportError
+from cad2sim.io.shape_cache import cache_folder
+from cad2sim.kinematics.loops.registry import BUILTIN
+from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+
+NAME = "cad2sim"  # the prefix of the generated functions inside a kernel
+MAX_FRAMES = 1000  # frames generated into a kernel; a larger model stays on numpy
+FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
+CHUNK = 4096  # configurations per thread below which one thread does a whole batch
+OUTSIDE, FAILED = 1, 2  # the status bits the batch functions return
+CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+# The batch loops, compiled with the generated source: rows begin..end of an (n, DOF) batch.
+GLUE = """
+#include <stddef.h>
+static const double LOWER[CAD2SIM_DOF] = {%(lower)s};
+static const double UPPER[CAD2SIM_DOF] = {%(upper)s};
+
+static int outside(const double q[]) {
+    for (int i = 0; i < CAD2SIM_DOF; ++i)
+        if (q[i] < LOWER[i] || q[i] > UPPER[i]) return 1;
+    return 0;
+}
+
+/* Poses of the frames sel[0..nsel) into T (nsel, n, 16); with all_frames, from one walk. */
+int batch_fk(long begin, long end, long n, const double *Q, int nsel, const int *sel,
+             int all_frames, double *T, double (*scratch)[16]) {
+    int status = 0;
+    for (long i = begin; i < end; ++i) {
+        const double *q = Q + (size_t)i * CAD2SIM_DOF;
+        if (outside(q)) status |= 1;
+        if (all_frames) {
+            if (cad2sim_fk(q, scratch)) status |= 2;
+            for (int s = 0; s < nsel; ++s)
+                memcpy(T + ((size_t)s * n + i) * 16, scratch[sel[s]], 16 * sizeof(double));
+        } else {
+            for (int s = 0; s < nsel; ++s)
+                if (cad2sim_fk_frame(q, sel[s], T + ((size_t)s * n + i) * 16)) status |= 2;
+        }
+    }
+    return status;
+}
+
+/* Jacobians of one frame into J (n, 6, DOF). */
+int batch_jacobian(long begin, long end, const double *Q, int frame, double *J) {
+    int status = 0;
+    for (long i = begin; i < end; ++i) {
+        const double *q = Q + (size_t)i * CAD2SIM_DOF;
+        if (outside(q)) status |= 1;
+        if (cad2sim_jacobian(q, frame, J + (size_t)i * 6 * CAD2SIM_DOF)) status |= 2;
+    }
+    return status;
+}
+
+/* Every joint variable into V (n, NV); a loop that cannot be assembled leaves its own NaN. */
+int batch_solve(long begin, long end, const double *Q, double *V) {
+    int status = 0;
+    double dv[NV];
+    for (long i = begin; i < end; ++i) {
+        const double *q = Q + (size_t)i * CAD2SIM_DOF;
+        if (outside(q)) status |= 1;
+        if (assemble(q, V + (size_t)i * NV, dv)) status |= 2;
+    }
+    return status;
+}
+
+/* One configuration, all in one buffer W (the Workspace of kernel.py), so that a call from
+   Python passes one argument: W[0] the frame count, W[1] the all-frames flag, W[2] the
+   Jacobian's frame, then sel[NFRAMES], q[DOF], T[NFRAMES][16], J[6 * DOF], V[NV] and
+   scratch[NFRAMES][16]. */
+#define W_SEL 3
+#define W_Q (W_SEL + CAD2SIM_NFRAMES)
+#define W_T (W_Q + CAD2SIM_DOF)
+#define W_J (W_T + 16 * CAD2SIM_NFRAMES)
+#define W_V (W_J + 6 * CAD2SIM_DOF)
+#define W_SCRATCH (W_V + NV)
+
+int single_fk(double *W) {
+    int count = (int)W[0], sel[CAD2SIM_NFRAMES];
+    for (int s = 0; s < count; ++s) sel[s] = (int)W[W_SEL + s];
+    return batch_fk(0, 1, 1, W + W_Q, count, sel, (int)W[1], W + W_T,
+                    (double (*)[16])(W + W_SCRATCH));
+}
+
+int single_jacobian(double *W) {
+    return batch_jacobian(0, 1, W + W_Q, (int)W[2], W + W_J);
+}
+
+int single_solve(double *W) {
+    return batch_solve(0, 1, W + W_Q, W + W_V);
+}
+"""
+
+
+class KernelUnavailableError(Cad2SimError):
+    """Why a model's kinematics stay on the numpy path."""
+
+
+class Kernel:
+    """A model's compiled kinematics: FK, Jacobians and assembly on (N, dof) arrays.
+
+    A single configuration goes through one thread-local buffer whose address is taken once and
+    passed as the only argument: reading an array's address, or converting each argument, costs
+    more than the kinematics of one configuration."""
+
+    def __init__(
+        self, library: Path, frames: list[str], dof: int, variables: int, solves: bool = True
+    ):
+        """``solves``: whether :meth:`solve` gives the joint variables as the model's own
+        solvers do (not only the same poses)."""
+        self.library = library
+        self.solves = solves
+        self.index = {name: k for k, name in enumerate(frames)}
+        self.frames = frames
+        self.dof, self.variables = dof, variables
+        batch = ctypes.CDLL(str(library))  # lets go of the GIL: batches run on every core
+        single = ctypes.PyDLL(str(library))  # keeps it: a microsecond call is cheaper so
+        long, pointer, integer = ctypes.c_long, ctypes.c_void_p, ctypes.c_int
+        self._fk, self._jacobian = batch.batch_fk, batch.batch_jacobian
+        self._solve = batch.batch_solve
+        self._fk.argtypes = [long, long, long, pointer, integer, pointer, integer, pointer, pointer]
+        self._jacobian.argtypes = [long, long, pointer, integer, pointer]
+        self._solve.argtypes = [long, long, pointer, pointer]
+        self._single = (single.single_fk, single.single_jacobian, single.single_solve)
+        for function in (self._fk, self._jacobian, self._solve, *self._single):
+            function.restype = integer
+        for function in self._single:
+            function.argtypes = [pointer]
+        self._selections: dict[tuple[str, ...] | None, tuple[np.ndarray, int]] = {}
+        self._local = threading.local()
+
+    def fk(self, Q: Array, frames: list[str] | None) -> tuple[int, Array] | None:
+        """Status bits and the poses (len(frames), N, 4, 4) of ``frames`` (all when None); None
+        when a frame is not in the kernel."""
+        selection = self._selection(frames)
+        if selection is None:
+            return None
+        sel, s = selection
+        count, all_frames = len(sel), frames is None or len(sel) > 2
+        if len(Q) == 1:
+            w = self._workspace()
+            w.Q[...] = Q
+            if w.selection is not sel:
+                w.header[0], w.header[1] = count, all_frames
+                w.sel[:count] = sel
+                w.selection = sel
+            return self._single[0](w.address), w.T[:count].copy()
+        Q = np.ascontiguousarray(Q, dtype=float)
+        n = len(Q)
+        T = np.empty((count, n, 4, 4))
+        q, t = _address(Q), _address(T)
+
+        def rows(begin: int, end: int) -> int:
+            scratch = np.empty((len(self.frames), 16))  # one per thread, alive during the call
+            return self._fk(begin, end, n, q, count, s, all_frames, t, _address(scratch))
+
+        return _run(rows, n), T
+
+    def jacobian(self, Q: Array, frame: str) -> tuple[int, Array]:
+        """Status bits and the Jacobians (N, 6, dof) of ``frame``."""
+        k = self.index[frame]
+        if len(Q) == 1:
+            w = self._workspace()
+            w.Q[...] = Q
+            w.header[2] = k
+            return self._single[1](w.address), w.J.copy()
+        Q = np.ascontiguousarray(Q, dtype=float)
+        J = np.empty((len(Q), 6, self.dof))
+        q, j = _address(Q), _address(J)
+        return _run(lambda begin, end: self._jacobian(begin, end, q, k, j), len(Q)), J
+
+    def solve(self, Q: Array) -> tuple[int, Array]:
+        """Status bits and the full configuration vectors (N, variables)."""
+        if len(Q) == 1:
+            w = self._workspace()
+            w.Q[...] = Q
+            return self._single[2](w.address), w.V.copy()
+        Q = np.ascontiguousarray(Q, dtype=float)
+        V = np.empty((len(Q), self.variables))
+        q, v = _address(Q), _address(V)
+        return _run(lambda begin, end: self._solve(begin, end, q, v), len(Q)), V
+
+    def _selection(self, frames: list[str] | None) -> tuple[np.ndarray, int] | None:
+        """The frame indices to compute and their address, remembered per frame list; None
+        when a frame is unknown."""
+        key = None if frames is None else tuple(frames)
+        found = self._selections.get(key)
+        if found is None:
+            names = self.frames if frames is None else frames
+            if not all(name in self.index for name in names):
+                return None
+            sel = np.array([self.index[name] for name in names], dtype=np.intc)
+            if len(self._selections) >= 64:
+                self._selections.clear()
+            found = self._selections[key] = (sel, _address(sel))
+        return found
+
+    def _workspace(self) -> _Workspace:
+        workspace = getattr(self._local, "workspace", None)
+        if workspace is None:
+            workspace = self._local.workspace = _Workspace(
+                len(self.frames), self.dof, self.variables
+            )
+        return workspace
+
+
+class _Workspace:
+    """One thread's buffer for a single configuration, laid out as the C ``single_*`` functions
+    read it: header (frame count, all-frames flag, Jacobian frame), sel, q, T, J, V, scratch."""
+
+    def __init__(self, frames: int, dof: int, variables: int):
+        sizes = [3, frames, dof, 16 * frames, 6 * dof, variables, 16 * frames]
+        self.buffer = np.zeros(sum(sizes))
+        header, sel, q, T, J, V, _ = np.split(self.buffer, np.cumsum(sizes)[:-1])
+        self.header, self.sel, self.Q = header, sel, q[None]
+        self.T, self.J, self.V = T.reshape(frames, 1, 4, 4), J.reshape(1, 6, dof), V[None]
+        self.selection: np.ndarray | None = None  # the frame selection the header holds
+        self.address = _address(self.buffer)
+
+
+def build(
+    mech: Mechanism, bounds: tuple[Array, Array], compile_missing: bool = True
+) -> Kernel | None:
+    """The compiled kernel of ``mech``: loaded from the cache, or compiled into it; None when it
+    is not cached and ``compile_missing`` is false.  ``bounds`` are the lower and upper values
+    of each coordinate that count as inside its limits.
+
+    Raises:
+        KernelUnavailableError: the model cannot be generated, or there is no working compiler.
+    """
+    model = mech.model
+    if len(model.frames) > MAX_FRAMES:
+        raise KernelUnavailableError(
+            f"{len(model.frames)} frames, more than the {MAX_FRAMES} the compiled path generates"
+        )
+    from cad2sim.codegen import closed_forms, header  # the package imports this module
+
+    for sub in model.substructures:
+        if sub.solver_class not in BUILTIN.values():
+            raise KernelUnavailableError(
+                f"substructure {sub.name} has its own solver ({sub.solver_label}), which only "
+                f"Python runs"
+            )
+    try:
+        loops = closed_forms(mech)
+    except ExportError as error:
+        raise KernelUnavailableError(str(error)) from None
+    frames = mech.frames
+    limits = {"lower": _c_array(bounds[0]), "upper": _c_array(bounds[1])}
+    text = source(mech, frames, NAME, loops) + GLUE % limits
+    digest = hashlib.sha256(
+        "\n".join([text, *FLAGS, platform.machine(), platform.system()]).encode()
+    ).hexdigest()
+    library = cache_folder() / "kernels" / f"{digest[:32]}.so"
+    if not (library.is_file() and not library.is_symlink()):
+        if not compile_missing:
+            return None
+        _compile(header(mech, frames, NAME), text, library)
+    # The auto solver gives passive angles continuous along the branch it traced from the CAD
+    # pose, the closed forms give them in [-pi, pi): poses and Jacobians agree, the variables
+    # may differ by turns, so solve() stays on numpy for such a model.
+    solves = all(sub.solver_class is not BUILTIN["auto"] for sub in model.substructures)
+    return Kernel(library, frames, mech.dof, len(model.variables), solves)
+
+
+def compiler() -> list[str] | None:
+    """The C compiler command: ``$CC``, else cc, gcc or clang on the PATH."""
+    if os.environ.get("CC"):
+        return shlex.split(os.environ["CC"])
+    for name in ("cc", "gcc", "clang"):
+        found = shutil.which(name)
+        if found:
+            return [found]
+    return None
+
+
+def _compile(header_text: str, text: str, library: Path) -> None:
+    command = compiler()
+    if command is None:
+        raise KernelUnavailableError("no C compiler found (install gcc, or set CC)")
+    try:
+        library.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        work = Path(tempfile.mkdtemp(dir=library.parent, prefix=".build-"))
+    except OSError as error:
+        raise KernelUnavailableError(
+            f"cannot write the cache folder {library.parent}: {error}"
+        ) from None
+    try:
+        (work / f"{NAME}_kinematics.h").write_text(header_text)
+        (work / "kernel.c").write_text(text)
+        built = work / "kernel.so"
+        try:
+            run = subprocess.run(
+                [*command, *FLAGS, "-o", str(built), str(work / "kernel.c"), "-lm"],
+                capture_output=True,
+                text=True,
+                timeout=300,
+            )
+        except (OSError, subprocess.TimeoutExpired) as error:
+            raise KernelUnavailableError(
+                f"the C compiler {command[0]} did not run: {error}"
+            ) from None
+        if run.returncode != 0:
+            first = (run.stderr.strip().splitlines() or ["(no message)"])[0]
+            raise KernelUnavailableError(f"the C compiler {command[0]} failed: {first}")
+        os.replace(built, library)  # atomic: another process sees the whole library or none
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _c_array(values: Array) -> str:
+    return ", ".join(
+        number(v) if np.isfinite(v) else ("-INFINITY" if v < 0 else "INFINITY") for v in values
+    )
+
+
+def _address(array: np.ndarray) -> int:
+    return int(array.__array_interface__["data"][0])
+
+
+def _run(rows: Callable[[int, int], int], n: int) -> int:
+    """``rows(begin, end)`` over 0..n, split across the cores when the batch is large."""
+    threads = min(CORES, n // CHUNK)
+    if threads <= 1:
+        return rows(0, n)
+    edges = np.linspace(0, n, threads + 1).astype(int)
+    status = 0
+    for part in _pool().map(rows, edges[:-1], edges[1:]):
+        status |= part
+    return status
+
+
+@cache
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=CORES, thread_name_prefix="cad2sim")

@@ -1,0 +1,213 @@
+"""The compiled fast path behind Mechanism.fk, jacobian and solve agrees with the numpy path."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import threading
+import warnings
+
+import numpy as np
+import pytest
+
+import cad2sim
+import cad2sim.mechanism
+from cad2sim.codegen import kernel
+from cad2sim.errors import SlowPathWarning
+from cad2sim.mechanism import Mechanism
+from conftest import EXAMPLES
+from test_codegen import GENERATED, LOOPS_WITHOUT_CLOSED_FORM
+from test_loops import planar_fourbar
+
+pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
+OWN_SOLVER = {"wiper"}  # its loop is solved by the model's own Python class
+COMPILED = [e for e in GENERATED if e not in OWN_SOLVER]
+
+
+def pair(example: str) -> tuple[Mechanism, Mechanism]:
+    """The example compiled, and on numpy (the reference)."""
+    reference = cad2sim.load(EXAMPLES / example, kernel="numpy")
+    fast = Mechanism(reference.model, kernel="auto")
+    fast.compile()
+    assert fast.kernel == "compiled" and reference.kernel == "numpy"
+    return fast, reference
+
+
+@pytest.mark.parametrize("example", COMPILED)
+def test_compiled_fk_jacobian_and_solve_match_numpy(example, rng):
+    fast, reference = pair(example)
+    Q = reference.sample(1000, rng)
+    frames = reference.frames
+    expected = reference.fk(Q)
+    for selection in (None, frames[-1:], frames[:2], frames[::2]):
+        got = fast.fk(Q, frames=selection)
+        assert list(got) == (frames if selection is None else selection)
+        for name, T in got.items():
+            np.testing.assert_allclose(T, expected[name], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.solve(Q), reference.solve(Q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast._kernel.solve(Q)[1], wrapped(reference, Q), rtol=0, atol=1e-12)
+    for frame in frames:
+        np.testing.assert_allclose(
+            fast.jacobian(Q[:100], frame), reference.jacobian(Q[:100], frame), rtol=0, atol=1e-12
+        )
+    for q in Q[:20]:  # single configurations take their own road through the kernel
+        one = fast.fk(q, frames=[frames[-1]])[frames[-1]]
+        np.testing.assert_allclose(one, reference.fk(q)[frames[-1]], rtol=0, atol=1e-12)
+        assert one.shape == (4, 4)
+        np.testing.assert_allclose(
+            fast.jacobian(q, frames[-1]), reference.jacobian(q, frames[-1]), rtol=0, atol=1e-12
+        )
+        np.testing.assert_allclose(fast.solve(q), reference.solve(q), rtol=0, atol=1e-12)
+
+
+def wrapped(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
+    """``mech.solve(Q)`` with passive angles in [-pi, pi), as the closed forms give them."""
+    full = mech.solve(Q)
+    angle = np.array([v.quantity == "angle" for v in mech.model.variables])
+    passive = np.isin(mech.variables, [p for s in mech.model.substructures for p in s.passive])
+    turn = angle & passive
+    full[:, turn] = (full[:, turn] + np.pi) % (2 * np.pi) - np.pi
+    return full
+
+
+def test_large_batches_split_across_threads_and_match(rng):
+    fast, reference = pair("fourbar")
+    Q = reference.sample(3 * kernel.CHUNK, rng)
+    for frames in (None, ["F_4_output"]):
+        got, expected = fast.fk(Q, frames=frames), reference.fk(Q, frames=frames)
+        for name in expected:
+            np.testing.assert_allclose(got[name], expected[name], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        fast.jacobian(Q, "F_4_output"), reference.jacobian(Q, "F_4_output"), rtol=0, atol=1e-12
+    )
+
+
+def test_single_calls_from_two_threads_keep_their_own_buffers(rng):
+    fast, reference = pair("arm_7dof")
+    Q = reference.sample(400, rng)
+    expected = reference.fk(Q, frames=["F_8_tcp"])["F_8_tcp"]
+    errors: list[float] = []
+
+    def work(rows: range) -> None:
+        for n in rows:
+            got = fast.fk(Q[n], frames=["F_8_tcp"])["F_8_tcp"]
+            errors.append(float(np.abs(got - expected[n]).max()))
+
+    threads = [threading.Thread(target=work, args=(range(k, 400, 2),)) for k in (0, 1)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(errors) == 400 and max(errors) < 1e-12
+
+
+def test_an_unassemblable_loop_raises_or_marks_nan_like_numpy():
+    # a triple rocker that cannot point its input link away from the rocker (see test_loops)
+    reference = planar_fourbar(0.28, 0.35, 0.3, 0.4, math.radians(60))
+    fast = Mechanism(reference.model, kernel="auto")
+    fast.compile()
+    away = math.radians(120)
+    Q = np.array([[0.0], [away], [0.2]])
+    with pytest.raises(cad2sim.AssemblyError) as compiled_error:
+        fast.fk([away])
+    with pytest.raises(cad2sim.AssemblyError) as numpy_error:
+        reference.fk([away])
+    assert str(compiled_error.value) == str(numpy_error.value)
+    with pytest.raises(cad2sim.AssemblyError):
+        fast.jacobian(Q, "F_3_4_4")
+    np.testing.assert_array_equal(
+        fast.solve(Q, on_failure="nan"), reference.solve(Q, on_failure="nan")
+    )
+    got, expected = fast.fk(Q, on_failure="nan"), reference.fk(Q, on_failure="nan")
+    for name in expected:
+        np.testing.assert_allclose(got[name], expected[name], rtol=0, atol=1e-12)
+        assert np.isnan(got[name][1]).all() and np.isfinite(got[name][[0, 2]]).all()
+
+
+def test_limits_warn_and_unknown_frames_are_refused_as_on_numpy():
+    fast, _ = pair("scara")
+    q = np.zeros(fast.dof)
+    q[0] = fast.limits[0, 1] + 0.1
+    with pytest.warns(cad2sim.LimitWarning, match="outside the joint limits"):
+        fast.fk(q, frames=["F_5_tool"])
+    with pytest.raises(cad2sim.InputError, match="F_nope"):
+        fast.fk(np.zeros(fast.dof), frames=["F_nope"])
+    with pytest.raises(cad2sim.InputError, match=r"q must have shape \(4,\)"):
+        fast.fk(np.zeros(3))
+
+
+@pytest.mark.parametrize("example", sorted(LOOPS_WITHOUT_CLOSED_FORM | OWN_SOLVER))
+def test_models_the_generator_does_not_cover_say_why(example):
+    mech = cad2sim.load(EXAMPLES / example, kernel="auto", trust=True)
+    with pytest.raises(cad2sim.Cad2SimError, match="no compiled kinematics: substructure"):
+        mech.compile()
+    assert mech.kernel == "numpy"
+
+
+def test_a_plugin_solver_is_never_replaced_by_a_closed_form(tmp_path):
+    reference = planar_fourbar(0.1, 0.35, 0.3, 0.4, math.radians(60))
+    sub = reference.model.substructures[0]
+    from dataclasses import replace
+
+    class Mine:  # a plugin: a solver class of the user's, here the built-in four-bar's answer
+        def __init__(self, view):
+            from cad2sim.kinematics.loops.closed_form import FourBar
+
+            self.inner = FourBar(view)
+
+        def solve(self, inputs):
+            return self.inner.solve(inputs)
+
+    model = replace(reference.model, substructures=(replace(sub, solver_class=Mine),))
+    with pytest.raises(cad2sim.Cad2SimError, match="has its own solver"):
+        Mechanism(model, kernel="auto").compile()
+
+
+def test_auto_compiles_after_a_second_of_numpy_and_loads_from_the_cache(monkeypatch, tmp_path):
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(cad2sim.mechanism, "COMPILE_AFTER", 1e-12)
+    mech = cad2sim.load(EXAMPLES / "planar_2r", kernel="auto")
+    mech.fk(np.zeros(2))  # looks in the (empty) cache, then runs numpy
+    assert mech.kernel == "numpy"
+    mech.fk(np.zeros(2))  # the rental is over: compiled now
+    assert mech.kernel == "compiled"
+    assert len(list((tmp_path / "cache" / "kernels").glob("*.so"))) == 1
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setattr(cad2sim.mechanism, "COMPILE_AFTER", 1e9)
+    again = cad2sim.load(EXAMPLES / "planar_2r", kernel="auto")
+    again.fk(np.zeros(2))  # found in the cache: no compiler needed
+    assert again.kernel == "compiled"
+
+
+def test_without_a_compiler_numpy_answers_and_says_so_once(monkeypatch, tmp_path):
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setattr(cad2sim.mechanism, "COMPILE_AFTER", 0.0)
+    monkeypatch.setattr(cad2sim.mechanism, "_said_slow", set())
+    reference = cad2sim.load(EXAMPLES / "scara", kernel="numpy")
+    with pytest.raises(cad2sim.Cad2SimError, match=r"C compiler .* did not run"):
+        Mechanism(reference.model, kernel="auto").compile()
+    mech = Mechanism(reference.model, kernel="auto")
+    q = np.array([0.3, -0.2, 0.05, 1.0])
+    with pytest.warns(SlowPathWarning, match="numpy path"):
+        for _ in range(3):
+            mech.fk(q)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Mechanism(reference.model, kernel="auto").fk(q)  # said once per process and reason
+    np.testing.assert_array_equal(mech.fk(q)["F_5_tool"], reference.fk(q)["F_5_tool"])
+    assert not list((tmp_path / "cache").rglob("*.so"))
+
+
+def test_a_planted_symlink_in_the_cache_is_replaced_not_loaded(monkeypatch, tmp_path):
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
+    fast, reference = pair("planar_2r")
+    library = fast._kernel.library
+    target = tmp_path / "elsewhere.so"
+    shutil.copy(library, target)
+    library.unlink()
+    library.symlink_to(target)
+    again = Mechanism(reference.model, kernel="auto")
+    again.compile()
+    assert not library.is_symlink() and library.is_file()
+    assert target.read_bytes() != b"" and again.kernel == "compiled"
