@@ -1,19 +1,26 @@
-"""Generated C kinematics of the 7-DoF arm, timed in C, beside the Python single calls.
+"""Generated C kinematics of the 7-DoF arm beside pinocchio's C++, same compiler and flags.
 
-Run: ``python benchmarks/codegen.py [--n 1000000]``.  Generates ``arm_7dof``'s C, compiles it
-with a small timing harness (``gcc -O2 -DNDEBUG``) and prints nanoseconds per call of the tool
-frame's FK, all frames' FK and the tool's Jacobian over ``--n`` random configurations (best of
-5), next to one Python call of ``mech.fk`` / ``mech.jacobian`` and of pinocchio's
-``forwardKinematics`` + ``updateFramePlacement`` on the equivalent URDF (when installed).
-Pinocchio's own C++ is not built here (it needs the Eigen headers, the ``cmeel-eigen`` wheel).
+Run: ``python benchmarks/codegen.py [--n 1000000]``.  Generates ``arm_7dof``'s C and compiles
+two timing harnesses with ``-O2 -DNDEBUG`` (without NDEBUG pinocchio's checks more than double
+its time): one calling the generated ``arm_7dof_fk_frame`` / ``_fk`` / ``_jacobian``, one calling
+pinocchio's ``forwardKinematics`` + ``updateFramePlacement`` / ``updateFramePlacements`` /
+``computeFrameJacobian`` on the URDF cadsim exports of the same model.  Both read the same 1024
+random configurations and loop over them ``--n`` times (best of 5 loops, of 3 interleaved runs);
+both print the tool pose of the first one, which must agree.
+
+Pinocchio's C++ needs its headers and libraries (the ``pin`` wheel), Eigen (``cmeel-eigen``) and
+the urdfdom headers (``cmeel-urdfdom-headers``): ``pip install 'cad2sim[bench]'``.  Without them
+the pinocchio row is skipped with the reason.
 """
 
 from __future__ import annotations
 
 import argparse
+import platform
 import subprocess
+import sys
+import sysconfig
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,103 +30,214 @@ from cad2sim.codegen import write_c
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "arm_7dof"
 TOOL = "F_8_tcp"
+FLAGS = ["-O2", "-DNDEBUG"]
 
-HARNESS = r"""
+TIMING = r"""
+static double seconds(void) {
+    struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+static double Q[1024][DOF];
+static void read_configurations(const char *path) {
+    FILE *f = fopen(path, "rb");
+    if (!f || fread(Q, sizeof Q, 1, f) != 1) { perror(path); exit(2); }
+    fclose(f);
+}
+"""
+
+C_HARNESS = (
+    r"""
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 #include "arm_7dof_kinematics.h"
-static double seconds(void) {
-    struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec;
-}
+#define DOF ARM_7DOF_DOF
+"""
+    + TIMING
+    + r"""
 int main(int argc, char **argv) {
-    long n = argc > 1 ? atol(argv[1]) : 1000000;
-    static double Q[1024][ARM_7DOF_DOF], T[ARM_7DOF_NFRAMES][16], J[6 * ARM_7DOF_DOF];
-    unsigned long state = 12345;
-    for (int i = 0; i < 1024; ++i)
-        for (int k = 0; k < ARM_7DOF_DOF; ++k) {
-            state = state * 6364136223846793005UL + 1442695040888963407UL;
-            Q[i][k] = ((state >> 11) * (1.0 / 9007199254740992.0) - 0.5) * 4.0;
-        }
+    long n = atol(argv[2]);
+    static double T[ARM_7DOF_NFRAMES][16], J[6 * DOF];
+    read_configurations(argv[1]);
     int tool = ARM_7DOF_NFRAMES - 1;
     double best[3] = {1e30, 1e30, 1e30}, sink = 0.0;
     for (int round = 0; round < 5; ++round) {
         double t0 = seconds();
         for (long i = 0; i < n; ++i) {
-            arm_7dof_fk_frame(Q[i & 1023], tool, T[0]);
-            sink += T[0][3];
+            arm_7dof_fk_frame(Q[i & 1023], tool, T[0]); sink += T[0][3];
         }
         double t1 = seconds();
-        for (long i = 0; i < n / 10; ++i) { arm_7dof_fk(Q[i & 1023], T); sink += T[0][3]; }
+        for (long i = 0; i < n; ++i) { arm_7dof_fk(Q[i & 1023], T); sink += T[0][3]; }
         double t2 = seconds();
         for (long i = 0; i < n; ++i) { arm_7dof_jacobian(Q[i & 1023], tool, J); sink += J[0]; }
         double t3 = seconds();
-        double d[3] = {(t1 - t0) / n, (t2 - t1) / (n / 10), (t3 - t2) / n};
+        double d[3] = {(t1 - t0) / n, (t2 - t1) / n, (t3 - t2) / n};
         for (int k = 0; k < 3; ++k) if (d[k] < best[k]) best[k] = d[k];
     }
-    printf("%.1f %.1f %.1f %g\n", best[0] * 1e9, best[1] * 1e9, best[2] * 1e9, sink);
+    arm_7dof_fk_frame(Q[0], tool, T[0]);
+    printf("%.1f %.1f %.1f %.17g %.17g %.17g %g\n", best[0] * 1e9, best[1] * 1e9, best[2] * 1e9,
+           T[0][3], T[0][7], T[0][11], sink);
     return 0;
 }
 """
+)
+
+PINOCCHIO_HARNESS = (
+    r"""
+#include <pinocchio/parsers/urdf.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#define DOF 7
+"""
+    + TIMING
+    + r"""
+int main(int argc, char **argv) {
+    long n = std::atol(argv[2]);
+    read_configurations(argv[1]);
+    pinocchio::Model model;
+    pinocchio::urdf::buildModel(argv[3], model);
+    pinocchio::Data data(model);
+    const auto tool = model.getFrameId(argv[4]);
+    std::vector<Eigen::VectorXd> q(1024, Eigen::VectorXd(model.nq));
+    for (int i = 0; i < 1024; ++i) for (int k = 0; k < DOF; ++k) q[i][k] = Q[i][k];
+    pinocchio::Data::Matrix6x J(6, model.nv);
+    double best[3] = {1e30, 1e30, 1e30}, sink = 0.0;
+    for (int round = 0; round < 5; ++round) {
+        double t0 = seconds();
+        for (long i = 0; i < n; ++i) {
+            pinocchio::forwardKinematics(model, data, q[i & 1023]);
+            pinocchio::updateFramePlacement(model, data, tool);
+            sink += data.oMf[tool].translation()[0];
+        }
+        double t1 = seconds();
+        for (long i = 0; i < n; ++i) {
+            pinocchio::forwardKinematics(model, data, q[i & 1023]);
+            pinocchio::updateFramePlacements(model, data);
+            sink += data.oMf[tool].translation()[0];
+        }
+        double t2 = seconds();
+        for (long i = 0; i < n; ++i) {
+            J.setZero();
+            pinocchio::computeFrameJacobian(model, data, q[i & 1023], tool,
+                                            pinocchio::LOCAL_WORLD_ALIGNED, J);
+            sink += J(0, 0);
+        }
+        double t3 = seconds();
+        double d[3] = {(t1 - t0) / n, (t2 - t1) / n, (t3 - t2) / n};
+        for (int k = 0; k < 3; ++k) if (d[k] < best[k]) best[k] = d[k];
+    }
+    pinocchio::forwardKinematics(model, data, q[0]);
+    pinocchio::updateFramePlacement(model, data, tool);
+    const auto p = data.oMf[tool].translation();
+    std::printf("%.1f %.1f %.1f %.17g %.17g %.17g %g\n", best[0] * 1e9, best[1] * 1e9,
+                best[2] * 1e9, p[0], p[1], p[2], sink);
+    return 0;
+}
+"""
+)
 
 
-def python_call(action, repeat: int = 2000) -> float:
-    """Best per-call time (s) of ``action`` over a few batches of calls."""
-    best = float("inf")
-    for _ in range(5):
-        start = time.perf_counter()
-        for _ in range(repeat):
-            action()
-        best = min(best, (time.perf_counter() - start) / repeat)
-    return best
+def pinocchio_build_flags() -> list[str] | str:
+    """Compiler flags for pinocchio's C++ from the installed wheels, or why there are none."""
+    prefix = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
+    include = prefix / "include"
+    missing = [
+        wheel
+        for wheel, header in (
+            ("pin", include / "pinocchio" / "parsers" / "urdf.hpp"),
+            ("cmeel-eigen", include / "eigen3" / "Eigen" / "Core"),
+            ("cmeel-urdfdom-headers", include / "urdfdom_headers" / "urdf_model" / "model.h"),
+        )
+        if not header.is_file()
+    ]
+    if missing:
+        return f"pip install {' '.join(missing)} (or 'cad2sim[bench]')"
+    # the definitions pinocchio's CMake package gives its users
+    definitions = [
+        "BOOST_MPL_LIMIT_LIST_SIZE=30",
+        "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
+        "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+        "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
+        "PINOCCHIO_WITH_URDFDOM",
+    ]
+    return [
+        "-std=c++17",
+        *(f"-D{d}" for d in definitions),
+        *(f"-I{include / sub}" for sub in ("", "eigen3", "urdfdom_headers")),
+        f"-L{prefix / 'lib'}",
+        f"-Wl,-rpath,{prefix / 'lib'}",
+    ]
+
+
+def run(command: list[str]) -> list[float]:
+    """ns per configuration of tool FK, all-frames FK and tool Jacobian, then the tool's origin."""
+    out = subprocess.run(command, capture_output=True, text=True, check=True)
+    return [float(x) for x in out.stdout.split()[:6]]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=1_000_000)
     n = parser.parse_args().n
-    mech = cad2sim.load(EXAMPLE)
+    mech = cad2sim.load(EXAMPLE, kernel="numpy")
     frames = [f for f in mech.frames if f != TOOL] + [TOOL]  # the tool last: index NFRAMES-1
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(mech.limits[:, 0], mech.limits[:, 1], size=(1024, mech.dof))
+    reference = mech.fk(Q[0], frames=[TOOL])[TOOL][:3, 3]
+    compiler = subprocess.run(["g++", "--version"], capture_output=True, text=True)
+    print(
+        f"cad2sim {cad2sim.__version__}, arm_7dof ({mech.dof} DoF, {len(frames)} frames), "
+        f"n = {n}, {platform.machine()}, {compiler.stdout.splitlines()[0]}, {' '.join(FLAGS)}"
+    )
+    rows: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
+        configurations = folder / "q.bin"
+        Q.tofile(configurations)
         write_c(mech, folder / "gen", frames)
-        (folder / "bench.c").write_text(HARNESS)
-        sources = [str(folder / "bench.c"), str(folder / "gen" / "arm_7dof_kinematics.c")]
-        command = ["gcc", "-std=c99", "-O2", "-DNDEBUG", "-I", str(folder / "gen")]
-        subprocess.run([*command, "-o", str(folder / "bench"), *sources, "-lm"], check=True)
-        run = subprocess.run(
-            [str(folder / "bench"), str(n)], capture_output=True, text=True, check=True
+        (folder / "c.c").write_text(C_HARNESS)
+        sources = [str(folder / "c.c"), str(folder / "gen" / "arm_7dof_kinematics.c")]
+        subprocess.run(
+            ["gcc", "-std=c99", *FLAGS, "-I", str(folder / "gen"), "-o", str(folder / "c")]
+            + [*sources, "-lm"],
+            check=True,
         )
-    one, every, jacobian = (float(x) for x in run.stdout.split()[:3])
-    q = np.zeros(mech.dof) + 0.3
-    fk_python = python_call(lambda: mech.fk(q, frames=[TOOL]))
-    jacobian_python = python_call(lambda: mech.jacobian(q, TOOL), repeat=500)
-    print(f"cad2sim {cad2sim.__version__}, arm_7dof ({mech.dof} DoF, {len(frames)} frames), {n=}")
-    print(f"  generated C, tool frame FK          {one:8.1f} ns/call")
-    print(f"  generated C, all {len(frames)} frames          {every:8.1f} ns/call")
-    print(f"  generated C, tool Jacobian          {jacobian:8.1f} ns/call")
-    print(f"  Python mech.fk(q, [tool])           {fk_python * 1e9:8.0f} ns/call")
-    print(f"  Python mech.jacobian(q, tool)       {jacobian_python * 1e9:8.0f} ns/call")
-    try:
-        import pinocchio as pin
-
-        with tempfile.TemporaryDirectory() as tmp:
-            urdf = mech.export("urdf", Path(tmp) / "urdf").main["urdf"]
-            model = pin.buildModelFromUrdf(str(urdf))
-        data = model.createData()
-        frame = model.getFrameId(TOOL)
-        configuration = pin.neutral(model)
-
-        def pinocchio_call() -> None:
-            pin.forwardKinematics(model, data, configuration)
-            pin.updateFramePlacement(model, data, frame)
-
-        pinocchio = python_call(pinocchio_call)
-        print(f"  pinocchio Python call (FK + frame)  {pinocchio * 1e9:8.0f} ns/call")
-        print(f"  pinocchio Python call / generated C tool FK: {pinocchio * 1e9 / one:.1f}x")
-    except ImportError:
-        print("  pinocchio not installed: pip install pin")
+        harnesses = {"generated C": [str(folder / "c"), str(configurations), str(n)]}
+        flags = pinocchio_build_flags()
+        if isinstance(flags, str):
+            print(f"  pinocchio C++ skipped: {flags}")
+        else:
+            urdf = mech.export("urdf", folder / "urdf").main["urdf"]
+            (folder / "pin.cpp").write_text(PINOCCHIO_HARNESS)
+            print("  compiling the pinocchio harness (about 30 s) ...", file=sys.stderr)
+            subprocess.run(
+                ["g++", *FLAGS, str(folder / "pin.cpp"), "-o", str(folder / "pin"), *flags]
+                + ["-lpinocchio_default", "-lpinocchio_parsers"],
+                check=True,
+            )
+            harnesses["pinocchio C++"] = [str(folder / "pin"), str(configurations), str(n)]
+            harnesses["pinocchio C++"] += [str(urdf), TOOL]
+        for _ in range(3):  # interleaved, best of each: machine noise hits both alike
+            for name, command in harnesses.items():
+                values = run(command)
+                best = rows.setdefault(name, values)
+                rows[name] = [
+                    min(a, b) for a, b in zip(best[:3], values[:3], strict=True)
+                ] + values[3:]
+    labels = ["tool frame FK", f"all {len(frames)} frames FK", "tool Jacobian"]
+    print(f"  {'ns per configuration':<22}" + "".join(f"{label:>20}" for label in labels))
+    for name, values in rows.items():
+        print(f"  {name:<22}" + "".join(f"{v:>20.1f}" for v in values[:3]))
+        error = np.abs(np.array(values[3:6]) - reference).max()
+        assert error < 1e-9, f"{name} disagrees with cad2sim's FK by {error:.2e} m"
+    if "pinocchio C++" in rows:
+        ratio = [c / p for c, p in zip(rows["generated C"], rows["pinocchio C++"], strict=False)]
+        print(f"  {'generated / pinocchio':<22}" + "".join(f"{r:>19.2f}x" for r in ratio[:3]))
+        print("  target: tool frame FK at most 0.5x; both agree with cad2sim's numpy FK")
 
 
 if __name__ == "__main__":

@@ -1,15 +1,16 @@
-"""Batched FK throughput of a 7-DoF arm, side by side with pinocchio and the memory floor.
+"""FK and Jacobians of a 7-DoF arm from Python: cad2sim's numpy and compiled paths beside
+pinocchio, in one process.
 
-Run: ``python benchmarks/fk.py [--n 100000]``.  Prints microseconds per configuration for
+Run: ``python benchmarks/fk.py``.  Prints, each as the best of interleaved repetitions,
 
-- cad2sim, every frame of the arm (``mech.fk(Q)``) and one frame of interest
-  (``mech.fk(Q, frames=[...])``),
-- pinocchio, a per-configuration Python loop on an equivalent URDF that this script writes from the
-  same model (the way pinocchio is used from Python),
-- the memory floor: the time numpy needs merely to write an output array of the size cad2sim
-  returns,
+- single calls: ``mech.fk(q, frames=[tool])`` and ``mech.jacobian(q, tool)`` on the numpy path
+  and the compiled one, next to pinocchio's ``forwardKinematics`` + ``updateFramePlacement`` and
+  ``computeFrameJacobian`` from Python on an equivalent URDF this script writes;
+- batches of 1e2, 1e4 and 1e6 configurations, one frame, next to pinocchio's Python loop;
+- all frames of a batch next to the time numpy needs merely to write an output that size;
+- the four-bar and the palletizer (closed loops) single and batched,
 
-each as the best of several interleaved repetitions, and the ratios the targets are stated in.
+and the ratios the targets are stated in.
 """
 
 from __future__ import annotations
@@ -78,72 +79,158 @@ def equivalent_urdf(mech: cad2sim.Mechanism) -> str:
     return "\n".join(parts)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=100_000, help="configurations per batch")
-    parser.add_argument("--repeat", type=int, default=7)
-    args = parser.parse_args()
-    n = args.n
+def per_call(action: Callable[[], object], calls: int = 2000, repeat: int = 5) -> float:
+    """Best seconds per call of ``action`` over ``repeat`` rounds of ``calls`` calls."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(calls):
+            action()
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best
 
-    mech = cad2sim.load(EXAMPLE)
-    rng = np.random.default_rng(0)
-    Q = rng.uniform(mech.limits[:, 0], mech.limits[:, 1], size=(n, mech.dof))
-    n_frames = len(mech.frames)
 
-    all_frames = f"cad2sim fk, all {n_frames} frames"
-    one_frame = f"cad2sim fk, one frame ({TOOL})"
-    floor_all = f"memory floor, {n_frames} frames"
-    floor_one = "memory floor, one frame"
-    pin_loop = f"pinocchio loop, one frame ({TOOL})"
-    actions: dict[str, Callable[[], object]] = {
-        all_frames: lambda: mech.fk(Q),
-        one_frame: lambda: mech.fk(Q, frames=[TOOL]),
-        floor_all: lambda: np.full((n_frames, n, 4, 4), 1.0),
-        floor_one: lambda: np.full((n, 4, 4), 1.0),
-    }
-    sample = Q[: min(n, 20_000)]  # the Python loop is slow: time a slice, scale to N
-    error = None
+def pinocchio_model(mech: cad2sim.Mechanism):  # -> (model, data, frame id) or None
     try:
         import pinocchio as pin
     except ImportError:
-        print("pinocchio not installed (pip install 'cad2sim[verify]'): its row is skipped")
-    else:
-        with tempfile.TemporaryDirectory() as tmp:
-            urdf = Path(tmp) / "arm.urdf"
-            urdf.write_text(equivalent_urdf(mech))
-            model = pin.buildModelFromUrdf(str(urdf))
-        data = model.createData()
-        frame_id = model.getFrameId(TOOL)
+        print("pinocchio not installed (pip install 'cad2sim[verify]'): its rows are skipped")
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        urdf = Path(tmp) / "arm.urdf"
+        urdf.write_text(equivalent_urdf(mech))
+        model = pin.buildModelFromUrdf(str(urdf))
+    return model, model.createData(), model.getFrameId(TOOL)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    numpy_path = cad2sim.load(EXAMPLE, kernel="numpy")
+    compiled = cad2sim.Mechanism(numpy_path.model, kernel="auto")
+    compiled.compile()
+    rng = np.random.default_rng(0)
+    limits = numpy_path.limits
+    Q = rng.uniform(limits[:, 0], limits[:, 1], size=(1_000_000, numpy_path.dof))
+    pinocchio = pinocchio_model(numpy_path)
+    print(
+        f"cad2sim {cad2sim.__version__}, numpy {np.__version__}, arm_7dof "
+        f"({numpy_path.dof} DoF, {len(numpy_path.frames)} frames), "
+        f"{platform.processor() or platform.machine()}, python {platform.python_version()}"
+    )
+
+    print("single configuration, us per call          numpy   compiled  pinocchio  target")
+    q = Q[0]
+    rows = {
+        f"fk(q, frames=[{TOOL}])": (
+            lambda: numpy_path.fk(q, frames=[TOOL]),
+            lambda: compiled.fk(q, frames=[TOOL]),
+        ),
+        f"jacobian(q, {TOOL})": (
+            lambda: numpy_path.jacobian(q, TOOL),
+            lambda: compiled.jacobian(q, TOOL),
+        ),
+    }
+    peers: list[Callable[[], object] | None] = [None, None]
+    if pinocchio is not None:
+        import pinocchio as pin
+
+        model, data, frame = pinocchio
+
+        def pin_fk() -> object:
+            pin.forwardKinematics(model, data, q)
+            return pin.updateFramePlacement(model, data, frame).homogeneous
+
+        def pin_jacobian() -> object:
+            return pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+
+        peers = [pin_fk, pin_jacobian]
+        agree = np.abs(pin_fk() - compiled.fk(q, frames=[TOOL])[TOOL]).max()
+        print(f"  (pinocchio and cad2sim agree to {agree:.1e} m)")
+    for (label, (slow, fast)), peer in zip(rows.items(), peers, strict=True):
+        times = [per_call(slow, 200), per_call(fast), per_call(peer) if peer else float("nan")]
+        ratio = times[1] / times[2]
+        print(
+            f"  {label:<38} {times[0] * 1e6:8.2f} {times[1] * 1e6:9.2f} {times[2] * 1e6:10.2f}"
+            f"  compiled/pinocchio {ratio:.1f}x (target <= 2)"
+        )
+
+    print("batch, one frame, us per configuration     numpy   compiled  pinocchio  pin/compiled")
+    for n in (100, 10_000, 1_000_000):
+        batch_row(numpy_path, compiled, pinocchio, Q[:n], args.repeat if n < 1_000_000 else 2)
+
+    n, count = 100_000, len(numpy_path.frames)
+    batch = Q[:n]
+    best = best_times(
+        {
+            "numpy": lambda: numpy_path.fk(batch),
+            "compiled": lambda: compiled.fk(batch),
+            "floor": lambda: np.full((count, n, 4, 4), 1.0),
+        },
+        args.repeat,
+    )
+    print(
+        f"batch, all {count} frames, N = {n:,}: numpy {best['numpy'] / n * 1e6:.3f}, compiled "
+        f"{best['compiled'] / n * 1e6:.3f}, writing the output alone {best['floor'] / n * 1e6:.3f}"
+        f" us/config: compiled/floor {best['compiled'] / best['floor']:.2f}x (target <= 1.5)"
+    )
+
+    print("closed loops, compiled (numpy)              single us   batch of 1e5 us/config")
+    for example, frame in (("fourbar", "F_4_output"), ("palletizer", None)):
+        loop_row(example, frame, n, rng, args.repeat)
+
+
+def batch_row(numpy_path, compiled, pinocchio, batch: np.ndarray, repeat: int) -> None:
+    """One frame of a batch: numpy, compiled, and pinocchio's Python loop (on a slice)."""
+    n = len(batch)
+    sample = batch[:20_000]  # the Python loop is slow: time a slice, scale to N
+    actions: dict[str, Callable[[], object]] = {
+        "numpy": lambda: numpy_path.fk(batch, frames=[TOOL]),
+        "compiled": lambda: compiled.fk(batch, frames=[TOOL]),
+    }
+    if pinocchio is not None:
+        import pinocchio as pin
+
+        model, data, frame = pinocchio
         out = np.empty((len(sample), 4, 4))
 
         def loop() -> None:
-            for k, q in enumerate(sample):
-                pin.forwardKinematics(model, data, q)
-                out[k] = pin.updateFramePlacement(model, data, frame_id).homogeneous
+            for k, row in enumerate(sample):
+                pin.forwardKinematics(model, data, row)
+                out[k] = pin.updateFramePlacement(model, data, frame).homogeneous
 
-        actions[pin_loop] = loop
-        pin.forwardKinematics(model, data, Q[0])
-        check = pin.updateFramePlacement(model, data, frame_id).homogeneous
-        error = np.abs(check - mech.fk(Q[0], frames=[TOOL])[TOOL]).max()
-    best = best_times(actions, args.repeat)
-    if pin_loop in best:
-        best[pin_loop] *= n / len(sample)
+        actions["pinocchio"] = loop
+    best = best_times(actions, repeat)
+    us = {label: seconds / n * 1e6 for label, seconds in best.items()}
+    peer = us["pinocchio"] * n / len(sample) if "pinocchio" in us else float("nan")
+    print(
+        f"  N = {n:<36,} {us['numpy']:8.3f} {us['compiled']:9.3f} {peer:10.3f}  "
+        f"{peer / us['compiled']:6.1f}x (target >= 10)"
+    )
 
-    print(
-        f"cad2sim {cad2sim.__version__}, numpy {np.__version__}, N = {n}, "
-        f"{platform.processor() or platform.machine()}, python {platform.python_version()}"
+
+def loop_row(example: str, frame: str | None, n: int, rng, repeat: int) -> None:
+    """A closed-loop example: single call and a batch, compiled and numpy."""
+    slow = cad2sim.load(EXAMPLE.parent / example, kernel="numpy")
+    fast = cad2sim.Mechanism(slow.model, kernel="auto")
+    fast.compile()
+    frames = [frame or slow.frames[-1]]
+    batch = slow.sample(n, rng)
+    one = batch[0]
+    single = [per_call(lambda: fast.fk(one, frames=frames)), per_call(lambda: slow.fk(one), 100)]
+    best = best_times(
+        {
+            "compiled": lambda: fast.fk(batch, frames=frames),
+            "numpy": lambda: slow.fk(batch, frames=frames),
+        },
+        repeat,
     )
-    for label, seconds in best.items():
-        print(f"  {label:<42} {seconds / n * 1e6:9.3f} us/config")
     print(
-        f"  all frames / memory floor:          {best[all_frames] / best[floor_all]:6.2f}"
-        f"  (target <= 3)"
+        f"  {example + ' ' + frames[0]:<38} {single[0] * 1e6:6.2f} ({single[1] * 1e6:.0f})"
+        f"   {best['compiled'] / n * 1e6:8.3f} ({best['numpy'] / n * 1e6:.3f})"
+        "   target single < 5 us"
     )
-    if pin_loop in best:
-        print(
-            f"  pinocchio loop / cad2sim one frame: {best[pin_loop] / best[one_frame]:6.1f}"
-            f"  (target >= 2; pinocchio and cad2sim agree to {error:.1e})"
-        )
 
 
 if __name__ == "__main__":

@@ -109,12 +109,12 @@ class Mechanism:
             InputError: ``q`` does not have the shape (dof,) or (N, dof).
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
-        Q, single = self._batch(q)
-        kernel = self._compiled()
+        kernel = self._kernel or self._compiled()
         if kernel is not None and kernel.solves and on_failure in ON_FAILURE:
-            status, full = kernel.solve(Q)
-            if self._kernel_answered(status, Q, on_failure):
-                return full[0] if single else full
+            answer = kernel.solve(q)
+            if answer is not None and self._kernel_answered(answer[0], q, on_failure):
+                return answer[1]
+        Q, single = self._batch(q)
         start = time.perf_counter()
         self._warn_outside_limits(Q)
         full = self._assembly.solve(Q, on_failure)
@@ -142,16 +142,16 @@ class Mechanism:
             InputError: ``q`` has the wrong shape, or a frame is unknown.
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
-        Q, single = self._batch(q)
         names = None if frames is None else list(frames)
-        kernel = self._compiled()
-        answer = None if kernel is None or on_failure not in ON_FAILURE else kernel.fk(Q, names)
-        if answer is not None and self._kernel_answered(answer[0], Q, on_failure):
-            T = answer[1]
-            order = kernel.frames if names is None else names  # type: ignore[union-attr]
-            if single:
-                return {name: T[k, 0] for k, name in enumerate(order)}
-            return {name: T[k] for k, name in enumerate(order)}
+        kernel = self._kernel or self._compiled()
+        answer = None if kernel is None or on_failure not in ON_FAILURE else kernel.fk(q, names)
+        if answer is not None:
+            status, order, T, one = answer
+            if self._kernel_answered(status, q, on_failure):
+                if len(order) == 1:  # the common call, made as cheap as it gets
+                    return {order[0]: T[0] if one else T[:, 0]}
+                return {name: T[k] if one else T[:, k] for k, name in enumerate(order)}
+        Q, single = self._batch(q)
         start = time.perf_counter()
         self._warn_outside_limits(Q)
         full = self._assembly.solve(Q, on_failure)
@@ -174,12 +174,11 @@ class Mechanism:
             InputError: ``q`` has the wrong shape, or the frame is unknown.
             AssemblyError: a configuration cannot be assembled.
         """
+        kernel = self._kernel or self._compiled()
+        answer = None if kernel is None else kernel.jacobian(q, frame)
+        if answer is not None and self._kernel_answered(answer[0], q, "raise"):
+            return answer[1]
         Q, single = self._batch(q)
-        kernel = self._compiled()
-        if kernel is not None and frame in kernel.index:
-            status, J = kernel.jacobian(Q, frame)
-            if self._kernel_answered(status, Q, "raise"):
-                return J[0] if single else J
         start = time.perf_counter()
         self._warn_outside_limits(Q)
         full = self._assembly.solve(Q)
@@ -328,7 +327,9 @@ class Mechanism:
                 )
         return self._kernel
 
-    def _kernel_answered(self, status: int, Q: Array, on_failure: OnFailure) -> bool:
+    def _kernel_answered(
+        self, status: int, q: Array | Iterable[float], on_failure: OnFailure
+    ) -> bool:
         """Whether the kernel's answer stands: its limit bit warns here; a configuration that
         cannot be assembled goes to numpy to be explained when it must raise."""
         if not status:
@@ -336,7 +337,7 @@ class Mechanism:
         from cad2sim.codegen.kernel import FAILED, OUTSIDE
 
         if status & OUTSIDE:
-            self._warn_outside_limits(Q, stacklevel=4)
+            self._warn_outside_limits(self._batch(q)[0], stacklevel=4)
         return not (status & FAILED and on_failure == "raise")
 
     def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:

@@ -175,13 +175,17 @@ def _assemble(
     """``assemble(q, v, dv)``: every variable from the coordinates, each passive one's derivative
     by its loop's input in ``dv``; 1 (and NaN) where a loop cannot be assembled."""
     model = mech.model
-    out = [
-        f"{storage} double wrap_angle(double a) {{",
-        "    return a - 6.283185307179586 * floor((a + 3.141592653589793) / 6.283185307179586);",
-        "}",
-        "",
-        f"{storage} int assemble(const double q[], double v[], double dv[]) {{",
-    ]
+    out = []
+    passive = [column[p] for sub in model.substructures for p in sub.passive]
+    if any(model.variables[index].quantity == "angle" for index in passive):
+        out += [
+            f"{storage} double wrap_angle(double a) {{",
+            "    const double turn = 6.283185307179586;",
+            "    return a - turn * floor((a + 0.5 * turn) / turn);",
+            "}",
+            "",
+        ]
+    out.append(f"{storage} int assemble(const double q[], double v[], double dv[]) {{")
     out.append("    for (int i = 0; i < NV; ++i) { v[i] = 0.0; dv[i] = 0.0; }")
     for n, coordinate in enumerate(model.coordinates):
         out.append(f"    v[{column[coordinate.name]}] = q[{n}];")
@@ -285,17 +289,19 @@ def _frame_function(
     w.lines.append(f"{storage} int frame_{k}(const double v[], double T[16], double J[]) {{")
     w.lines.append("    (void)v;  /* a frame on the base does not move */")
     P = w.times_constant(None, np.eye(4))
-    twists = []  # (variable index, kind, axis, scale, pose name at that moment) for the Jacobian
+    twists = []  # (variable index, kind, scale, snapshot name) for the Jacobian
     for step in path:
         P = w.times_constant(P, step.K_T.T)
         for motion in step.motions:
             index = step.columns.start + motion.variable
             value = f"v[{index}]" if motion.scale == 1.0 else f"{number(motion.scale)} * v[{index}]"
-            snapshot = w.fresh()
+            snapshot = w.fresh()  # the motion's axis and origin, kept for the Jacobian only
+            cells = ", ".join(f"{P}[{c}]" for c in (motion.axis, 4 + motion.axis, 8 + motion.axis))
             w.lines.append(
-                f"    double {snapshot}[12]; memcpy({snapshot}, {P}, sizeof {snapshot});"
+                f"    double {snapshot}[6] = {{0}}; if (J) {{ const double s[6] = {{{cells}, "
+                f"{P}[3], {P}[7], {P}[11]}}; memcpy({snapshot}, s, sizeof s); }}"
             )
-            twists.append((index, motion.kind, motion.axis, motion.scale, snapshot))
+            twists.append((index, motion.kind, motion.scale, snapshot))
             if motion.kind == "rot":
                 w.rotate(P, motion.axis, value)
             else:
@@ -307,12 +313,12 @@ def _frame_function(
     w.lines.append(f"    output({P}, D, T);")
     w.lines.append("    if (!J) return 0;")
     w.lines.append(f"    for (int i = 0; i < {6 * dof}; ++i) J[i] = 0.0;")
-    for index, kind, axis, scale, S in twists:
-        # the motion's axis (column `axis` of the pose before it) and origin, world axes
-        a = [f"{S}[{4 * r + axis}]" for r in range(3)]
+    for index, kind, scale, S in twists:
+        # the motion's axis (a column of the pose before it) and origin, world axes
+        a = [f"{S}[{r}]" for r in range(3)]
         s = number(scale)
         if kind == "rot":
-            d = [f"(T[{4 * r + 3}] - {S}[{4 * r + 3}])" for r in range(3)]
+            d = [f"(T[{4 * r + 3}] - {S}[{3 + r}])" for r in range(3)]
             linear = [
                 f"{a[1]} * {d[2]} - {a[2]} * {d[1]}",
                 f"{a[2]} * {d[0]} - {a[0]} * {d[2]}",

@@ -24,7 +24,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
@@ -46,6 +46,7 @@ MAX_FRAMES = 1000  # frames generated into a kernel; a larger model stays on num
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 CHUNK = 4096  # configurations per thread below which one thread does a whole batch
 OUTSIDE, FAILED = 1, 2  # the status bits the batch functions return
+EACH, SCRATCH, DIRECT = 0, 1, 2  # batch_fk: each frame's own walk, or one walk for all frames
 CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 # The batch loops, compiled with the generated source: rows begin..end of an (n, DOF) batch.
@@ -60,20 +61,24 @@ static int outside(const double q[]) {
     return 0;
 }
 
-/* Poses of the frames sel[0..nsel) into T (nsel, n, 16); with all_frames, from one walk. */
-int batch_fk(long begin, long end, long n, const double *Q, int nsel, const int *sel,
-             int all_frames, double *T, double (*scratch)[16]) {
+/* Poses of the frames sel[0..nsel) into T (n, nsel, 16): mode 0 walks to each frame, mode 1
+   walks once for all frames and picks, mode 2 (sel is every frame in order) writes them all. */
+int batch_fk(long begin, long end, const double *Q, int nsel, const int *sel, int mode,
+             double *T, double (*scratch)[16]) {
     int status = 0;
     for (long i = begin; i < end; ++i) {
         const double *q = Q + (size_t)i * CAD2SIM_DOF;
+        double *out = T + (size_t)i * nsel * 16;
         if (outside(q)) status |= 1;
-        if (all_frames) {
+        if (mode == 2) {
+            if (cad2sim_fk(q, (double (*)[16])out)) status |= 2;
+        } else if (mode == 1) {
             if (cad2sim_fk(q, scratch)) status |= 2;
             for (int s = 0; s < nsel; ++s)
-                memcpy(T + ((size_t)s * n + i) * 16, scratch[sel[s]], 16 * sizeof(double));
+                memcpy(out + 16 * s, scratch[sel[s]], 16 * sizeof(double));
         } else {
             for (int s = 0; s < nsel; ++s)
-                if (cad2sim_fk_frame(q, sel[s], T + ((size_t)s * n + i) * 16)) status |= 2;
+                if (cad2sim_fk_frame(q, sel[s], out + 16 * s)) status |= 2;
         }
     }
     return status;
@@ -116,7 +121,7 @@ int batch_solve(long begin, long end, const double *Q, double *V) {
 int single_fk(double *W) {
     int count = (int)W[0], sel[CAD2SIM_NFRAMES];
     for (int s = 0; s < count; ++s) sel[s] = (int)W[W_SEL + s];
-    return batch_fk(0, 1, 1, W + W_Q, count, sel, (int)W[1], W + W_T,
+    return batch_fk(0, 1, W + W_Q, count, sel, (int)W[1], W + W_T,
                     (double (*)[16])(W + W_SCRATCH));
 }
 
@@ -156,7 +161,7 @@ class Kernel:
         long, pointer, integer = ctypes.c_long, ctypes.c_void_p, ctypes.c_int
         self._fk, self._jacobian = batch.batch_fk, batch.batch_jacobian
         self._solve = batch.batch_solve
-        self._fk.argtypes = [long, long, long, pointer, integer, pointer, integer, pointer, pointer]
+        self._fk.argtypes = [long, long, pointer, integer, pointer, integer, pointer, pointer]
         self._jacobian.argtypes = [long, long, pointer, integer, pointer]
         self._solve.argtypes = [long, long, pointer, pointer]
         self._single = (single.single_fk, single.single_jacobian, single.single_solve)
@@ -164,73 +169,92 @@ class Kernel:
             function.restype = integer
         for function in self._single:
             function.argtypes = [pointer]
-        self._selections: dict[tuple[str, ...] | None, tuple[np.ndarray, int]] = {}
+        self._selections: dict[tuple[str, ...] | None, tuple[tuple[str, ...], np.ndarray, int]] = {}
         self._local = threading.local()
 
-    def fk(self, Q: Array, frames: list[str] | None) -> tuple[int, Array] | None:
-        """Status bits and the poses (len(frames), N, 4, 4) of ``frames`` (all when None); None
-        when a frame is not in the kernel."""
+    def fk(
+        self, q: Array | Iterable[float], frames: list[str] | None
+    ) -> tuple[int, tuple[str, ...], Array, bool] | None:
+        """Status bits, the frame names and their poses for ``q`` (dof,) or (N, dof): (len,
+        4, 4) for one configuration, (N, len, 4, 4) for a batch, and whether it was one; None
+        when the kernel cannot answer (an unknown frame, a wrong shape: numpy explains)."""
+        Q = np.asarray(q, dtype=float)
         selection = self._selection(frames)
         if selection is None:
             return None
-        sel, s = selection
-        count, all_frames = len(sel), frames is None or len(sel) > 2
-        if len(Q) == 1:
+        names, sel, s = selection
+        count = len(sel)
+        mode = DIRECT if frames is None else (SCRATCH if count > 2 else EACH)
+        if Q.shape == (self.dof,):
             w = self._workspace()
-            w.Q[...] = Q
+            w.q[...] = Q
             if w.selection is not sel:
-                w.header[0], w.header[1] = count, all_frames
+                w.header[0], w.header[1] = count, mode
                 w.sel[:count] = sel
-                w.selection = sel
-            return self._single[0](w.address), w.T[:count].copy()
-        Q = np.ascontiguousarray(Q, dtype=float)
+                w.selection, w.poses = sel, w.T[0, :count]
+            return self._single[0](w.address), names, w.poses.copy(), True
+        if Q.ndim != 2 or Q.shape[1] != self.dof:
+            return None
+        Q = np.ascontiguousarray(Q)
         n = len(Q)
-        T = np.empty((count, n, 4, 4))
-        q, t = _address(Q), _address(T)
+        T = np.empty((n, count, 4, 4))
+        q_at, t = _address(Q), _address(T)
 
         def rows(begin: int, end: int) -> int:
             scratch = np.empty((len(self.frames), 16))  # one per thread, alive during the call
-            return self._fk(begin, end, n, q, count, s, all_frames, t, _address(scratch))
+            return self._fk(begin, end, q_at, count, s, mode, t, _address(scratch))
 
-        return _run(rows, n), T
+        return _run(rows, n), names, T, False
 
-    def jacobian(self, Q: Array, frame: str) -> tuple[int, Array]:
-        """Status bits and the Jacobians (N, 6, dof) of ``frame``."""
-        k = self.index[frame]
-        if len(Q) == 1:
+    def jacobian(self, q: Array | Iterable[float], frame: str) -> tuple[int, Array, bool] | None:
+        """Status bits, the Jacobians of ``frame`` at ``q`` (6, dof) or (N, 6, dof), and
+        whether it was one configuration; None when the kernel cannot answer."""
+        Q = np.asarray(q, dtype=float)
+        k = self.index.get(frame)
+        if k is None:
+            return None
+        if Q.shape == (self.dof,):
             w = self._workspace()
-            w.Q[...] = Q
+            w.q[...] = Q
             w.header[2] = k
-            return self._single[1](w.address), w.J.copy()
-        Q = np.ascontiguousarray(Q, dtype=float)
+            return self._single[1](w.address), w.J[0].copy(), True
+        if Q.ndim != 2 or Q.shape[1] != self.dof:
+            return None
+        Q = np.ascontiguousarray(Q)
         J = np.empty((len(Q), 6, self.dof))
-        q, j = _address(Q), _address(J)
-        return _run(lambda begin, end: self._jacobian(begin, end, q, k, j), len(Q)), J
+        q_at, j = _address(Q), _address(J)
+        return _run(lambda begin, end: self._jacobian(begin, end, q_at, k, j), len(Q)), J, False
 
-    def solve(self, Q: Array) -> tuple[int, Array]:
-        """Status bits and the full configuration vectors (N, variables)."""
-        if len(Q) == 1:
+    def solve(self, q: Array | Iterable[float]) -> tuple[int, Array, bool] | None:
+        """Status bits, the full configuration vectors (variables,) or (N, variables), and
+        whether it was one configuration; None when the kernel cannot answer."""
+        Q = np.asarray(q, dtype=float)
+        if Q.shape == (self.dof,):
             w = self._workspace()
-            w.Q[...] = Q
-            return self._single[2](w.address), w.V.copy()
-        Q = np.ascontiguousarray(Q, dtype=float)
+            w.q[...] = Q
+            return self._single[2](w.address), w.V[0].copy(), True
+        if Q.ndim != 2 or Q.shape[1] != self.dof:
+            return None
+        Q = np.ascontiguousarray(Q)
         V = np.empty((len(Q), self.variables))
-        q, v = _address(Q), _address(V)
-        return _run(lambda begin, end: self._solve(begin, end, q, v), len(Q)), V
+        q_at, v = _address(Q), _address(V)
+        return _run(lambda begin, end: self._solve(begin, end, q_at, v), len(Q)), V, False
 
-    def _selection(self, frames: list[str] | None) -> tuple[np.ndarray, int] | None:
-        """The frame indices to compute and their address, remembered per frame list; None
-        when a frame is unknown."""
+    def _selection(
+        self, frames: list[str] | None
+    ) -> tuple[tuple[str, ...], np.ndarray, int] | None:
+        """The frame names, their indices and the indices' address, remembered per frame
+        list; None when a frame is unknown."""
         key = None if frames is None else tuple(frames)
         found = self._selections.get(key)
         if found is None:
-            names = self.frames if frames is None else frames
+            names = tuple(self.frames if key is None else key)
             if not all(name in self.index for name in names):
                 return None
             sel = np.array([self.index[name] for name in names], dtype=np.intc)
             if len(self._selections) >= 64:
                 self._selections.clear()
-            found = self._selections[key] = (sel, _address(sel))
+            found = self._selections[key] = (names, sel, _address(sel))
         return found
 
     def _workspace(self) -> _Workspace:
@@ -250,9 +274,10 @@ class _Workspace:
         sizes = [3, frames, dof, 16 * frames, 6 * dof, variables, 16 * frames]
         self.buffer = np.zeros(sum(sizes))
         header, sel, q, T, J, V, _ = np.split(self.buffer, np.cumsum(sizes)[:-1])
-        self.header, self.sel, self.Q = header, sel, q[None]
-        self.T, self.J, self.V = T.reshape(frames, 1, 4, 4), J.reshape(1, 6, dof), V[None]
+        self.header, self.sel, self.q, self.Q = header, sel, q, q[None]
+        self.T, self.J, self.V = T.reshape(1, frames, 4, 4), J.reshape(1, 6, dof), V[None]
         self.selection: np.ndarray | None = None  # the frame selection the header holds
+        self.poses = self.T[0]  # where the selection's poses land
         self.address = _address(self.buffer)
 
 
