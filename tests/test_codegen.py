@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import os
 import shutil
 import subprocess
 
@@ -14,6 +15,8 @@ import cad2sim
 from cad2sim.codegen import write_c
 from cad2sim.errors import ExportError
 from conftest import EXAMPLE_NAMES, EXAMPLES
+
+GOLDEN = EXAMPLES.parent / "tests" / "golden"
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler (gcc)")
 LOOPS_WITHOUT_CLOSED_FORM = {"platform_3rrr", "rssr", "v4_engine"}
@@ -85,11 +88,20 @@ def test_the_header_names_coordinates_frames_and_limits(tmp_path):
 
 
 def test_generation_is_deterministic(tmp_path):
+    """The generated scara files, against golden copies (the version in the comments masked),
+    so that unintended changes show up in review.  After an intended change:
+    CAD2SIM_UPDATE_GOLDEN=1 pytest tests/test_codegen.py -k deterministic."""
     mech = cad2sim.load(EXAMPLES / "scara")
     write_c(mech, tmp_path / "a")
     write_c(mech, tmp_path / "b")
     for file in ("scara_kinematics.c", "scara_kinematics.h"):
-        assert (tmp_path / "a" / file).read_text() == (tmp_path / "b" / file).read_text()
+        text = (tmp_path / "a" / file).read_text()
+        assert text == (tmp_path / "b" / file).read_text()
+        text = text.replace(f"cad2sim {cad2sim.__version__}", "cad2sim VERSION")
+        golden = GOLDEN / file
+        if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
+            golden.write_text(text)
+        assert text == golden.read_text()
 
 
 @pytest.mark.parametrize("example", sorted(LOOPS_WITHOUT_CLOSED_FORM))

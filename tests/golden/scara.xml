@@ -21,7 +21,7 @@
           <inertial pos="0.108666658035 0.0291171329543 0.015" mass="1.70665" fullinertia="0.00121981962367 0.00712472437633 0.00758147 -0.00170459847727 0 0" />
           <joint name="J_2_3" type="hinge" axis="0 0 1" range="-2.61799387799 2.61799387799" actuatorfrcrange="-40 40" />
           <geom type="mesh" mesh="arm2" />
-          <body name="quill" pos="0.21733331607 0.0582342659086 0" quat="0 -0.793353313346 0.608761464125 0">
+          <body name="quill" pos="0.21733331607 0.0582342659086 0" quat="0 0.793353313346 -0.608761464125 0">
             <inertial pos="0 0 0" mass="1.55253" fullinertia="0.025103 0.025103 0.000111066 0 0 0" />
             <joint name="J_3_4" type="slide" axis="0 0 1" range="0 0.2" actuatorfrcrange="-200 200" />
             <geom type="mesh" mesh="quill" />

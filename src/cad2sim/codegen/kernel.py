@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cad2sim import __version__
 from cad2sim.codegen.c_source import number, source
 from cad2sim.errors import Cad2SimError, ExportError
 from cad2sim.io.shape_cache import cache_folder
@@ -309,21 +310,51 @@ def build(
     except ExportError as error:
         raise KernelUnavailableError(str(error)) from None
     frames = mech.frames
-    limits = {"lower": _c_array(bounds[0]), "upper": _c_array(bounds[1])}
-    text = source(mech, frames, NAME, loops) + GLUE % limits
-    digest = hashlib.sha256(
-        "\n".join([text, *FLAGS, platform.machine(), platform.system()]).encode()
-    ).hexdigest()
-    library = cache_folder() / "kernels" / f"{digest[:32]}.so"
+    library = cache_folder() / "kernels" / f"{_fingerprint(mech, bounds)[:32]}.so"
     if not (library.is_file() and not library.is_symlink()):
         if not compile_missing:
             return None
+        limits = {"lower": _c_array(bounds[0]), "upper": _c_array(bounds[1])}
+        text = source(mech, frames, NAME, loops) + GLUE % limits
         _compile(header(mech, frames, NAME), text, library)
     # The auto solver gives passive angles continuous along the branch it traced from the CAD
     # pose, the closed forms give them in [-pi, pi): poses and Jacobians agree, the variables
     # may differ by turns, so solve() stays on numpy for such a model.
     solves = all(sub.solver_class is not BUILTIN["auto"] for sub in model.substructures)
     return Kernel(library, frames, mech.dof, len(model.variables), solves)
+
+
+def _fingerprint(mech: Mechanism, bounds: tuple[Array, Array]) -> str:
+    """SHA-256 of everything the kernel is generated from: the model's frames, joints, tree,
+    substructures and limits, the generator's own source, the flags and the platform.  Cheaper
+    than generating the source (a cache hit costs a millisecond, not the generation)."""
+    model = mech.model
+    digest = hashlib.sha256()
+    for part in (_generator_digest(), *FLAGS, platform.machine(), platform.system()):
+        digest.update(part.encode() + b"\0")
+    digest.update(repr((model.tree, model.tolerances, mech.coordinates)).encode())
+    for joint in model.joints:
+        digest.update(repr((joint.key, joint.type, sorted(joint.parameters.items()))).encode())
+    for sub in model.substructures:
+        fields = (sub.name, sub.joints, sub.cut_joints, sub.inputs, sub.passive, sub.idle)
+        digest.update(repr((*fields, sub.root, sub.solver_label)).encode())
+    for frame in model.frames:
+        digest.update(f"{frame.name}:{frame.link}".encode())
+        digest.update(np.ascontiguousarray(frame.pose, dtype=float).tobytes())
+    for values in bounds:
+        digest.update(np.ascontiguousarray(values, dtype=float).tobytes())
+    return digest.hexdigest()
+
+
+@cache
+def _generator_digest() -> str:
+    """SHA-256 of the code that writes a kernel and of the kinematics it folds in."""
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256(__version__.encode())
+    for folder in ("codegen", "kinematics", "model"):
+        for path in sorted((package / folder).rglob("*.py")):
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def compiler() -> list[str] | None:
