@@ -214,6 +214,6 @@ def import_freecad_command(
         err.print(f"[yellow]note:[/] {escape(inert(note))}")
     out.print(
         f"model draft: {escape(inert(str(output)))} (mechanism.yaml, frames.csv"
-        f"{', meshes/' if (output / 'meshes').is_dir() else ''}); complete the joint types "
-        f"in mechanism.yaml, then: cad2sim check {escape(inert(str(output)))}"
+        f"{', meshes/' if (output / 'meshes').is_dir() else ''}); review what its comments "
+        f"say was guessed, then: cad2sim check {escape(inert(str(output)))}"
     )

@@ -1,4 +1,5 @@
-"""``cad2sim import-freecad``: an Assembly4 assembly as a draft model folder.
+"""``cad2sim import-freecad``: an Assembly4 assembly as a draft model folder (a FreeCAD 1.0
+built-in Assembly goes to :mod:`cad2sim.drafts.freecad_builtin`).
 
 Every App::Link becomes a link, numbered breadth-first from the assembly (link 1) along the
 attachments, so the numbering is T-compatible.  An attachment (the child's ``AttachedBy`` LCS on
@@ -19,6 +20,7 @@ import yaml
 
 from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
+from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
 from cad2sim.staging import install, staged
 from cad2sim.text import inert
@@ -37,6 +39,10 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         ExportError: files cad2sim did not write are in the way (without ``force``).
     """
     assembly = FcAssembly(path)
+    if any(o.type == ASSEMBLY_TYPE for o in assembly.document.objects.values()):
+        from cad2sim.drafts.freecad_builtin import import_builtin  # imports this module
+
+        return import_builtin(path, folder, force)
     links = assembly.links
     if not links:
         raise ModelError([Problem(Path(path).name, "", _nothing_to_draft(assembly))])

@@ -10,6 +10,7 @@ error against cad2sim's solution.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -164,7 +165,9 @@ def _polynomial(variable: str, name: str, u: np.ndarray, x: np.ndarray) -> Follo
     t = (u - center) / half
     best = None
     for degree in range(1, MAX_TERMS + 1):
-        coefficients = np.polynomial.polynomial.polyfit(t, x, degree)
+        with warnings.catch_warnings():  # high degrees are ill-conditioned: the error says so
+            warnings.simplefilter("ignore", np.exceptions.RankWarning)
+            coefficients = np.polynomial.polynomial.polyfit(t, x, degree)
         error = float(np.abs(np.polynomial.polynomial.polyval(t, coefficients) - x).max())
         if best is None or error < best[0]:
             best = (error, coefficients)

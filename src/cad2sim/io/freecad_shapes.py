@@ -32,7 +32,14 @@ if TYPE_CHECKING:
 
 SOLID_TYPES = ("PartDesign::Body", "Part::Feature", "Part::FeaturePython")
 
-__all__ = ["link_contents", "link_fingerprint", "link_mesh", "link_shapes", "ocp_available"]
+__all__ = [
+    "component_mesh",
+    "link_contents",
+    "link_fingerprint",
+    "link_mesh",
+    "link_shapes",
+    "ocp_available",
+]
 
 
 def link_fingerprint(assembly: FcAssembly, link: FcObject) -> list[object]:
@@ -82,6 +89,27 @@ def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
     return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
 
 
+def component_mesh(assembly: FcAssembly, name: str) -> trimesh.Trimesh | None:
+    """The solids of a component of a FreeCAD 1.0 Assembly (an App::Link, or a Part::Feature
+    or Body placed in the assembly itself), as one mesh in the document's frame (mm)."""
+    import trimesh
+
+    document = assembly.document
+    obj = document.objects[name]
+    if obj.type == LINK_TYPE:
+        linked, root = assembly.linked_from(document, obj)
+        stored = _stored(assembly, linked, root, document.local(name))
+    else:
+        stored = _stored(assembly, document, name, document.local(name))
+    meshes = []
+    for (doc, file), T in stored:
+        shape = _read_brep(doc, file)
+        triangles = tessellate(moved(shape, T)) if shape is not None else None
+        if triangles is not None:
+            meshes.append(trimesh.Trimesh(*triangles, process=True))
+    return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
+
+
 def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:
     """The solids a link places, as OpenCASCADE shapes moved into the assembly's frame (mm)."""
     document, root = assembly.linked(link)
@@ -112,7 +140,7 @@ def _stored(
         )
     inside = (*inside, here)
     obj = document.objects[root]
-    if obj.type == "PartDesign::Body":
+    if obj.type in SOLID_TYPES and (obj.shape or obj.type == "PartDesign::Body"):
         inverse = np.linalg.inv(obj.placement) if obj.placement is not None else np.eye(4)
         return [((document, obj.shape), T_world_root @ inverse)] if obj.shape else []
     out = []

@@ -1,0 +1,259 @@
+"""FreeCAD 1.0's built-in Assembly, read from Document.xml: parts, joints and the ground.
+
+An ``Assembly::AssemblyObject`` lists its components (App::Links, Part::Features, Bodies) and a
+``JointGroup`` of joint objects.  Each joint names its type (an index into FreeCAD's fixed list),
+two references — ``[root, [element path, vertex path]]``, object Names joined by dots — and for
+each a joint coordinate system ``PlacementN`` in the frame of the object the reference resolves
+to.  A joint's world frame is the chain of placements down that path times ``PlacementN``
+(freecad-assembly-format.md §5, §10); the moving part is the first component on the path.
+Poses are 4x4 in mm, in the document's frame.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io.freecad import MAX_DOCUMENT, FcAssembly, FcDocument, FcObject, read_member
+from cad2sim.text import shown, shown_name
+from cad2sim.transforms import Array, from_rt, quat_to_matrix
+
+ASSEMBLY_TYPE = "Assembly::AssemblyObject"
+# JointType's enumeration (AssemblyObject.h), by index: FreeCAD casts the stored integer
+JOINT_TYPES = (
+    "Fixed",
+    "Revolute",
+    "Cylindrical",
+    "Slider",
+    "Ball",
+    "Distance",
+    "Parallel",
+    "Perpendicular",
+    "Angle",
+    "RackPinion",
+    "Screw",
+    "Gears",
+    "Belt",
+)
+COUPLINGS = ("RackPinion", "Screw", "Gears", "Belt")  # tie two joints' motions, no lower pair
+COMPONENT_TYPES = ("App::Link", "Part::Feature", "PartDesign::Body", "App::Part")
+ELEMENT = re.compile(r"(Edge|Face|Vertex)\d+")
+DATUM_TYPES = ("Sketcher::SketchObject", "PartDesign::CoordinateSystem", "PartDesign::Plane")
+
+
+@dataclass(frozen=True)
+class Connector:
+    """One side of a joint: the moving part it is fixed to and its JCS in the world (mm)."""
+
+    part: str
+    pose: Array
+    element: str  # what was picked, as FreeCAD names it ("Crank.Edge10"), for messages
+
+
+@dataclass(frozen=True)
+class FcJoint:
+    """A joint object of the JointGroup, as stored."""
+
+    name: str
+    label: str
+    type: str  # one of JOINT_TYPES
+    first: Connector
+    second: Connector
+    activated: bool
+    angle_limits: tuple[float | None, float | None]  # deg, as enabled
+    length_limits: tuple[float | None, float | None]  # mm, as enabled
+    distance: float  # pitch radius, pitch or radius 1 of couplings (mm)
+    distance2: float  # radius 2 of gears and belts (mm)
+
+
+class FcBuiltinAssembly:
+    """A document with a FreeCAD 1.0 Assembly: its components, joints and grounded parts."""
+
+    def __init__(self, path: Path):
+        self.files = FcAssembly(path)  # the document and every document its links bring in
+        self.document = self.files.document
+        self.path = self.files.path
+        assemblies = [o for o in self.document.objects.values() if o.type == ASSEMBLY_TYPE]
+        if not assemblies:
+            raise self.document.error("", "holds no FreeCAD Assembly (Assembly::AssemblyObject)")
+        self.assembly = assemblies[0]
+        self.others = [a.label for a in assemblies[1:]]  # read the first, name the rest
+        raw = _raw_properties(self.path)
+        group = self.assembly.group
+        self.parts = [
+            name
+            for name in group
+            if name in self.document.objects and self.document.objects[name].type in COMPONENT_TYPES
+        ]
+        members = set(group) | {
+            child
+            for name in group
+            if self.document.objects.get(name) is not None
+            and self.document.objects[name].type == "Assembly::JointGroup"
+            for child in self.document.objects[name].group
+        }
+        self.grounded = [
+            _link(raw[name].get("ObjectToGround"))
+            for name in sorted(members)
+            if name in raw and "ObjectToGround" in raw[name]
+        ]
+        self.joints: list[FcJoint] = []
+        self.problems: list[Problem] = []
+        for name in sorted(members, key=lambda n: group.index(n) if n in group else len(group)):
+            properties = raw.get(name, {})
+            if "JointType" in properties and "Reference1" in properties:
+                try:
+                    self.joints.append(self._joint(name, properties))
+                except ModelError as error:
+                    self.problems += error.problems
+
+    def pose(self, part: str) -> Array:
+        """A component's stored pose in the document's frame (mm)."""
+        return self.document.local(part)
+
+    def _joint(self, name: str, p: dict[str, ET.Element]) -> FcJoint:
+        obj = self.document.objects[name]
+        index = _integer(p.get("JointType"))
+        if index is None or not 0 <= index < len(JOINT_TYPES):
+            raise self.document.error(name, f"JointType {index} is not one of FreeCAD's 13")
+        connectors = []
+        for side in ("1", "2"):
+            placement = _placement(p.get(f"Placement{side}"))
+            if placement is None:
+                raise self.document.error(name, f"has no Placement{side}")
+            part, frame, element = self._reference(name, p.get(f"Reference{side}"), side)
+            connectors.append(Connector(part, frame @ placement, element))
+        angle = _limits(p, "Angle")
+        length = _limits(p, "Length")
+        return FcJoint(
+            name,
+            obj.label,
+            JOINT_TYPES[index],
+            connectors[0],
+            connectors[1],
+            _boolean(p.get("Activated"), True),
+            angle,
+            length,
+            _float(p.get("Distance")) or 0.0,
+            _float(p.get("Distance2")) or 0.0,
+        )
+
+    def _reference(self, joint: str, node: ET.Element | None, side: str) -> tuple[str, Array, str]:
+        """The moving part, the world pose of the referenced object, and the element picked."""
+        xlink = node.find("XLink") if node is not None else None
+        if xlink is None:
+            raise self.document.error(joint, f"Reference{side} is empty")
+        subs = [s.get("value", "") for s in xlink.iter("Sub")] or [xlink.get("sub", "")]
+        path = subs[0].split(".")
+        names, element = path[:-1], path[-1]
+        if element and not ELEMENT.fullmatch(element) and element in self.document.objects:
+            names, element = path, ""
+        document: FcDocument = self.document
+        root = xlink.get("name", "")
+        if xlink.get("file"):
+            raise self.document.error(joint, f"Reference{side} points into another file")
+        T = document.local(root)
+        chain = [root] if root in self.parts else []
+        for k, name in enumerate(names):
+            obj = document.objects.get(name)
+            if obj is None:
+                raise ModelError(
+                    [
+                        Problem(
+                            self.path.name,
+                            f"object {shown_name(joint)} Reference{side}",
+                            f"names {shown(name)}, which is not in {document.path.name}",
+                        )
+                    ]
+                )
+            if obj.placement is not None:
+                T = T @ obj.placement
+            if document is self.document and name in self.parts:
+                chain.append(name)
+            if self._stops(document, obj, names[k + 1 :]):
+                break
+            if obj.type == "App::Link":
+                document, _ = self.files.linked_from(document, obj)
+        if not chain:
+            raise self.document.error(joint, f"Reference{side} names no part of the assembly")
+        return chain[0], T, f"{'.'.join(names)}.{element}".strip(".")
+
+    def _stops(self, document: FcDocument, obj: FcObject, rest: list[str]) -> bool:
+        """Whether ``obj`` is the object a reference resolves to (§5)."""
+        if not rest:
+            return True
+        if obj.type == "Part::Feature" or obj.type.startswith("Part::"):
+            return True
+        if obj.type == "PartDesign::Body":
+            following = document.objects.get(rest[0])
+            return following is None or following.type not in DATUM_TYPES
+        if obj.type == "App::Link" and obj.linked is not None:
+            target_document, target = self.files.linked_from(document, obj)
+            linked = target_document.objects.get(target)
+            return linked is not None and linked.type in ("Part::Feature", "PartDesign::Body")
+        return False
+
+
+def _raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:
+    """Each object's property elements by name (the joint fields FcDocument does not keep)."""
+    with zipfile.ZipFile(path) as archive:
+        root = ET.fromstring(read_member(archive, "Document.xml", path.name, MAX_DOCUMENT))
+    data = root.find("ObjectData")
+    return {
+        node.get("name", ""): {p.get("name", ""): p for p in node.iter("Property")}
+        for node in (data if data is not None else [])
+    }
+
+
+def _limits(p: dict[str, ET.Element], kind: str) -> tuple[float | None, float | None]:
+    return tuple(  # type: ignore[return-value]
+        _float(p.get(f"{kind}{end}")) if _boolean(p.get(f"Enable{kind}{end}"), False) else None
+        for end in ("Min", "Max")
+    )
+
+
+def _link(node: ET.Element | None) -> str:
+    link = node.find("Link") if node is not None else None
+    return "" if link is None else link.get("value", "")
+
+
+def _integer(node: ET.Element | None) -> int | None:
+    value = node.find("Integer") if node is not None else None
+    try:
+        return int(value.get("value", "")) if value is not None else None
+    except ValueError:
+        return None
+
+
+def _float(node: ET.Element | None) -> float | None:
+    value = node.find("Float") if node is not None else None
+    try:
+        number = float(value.get("value", "")) if value is not None else None
+    except ValueError:
+        return None
+    return number if number is not None and np.isfinite(number) else None
+
+
+def _boolean(node: ET.Element | None, default: bool) -> bool:
+    value = node.find("Bool") if node is not None else None
+    return default if value is None else value.get("value") == "true"
+
+
+def _placement(node: ET.Element | None) -> Array | None:
+    p = node.find("PropertyPlacement") if node is not None else None
+    if p is None:
+        return None
+    try:
+        values = [float(p.get(k, "nan")) for k in ("Px", "Py", "Pz", "Q0", "Q1", "Q2", "Q3")]
+    except ValueError:
+        return None
+    if not np.isfinite(values).all() or not any(values[3:]):
+        return None
+    x, y, z, w = values[3:]
+    return from_rt(quat_to_matrix([w, x, y, z]), values[:3])
