@@ -1,0 +1,320 @@
+"""FreeCAD 1.0 built-in Assemblies: real samples and synthetic documents drafted with no edits."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import cad2sim
+from cad2sim.drafts.freecad import import_freecad
+from cad2sim.verify import verify
+from conftest import DATA
+
+SAMPLES = DATA / "freecad-assembly"
+CRANK = SAMPLES / "crank-and-slider" / "crank_and_slider_assembly.FCStd"
+UNIVERSAL = SAMPLES / "universal-joint" / "universal_joint_assembly.FCStd"
+EXCAVATOR = SAMPLES / "freecad-excavator" / "AssemblyExample.FCStd"
+
+
+# --- an independent reading of Document.xml (freecad-assembly-format.md §2, §10) -------------
+def placement(node: ET.Element) -> np.ndarray:
+    p = node.find("PropertyPlacement")
+    x, y, z, w = (float(p.get(k)) for k in ("Q0", "Q1", "Q2", "Q3"))
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, [float(p.get(k)) for k in ("Px", "Py", "Pz")]
+    return T
+
+
+def joint_frames(path: Path) -> dict[str, list[tuple[str, np.ndarray]]]:
+    """Joint label -> [(part, world JCS)] for assemblies whose parts sit in the assembly."""
+    root = ET.fromstring(zipfile.ZipFile(path).read("Document.xml"))
+    props = {
+        o.get("name"): {p.get("name"): p for p in o.iter("Property")}
+        for o in root.find("ObjectData")
+    }
+    out = {}
+    for p in props.values():
+        if "Reference1" not in p or "JointType" not in p:
+            continue
+        label = p["Label"].find("String").get("value")
+        sides = []
+        for k in ("1", "2"):
+            xlink = p[f"Reference{k}"].find("XLink")
+            part = next(xlink.iter("Sub")).get("value").split(".")[0]
+            world = placement(props[xlink.get("name")]["Placement"])
+            world = world @ placement(props[part]["Placement"])
+            sides.append((part, world @ placement(p[f"Placement{k}"])))
+        out[label] = sides
+    return out
+
+
+def drafted(path: Path, folder: Path) -> tuple[cad2sim.Mechanism, dict]:
+    notes = import_freecad(path, folder)
+    assert not [n for n in notes if "does not" in n]
+    return cad2sim.load(folder), yaml.safe_load((folder / "mechanism.yaml").read_text())
+
+
+@pytest.mark.parametrize("path", [CRANK, UNIVERSAL, EXCAVATOR], ids=lambda p: p.parent.name)
+def test_every_joint_frame_is_the_cads_joint_coordinate_system(path, tmp_path):
+    mech, spec = drafted(path, tmp_path / "model")
+    cad = joint_frames(path)
+    names = {v["name"]: k for k, v in spec["joints"].items()}
+    assert set(names) == set(cad)  # every joint of these samples is a lower pair
+    mm = 1e-3
+    for label, sides in cad.items():
+        i, j = (int(n) for n in names[label].split("-"))
+        F_i = mech.model.frame[f"F_{i}_{j}_{i}"].pose
+        F_j = mech.model.frame[f"F_{i}_{j}_{j}"].pose
+        # which JCS is on link i: the one equal to F_i_j_i, exactly
+        gaps = [
+            np.abs(F_i[:3, 3] - T[:3, 3] * mm).max() + np.abs(F_i[:3, :3] - T[:3, :3]).max()
+            for _, T in sides
+        ]
+        on_i, on_j = sides[int(np.argmin(gaps))][1], sides[1 - int(np.argmin(gaps))][1]
+        np.testing.assert_allclose(F_i[:3, 3], on_i[:3, 3] * mm, atol=1e-12)
+        np.testing.assert_allclose(F_i[:3, :3], on_i[:3, :3], atol=1e-9)
+        # F_i_j_j: the other JCS, its z turned to agree, slid along its own axis at most
+        sign = np.sign(on_j[:3, 2] @ F_j[:3, 2])
+        np.testing.assert_allclose(F_j[:3, 2], sign * on_j[:3, 2], atol=1e-9)
+        np.testing.assert_allclose(F_j[:3, 0], on_j[:3, 0], atol=1e-9)
+        offset = F_j[:3, 3] - on_j[:3, 3] * mm
+        assert np.linalg.norm(np.cross(offset, on_j[:3, 2])) < 1e-9
+
+
+@pytest.mark.parametrize("path", [CRANK, UNIVERSAL, EXCAVATOR], ids=lambda p: p.parent.name)
+def test_drafts_pass_check_and_verify_with_no_edits(path, tmp_path):
+    mech, _ = drafted(path, tmp_path / "model")
+    assert all(
+        (tmp_path / "model" / "meshes" / f"{link.name}.stl").is_file() for link in mech.model.links
+    )
+    checks = {c.format: c for c in verify(mech, "urdf,mjcf,sdf,openrave", n=30)}
+    for fmt in ("urdf", "mjcf", "sdf"):
+        assert checks[fmt].status in ("pass", "skipped"), (fmt, checks[fmt].reason)
+    if path != EXCAVATOR:  # its six-bar bucket linkage is fitted for OpenRAVE, not exact
+        assert checks["openrave"].status == "pass"
+
+
+def rotation_about(axis: np.ndarray, point: np.ndarray, angle: float) -> np.ndarray:
+    """The rigid motion turning by ``angle`` about the line through ``point`` along ``axis``."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, point - R @ point
+    return T
+
+
+def test_the_universal_joint_moves_as_turns_about_the_cads_axes(tmp_path, rng):
+    """Product of exponentials: each joint turns everything after it about its CAD axis (the
+    z axis of its JCS on the parent part, at the saved pose), in the order of the chain."""
+    mech, spec = drafted(UNIVERSAL, tmp_path / "model")
+    cad = joint_frames(UNIVERSAL)
+    names = {v["name"]: k for k, v in spec["joints"].items()}
+    chain = sorted(cad, key=lambda label: names[label])  # 1-2, 2-3, 3-4
+    tip = mech.model.frame["F_3_4_4"].pose
+    for q in rng.uniform(-math.pi, math.pi, size=(20, 3)):
+        T = np.eye(4)
+        for label, angle in zip(chain, q, strict=True):
+            i = int(names[label].split("-")[0])
+            parent = mech.model.frame[f"F_{names[label].replace('-', '_')}_{i}"].pose
+            T = T @ rotation_about(parent[:3, 2], parent[:3, 3], angle)
+        np.testing.assert_allclose(mech.fk(q)["F_3_4_4"], T @ tip, atol=1e-12)
+
+
+def test_the_crank_and_slider_turns_fully_and_keeps_its_pin_on_the_slide(tmp_path):
+    mech, spec = drafted(CRANK, tmp_path / "model")
+    names = {v["name"]: k.replace("-", "_") for k, v in spec["joints"].items()}
+    assert spec["substructures"][0]["inputs"] == [f"q_{names['Revolute']}"]  # the crank
+    slide = mech.model.frame[f"F_{names['Slider']}_1"].pose
+    pin = f"F_{names['Revolute002']}_{names['Revolute002'].split('_')[0]}"
+    angles = np.radians(np.arange(0.0, 360.0, 5.0))
+    poses = mech.fk(angles[:, None], frames=[pin])[pin]  # raises if a pose cannot be assembled
+    offset = poses[:, :3, 3] - slide[:3, 3]
+    off_line = offset - np.outer(offset @ slide[:3, 2], slide[:3, 2])
+    # the pin moves along the slide (its axis sits 5 mm beside the slide's); the CAD saved its
+    # crank axis 1.2 deg off the slide's plane, so the loop closes within the draft's widened
+    # tolerance and the pin wanders off its line, at most by the crank's radius times that angle
+    bound = 0.12 * math.sin(mech.model.tolerances.angle)
+    assert 1e-4 < np.ptp(off_line, axis=0).max() < bound
+    travel = offset @ slide[:3, 2]
+    assert travel.max() - travel.min() == pytest.approx(0.24, abs=0.01)  # twice the 120 mm crank
+
+
+# --- synthetic documents -------------------------------------------------------------------
+def props_xml(props: dict[str, str]) -> str:
+    return "".join(f'<Property name="{k}" type="x">{v}</Property>' for k, v in props.items())
+
+
+def pl(x=0.0, y=0.0, z=0.0, q=(0.0, 0.0, 0.0, 1.0)) -> str:
+    return (
+        f'<PropertyPlacement Px="{x}" Py="{y}" Pz="{z}" Q0="{q[0]}" Q1="{q[1]}" Q2="{q[2]}" '
+        f'Q3="{q[3]}" A="0" Ox="0" Oy="0" Oz="1"/>'
+    )
+
+
+def reference(sub: str) -> str:
+    xlink = '<XLink file="" stamp="" name="Assembly" count="2">'
+    return f'{xlink}<Sub value="{sub}"/><Sub value="{sub}"/></XLink>'
+
+
+def links(*names: str) -> str:
+    items = "".join(f'<Link value="{n}"/>' for n in names)
+    return f'<LinkList count="{len(names)}">{items}</LinkList>'
+
+
+def joint(kind: int, label: str, ref1: str, p1: str, ref2: str, p2: str, **extra: str) -> dict:
+    props = {
+        "Label": f'<String value="{label}"/>',
+        "JointType": f'<Integer value="{kind}" CustomEnum="true"/>',
+        "Reference1": reference(ref1),
+        "Reference2": reference(ref2),
+        "Placement1": p1,
+        "Placement2": p2,
+    }
+    props.update(extra)
+    return props
+
+
+def write_fcstd(path: Path, objects: dict[str, tuple[str, dict[str, str]]]) -> None:
+    types = "".join(f'<Object type="{t}" name="{n}"/>' for n, (t, _) in objects.items())
+    data = "".join(
+        f'<Object name="{n}"><Properties>{props_xml(p)}</Properties></Object>'
+        for n, (_, p) in objects.items()
+    )
+    xml = (
+        f'<Document ProgramVersion="1.0R39109"><Objects>{types}</Objects>'
+        f"<ObjectData>{data}</ObjectData></Document>"
+    )
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("Document.xml", xml)
+
+
+ON = '<Bool value="true"/>'
+
+
+def arm(tmp_path: Path) -> Path:
+    """Ground G, arm A turning about z at the origin (limits -30..60 deg, its JCS drawn with z
+    reversed), slider S moving along A's x at 100 mm (20..80 mm), plus joints that are no
+    lower pair, a coupling and a deactivated one."""
+    half = math.sqrt(0.5)
+    part = lambda x=0.0: ("Part::Feature", {"Label": '<String value="p"/>', "Placement": pl(x)})  # noqa: E731
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {
+                "Placement": pl(),
+                "Group": links("Joints", "G", "A", "S", "B"),
+            },
+        ),
+        "Joints": (
+            "Assembly::JointGroup",
+            {"Group": links("Ground", "J1", "J2", "J3", "J4", "J5")},
+        ),
+        "G": part(),
+        "A": part(),
+        "S": part(150.0),
+        "B": part(),
+        "Ground": (
+            "App::FeaturePython",
+            {"ObjectToGround": '<Link value="G"/>', "Placement": pl()},
+        ),
+        # Reference1 on the arm (its JCS with z reversed: 180 deg about x), Reference2 on ground
+        "J1": (
+            "App::FeaturePython",
+            joint(
+                1,
+                "Shoulder",
+                "A.Edge1",
+                pl(q=(1.0, 0.0, 0.0, 0.0)),
+                "G.Edge2",
+                pl(),
+                EnableAngleMin=ON,
+                EnableAngleMax=ON,
+                AngleMin='<Float value="-30"/>',
+                AngleMax='<Float value="60"/>',
+            ),
+        ),
+        # the slide along x: JCS z along x (90 deg about y), on A at 100 mm and on S at its origin
+        "J2": (
+            "App::FeaturePython",
+            joint(
+                3,
+                "Rail",
+                "A.Face1",
+                pl(100.0, q=(0.0, half, 0.0, half)),
+                "S.Face2",
+                pl(q=(0.0, half, 0.0, half)),
+                EnableLengthMin=ON,
+                EnableLengthMax=ON,
+                LengthMin='<Float value="20"/>',
+                LengthMax='<Float value="80"/>',
+            ),
+        ),
+        "J3": ("App::FeaturePython", joint(5, "Gap", "A.Face1", pl(), "S.Face2", pl())),
+        "J4": ("App::FeaturePython", joint(11, "Gearing", "A.Edge1", pl(), "B.Edge1", pl())),
+        "J5": (
+            "App::FeaturePython",
+            joint(1, "Spare", "B.Edge1", pl(), "G.Edge2", pl(), Activated='<Bool value="false"/>'),
+        ),
+    }
+    path = tmp_path / "arm.FCStd"
+    write_fcstd(path, objects)
+    return path
+
+
+def test_synthetic_joints_types_limits_and_what_is_not_imported(tmp_path):
+    path = arm(tmp_path)
+    notes = import_freecad(path, tmp_path / "model")
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    spec = yaml.safe_load(text)
+    assert (
+        spec["joints"]["1-2"]["type"] == "revolute" and spec["joints"]["1-2"]["name"] == "Shoulder"
+    )
+    assert spec["joints"]["2-3"]["type"] == "prismatic"
+    assert "# not imported: FreeCAD Distance Gap (no lower pair)" in text
+    assert "# not imported: FreeCAD Gears Gearing (a coupling (not imported yet))" in text
+    assert "# not imported: FreeCAD Revolute Spare (deactivated)" in text
+    assert any("B" in n and "left out" in n for n in notes)  # only the inactive joint reaches B
+    mech = cad2sim.load(tmp_path / "model")
+    # FreeCAD's slide length is J's origin along z of I: 150 mm at the saved pose... relative
+    # to I at 100 mm: 50 mm; its limits 20..80 mm become q in -30..30 mm
+    np.testing.assert_allclose(spec["joints"]["2-3"]["limits"], [-30.0, 30.0])
+    # FreeCAD's angle is J's x relative to I's about I's z, I on the arm drawn upside down: the
+    # arm turning by +q about the ground's z turns the ground by +q about the arm's reversed z,
+    # so -30..60 deg stays -30..60
+    np.testing.assert_allclose(spec["joints"]["1-2"]["limits"], [-30.0, 60.0])
+    for q in (-30.0, 60.0):
+        T = mech.fk(np.radians([q, 0.0]))["F_1_2_2"]
+        x_arm = T[:3, 0]
+        assert math.degrees(math.atan2(x_arm[1], x_arm[0])) == pytest.approx(q, abs=1e-9)
+
+
+def test_a_document_without_a_grounded_part_is_refused(tmp_path):
+    path = arm(tmp_path)
+    with zipfile.ZipFile(path) as archive:
+        xml = (
+            archive.read("Document.xml")
+            .decode()
+            .replace(
+                'name="ObjectToGround" type="x"><Link value="G"/>',
+                'name="ObjectToGround" type="x"><Link value="X"/>',
+            )
+        )
+    write = tmp_path / "loose.FCStd"
+    with zipfile.ZipFile(write, "w") as archive:
+        archive.writestr("Document.xml", xml)
+    with pytest.raises(cad2sim.ModelError, match="no grounded part"):
+        import_freecad(write, tmp_path / "model")
+    assert not (tmp_path / "model").exists()
