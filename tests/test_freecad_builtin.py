@@ -133,23 +133,37 @@ def test_the_universal_joint_moves_as_turns_about_the_cads_axes(tmp_path, rng):
         np.testing.assert_allclose(mech.fk(q)["F_3_4_4"], T @ tip, atol=1e-12)
 
 
-def test_the_crank_and_slider_turns_fully_and_keeps_its_pin_on_the_slide(tmp_path):
+def test_the_crank_and_slider_turns_fully_with_the_stroke_of_its_geometry(tmp_path):
     mech, spec = drafted(CRANK, tmp_path / "model")
     names = {v["name"]: k.replace("-", "_") for k, v in spec["joints"].items()}
     assert spec["substructures"][0]["inputs"] == [f"q_{names['Revolute']}"]  # the crank
-    slide = mech.model.frame[f"F_{names['Slider']}_1"].pose
+    frame = mech.model.frame
+    slide = frame[f"F_{names['Slider']}_1"].pose
+    centre = frame[f"F_{names['Revolute']}_1"].pose[:3, 3]
+    crank_pin = frame[f"F_{names['Revolute001']}_{names['Revolute001'].split('_')[0]}"].pose
     pin = f"F_{names['Revolute002']}_{names['Revolute002'].split('_')[0]}"
-    angles = np.radians(np.arange(0.0, 360.0, 5.0))
+    C = frame[pin].pose[:3, 3]
+    axis = frame[f"F_{names['Revolute']}_1"].pose[:3, 2]
+
+    def planar(v: np.ndarray) -> float:  # length in the crank's plane
+        return float(np.linalg.norm(v - (v @ axis) * axis))
+
+    r, rod = planar(crank_pin[:3, 3] - centre), planar(C - crank_pin[:3, 3])
+    away = (centre - slide[:3, 3]) - ((centre - slide[:3, 3]) @ slide[:3, 2]) * slide[:3, 2]
+    e = np.linalg.norm(
+        away - (C - slide[:3, 3]) + ((C - slide[:3, 3]) @ slide[:3, 2]) * slide[:3, 2]
+    )
+    stroke = math.sqrt((rod + r) ** 2 - e**2) - math.sqrt((rod - r) ** 2 - e**2)  # offset crank
+    angles = np.radians(np.arange(0.0, 360.0, 1.0))
     poses = mech.fk(angles[:, None], frames=[pin])[pin]  # raises if a pose cannot be assembled
     offset = poses[:, :3, 3] - slide[:3, 3]
-    off_line = offset - np.outer(offset @ slide[:3, 2], slide[:3, 2])
-    # the pin moves along the slide (its axis sits 5 mm beside the slide's); the CAD saved its
-    # crank axis 1.2 deg off the slide's plane, so the loop closes within the draft's widened
-    # tolerance and the pin wanders off its line, at most by the crank's radius times that angle
-    bound = 0.12 * math.sin(mech.model.tolerances.angle)
-    assert 1e-4 < np.ptp(off_line, axis=0).max() < bound
     travel = offset @ slide[:3, 2]
-    assert travel.max() - travel.min() == pytest.approx(0.24, abs=0.01)  # twice the 120 mm crank
+    # the CAD saved its crank axis 1.2 deg off the slide's plane, so the loop closes within the
+    # draft's widened tolerance: within the crank radius times that angle
+    slack = r * math.sin(mech.model.tolerances.angle)
+    assert travel.max() - travel.min() == pytest.approx(stroke, abs=slack)
+    off_line = offset - np.outer(travel, slide[:3, 2])
+    assert np.ptp(off_line, axis=0).max() < 2 * slack  # the tilted crank circle, top to bottom
 
 
 # --- synthetic documents -------------------------------------------------------------------
