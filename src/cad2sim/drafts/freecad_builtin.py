@@ -142,8 +142,8 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
         install(staging, folder, force)
     if tolerances is not None:
         notes.append(
-            f"the CAD's joint frames disagree by up to {tolerances[0]:.3g} mm and "
-            f"{tolerances[1]:.3g} deg (the assembly was saved unsolved?): tolerances widened"
+            f"tolerances widened to {tolerances[0]:.3g} mm and {tolerances[1]:.3g} deg: the "
+            f"CAD's joint frames disagree that much (was the assembly saved unsolved?)"
         )
     for sub in substructures:
         notes.append(f"substructure {sub[0]}: input {sub[2]} is proposed, choose the actuated one")

@@ -137,7 +137,8 @@ class FcBuiltinAssembly:
             JOINT_TYPES[index],
             connectors[0],
             connectors[1],
-            _boolean(p.get("Activated"), True),
+            # FreeCAD 1.1 replaced Activated with the Suppressed extension
+            _boolean(p.get("Activated"), True) and not _boolean(p.get("Suppressed"), False),
             angle,
             length,
             _float(p.get("Distance")) or 0.0,
