@@ -329,6 +329,38 @@ joints:
 """)
 
 
+def gear_rack() -> None:
+    """A pinion (20 mm pitch radius) drives a 50 mm gear and a rack: two couplings."""
+    ex = Example("gear_rack", "quaternion", 6)
+    ex.joint(1, 2, frame_at([0, 0, 0], [0, 0, 1], [1, 0, 0]))
+    ex.joint(1, 3, frame_at([70, 0, 0], [0, 0, 1], [1, 0, 0]))
+    ex.joint(1, 4, frame_at([0, -20, 0], [1, 0, 0], [0, 0, 1]))
+    ex.frame(4, "tip", frame_at([60, -26, 0], [1, 0, 0], [0, 0, 1]))
+    ex.frame(3, "marker", frame_at([120, 0, 6], [0, 0, 1], [1, 0, 0]))
+    ex.box("housing", [35, 0, -12], [160, 120, 6], STEEL)
+    ex.rod("pinion", [0, 0, -5], [0, 0, 5], 20, STEEL)
+    ex.rod("gear", [70, 0, -5], [70, 0, 5], 50, STEEL)
+    ex.box("rack", [0, -26, 0], [120, 12, 10], STEEL)
+    ex.write("""
+# A pinion (pitch radius 20 mm) meshes with a 50 mm gear and with a rack below it: the gear
+# and the rack follow the pinion, so the mechanism has one coordinate.
+name: gear_rack
+units: {length: mm, angle: deg, mass: kg}
+links:
+  1: housing
+  2: pinion
+  3: gear
+  4: rack
+joints:
+  1-2: {type: revolute, limits: [-180, 180], velocity: 360, effort: 5}
+  1-3: {type: revolute}
+  1-4: {type: prismatic}
+couplings:
+  - {follower: q_1_3, leader: q_1_2, radii: [20, 50]}   # meshing gears: -20/50
+  - {follower: q_1_4, leader: q_1_2, pitch: 125.66370614359172}   # rack: 2 pi 20 mm a turn
+""")
+
+
 def camera_rig() -> None:
     """A camera dolly: planar cart, telescoping mast (cylindrical), ball head (spherical).
     Its spec is a Python class, the paper's format."""
@@ -674,6 +706,7 @@ if __name__ == "__main__":
         arm_6r,
         arm_7dof,
         screw_jack,
+        gear_rack,
         camera_rig,
         fourbar,
         slider_crank,

@@ -33,7 +33,7 @@ from cad2sim.display import (
     zero_of,
 )
 from cad2sim.mechanism import Mechanism
-from cad2sim.model.model import Joint, Model
+from cad2sim.model.model import Coupling, Joint, Model
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.transforms import matrix_to_quat
 from cad2sim.units import Units
@@ -103,6 +103,8 @@ def check(model: ModelArg, trust: TrustOption = False) -> None:
     if m.substructures:
         out.print(_substructure_table(mech))
     out.print(f"coordinates: {', '.join(mech.coordinates)}")
+    if m.couplings:
+        out.print("couplings: " + "; ".join(_coupling_text(m, c) for c in m.couplings))
     interest = [f.name for f in m.frames if not _is_joint_frame(f.name)]
     out.print(f"frames of interest: {', '.join(interest) or '-'}")
     missing = [
@@ -201,7 +203,8 @@ def fk(
     out.print(pose_table)
     if passive:
         out.print(
-            "passive (closed loops): "
+            f"passive ({'closed loops' if m.substructures else 'couplings'}"
+            f"{' and couplings' if m.substructures and m.couplings else ''}): "
             + ", ".join(
                 f"{v.name} = {value_text(value, _zero(m, v.quantity, si))} "
                 f"{_unit(v.quantity, u, si)}"
@@ -211,6 +214,19 @@ def fk(
 
 
 QUATERNION_ZERO = 5e-7  # below the last printed decimal
+
+
+def _coupling_text(m: Model, c: Coupling) -> str:
+    """``q_1_3 = -0.4 · q_1_2`` in the model's units."""
+    quantity = {v.name: v.quantity for v in m.variables}
+    u = m.units
+    f_out, f_in = quantity[c.follower], quantity[c.leader]
+    ratio = c.ratio * u.factor(f_in) / u.factor(f_out)
+    unit = "" if f_out == f_in else f" {u.symbol(f_out)}/{u.symbol(f_in)}"
+    text = f"{c.follower} = {ratio:.6g}{unit} · {c.leader}"
+    if c.offset:
+        text += f" + {c.offset / u.factor(f_out):.6g} {u.symbol(f_out)}"
+    return text
 
 
 def _zero(m: Model, quantity: str, si: bool) -> float:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from cad2sim.export.structure import Structure
+from cad2sim.export.structure import Structure, engine_joint_names
 from cad2sim.export.xml import number
 from cad2sim.model.model import Model, Substructure
 
@@ -15,7 +15,7 @@ from cad2sim.model.model import Model, Substructure
 def write_sidecar(
     model: Model, structure: Structure, path: Path, substructures: list[Substructure]
 ) -> None:
-    joint_name = {j.variable: j.name for j in structure.joints if j.mimics is None}
+    joint_name = engine_joint_names(structure)
     loops = []
     for sub in substructures:
         cuts = []

@@ -120,13 +120,13 @@ def _equalities(root: ET.Element, structure: Structure) -> None:
     equality = element(root, "equality")
     contact = element(root, "contact")
     for joint in structure.joints:
-        if joint.mimics is not None:  # screw: slide = lead/2π · hinge
+        if joint.mimics is not None:  # screw: slide = lead/2π · hinge; couplings
             element(
                 equality,
                 "joint",
                 joint1=joint.name,
                 joint2=joint.mimics,
-                polycoef=numbers([0, joint.multiplier, 0, 0, 0]),
+                polycoef=numbers([joint.mimic_offset, joint.mimic_factor, 0, 0, 0]),
             )
     for cut in structure.cuts:
         anchor = cut.T_a_frame[:3, 3]

@@ -23,7 +23,7 @@ import numpy as np
 
 from cad2sim.export.assets import LinkInertial, placeholder
 from cad2sim.export.notes import Notes
-from cad2sim.export.structure import EngineJoint
+from cad2sim.export.structure import EngineJoint, engine_joint_names
 from cad2sim.export.xml import element, number, numbers, write
 from cad2sim.transforms import Array
 
@@ -53,9 +53,7 @@ def write_openrave(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
     equations, unexpressed = plan.followers
     notes.inexpressible += unexpressed
     unfollowed: list[str] = []  # passive joints without an equation
-    engine_name = {
-        j.variable: j.name for j in structure.joints if j.mimics is None and j.variable is not None
-    }
+    engine_name = engine_joint_names(structure)
     for joint in structure.joints:
         _joint(body_node, joint, equations, engine_name, notes, unfollowed)
     if unfollowed:
@@ -100,11 +98,13 @@ def _joint(
     if joint.kind == "fixed":
         attributes["enable"] = "false"
         limits = (0.0, 0.0)
-    elif joint.mimics is not None:  # a screw's slide follows its hinge
+    elif joint.mimics is not None:  # a screw's slide follows its hinge, a follower its leader
+        off = joint.mimic_offset
+        offset = f"{'+' if off > 0 else '-'}{number(abs(off))}" if off else ""
         attributes.update(
             enable="false",
-            mimic_pos=f"{number(joint.multiplier)}*{joint.mimics}",
-            mimic_vel=f"|{joint.mimics} {number(joint.multiplier)}",
+            mimic_pos=f"{number(joint.mimic_factor)}*{joint.mimics}{offset}",
+            mimic_vel=f"|{joint.mimics} {number(joint.mimic_factor)}",
         )
         limits = None
     elif joint.passive:

@@ -65,8 +65,8 @@ def write_sdf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
             element(limit, "velocity", number(joint.velocity))
         if joint.mimics is not None:
             mimic = element(axis, "mimic", joint=joint.mimics)
-            element(mimic, "multiplier", number(joint.multiplier))
-            element(mimic, "offset", "0")
+            element(mimic, "multiplier", number(joint.mimic_factor))
+            element(mimic, "offset", number(joint.mimic_offset))
     for cut in structure.cuts:
         _cut_joint(
             node,

@@ -15,6 +15,7 @@ CAD's.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
@@ -23,7 +24,7 @@ import numpy as np
 
 from cad2sim.export.names import ExportNames, export_names
 from cad2sim.model.graph import BASE, body_pose
-from cad2sim.model.model import Joint
+from cad2sim.model.model import Joint, Model
 from cad2sim.model.naming import InterestFrameName, JointKey, parse_frame_name
 from cad2sim.transforms import Array, identity, invert
 
@@ -57,7 +58,9 @@ class EngineJoint:
     variable: str | None  # cad2sim variable this joint's value equals (times multiplier)
     key: JointKey
     multiplier: float = 1.0
-    mimics: str | None = None  # the engine joint this one follows (screw slides)
+    mimics: str | None = None  # the engine joint this one follows (screw slides, couplings)
+    mimic_factor: float = 1.0  # value = mimic_factor · the followed joint's value + mimic_offset
+    mimic_offset: float = 0.0
     limits: tuple[float, float] | None = None
     velocity: float | None = None
     effort: float | None = None
@@ -68,7 +71,7 @@ class EngineJoint:
         """A hinge that turns without limits: URDF's and SDFormat's ``continuous``, OpenRAVE's
         ``circular``; a screw's slide never is one."""
         unlimited = self.limits is None or not all(math.isfinite(v) for v in self.limits)
-        return self.kind == "revolute" and self.mimics is None and unlimited
+        return self.kind == "revolute" and unlimited
 
 
 @dataclass(frozen=True)
@@ -105,6 +108,32 @@ class Structure:
         return [j for j in self.joints if j.parent == name]
 
 
+def engine_joint_names(structure: Structure) -> dict[str, str]:
+    """Variable -> the engine joint carrying it (a screw's hinge, not its slide)."""
+    out: dict[str, str] = {}
+    for joint in structure.joints:
+        if joint.variable is not None:
+            out.setdefault(joint.variable, joint.name)
+    return out
+
+
+def _couple(out: Structure, model: Model) -> None:
+    """Each coupling's follower joint mimics its leader's: value_f = factor · value_l + offset
+    (engine values are the variables times their multipliers)."""
+    for c in model.couplings:
+        joints = {j.variable: k for k, j in enumerate(out.joints) if j.mimics is None}
+        follower, leader = out.joints[joints[c.follower]], out.joints[joints[c.leader]]
+        factor = c.ratio * follower.multiplier / leader.multiplier
+        offset = c.offset * follower.multiplier
+        limits = follower.limits
+        if limits is None and leader.limits is not None:  # where the leader takes it
+            ends = [factor * value + offset for value in leader.limits]
+            limits = (min(ends), max(ends))
+        out.joints[joints[c.follower]] = dataclasses.replace(
+            follower, mimics=leader.name, mimic_factor=factor, mimic_offset=offset, limits=limits
+        )
+
+
 def build_structure(mech: Mechanism) -> Structure:
     """Bodies, one-axis joints, frames of interest and cut joints of a mechanism, in tree order."""
     model = mech.model
@@ -132,6 +161,7 @@ def build_structure(mech: Mechanism) -> Structure:
         out.bodies.append(
             Body(link_name[j], j, out.joints[-1].parent if out.joints else None, T_world[j])
         )
+    _couple(out, model)
     for frame in model.frames:
         if isinstance(parse_frame_name(frame.name), InterestFrameName):
             out.frames.append(
@@ -212,6 +242,7 @@ def _chain(
                 mimics=None
                 if first_of_variable
                 else pieces[[m.variable for m in motions].index(motion.variable)].name,
+                mimic_factor=motion.scale,
                 limits=joint.limits[motion.variable] if first_of_variable else None,
                 velocity=joint.velocity[motion.variable] if first_of_variable else None,
                 effort=joint.effort[motion.variable] if first_of_variable else None,

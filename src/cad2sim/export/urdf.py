@@ -2,7 +2,8 @@
 
 Links are named after the spec's links, joints ``J_i_j`` (or the spec's names), each joint's value
 equals cad2sim's coordinate.  Multi-axis joints become chains through massless links
-(``<child>__1``, ...); a screw's slide is a ``<mimic>`` of its hinge.  URDF is a tree format: a
+(``<child>__1``, ...); a screw's slide is a ``<mimic>`` of its hinge, a coupling's follower of
+its leader.  URDF is a tree format: a
 passive loop variable that is an exact linear function of the input (a parallelogram) becomes a
 ``<mimic>``; other loops are written open, described in a sidecar ``<name>.loops.yaml``, with a
 warning.  Frames of interest are fixed-joint child links named after the frame.
@@ -77,7 +78,8 @@ def write_urdf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
                 missing_limits.append(joint.name)
         mimic = _mimic(joint, structure, followers)
         if mimic is not None:
-            element(node, "mimic", joint=mimic[0], multiplier=number(mimic[1]), offset="0")
+            leader, factor, offset = mimic
+            element(node, "mimic", joint=leader, multiplier=number(factor), offset=number(offset))
     if missing_limits:
         notes.warnings.append(
             f"URDF <limit> needs effort and velocity; written as 0 (unspecified) for "
@@ -108,15 +110,15 @@ def _type(joint: EngineJoint) -> str:
 
 def _mimic(
     joint: EngineJoint, structure: Structure, followers: dict[str, tuple[str, float]]
-) -> tuple[str, float] | None:
-    if joint.mimics is not None:  # a screw's slide
-        return joint.mimics, joint.multiplier
+) -> tuple[str, float, float] | None:
+    if joint.mimics is not None:  # a screw's slide, a coupling's follower
+        return joint.mimics, joint.mimic_factor, joint.mimic_offset
     if joint.variable in followers:
         leader, factor = followers[joint.variable]
         leader_joint = next(
             j for j in structure.joints if j.variable == leader and j.mimics is None
         )
-        return leader_joint.name, factor
+        return leader_joint.name, factor, 0.0
     return None
 
 

@@ -12,8 +12,10 @@ from dataclasses import dataclass
 from cad2sim.errors import Problem
 from cad2sim.io.spec_sections import (
     CadSource,
+    CouplingSpec,
     SubstructureSpec,
     parse_cad,
+    parse_couplings,
     parse_end_effectors,
     parse_substructures,
 )
@@ -32,6 +34,7 @@ SPEC_FIELDS = (
     "tree",
     "tolerances",
     "substructures",
+    "couplings",
     "end_effectors",
     "cad",
     "frames",
@@ -55,6 +58,7 @@ class Spec:
     substructures: tuple[SubstructureSpec, ...] = ()
     end_effectors: tuple[EndEffector, ...] = ()
     cad: CadSource | None = None
+    couplings: tuple[CouplingSpec, ...] = ()
 
 
 def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
@@ -74,6 +78,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     substructures = parse_substructures(raw.get("substructures", []), r)
     end_effectors = parse_end_effectors(raw.get("end_effectors", []), links, r)
     cad = parse_cad(raw.get("cad"), raw.get("frames"), links, r)
+    couplings = parse_couplings(raw.get("couplings", []), r)
     if not links or not (joints or unreadable):
         return None, r.problems
     return Spec(
@@ -87,6 +92,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
         substructures,
         end_effectors,
         cad,
+        couplings,
     ), r.problems
 
 

@@ -16,6 +16,23 @@ from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, parse_joint_ke
 from cad2sim.text import shown
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
+COUPLING_FIELDS = ("follower", "leader", "ratio", "radii", "pitch", "offset")
+COUPLING_FORMS = ("ratio", "radii", "pitch")
+
+
+@dataclass(frozen=True)
+class CouplingSpec:
+    """A coupling as the spec gives it, in model units (checked and converted to SI by the
+    validation layer, which knows each variable's quantity): ``form`` is ``ratio`` (follower
+    units per leader unit), ``radii`` ([leader, follower] pitch radii of meshing gears, which
+    turn opposite ways) or ``pitch`` (length per turn of a rack or screw)."""
+
+    where: str
+    follower: str
+    leader: str
+    form: str
+    values: tuple[float, ...]
+    offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -189,3 +206,49 @@ def parse_cad(
         else:
             mapping = {str(k): str(v) for k, v in frames.items()}
     return CadSource(value["file"], parts, mapping)
+
+
+def parse_couplings(value: object, r: Reporter) -> tuple[CouplingSpec, ...]:
+    """The ``couplings:`` list: ``{follower, leader, ratio | radii | pitch, offset}``."""
+    expected = "{follower: q_i_j, leader: q_k_l, ratio: r} (or radii: [r1, r2], or pitch: p)"
+    if not isinstance(value, list | tuple):
+        r.add("couplings", f"expected a list of {expected}, found {shown(value)}")
+        return ()
+    out = []
+    for n, body in enumerate(value):
+        where = f"couplings[{n}]"
+        if not isinstance(body, Mapping):
+            r.add(where, f"expected {expected}, found {shown(body)}")
+            continue
+        r.unknown_keys(dict(body), COUPLING_FIELDS, where)
+        names = [body.get(key) for key in ("follower", "leader")]
+        if not all(isinstance(v, str) for v in names):
+            r.add(
+                where,
+                f"follower and leader must be variable names such as q_2_3, found "
+                f"{shown(names[0])} and {shown(names[1])}",
+            )
+            continue
+        forms = [key for key in COUPLING_FORMS if key in body]
+        if len(forms) != 1:
+            r.add(where, f"give exactly one of ratio, radii or pitch, found {forms or 'none'}")
+            continue
+        form = forms[0]
+        raw = body[form]
+        if form == "radii":
+            numbers = r.vector(raw, 2, where, "radii")
+            if numbers is not None and min(numbers) <= 0:
+                r.add(where, f"radii must be positive, found {shown(raw)}")
+                numbers = None
+        else:
+            number = r.number(raw, where, form)
+            numbers = None if number is None else [number]
+            if form == "pitch" and number is not None and number == 0:
+                r.add(where, "pitch must not be 0")
+                numbers = None
+        offset = r.number(body.get("offset", 0.0), where, "offset")
+        if numbers is None or offset is None:
+            continue
+        follower, leader = (str(v) for v in names)
+        out.append(CouplingSpec(where, follower, leader, form, tuple(numbers), offset))
+    return tuple(out)

@@ -47,6 +47,11 @@ class Assembly:
         names = [v.name for v in model.variables]
         self.index = {name: n for n, name in enumerate(names)}
         self.independent = np.array([self.index[v.name] for v in model.coordinates], dtype=int)
+        # (follower, leader, ratio, offset) columns, leaders first
+        self.couplings = [
+            (self.index[c.follower], self.index[c.leader], c.ratio, c.offset)
+            for c in model.couplings
+        ]
         self.loops: list[Loop] = []
         for sub in model.substructures:
             assert sub.solver_class is not None, "models come from the validation layer"
@@ -66,6 +71,8 @@ class Assembly:
             raise ValueError(f"on_failure must be one of {ON_FAILURE}, found {on_failure!r}")
         full = np.zeros((q.shape[0], len(self.index)))
         full[:, self.independent] = q
+        for follower, leader, ratio, offset in self.couplings:
+            full[:, follower] = ratio * full[:, leader] + offset
         for loop in self.loops:
             closure, solver, inputs, passive = loop.closure, loop.solver, loop.inputs, loop.passive
             u = full[:, inputs]

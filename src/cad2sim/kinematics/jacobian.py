@@ -3,7 +3,7 @@
 For the spanning tree, the column of a variable v is its spatial twist ξ_v = (v, ω) (world axes)
 turned into the velocity of the frame's origin p: (v + ω × p, ω).  In a closed loop the passive
 variables follow the inputs (:meth:`LoopClosure.passive_derivative`, the implicit function
-theorem), so J = J_tree · dq/dq_independent.
+theorem) and couplings' followers their leaders, so J = J_tree · dq/dq_independent.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ def dependence(assembly: Assembly, full: Array) -> Array:
     n = full.shape[0]
     S = np.zeros((n, len(assembly.index), len(assembly.independent)))
     S[:, assembly.independent, np.arange(len(assembly.independent))] = 1.0
-    column_of = {int(index): k for k, index in enumerate(assembly.independent)}
-    for loop in assembly.loops:
+    for follower, leader, ratio, _ in assembly.couplings:  # leaders first
+        S[:, follower] = ratio * S[:, leader]
+    for loop in assembly.loops:  # the chain rule through the loop's inputs
         dx = loop.closure.passive_derivative(full[:, loop.inputs], full[:, loop.passive])
-        for k, index in enumerate(loop.inputs):
-            S[:, loop.passive, column_of[int(index)]] = dx[:, :, k]
+        S[:, loop.passive] = dx @ S[:, loop.inputs]
     return S

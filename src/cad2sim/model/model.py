@@ -156,6 +156,18 @@ class Substructure:
 
 
 @dataclass(frozen=True)
+class Coupling:
+    """A gear train, rack and pinion, belt or lead screw: ``follower = ratio · leader + offset``
+    (SI: the ratio in follower units per leader unit, m/rad for a rack), so the follower is no
+    independent coordinate."""
+
+    follower: str
+    leader: str
+    ratio: float
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
 class EndEffector:
     """A frame of interest that is a manipulator's tool: its chain starts at ``base``;
     ``direction`` is the approach direction in the frame."""
@@ -191,6 +203,7 @@ class Model:
     substructures: tuple[Substructure, ...] = ()
     end_effectors: tuple[EndEffector, ...] = ()
     folder: Path | None = None  # the model folder, where plugin solver modules are looked up
+    couplings: tuple[Coupling, ...] = ()  # in the order they are evaluated (leaders first)
 
     def __post_init__(self) -> None:
         _freeze_mappings(self)
@@ -228,6 +241,8 @@ class Model:
 
     @property
     def coordinates(self) -> tuple[Variable, ...]:
-        """The independent variables: all but the substructures' passive and idle ones."""
+        """The independent variables: all but the substructures' passive and idle ones and the
+        couplings' followers."""
         passive = {name for s in self.substructures for name in (*s.passive, *s.idle)}
+        passive.update(c.follower for c in self.couplings)
         return tuple(v for v in self.variables if v.name not in passive)

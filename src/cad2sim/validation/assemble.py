@@ -20,9 +20,14 @@ from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
 from cad2sim.io.spec import Spec, parse_spec
 from cad2sim.io.spec_python import read_python_spec
 from cad2sim.io.spec_yaml import read_yaml
-from cad2sim.model.model import Inertial, Model, Substructure
+from cad2sim.model.model import Coupling, Inertial, Model, Substructure
 from cad2sim.model.naming import InterestFrameName, parse_frame_name
-from cad2sim.validation.checks import check_frames, check_substructures, check_tree
+from cad2sim.validation.checks import (
+    check_couplings,
+    check_frames,
+    check_substructures,
+    check_tree,
+)
 from cad2sim.validation.loops import resolve_loops
 
 SPEC_YAML = "mechanism.yaml"
@@ -169,9 +174,12 @@ def _assemble(
     frames, frame_problems = check_frames(rows, spec, frames_label)
     tree, tree_problems = check_tree(spec, spec_label)
     substructures: tuple[Substructure, ...] = ()
+    couplings: tuple[Coupling, ...] = ()
     if not tree_problems and not spec.unreadable_joints:
         substructures, loop_problems = check_substructures(spec, tree, spec_label)
         tree_problems += loop_problems
+        couplings, coupling_problems = check_couplings(spec, substructures, spec_label)
+        tree_problems += coupling_problems
     names = (
         {f.name for f in frames if isinstance(parse_frame_name(f.name), InterestFrameName)}
         if spec.end_effectors
@@ -199,6 +207,7 @@ def _assemble(
         tolerances=spec.tolerances,
         substructures=substructures,
         end_effectors=spec.end_effectors,
+        couplings=couplings,
         **files,
     )
     model, loop_problems = resolve_loops(model, spec_label, trust)

@@ -14,7 +14,7 @@ from cad2sim.errors import Problem
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.spec import Spec
 from cad2sim.model.graph import tree_path
-from cad2sim.model.model import Frame, Joint, Substructure, Tolerances, frozen
+from cad2sim.model.model import Coupling, Frame, Joint, Substructure, Tolerances, frozen
 from cad2sim.model.naming import (
     InterestFrameName,
     JointFrameName,
@@ -304,3 +304,105 @@ def check_substructures(
 
 def _labels(keys: Sequence[JointKey]) -> str:
     return ", ".join(map(joint_label, keys))
+
+
+def check_couplings(
+    spec: Spec, substructures: Sequence[Substructure], label: str
+) -> tuple[tuple[Coupling, ...], list[Problem]]:
+    """The couplings in SI, leaders before their followers, after checking that they name
+    variables of the model, that no variable follows twice or follows itself (also through
+    others), that a follower is no loop's passive or idle variable, and that each form fits the
+    quantities it ties (radii: two angles; pitch: an angle and a length)."""
+    quantity = {v.name: v.quantity for j in spec.joints for v in j.variables}
+    passive = {name for s in substructures for name in (*s.passive, *s.idle)}
+    units = spec.units
+    problems: list[Problem] = []
+    found: dict[str, Coupling] = {}
+    for c in spec.couplings:
+        where = f"{c.where} ({c.follower} follows {c.leader})"
+        unknown = [v for v in (c.follower, c.leader) if v not in quantity]
+        if unknown:
+            known = ", ".join(quantity)
+            problems.append(
+                Problem(label, where, f"no variable {', '.join(unknown)}; the model's are {known}")
+            )
+            continue
+        if c.follower == c.leader:
+            problems.append(Problem(label, where, "a variable cannot follow itself"))
+            continue
+        if c.follower in found:
+            problems.append(
+                Problem(label, where, f"{c.follower} already follows {found[c.follower].leader}")
+            )
+            continue
+        if c.follower in passive:
+            problems.append(
+                Problem(
+                    label,
+                    where,
+                    f"{c.follower} is solved by its loop; couple one of the loop's inputs instead",
+                )
+            )
+            continue
+        if c.leader in passive:
+            problems.append(
+                Problem(
+                    label,
+                    where,
+                    f"{c.leader} is solved by its loop; a leader "
+                    f"must be a coordinate or another coupling's follower",
+                )
+            )
+            continue
+        f_out, f_in = quantity[c.follower], quantity[c.leader]
+        scale = units.factor(f_out) / units.factor(f_in)  # model units -> SI
+        if c.form == "ratio":
+            ratio = c.values[0] * scale
+        elif c.form == "radii":
+            if f_out != "angle" or f_in != "angle":
+                problems.append(
+                    Problem(
+                        label,
+                        where,
+                        f"radii tie two angles (meshing gears); "
+                        f"{c.follower} is a {f_out}, {c.leader} a {f_in}",
+                    )
+                )
+                continue
+            ratio = -c.values[0] / c.values[1]  # meshing gears turn opposite ways
+        else:
+            if {f_out, f_in} != {"angle", "length"}:
+                problems.append(
+                    Problem(
+                        label,
+                        where,
+                        f"pitch ties an angle to a length (a "
+                        f"rack or a screw); {c.follower} is a {f_out}, "
+                        f"{c.leader} a {f_in}",
+                    )
+                )
+                continue
+            per_turn = c.values[0] * units.to_m / (2 * np.pi)  # m per rad
+            ratio = per_turn if f_out == "length" else 1 / per_turn
+        found[c.follower] = Coupling(c.follower, c.leader, ratio, c.offset * units.factor(f_out))
+    ordered: list[Coupling] = []
+    done: set[str] = set()
+    for follower in found:  # leaders first; a chain that comes back to itself is a cycle
+        chain: list[str] = []
+        name = follower
+        while name in found and name not in done:
+            if name in chain:
+                loop = " -> ".join([*chain[chain.index(name) :], name])
+                problems.append(
+                    Problem(label, "couplings", f"variables follow each other in a circle: {loop}")
+                )
+                break
+            chain.append(name)
+            name = found[name].leader
+        else:
+            for name in reversed(chain):
+                ordered.append(found[name])
+                done.add(name)
+            continue
+        done.update(chain)
+    return tuple(ordered), problems
