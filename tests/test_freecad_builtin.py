@@ -298,7 +298,8 @@ def test_synthetic_joints_types_limits_and_what_is_not_imported(tmp_path):
     )
     assert spec["joints"]["2-3"]["type"] == "prismatic"
     assert "# not imported: FreeCAD Distance Gap (no lower pair)" in text
-    assert "# not imported: FreeCAD Gears Gearing (a coupling (not imported yet))" in text
+    assert "# not imported: FreeCAD Gears Gearing (a coupling of joints cad2sim could" in text
+    assert any("Gears Gearing not imported: B is not moved by a joint" in n for n in notes)
     assert "# not imported: FreeCAD Revolute Spare (deactivated)" in text
     assert any("B" in n and "left out" in n for n in notes)  # only the inactive joint reaches B
     mech = cad2sim.load(tmp_path / "model")
@@ -332,3 +333,104 @@ def test_a_document_without_a_grounded_part_is_refused(tmp_path):
     with pytest.raises(cad2sim.ModelError, match="no grounded part"):
         import_freecad(write, tmp_path / "model")
     assert not (tmp_path / "model").exists()
+
+
+def gearbox(tmp_path: Path) -> Path:
+    """Ground G; pinion A turning about z at the origin; gear B about z at x = 70 mm, its pin
+    drawn with the ground's JCS upside down; rack R sliding along x below the pinion; FreeCAD
+    Gears A-B (radii 20 and 50 mm) and RackPinion R-A (pitch radius 20 mm)."""
+    half = math.sqrt(0.5)
+    part = ("Part::Feature", {"Label": '<String value="p"/>', "Placement": pl()})
+    down = (1.0, 0.0, 0.0, 0.0)  # 180 deg about x
+    along_x = (0.0, half, 0.0, half)
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Group": links("Joints", "G", "A", "B", "R")},
+        ),
+        "Joints": (
+            "Assembly::JointGroup",
+            {"Group": links("Ground", "J1", "J2", "J3", "J4", "J5")},
+        ),
+        "G": part,
+        "A": part,
+        "B": part,
+        "R": part,
+        "Ground": (
+            "App::FeaturePython",
+            {"ObjectToGround": '<Link value="G"/>', "Placement": pl()},
+        ),
+        "J1": ("App::FeaturePython", joint(1, "PinA", "G.Edge1", pl(), "A.Edge1", pl())),
+        "J2": (
+            "App::FeaturePython",
+            joint(1, "PinB", "G.Edge2", pl(70.0, q=down), "B.Edge1", pl(70.0, q=down)),
+        ),
+        "J3": (
+            "App::FeaturePython",
+            joint(
+                3,
+                "Rail",
+                "G.Face1",
+                pl(0.0, -20.0, q=along_x),
+                "R.Face1",
+                pl(0.0, -20.0, q=along_x),
+            ),
+        ),
+        "J4": (
+            "App::FeaturePython",
+            joint(
+                11,
+                "Mesh",
+                "A.Edge2",
+                pl(),
+                "B.Edge2",
+                pl(70.0),
+                Distance='<Float value="20"/>',
+                Distance2='<Float value="50"/>',
+            ),
+        ),
+        "J5": (
+            "App::FeaturePython",
+            joint(
+                9,
+                "Teeth",
+                "R.Face2",
+                pl(0.0, -20.0, q=along_x),
+                "A.Edge3",
+                pl(),
+                Distance='<Float value="20"/>',
+            ),
+        ),
+    }
+    path = tmp_path / "gearbox.FCStd"
+    write_fcstd(path, objects)
+    return path
+
+
+def test_freecad_gears_and_racks_become_couplings(tmp_path):
+    path = gearbox(tmp_path)
+    import_freecad(path, tmp_path / "model")
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    spec = yaml.safe_load(text)
+    names = {v["name"]: k.replace("-", "_") for k, v in spec["joints"].items()}
+    pin_a, pin_b, rail = (f"q_{names[n]}" for n in ("PinA", "PinB", "Rail"))
+    couplings = {c["follower"]: c for c in spec["couplings"]}
+    assert couplings[pin_b]["leader"] == pin_a and couplings[rail]["leader"] == pin_a
+    assert "sign is PROPOSED" in text  # the rack's
+    mech = cad2sim.load(tmp_path / "model")
+    assert mech.coordinates == [pin_a]
+    for angle in (0.4, -1.1):
+        poses = mech.fk([angle])
+        i, j = names["PinB"].split("_")
+        B = poses[f"F_{i}_{j}_{j}"]
+        i, j = names["PinA"].split("_")
+        A = poses[f"F_{i}_{j}_{j}"]
+        # FreeCAD's gear relation about the JCS z axes (both up): 20 turn_A = -50 turn_B
+        turn_a = math.atan2(A[1, 0], A[0, 0])
+        turn_b = math.atan2(B[1, 0], B[0, 0])  # about world z (B's frame is upside down)
+        assert turn_a == pytest.approx(angle, abs=1e-12)
+        assert 20 * turn_a == pytest.approx(-50 * turn_b, abs=1e-9)
+        # the rack travels by the pinion's pitch radius times its turn, along x
+        i, j = names["Rail"].split("_")
+        travel = poses[f"F_{i}_{j}_{j}"][0, 3]
+        assert abs(travel) == pytest.approx(0.020 * abs(angle), abs=1e-12)

@@ -6,7 +6,8 @@ numbered breadth-first along the joints (T-compatible), the first joint that rea
 its tree joint, and every other joint closes a loop, which becomes a substructure with a proposed
 input.  ``F_i_j_i`` is the JCS on link i; ``F_i_j_j`` the JCS on link j, turned 180° about x
 where its z axis points the other way (FreeCAD allows both) and, for slides, moved along z onto
-``F_i_j_i``'s origin, so that the saved pose is the zero configuration.
+``F_i_j_i``'s origin, so that the saved pose is the zero configuration.  Gears, belts, racks
+and screws between two parts' joints become couplings.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from cad2sim.drafts.freecad import _comment, _entry, _identifier, _unique, _write_frames, _yaml
 from cad2sim.errors import Cad2SimError, ModelError, Problem
@@ -67,7 +69,8 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
     if assembly.others:
         notes.append(f"{label} holds more assemblies; drafted the first, not {assembly.others}")
     lower_pairs = [j for j in assembly.joints if j.activated and j.type in JOINT_TYPE]
-    skipped = [j for j in assembly.joints if j not in lower_pairs]
+    gearing = [j for j in assembly.joints if j.activated and j.type in COUPLINGS]
+    skipped = [j for j in assembly.joints if j not in lower_pairs and j not in gearing]
     ground = next((g for g in assembly.grounded if g in assembly.parts), None)
     if ground is None:
         raise ModelError(
@@ -114,12 +117,27 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
     )
     cuts = [p for p in pairs if p.joint not in tree]
     substructures = _substructures(pairs, cuts, [p for p in pairs if p.joint in tree])
+    passive = {
+        f"q_{p.i}_{p.j}" for p in cuts
+    } | {  # every variable a loop solves, roughly: all loop joints but the proposed inputs
+        f"q_{key.replace('-', '_')}" for _, keys, _ in substructures for key in keys
+    } - {proposed for _, _, proposed in substructures}
+    couplings = []
+    for joint in gearing:
+        coupling, why = _coupling(joint, [p for p in pairs if p.joint in tree], number, passive)
+        if coupling is None:
+            skipped.append(joint)
+            notes.append(f"FreeCAD {joint.type} {joint.label} not imported: {why}")
+        else:
+            couplings.append(coupling)
     tolerances = _tolerances(pairs)
     frames: dict[str, Array] = {}
     for p in pairs:
         frames[f"F_{p.i}_{p.j}_{p.i}"] = p.F_i
         frames[f"F_{p.i}_{p.j}_{p.j}"] = p.F_j
-    spec = _spec(label, assembly, labels, pairs, tree, substructures, skipped, tolerances)
+    spec = _spec(
+        label, assembly, labels, pairs, tree, substructures, couplings, skipped, tolerances
+    )
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-import-") as staging:
         _write_frames(staging / "frames.csv", frames)
@@ -253,6 +271,52 @@ def _substructures(
     return out
 
 
+def _coupling(
+    joint: FcJoint, tree: list[Pair], number: dict[str, int], passive: set[str]
+) -> tuple[tuple[dict[str, object], str] | None, str]:
+    """A FreeCAD coupling as a spec entry and its comment, or why it cannot be one.
+
+    Both parts must hang from one carrier link by their own tree joints.  FreeCAD ties the
+    turns of the two JCSs about their z axes (Gears: r1·θ1 = -r2·θ2, Belt: the same sense); a
+    joint variable turns its part about the joint's z, so each side's sign is that of its JCS
+    z on the joint axis.  RackPinion and Screw tie the pin's turn to the slide's travel along
+    its JCS z: travel = radius·θ (RackPinion), pitch·θ/2π (Screw)."""
+    entering = {p.j: p for p in tree}
+    sides = []
+    for connector in (joint.first, joint.second):
+        pair = entering.get(number.get(connector.part, 0))
+        if pair is None:
+            return None, f"{connector.part} is not moved by a joint of its own"
+        sign = float(np.sign(connector.pose[:3, 2] @ pair.F_i[:3, 2])) or 1.0
+        sides.append((pair, JOINT_TYPE[pair.joint.type], sign))
+    (a, kind_a, sign_a), (b, kind_b, sign_b) = sides
+    if a.i != b.i:
+        return None, "its two parts do not turn on one carrier"
+    names = [f"q_{p.i}_{p.j}" for p in (a, b)]
+    if names[0] == names[1] or any(n in passive for n in names[1:]):
+        return None, "its follower is solved by a loop"
+    r1, r2 = joint.distance, joint.distance2
+    remark = f"FreeCAD {joint.type} {joint.label}"
+    if joint.type in ("Gears", "Belt"):
+        if (kind_a, kind_b) != ("revolute", "revolute") or r1 <= 0 or r2 <= 0:
+            return None, "gears and belts tie two pins with positive radii"
+        ratio = (-1.0 if joint.type == "Gears" else 1.0) * r1 / r2 * sign_a * sign_b
+        body = {"follower": names[1], "leader": names[0], "ratio": round(ratio, 12)}
+        return (body, f"{remark}: radii {r1:g} / {r2:g} mm"), ""
+    kinds = {kind_a, kind_b}
+    if kinds != {"revolute", "prismatic"} or r1 == 0:
+        return None, "racks and screws tie a pin and a slide, with a non-zero radius or pitch"
+    pin, slide = (0, 1) if kind_a == "revolute" else (1, 0)
+    pitch = 2 * math.pi * r1 if joint.type == "RackPinion" else r1  # mm per turn
+    pitch *= sides[pin][2] * sides[slide][2]
+    body = {"follower": names[slide], "leader": names[pin], "pitch": round(pitch, 12)}
+    return (body, f"{remark}: {pitch:g} mm per turn; its sign is PROPOSED, check it"), ""
+
+
+def _yaml_flow(value: object) -> str:
+    return yaml.safe_dump(value, default_flow_style=True, sort_keys=False, width=1000).strip()
+
+
 def _tolerances(pairs: list[Pair]) -> tuple[float, float] | None:
     """Tolerances (mm, deg) that the CAD's frame pairs meet, when the defaults are too tight."""
     gap = max((float(np.linalg.norm(p.F_i[:3, 3] - p.F_j[:3, 3])) for p in pairs), default=0.0)
@@ -272,6 +336,7 @@ def _spec(
     pairs: list[Pair],
     tree: list[FcJoint],
     substructures: list[tuple[str, list[str], str]],
+    couplings: list[tuple[dict[str, object], str]],
     skipped: list[FcJoint],
     tolerances: tuple[float, float] | None,
 ) -> str:
@@ -318,10 +383,14 @@ def _spec(
                 f"    {_yaml('inputs', [proposed])}" + _comment("PROPOSED: the actuated joint")
             )
             lines.append(f"    {_yaml('solver', 'auto')}")
+    if couplings:
+        lines.append("couplings:")
+        for body, remark in couplings:
+            lines.append(f"  - {_yaml_flow(body)}" + _comment(remark))
     for joint in skipped:
         why = (
-            "a coupling (not imported yet)"
-            if joint.type in COUPLINGS
+            "a coupling of joints cad2sim could not tie (see the import's notes)"
+            if joint.type in COUPLINGS and joint.activated
             else "deactivated"
             if not joint.activated
             else "no lower pair"
