@@ -11,7 +11,6 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 
 from __future__ import annotations
 
-import re
 from collections import Counter, deque
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import yaml
 from cad2sim.errors import Cad2SimError, ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
+from cad2sim.io.freecad_kinematics import identifier, unique
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
 from cad2sim.staging import install, staged
 from cad2sim.text import inert
@@ -60,8 +60,8 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
                 queue.append(link.name)
     number = {name: n + 1 for n, name in enumerate(order)}
     by_name = {o.name: o for o in links}
-    names = _unique(
-        [_identifier(Path(path).stem)] + [_identifier(by_name[n].label) for n in order[1:]]
+    names = unique(
+        [identifier(Path(path).stem)] + [identifier(by_name[n].label) for n in order[1:]]
     )
     frames: dict[str, Array] = {}
     used: set[str] = set()
@@ -106,7 +106,7 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
             continue
         owner, _, lcs = key.partition("#")
         k = number.get(owner, 1)
-        label = _identifier(lcs)
+        label = identifier(lcs)
         if not label[0].isalpha():
             label = f"lcs_{label}"
         frame = f"F_{k}_{label}"
@@ -210,21 +210,3 @@ def _write_frames(path: Path, frames: dict[str, Array]) -> None:
         values = [*T[:3, 3], *matrix_to_quat(T[:3, :3])]
         rows.append(",".join([name, *(f"{0.0 if abs(v) < 1e-12 else v:.12f}" for v in values)]))
     path.write_text("\n".join(rows) + "\n")
-
-
-def _identifier(text: str) -> str:
-    out = re.sub(r"[^A-Za-z0-9_]", "_", text).strip("_") or "part"
-    return out
-
-
-def _unique(names: list[str]) -> list[str]:
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        if name in seen:
-            seen[name] += 1
-            name = f"{name}_{seen[name]}"
-        else:
-            seen[name] = 0
-        out.append(name)
-    return out

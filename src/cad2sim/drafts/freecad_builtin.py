@@ -1,57 +1,21 @@
-"""``cad2sim import-freecad`` on a FreeCAD 1.0 built-in Assembly: its joints as two-frame pairs.
-
-FreeCAD's joints already are two-frame joints: each holds a joint coordinate system (JCS) on
-each of its two parts, z along the axis.  The grounded part is link 1; the other parts are
-numbered breadth-first along the joints (T-compatible), the first joint that reaches a part is
-its tree joint, and every other joint closes a loop, which becomes a substructure with a proposed
-input.  ``F_i_j_i`` is the JCS on link i; ``F_i_j_j`` the JCS on link j, turned 180° about x
-where its z axis points the other way (FreeCAD allows both) and, for slides, moved along z onto
-``F_i_j_i``'s origin, so that the saved pose is the zero configuration.  Gears, belts, racks
-and screws between two parts' joints become couplings.
-"""
+"""``cad2sim import-freecad`` on a FreeCAD 1.0 built-in Assembly: the mechanism
+:mod:`cad2sim.io.freecad_kinematics` reads from it, written as a draft model folder (spec with
+what was read and proposed in comments, frames.csv, a mesh per link)."""
 
 from __future__ import annotations
 
-import math
-from collections import deque
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import yaml
 
-from cad2sim.drafts.freecad import _comment, _entry, _identifier, _unique, _write_frames, _yaml
-from cad2sim.errors import Cad2SimError, ModelError, Problem
-from cad2sim.io.freecad_assembly import COUPLINGS, FcBuiltinAssembly, FcJoint
+from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml
+from cad2sim.errors import Cad2SimError, ModelError
+from cad2sim.io.freecad_assembly import COUPLINGS
+from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, identifier, read_kinematics
 from cad2sim.io.freecad_shapes import component_mesh, ocp_available
 from cad2sim.staging import install, staged
 from cad2sim.text import inert
-from cad2sim.transforms import Array
 from cad2sim.validation import load_model
-
-# FreeCAD JointType -> cad2sim joint type; the others are not lower pairs
-JOINT_TYPE = {
-    "Fixed": "fixed",
-    "Revolute": "revolute",
-    "Cylindrical": "cylindrical",
-    "Slider": "prismatic",
-    "Ball": "spherical",
-}
-FLIP = np.diag([1.0, -1.0, -1.0, 1.0])  # 180° about x: z (and y) reversed
-DEFAULT_POSITION, DEFAULT_ANGLE = 0.01, 0.01  # mm, deg: the spec's default tolerances
-
-
-@dataclass(eq=False)  # compared and hashed by identity: one per joint
-class Pair:
-    """A FreeCAD joint as a cad2sim joint between links i < j."""
-
-    joint: FcJoint
-    i: int
-    j: int
-    F_i: Array  # mm
-    F_j: Array
-    limits: tuple[float, float] | None  # model units (deg or mm) of q
-    note: str
 
 
 def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
@@ -61,93 +25,19 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
         ModelError: the file cannot be read, or its joints cannot be drafted.
         ExportError: files cad2sim did not write are in the way (without ``force``).
     """
-    assembly = FcBuiltinAssembly(path)
+    kinematics = read_kinematics(path)
     label = Path(path).name
-    if assembly.problems:
-        raise ModelError(assembly.problems)
-    notes: list[str] = []
-    if assembly.others:
-        notes.append(f"{label} holds more assemblies; drafted the first, not {assembly.others}")
-    lower_pairs = [j for j in assembly.joints if j.activated and j.type in JOINT_TYPE]
-    gearing = [j for j in assembly.joints if j.activated and j.type in COUPLINGS]
-    skipped = [j for j in assembly.joints if j not in lower_pairs and j not in gearing]
-    ground = next((g for g in assembly.grounded if g in assembly.parts), None)
-    if ground is None:
-        raise ModelError(
-            [
-                Problem(
-                    label, "", "no grounded part (GroundedJoint): FreeCAD does not solve it either"
-                )
-            ]
-        )
-    tree = _spanning_tree(lower_pairs, ground)
-    number = {ground: 1}
-    queue = deque([ground])
-    while queue:  # breadth-first along the tree: parents numbered before children
-        part = queue.popleft()
-        for joint in tree:
-            ends = (joint.first.part, joint.second.part)
-            if part in ends:
-                other = ends[1] if ends[0] == part else ends[0]
-                if other not in number:
-                    number[other] = len(number) + 1
-                    queue.append(other)
-    unreached = [p for p in assembly.parts if p not in number]
-    if unreached:
-        notes.append(
-            f"no joint connects {', '.join(unreached)} to the ground: left out of the draft"
-        )
-    pairs, seen = [], set()
-    for joint in lower_pairs:
-        a, b = joint.first.part, joint.second.part
-        if a == b or a not in number or b not in number:
-            continue
-        key = tuple(sorted((number[a], number[b])))
-        if key in seen:
-            skipped.append(joint)
-            notes.append(f"joint {joint.label} joins the same two parts as another: left out")
-            continue
-        seen.add(key)
-        pairs.append(_pair(joint, number))
-    pairs.sort(key=lambda p: (p.i, p.j))
-    names = {part: n for part, n in number.items()}
-    by_number = {n: part for part, n in names.items()}
-    labels = _unique(
-        [_identifier(assembly.document.objects[by_number[n]].label) for n in sorted(by_number)]
-    )
-    cuts = [p for p in pairs if p.joint not in tree]
-    substructures = _substructures(pairs, cuts, [p for p in pairs if p.joint in tree])
-    passive = {
-        f"q_{p.i}_{p.j}" for p in cuts
-    } | {  # every variable a loop solves, roughly: all loop joints but the proposed inputs
-        f"q_{key.replace('-', '_')}" for _, keys, _ in substructures for key in keys
-    } - {proposed for _, _, proposed in substructures}
-    couplings = []
-    for joint in gearing:
-        coupling, why = _coupling(joint, [p for p in pairs if p.joint in tree], number, passive)
-        if coupling is None:
-            skipped.append(joint)
-            notes.append(f"FreeCAD {joint.type} {joint.label} not imported: {why}")
-        else:
-            couplings.append(coupling)
-    tolerances = _tolerances(pairs)
-    frames: dict[str, Array] = {}
-    for p in pairs:
-        frames[f"F_{p.i}_{p.j}_{p.i}"] = p.F_i
-        frames[f"F_{p.i}_{p.j}_{p.j}"] = p.F_j
-    spec = _spec(
-        label, assembly, labels, pairs, tree, substructures, couplings, skipped, tolerances
-    )
+    notes = list(kinematics.notes)
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-import-") as staging:
-        _write_frames(staging / "frames.csv", frames)
-        (staging / "mechanism.yaml").write_text(spec)
+        _write_frames(staging / "frames.csv", kinematics.frames)
+        (staging / "mechanism.yaml").write_text(_spec(label, kinematics))
         if ocp_available():
             (staging / "meshes").mkdir()
-            for part, n in number.items():
-                mesh = component_mesh(assembly.files, part)
+            for n, part in kinematics.parts.items():
+                mesh = component_mesh(kinematics.assembly.files, part)
                 if mesh is not None:
-                    mesh.export(staging / "meshes" / f"{labels[n - 1]}.stl")
+                    mesh.export(staging / "meshes" / f"{kinematics.labels[n - 1]}.stl")
         else:
             notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
         try:  # a draft passes its own check, or is not written
@@ -158,236 +48,65 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
                 f"{'; '.join(map(str, error.problems))}"
             ) from None
         install(staging, folder, force)
-    if tolerances is not None:
+    if kinematics.tolerances is not None:
+        position, angle = kinematics.tolerances
         notes.append(
-            f"tolerances widened to {tolerances[0]:.3g} mm and {tolerances[1]:.3g} deg: the "
-            f"CAD's joint frames disagree that much (was the assembly saved unsolved?)"
+            f"tolerances widened to {position:.3g} mm and {angle:.3g} deg: the CAD's joint "
+            f"frames disagree that much (was the assembly saved unsolved?)"
         )
-    for sub in substructures:
+    for sub in kinematics.substructures:
         notes.append(f"substructure {sub[0]}: input {sub[2]} is proposed, choose the actuated one")
     return notes
-
-
-# Which joints the spanning tree takes first: a loop is cut where a closing joint is easiest for
-# the solvers and every format (MJCF closes only revolute, spherical and fixed cut joints).
-TREE_PREFERENCE = {"fixed": 0, "prismatic": 1, "cylindrical": 2, "revolute": 3, "spherical": 4}
-
-
-def _spanning_tree(joints: list[FcJoint], ground: str) -> list[FcJoint]:
-    """The tree joints: slides and cylinders before pins (so loops are cut at pins or balls),
-    each joining a part not yet joined to the ground's component (Kruskal's rule)."""
-    root: dict[str, str] = {}
-
-    def find(part: str) -> str:
-        while root.get(part, part) != part:
-            part = root[part]
-        return part
-
-    tree = []
-    order = sorted(joints, key=lambda j: TREE_PREFERENCE[JOINT_TYPE[j.type]])
-    for joint in order:
-        a, b = find(joint.first.part), find(joint.second.part)
-        if a != b:
-            root[a] = b
-            tree.append(joint)
-    return [j for j in tree if find(j.first.part) == find(ground)]
-
-
-def _pair(joint: FcJoint, number: dict[str, int]) -> Pair:
-    """The joint's two frames, parent side first, and its limits in terms of q."""
-    first_on_parent = number[joint.first.part] < number[joint.second.part]
-    on_i, on_j = (joint.first, joint.second) if first_on_parent else (joint.second, joint.first)
-    i, j = number[on_i.part], number[on_j.part]
-    F_i, F_j = on_i.pose.copy(), on_j.pose.copy()
-    kind = JOINT_TYPE[joint.type]
-    if kind in ("fixed", "spherical"):
-        F_j = F_i.copy()  # no axis: the two frames are one at the saved pose
-    else:
-        if F_i[:3, 2] @ F_j[:3, 2] < 0:
-            F_j = F_j @ FLIP
-        if kind in ("prismatic", "cylindrical"):
-            slide = np.eye(4)
-            slide[2, 3] = (F_i[:3, 3] - F_j[:3, 3]) @ F_j[:3, 2]
-            F_j = F_j @ slide
-    I, J = joint.first.pose, joint.second.pose  # FreeCAD's limits: J relative to I
-    axis = F_i[:3, 2]
-    sign = 1.0 if first_on_parent else -float(np.sign(I[:3, 2] @ axis))
-    limits, note = None, ""
-    if kind == "revolute":
-        zero = math.degrees(math.atan2(J[:3, 0] @ I[:3, 1], J[:3, 0] @ I[:3, 0]))
-        limits, note = _shifted(joint.angle_limits, zero, sign, "deg")
-    elif kind == "prismatic":
-        zero = float((J[:3, 3] - I[:3, 3]) @ I[:3, 2])
-        limits, note = _shifted(joint.length_limits, zero, sign, "mm")
-    return Pair(joint, i, j, F_i, F_j, limits, note)
-
-
-def _shifted(
-    limits: tuple[float | None, float | None], zero: float, sign: float, unit: str
-) -> tuple[tuple[float, float] | None, str]:
-    """FreeCAD's limits (of its own angle or length, ``zero`` at the saved pose) in terms of
-    q, which is 0 at the saved pose and moves the child: FreeCAD value = zero + sign * q."""
-    low, high = limits
-    if low is None and high is None:
-        return None, ""
-    if low is None or high is None:
-        return None, f"FreeCAD limits only one end ({low}..{high} {unit}): not imported"
-    a, b = sorted(((low - zero) / sign, (high - zero) / sign))
-    return (round(a, 9), round(b, 9)), ""
-
-
-def _substructures(
-    pairs: list[Pair], cuts: list[Pair], tree: list[Pair]
-) -> list[tuple[str, list[str], str]]:
-    """One substructure per group of loops sharing joints: (name, joint keys, proposed input)."""
-    parent = {p.j: p for p in tree}
-    loops = []
-    for cut in cuts:
-
-        def up(link: int) -> list[Pair]:
-            path = []
-            while link in parent:
-                path.append(parent[link])
-                link = parent[link].i
-            return path
-
-        a, b = up(cut.i), up(cut.j)
-        common = set(a) & set(b)
-        loops.append({p for p in a + b if p not in common} | {cut})
-    groups: list[set[Pair]] = []
-    for loop in loops:
-        merged = [g for g in groups if g & loop]
-        groups = [g for g in groups if not g & loop] + [loop.union(*merged)]
-    out = []
-    for n, group in enumerate(groups, start=1):
-        keys = sorted((p.i, p.j) for p in group)
-        # a pin nearest the ground drives best (a crank turns fully); else a slide
-        kinds = {p: JOINT_TYPE[p.joint.type] for p in group if p not in cuts}
-        movable = [p for p, k in kinds.items() if k == "revolute"] or [
-            p for p, k in kinds.items() if k == "prismatic"
-        ]
-        first = min(movable or list(kinds), key=lambda p: (p.i, p.j))
-        out.append((f"loop_{n}", [f"{i}-{j}" for i, j in keys], f"q_{first.i}_{first.j}"))
-    return out
-
-
-def _coupling(
-    joint: FcJoint, tree: list[Pair], number: dict[str, int], passive: set[str]
-) -> tuple[tuple[dict[str, object], str] | None, str]:
-    """A FreeCAD coupling as a spec entry and its comment, or why it cannot be one.
-
-    Both parts must hang from one carrier link by their own tree joints.  FreeCAD ties the
-    turns of the two JCSs about their z axes (Gears: r1·θ1 = -r2·θ2, Belt: the same sense); a
-    joint variable turns its part about the joint's z, so each side's sign is that of its JCS
-    z on the joint axis.  RackPinion and Screw tie the pin's turn to the slide's travel along
-    its JCS z: travel = radius·θ (RackPinion), pitch·θ/2π (Screw)."""
-    entering = {p.j: p for p in tree}
-    sides = []
-    for connector in (joint.first, joint.second):
-        pair = entering.get(number.get(connector.part, 0))
-        if pair is None:
-            return None, f"{connector.part} is not moved by a joint of its own"
-        sign = float(np.sign(connector.pose[:3, 2] @ pair.F_i[:3, 2])) or 1.0
-        sides.append((pair, JOINT_TYPE[pair.joint.type], sign))
-    (a, kind_a, sign_a), (b, kind_b, sign_b) = sides
-    if a.i != b.i:
-        return None, "its two parts do not turn on one carrier"
-    names = [f"q_{p.i}_{p.j}" for p in (a, b)]
-    if names[0] == names[1] or any(n in passive for n in names[1:]):
-        return None, "its follower is solved by a loop"
-    r1, r2 = joint.distance, joint.distance2
-    remark = f"FreeCAD {joint.type} {joint.label}"
-    if joint.type in ("Gears", "Belt"):
-        if (kind_a, kind_b) != ("revolute", "revolute") or r1 <= 0 or r2 <= 0:
-            return None, "gears and belts tie two pins with positive radii"
-        ratio = (-1.0 if joint.type == "Gears" else 1.0) * r1 / r2 * sign_a * sign_b
-        body = {"follower": names[1], "leader": names[0], "ratio": round(ratio, 12)}
-        return (body, f"{remark}: radii {r1:g} / {r2:g} mm"), ""
-    kinds = {kind_a, kind_b}
-    if kinds != {"revolute", "prismatic"} or r1 == 0:
-        return None, "racks and screws tie a pin and a slide, with a non-zero radius or pitch"
-    pin, slide = (0, 1) if kind_a == "revolute" else (1, 0)
-    pitch = 2 * math.pi * r1 if joint.type == "RackPinion" else r1  # mm per turn
-    pitch *= sides[pin][2] * sides[slide][2]
-    body = {"follower": names[slide], "leader": names[pin], "pitch": round(pitch, 12)}
-    return (body, f"{remark}: {pitch:g} mm per turn; its sign is PROPOSED, check it"), ""
 
 
 def _yaml_flow(value: object) -> str:
     return yaml.safe_dump(value, default_flow_style=True, sort_keys=False, width=1000).strip()
 
 
-def _tolerances(pairs: list[Pair]) -> tuple[float, float] | None:
-    """Tolerances (mm, deg) that the CAD's frame pairs meet, when the defaults are too tight."""
-    gap = max((float(np.linalg.norm(p.F_i[:3, 3] - p.F_j[:3, 3])) for p in pairs), default=0.0)
-    angle = max(
-        (math.degrees(math.acos(min(1.0, float(p.F_i[:3, 2] @ p.F_j[:3, 2])))) for p in pairs),
-        default=0.0,
-    )
-    if gap <= DEFAULT_POSITION and angle <= DEFAULT_ANGLE:
-        return None
-    return max(DEFAULT_POSITION, 1.1 * gap), max(DEFAULT_ANGLE, 1.1 * angle)
-
-
-def _spec(
-    label: str,
-    assembly: FcBuiltinAssembly,
-    labels: list[str],
-    pairs: list[Pair],
-    tree: list[FcJoint],
-    substructures: list[tuple[str, list[str], str]],
-    couplings: list[tuple[dict[str, object], str]],
-    skipped: list[FcJoint],
-    tolerances: tuple[float, float] | None,
-) -> str:
-    """The draft mechanism.yaml: values from the YAML emitter, CAD names only in comments."""
+def _spec(label: str, kinematics: CadKinematics) -> str:
+    """The draft mechanism.yaml: the entries the CAD gives, each with what it came from in a
+    comment; values from the YAML emitter, CAD names only in comments."""
+    k = kinematics
+    entries = k.spec()
     lines = [
         f"# Draft written by cad2sim import-freecad from {inert(label)} (FreeCAD Assembly).",
         "# Each FreeCAD joint is a two-frame pair in frames.csv: F_i_j_i is its JCS on link i,",
         "# F_i_j_j its JCS on link j (turned 180 deg about x where FreeCAD's z points the other",
-        "# way; for slides moved along z onto F_i_j_i). The saved pose is q = 0.",
-        _yaml("name", labels[0] if len(labels) == 1 else _identifier(Path(label).stem)),
+        "# way; for slides moved along z onto F_i_j_i). The saved pose is q = 0. To read the",
+        "# CAD at every load instead, use cad: {file: <the .FCStd>, joints: from-cad}.",
+        _yaml("name", identifier(Path(label).stem)),
         _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
     ]
-    if tolerances is not None:
-        lines.append(
-            _yaml(
-                "tolerances",
-                {"position": round(tolerances[0], 6), "angle": round(tolerances[1], 6)},
-            )
-        )
+    if "tolerances" in entries:
+        lines.append(_yaml("tolerances", entries["tolerances"]))
         lines[-1] += _comment("widened: the CAD's joint frames disagree this much")
     lines.append("links:")
-    for n, name in enumerate(labels, start=1):
+    for n, name in enumerate(k.labels, start=1):
         lines.append(_entry(n, name) + (_comment("grounded") if n == 1 else ""))
     lines.append("joints:")
-    for p in pairs:
-        body: dict[str, object] = {
-            "type": JOINT_TYPE[p.joint.type],
-            "name": _identifier(p.joint.label),
-        }
-        if p.limits is not None:
-            body["limits"] = list(p.limits)
-        ends = f"{p.joint.first.element} / {p.joint.second.element}"
-        remark = f"FreeCAD {p.joint.type} {p.joint.label}: {ends}"
+    joints = entries["joints"]
+    assert isinstance(joints, dict)
+    for p in k.pairs:
+        remark = f"FreeCAD {p.joint.type} {p.joint.label}: "
+        remark += f"{p.joint.first.element} / {p.joint.second.element}"
         if p.note:
             remark += f"; {p.note}"
-        lines.append(_entry(f"{p.i}-{p.j}", body) + _comment(remark))
-    lines.append(_yaml("tree", [f"{p.i}-{p.j}" for p in pairs if p.joint in tree]))
-    if substructures:
+        lines.append(_entry(f"{p.i}-{p.j}", joints[f"{p.i}-{p.j}"]) + _comment(remark))
+    lines.append(_yaml("tree", entries["tree"]))
+    if k.substructures:
         lines.append("substructures:")
-        for name, joints, proposed in substructures:
+        for name, keys, proposed in k.substructures:
             lines.append(f"  - {_yaml('name', name)}")
-            lines.append(f"    {_yaml('joints', joints)}")
+            lines.append(f"    {_yaml('joints', keys)}")
             lines.append(
                 f"    {_yaml('inputs', [proposed])}" + _comment("PROPOSED: the actuated joint")
             )
             lines.append(f"    {_yaml('solver', 'auto')}")
-    if couplings:
+    if k.couplings:
         lines.append("couplings:")
-        for body, remark in couplings:
+        for body, remark in k.couplings:
             lines.append(f"  - {_yaml_flow(body)}" + _comment(remark))
-    for joint in skipped:
+    for joint in k.skipped:
         why = (
             "a coupling of joints cad2sim could not tie (see the import's notes)"
             if joint.type in COUPLINGS and joint.activated
