@@ -434,3 +434,58 @@ def test_freecad_gears_and_racks_become_couplings(tmp_path):
         i, j = names["Rail"].split("_")
         travel = poses[f"F_{i}_{j}_{j}"][0, 3]
         assert abs(travel) == pytest.approx(0.020 * abs(angle), abs=1e-12)
+
+
+def live_folder(tmp_path: Path, cad: Path, spec: str) -> Path:
+    folder = tmp_path / "live"
+    folder.mkdir()
+    (folder / "assembly.FCStd").write_bytes(cad.read_bytes())
+    (folder / "mechanism.yaml").write_text(spec)
+    return folder
+
+
+def test_joints_from_cad_at_every_load_match_the_draft(tmp_path, rng):
+    draft, _ = drafted(CRANK, tmp_path / "draft")
+    folder = live_folder(
+        tmp_path,
+        CRANK,
+        "name: crank\ncad: {file: assembly.FCStd, joints: from-cad}\n"
+        "joints:\n  1-3: {velocity: 360, limits: [-170, 170]}   # the spec's fields win\n",
+    )
+    live = cad2sim.load(folder)
+    assert live.coordinates == draft.coordinates and live.frames == draft.frames
+    q = rng.uniform(-2.9, 2.9, size=(50, 1))
+    for name, T in live.fk(q).items():  # the draft's frames.csv has 12 decimals
+        np.testing.assert_allclose(T, draft.fk(q)[name], atol=1e-10)
+    crank = live.model.joint[(1, 3)]
+    assert crank.velocity[0] == pytest.approx(math.radians(360))
+    assert crank.limits[0] == pytest.approx((math.radians(-170), math.radians(170)))
+    assert crank.name == "Revolute"  # the CAD's label where the spec gives no name
+    assert sorted(live.model.meshes) == [1, 2, 3, 4]  # every part's solids, from the CAD
+
+
+def test_joints_from_cad_in_other_units(tmp_path):
+    draft, _ = drafted(EXCAVATOR, tmp_path / "draft")
+    folder = live_folder(
+        tmp_path,
+        EXCAVATOR,
+        "name: digger\nunits: {length: m, angle: rad}\n"
+        "cad: {file: assembly.FCStd, joints: from-cad}\n",
+    )
+    live = cad2sim.load(folder)
+    for key, joint in draft.model.joint.items():
+        assert live.model.joint[key].type == joint.type
+        for ours, theirs in zip(live.model.joint[key].limits, joint.limits, strict=True):
+            assert (ours is None) == (theirs is None)
+            if ours is not None:
+                np.testing.assert_allclose(ours, theirs, atol=1e-12)
+    assert any(j.limits[0] for j in live.model.joints if j.limits)  # the excavator has some
+
+
+def test_joints_from_cad_refuses_other_values_and_names_a_missing_file(tmp_path):
+    folder = live_folder(tmp_path, CRANK, "name: crank\ncad: {file: assembly.FCStd, joints: yes}\n")
+    with pytest.raises(cad2sim.ModelError, match="expected from-cad"):
+        cad2sim.load(folder)
+    (folder / "mechanism.yaml").write_text("name: c\ncad: {file: gone.FCStd, joints: from-cad}\n")
+    with pytest.raises(cad2sim.ModelError, match=r"gone\.FCStd"):
+        cad2sim.load(folder)

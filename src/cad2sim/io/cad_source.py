@@ -28,7 +28,14 @@ from cad2sim.errors import ModelError, Problem
 from cad2sim.io import shape_cache
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
-from cad2sim.io.freecad_shapes import link_contents, link_fingerprint, link_shapes
+from cad2sim.io.freecad_assembly import builtin_components
+from cad2sim.io.freecad_shapes import (
+    component_fingerprint,
+    component_shapes,
+    link_contents,
+    link_fingerprint,
+    link_shapes,
+)
 from cad2sim.io.occ import DEFLECTION, mass_properties, ocp_available, tessellate
 from cad2sim.io.spec import Spec
 from cad2sim.io.step import named_placements, read_step
@@ -104,18 +111,24 @@ def open_cad(path: Path) -> CadFile:
             [Problem(path.name, "", "expected a FreeCAD .FCStd or a STEP .step/.stp file")]
         )
     assembly = FcAssembly(path)
-    return CadFile(
-        path,
-        assembly.resolve,
-        {
-            link.name: CadPart(
-                partial(link_shapes, assembly, link),
-                partial(link_fingerprint, assembly, link),
-                partial(link_contents, assembly, link),
-            )
-            for link in assembly.links
-        },
-    )
+    parts = {
+        link.name: CadPart(
+            partial(link_shapes, assembly, link),
+            partial(link_fingerprint, assembly, link),
+            partial(link_contents, assembly, link),
+        )
+        for link in assembly.links
+    }
+    for component in builtin_components(assembly.document):  # FreeCAD 1.0 Assembly parts
+        parts.setdefault(
+            component,
+            CadPart(
+                partial(component_shapes, assembly, component),
+                partial(component_fingerprint, assembly, component),
+                partial(str, "holds no solids"),
+            ),
+        )
+    return CadFile(path, assembly.resolve, parts)
 
 
 @dataclass(frozen=True)

@@ -86,11 +86,7 @@ class FcBuiltinAssembly:
         self.others = [a.label for a in assemblies[1:]]  # read the first, name the rest
         raw = _raw_properties(self.path)
         group = self.assembly.group
-        self.parts = [
-            name
-            for name in group
-            if name in self.document.objects and self.document.objects[name].type in COMPONENT_TYPES
-        ]
+        self.parts = [name for name in builtin_components(self.document) if name in group]
         members = set(group) | {
             child
             for name in group
@@ -199,6 +195,19 @@ class FcBuiltinAssembly:
             linked = target_document.objects.get(target)
             return linked is not None and linked.type in ("Part::Feature", "PartDesign::Body")
         return False
+
+
+def builtin_components(document: FcDocument) -> list[str]:
+    """The components of every FreeCAD 1.0 Assembly in a document (none for Assembly4)."""
+    out = []
+    for assembly in document.objects.values():
+        if assembly.type == ASSEMBLY_TYPE:
+            out += [
+                name
+                for name in assembly.group
+                if name in document.objects and document.objects[name].type in COMPONENT_TYPES
+            ]
+    return out
 
 
 def _raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:

@@ -89,25 +89,46 @@ def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
     return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
 
 
-def component_mesh(assembly: FcAssembly, name: str) -> trimesh.Trimesh | None:
+def component_shapes(assembly: FcAssembly, name: str) -> list[object]:
     """The solids of a component of a FreeCAD 1.0 Assembly (an App::Link, or a Part::Feature
-    or Body placed in the assembly itself), as one mesh in the document's frame (mm)."""
+    or Body placed in the assembly itself), moved into the document's frame (mm)."""
+    out = []
+    for (doc, file), T in _component_stored(assembly, name):
+        shape = _read_brep(doc, file)
+        if shape is not None:
+            out.append(moved(shape, T))
+    return out
+
+
+def component_fingerprint(assembly: FcAssembly, name: str) -> list[object]:
+    """What a component's solids depend on (as :func:`link_fingerprint`)."""
+    return [
+        [file_digest(doc.path), file, np.round(T, 12).tolist()]
+        for (doc, file), T in _component_stored(assembly, name)
+    ]
+
+
+def component_mesh(assembly: FcAssembly, name: str) -> trimesh.Trimesh | None:
+    """A component's solids as one mesh in the document's frame (mm)."""
     import trimesh
 
+    meshes = []
+    for shape in component_shapes(assembly, name):
+        triangles = tessellate(shape)
+        if triangles is not None:
+            meshes.append(trimesh.Trimesh(*triangles, process=True))
+    return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
+
+
+def _component_stored(
+    assembly: FcAssembly, name: str
+) -> list[tuple[tuple[FcDocument, str], Array]]:
     document = assembly.document
     obj = document.objects[name]
     if obj.type == LINK_TYPE:
         linked, root = assembly.linked_from(document, obj)
-        stored = _stored(assembly, linked, root, document.local(name))
-    else:
-        stored = _stored(assembly, document, name, document.local(name))
-    meshes = []
-    for (doc, file), T in stored:
-        shape = _read_brep(doc, file)
-        triangles = tessellate(moved(shape, T)) if shape is not None else None
-        if triangles is not None:
-            meshes.append(trimesh.Trimesh(*triangles, process=True))
-    return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
+        return _stored(assembly, linked, root, document.local(name))
+    return _stored(assembly, document, name, document.local(name))
 
 
 def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:

@@ -173,7 +173,13 @@ def parse_cad(
             f", found {shown(value)}",
         )
         return None
-    r.unknown_keys(dict(value), ("file", "parts"), "cad")
+    r.unknown_keys(dict(value), ("file", "parts", "joints"), "cad")
+    if "joints" in value and value["joints"] != "from-cad":
+        r.add(
+            "cad.joints",
+            f"expected from-cad (take them from a FreeCAD Assembly), found "
+            f"{shown(value['joints'])}",
+        )
     file = PurePosixPath(value["file"].replace("\\", "/"))
     if file.is_absolute() or ".." in file.parts or not file.parts:
         r.add(

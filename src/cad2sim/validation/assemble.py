@@ -16,6 +16,7 @@ from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_source import cad_inertials, read_cad
 from cad2sim.io.dynamics import read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
+from cad2sim.io.freecad_kinematics import FROM_CAD, live_spec
 from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
 from cad2sim.io.spec import Spec, parse_spec
 from cad2sim.io.spec_python import read_python_spec
@@ -56,6 +57,10 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
             ]
         )
     raw, problems = _read_spec(folder)
+    live_rows: list[FrameRow] = []
+    if _joints_from_cad(raw):
+        raw, live_rows, live_problems = live_spec(raw, folder)
+        problems += live_problems
     spec, spec_problems = parse_spec(raw, _spec_label(folder)) if raw is not None else (None, [])
     problems += spec_problems
     if spec is None:
@@ -72,6 +77,7 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
         problems += frame_problems
     elif spec.cad is None:
         problems += _frames_file_problems(folder)
+    rows += live_rows
     cad_meshes: dict[int, Path] = {}
     no_mesh: dict[int, str] = {}
     if spec.cad is not None:
@@ -233,6 +239,11 @@ def _density_inertial(
 
 def _spec_label(folder: Path) -> str:
     return SPEC_PYTHON if (folder / SPEC_PYTHON).is_file() else SPEC_YAML
+
+
+def _joints_from_cad(raw: object) -> bool:
+    cad = raw.get("cad") if isinstance(raw, Mapping) else None
+    return isinstance(cad, Mapping) and cad.get("joints") == FROM_CAD
 
 
 def _read_spec(folder: Path) -> tuple[Any, list[Problem]]:
