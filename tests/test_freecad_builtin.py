@@ -489,3 +489,24 @@ def test_joints_from_cad_refuses_other_values_and_names_a_missing_file(tmp_path)
     (folder / "mechanism.yaml").write_text("name: c\ncad: {file: gone.FCStd, joints: from-cad}\n")
     with pytest.raises(cad2sim.ModelError, match=r"gone\.FCStd"):
         cad2sim.load(folder)
+
+
+def test_broken_joints_are_all_reported_at_once_and_nothing_is_written(tmp_path):
+    path = arm(tmp_path)
+    with zipfile.ZipFile(path) as archive:
+        xml = archive.read("Document.xml").decode()
+    xml = xml.replace(
+        '<Integer value="3" CustomEnum="true"/>', '<Integer value="99" CustomEnum="true"/>'
+    )
+    xml = xml.replace(
+        '<Sub value="A.Edge1"/><Sub value="A.Edge1"/>',
+        '<Sub value="Nope.Edge1"/><Sub value="Nope.Edge1"/>',
+    )
+    broken = tmp_path / "broken.FCStd"
+    with zipfile.ZipFile(broken, "w") as archive:
+        archive.writestr("Document.xml", xml)
+    with pytest.raises(cad2sim.ModelError) as error:
+        import_freecad(broken, tmp_path / "model")
+    text = str(error.value)
+    assert "JointType 99 is not one of FreeCAD's 13" in text and "names 'Nope'" in text
+    assert not (tmp_path / "model").exists()

@@ -12,7 +12,10 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 from __future__ import annotations
 
 from collections import Counter, deque
+from collections.abc import Callable, Mapping
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
@@ -26,6 +29,9 @@ from cad2sim.staging import install, staged
 from cad2sim.text import inert
 from cad2sim.transforms import Array, matrix_to_quat
 from cad2sim.validation import load_model
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
@@ -120,23 +126,40 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         (staging / "mechanism.yaml").write_text(
             _spec(path, names, order, by_name, joint_lines, number, parent_of)
         )
-        if ocp_available():
-            (staging / "meshes").mkdir()
-            for name in order[1:]:
-                mesh = link_mesh(assembly, by_name[name])
-                if mesh is not None:
-                    mesh.export(staging / "meshes" / f"{names[number[name] - 1]}.stl")
-        else:
-            notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
-        try:  # a draft passes its own check, or is not written
-            load_model(staging)
-        except ModelError as error:
-            raise Cad2SimError(
-                f"the draft of {Path(path).name} does not pass its own check (please report "
-                f"this with the file): {'; '.join(map(str, error.problems))}"
-            ) from None
-        install(staging, folder, force)
+        meshes = {
+            names[number[name] - 1]: partial(link_mesh, assembly, by_name[name])
+            for name in order[1:]
+        }
+        finish_draft(staging, folder, force, Path(path).name, meshes, notes)
     return notes
+
+
+def finish_draft(
+    staging: Path,
+    folder: Path,
+    force: bool,
+    label: str,
+    meshes: Mapping[str, Callable[[], trimesh.Trimesh | None]],
+    notes: list[str],
+) -> None:
+    """The end of every draft: a mesh per link (with OpenCASCADE, else a note), the draft's
+    own check (a draft that does not pass it is not written), and the install."""
+    if ocp_available():
+        (staging / "meshes").mkdir()
+        for link, make in meshes.items():
+            mesh = make()
+            if mesh is not None:
+                mesh.export(staging / "meshes" / f"{link}.stl")
+    else:
+        notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
+    try:
+        load_model(staging)
+    except ModelError as error:
+        raise Cad2SimError(
+            f"the draft of {label} does not pass its own check (please report this with the "
+            f"file): {'; '.join(map(str, error.problems))}"
+        ) from None
+    install(staging, folder, force)
 
 
 def _spec(

@@ -4,18 +4,17 @@ what was read and proposed in comments, frames.csv, a mesh per link)."""
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import yaml
 
-from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml
-from cad2sim.errors import Cad2SimError, ModelError
+from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml, finish_draft
 from cad2sim.io.freecad_assembly import COUPLINGS
 from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, identifier, read_kinematics
-from cad2sim.io.freecad_shapes import component_mesh, ocp_available
-from cad2sim.staging import install, staged
+from cad2sim.io.freecad_shapes import component_mesh
+from cad2sim.staging import staged
 from cad2sim.text import inert
-from cad2sim.validation import load_model
 
 
 def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
@@ -32,22 +31,11 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
     with staged(folder.parent, ".cad2sim-import-") as staging:
         _write_frames(staging / "frames.csv", kinematics.frames)
         (staging / "mechanism.yaml").write_text(_spec(label, kinematics))
-        if ocp_available():
-            (staging / "meshes").mkdir()
-            for n, part in kinematics.parts.items():
-                mesh = component_mesh(kinematics.assembly.files, part)
-                if mesh is not None:
-                    mesh.export(staging / "meshes" / f"{kinematics.labels[n - 1]}.stl")
-        else:
-            notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
-        try:  # a draft passes its own check, or is not written
-            load_model(staging)
-        except ModelError as error:
-            raise Cad2SimError(
-                f"the draft of {label} does not pass its own check: "
-                f"{'; '.join(map(str, error.problems))}"
-            ) from None
-        install(staging, folder, force)
+        meshes = {
+            kinematics.labels[n - 1]: partial(component_mesh, kinematics.assembly.files, part)
+            for n, part in kinematics.parts.items()
+        }
+        finish_draft(staging, folder, force, label, meshes, notes)
     if kinematics.tolerances is not None:
         position, angle = kinematics.tolerances
         notes.append(

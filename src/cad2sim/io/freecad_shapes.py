@@ -79,10 +79,15 @@ KINDS = {  # FreeCAD type -> (one, several)
 
 def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
     """The shapes a link places, as one mesh in the assembly's frame (mm)."""
+    return _mesh(link_shapes(assembly, link))
+
+
+def _mesh(shapes: list[object]) -> trimesh.Trimesh | None:
+    """OpenCASCADE shapes tessellated into one mesh, or None when none has a surface."""
     import trimesh
 
     meshes = []
-    for shape in link_shapes(assembly, link):
+    for shape in shapes:
         triangles = tessellate(shape)
         if triangles is not None:
             meshes.append(trimesh.Trimesh(*triangles, process=True))
@@ -110,14 +115,7 @@ def component_fingerprint(assembly: FcAssembly, name: str) -> list[object]:
 
 def component_mesh(assembly: FcAssembly, name: str) -> trimesh.Trimesh | None:
     """A component's solids as one mesh in the document's frame (mm)."""
-    import trimesh
-
-    meshes = []
-    for shape in component_shapes(assembly, name):
-        triangles = tessellate(shape)
-        if triangles is not None:
-            meshes.append(trimesh.Trimesh(*triangles, process=True))
-    return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else None
+    return _mesh(component_shapes(assembly, name))
 
 
 def _component_stored(
