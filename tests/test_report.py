@@ -42,7 +42,10 @@ def test_report_compiles_with_its_tables_and_figures(example, tmp_path):
     tables = len(set(re.findall(r"Table (\d+):", text)))
     assert figures == 5  # the link graph and four renderings
     expected_tables = 6 + bool(mech.model.substructures) + 2 * (serial_chain(mech.model)[1] is None)
+    expected_tables += bool(mech.model.couplings)
     assert tables == expected_tables
+    if mech.model.couplings:  # the ratios in model units: gear_rack's rack, 20 mm per rad
+        assert "0.349066 mm/" in text and "follower" in text
     for link in mech.model.links:
         assert link.name.replace("_", " ") in text.replace("_", " ")
     for key, inertial in mech.model.inertials.items():  # masses as dynamics.yaml gives them

@@ -26,6 +26,7 @@ class Content:
     frames: list[list[str]] = field(default_factory=list)
     variables: list[list[str]] = field(default_factory=list)
     substructures: list[list[str]] = field(default_factory=list)
+    couplings: list[list[str]] = field(default_factory=list)
     placement: list[list[str]] = field(default_factory=list)
     chains: list[str] = field(default_factory=list)
     motions: list[str] = field(default_factory=list)
@@ -108,13 +109,29 @@ def build_content(mech: Mechanism) -> Content:
             ]
         )
     passive = {v for s in m.substructures for v in s.passive}
+    followers = {c.follower for c in m.couplings}
     for v in m.variables:
         c.variables.append(
             [
                 f"${identifier(v.name)}$",
                 f"$J_{{{v.joint[0]},{v.joint[1]}}}$",
                 escape(v.quantity),
-                "passive" if v.name in passive else "independent",
+                "passive"
+                if v.name in passive
+                else ("follower" if v.name in followers else "independent"),
+            ]
+        )
+    quantity_of = {v.name: v.quantity for v in m.variables}
+    for coupling in m.couplings:
+        f_out, f_in = quantity_of[coupling.follower], quantity_of[coupling.leader]
+        ratio = coupling.ratio * u.factor(f_in) / u.factor(f_out)
+        ratio_unit = "" if f_out == f_in else f" {unit(u.symbol(f_out))}/{unit(u.symbol(f_in))}"
+        c.couplings.append(
+            [
+                f"${identifier(coupling.follower)}$",
+                f"${identifier(coupling.leader)}$",
+                num(ratio) + ratio_unit,
+                num(coupling.offset / u.factor(f_out)) + f" {unit(u.symbol(f_out))}",
             ]
         )
     for s in m.substructures:
