@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import zipfile
 from pathlib import Path
 
@@ -97,16 +98,29 @@ def test_broken_inputs_name_the_file_and_object(tmp_path):
         read_document(empty)
     lonely = tmp_path / "asm.FCStd"
     lonely.write_bytes((SAMPLES / ASSEMBLIES[0]).read_bytes())  # its parts are not beside it
-    assembly = FcAssembly(lonely)
-    with pytest.raises(
-        cad2sim.ModelError,
-        match=r"asm.FCStd: object axis: links to axis.FCStd, "
-        r"which is missing",
-    ):
-        assembly.frames()
+    with pytest.raises(cad2sim.ModelError) as missing:  # every missing file at once
+        FcAssembly(lonely)
+    assert [p.where for p in missing.value.problems] == [
+        "object axis",
+        "object bearing_1, bearing_2, bearing_3",
+    ]
+    assert "links to 'axis.FCStd', which is missing" in str(missing.value)
     assembly = FcAssembly(SAMPLES / ASSEMBLIES[0])
     with pytest.raises(cad2sim.ModelError, match=r"axis.FCStd: object LCS_9: no such LCS"):
         assembly.resolve("axis#LCS_9")
+
+
+def test_a_linked_file_whose_name_differs_in_case_is_found_and_said(tmp_path):
+    folder = tmp_path / "asm"
+    shutil.copytree(SAMPLES / "Asm4_Example1", folder)
+    (folder / "bearing.FCStd").rename(folder / "BEARING.fcstd")
+    assembly = FcAssembly(folder / "asm_tuto1.FCStd")
+    assert assembly.warnings == [
+        "asm_tuto1.FCStd links to bearing.FCStd, found as BEARING.fcstd (the case differs)"
+    ]
+    reference = FcAssembly(SAMPLES / "Asm4_Example1" / "asm_tuto1.FCStd").frames()
+    for name, T in assembly.frames().items():
+        np.testing.assert_allclose(T, reference[name], atol=1e-12)
 
 
 def _with_document(source: Path, target: Path, edit) -> Path:

@@ -49,6 +49,7 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         from cad2sim.drafts.freecad_builtin import import_builtin  # imports this module
 
         return import_builtin(path, folder, force)
+    notes = list(assembly.warnings)
     links = assembly.links
     if not links:
         raise ModelError([Problem(Path(path).name, "", _nothing_to_draft(assembly))])
@@ -72,7 +73,6 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
     frames: dict[str, Array] = {}
     used: set[str] = set()
     joint_lines = []
-    notes = []
     for name in order[1:]:
         link = by_name[name]
         i, j = number[parent_of[name]], number[name]

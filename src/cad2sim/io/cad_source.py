@@ -16,6 +16,7 @@ OpenCASCADE; frames never need it.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -24,7 +25,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.errors import Cad2SimWarning, ModelError, Problem
 from cad2sim.io import shape_cache
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
@@ -111,6 +112,8 @@ def open_cad(path: Path) -> CadFile:
             [Problem(path.name, "", "expected a FreeCAD .FCStd or a STEP .step/.stp file")]
         )
     assembly = FcAssembly(path)
+    for warning in assembly.warnings:
+        warnings.warn(Cad2SimWarning(warning), stacklevel=2)
     parts = {
         link.name: CadPart(
             partial(link_shapes, assembly, link),

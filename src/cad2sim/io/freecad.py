@@ -173,6 +173,45 @@ class FcAssembly:
         self.path = Path(path)
         self.document = read_document(self.path)
         self._documents: dict[Path, FcDocument] = {self.path.resolve(): self.document}
+        self.warnings: list[str] = []  # linked files found under another case
+        self._files_of = {self.path.resolve(): self._linked_files(self.document)}
+
+    def _linked_files(self, document: FcDocument) -> dict[str, Path]:
+        """Every file the document's links name -> the file on disk: the exact name, else the
+        one name in that folder that differs only in case (with a warning); every file that is
+        missing is reported at once."""
+        out: dict[str, Path] = {}
+        problems = []
+        files = {o.linked[0] for o in document.objects.values() if o.linked and o.linked[0]}
+        for file in sorted(files):
+            target = document.path.parent / file
+            if target.is_file():
+                out[file] = target
+                continue
+            folder = target.parent
+            others = (
+                [p for p in folder.iterdir() if p.name.lower() == target.name.lower()]
+                if folder.is_dir()
+                else []
+            )
+            if len(others) == 1 and others[0].is_file():
+                out[file] = others[0]
+                self.warnings.append(
+                    f"{document.path.name} links to {file}, found as {others[0].name} (the "
+                    f"case differs)"
+                )
+                continue
+            users = [o.name for o in document.objects.values() if o.linked and o.linked[0] == file]
+            problems.append(
+                Problem(
+                    document.path.name,
+                    f"object {', '.join(users)}",
+                    f"links to {shown(file)}, which is missing (looked for {target})",
+                )
+            )
+        if problems:
+            raise ModelError(problems)
+        return out
 
     @property
     def links(self) -> list[FcObject]:
@@ -190,12 +229,11 @@ class FcAssembly:
         file, name = link.linked
         if not file:
             return document, name
-        target = (document.path.parent / file).resolve()
+        key = document.path.resolve()
+        if key not in self._files_of:
+            self._files_of[key] = self._linked_files(document)
+        target = self._files_of[key][file].resolve()
         if target not in self._documents:
-            if not target.is_file():
-                raise document.error(
-                    link.name, f"links to {file}, which is missing (looked for {target})"
-                )
             self._documents[target] = read_document(target)
         return self._documents[target], name
 

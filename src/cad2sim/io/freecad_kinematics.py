@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.errors import Cad2SimWarning, ModelError, Problem
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad_assembly import COUPLINGS, FcBuiltinAssembly, FcJoint
 from cad2sim.transforms import Array
@@ -121,7 +122,7 @@ def read_kinematics(path: Path) -> CadKinematics:
     label = Path(path).name
     if assembly.problems:
         raise ModelError(assembly.problems)
-    notes: list[str] = []
+    notes: list[str] = list(assembly.files.warnings)
     if assembly.others:
         notes.append(f"{label} holds more assemblies; read the first, not {assembly.others}")
     lower_pairs = [j for j in assembly.joints if j.activated and j.type in JOINT_TYPE]
@@ -389,6 +390,8 @@ def live_spec(
         kinematics = read_kinematics(path)
     except ModelError as error:
         return dict(raw), [], list(error.problems)
+    for warning in kinematics.assembly.files.warnings:
+        warnings.warn(Cad2SimWarning(warning), stacklevel=2)
     spec = dict(raw)
     spec.setdefault("units", dict(CAD_UNITS))  # a spec that names none is in the CAD's
     units = _units(spec["units"])
