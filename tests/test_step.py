@@ -162,3 +162,92 @@ def test_broken_named_placements_are_located_problems(tmp_path):
         "bad.step: #5 (missing): its axis '#99' is no entity of the file",
         "bad.step: #7 (flat): its location '#6' is not three finite numbers: \"'',(1.,2.)\"",
     ]
+
+
+def write_boxes(path, components, unit="MM", extra_entities=()):
+    """A STEP assembly of boxes: components = [(instance name, size mm, offset mm)], written
+    in ``unit`` (OpenCASCADE's write.step.unit), plus extra entity lines in the file's unit."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Trsf, gp_Vec
+    from OCP.Interface import Interface_Static
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_AsIs
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    document = TDocStd_Document(TCollection_ExtendedString("boxes"))
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
+    assembly = tool.NewShape()
+    TDataStd_Name.Set_s(assembly, TCollection_ExtendedString("boxes"))
+    shapes = {}
+    for name, size, offset in components:
+        if size not in shapes:
+            shapes[size] = tool.AddShape(BRepPrimAPI_MakeBox(*size).Shape(), False)
+        move = gp_Trsf()
+        move.SetTranslation(gp_Vec(*offset))
+        component = tool.AddComponent(assembly, shapes[size], TopLoc_Location(move))
+        TDataStd_Name.Set_s(component, TCollection_ExtendedString(name))
+    tool.UpdateAssemblies()
+    Interface_Static.SetCVal_s("write.step.unit", unit)
+    try:
+        writer = STEPCAFControl_Writer()
+        writer.SetNameMode(True)
+        writer.Transfer(document, STEPControl_AsIs)
+        writer.Write(str(path))
+    finally:
+        Interface_Static.SetCVal_s("write.step.unit", "MM")
+    text = path.read_text()
+    last = max(int(n) for n in re.findall(r"^#(\d+)\s*=", text, re.M))
+    assert last < 900000  # the extra entities' numbers are free
+    head, tail = text.rsplit("ENDSEC;", 1)
+    path.write_text(head + "".join(line + "\n" for line in extra_entities) + "ENDSEC;" + tail)
+
+
+def placement_lines(first: int, name: str, point) -> list[str]:
+    x, y, z = point
+    return [
+        f"#{first}=CARTESIAN_POINT('',({x!r},{y!r},{z!r}));",
+        f"#{first + 1}=DIRECTION('',(0.,0.,1.));",
+        f"#{first + 2}=DIRECTION('',(1.,0.,0.));",
+        f"#{first + 3}=AXIS2_PLACEMENT_3D('{name}',#{first},#{first + 1},#{first + 2});",
+    ]
+
+
+def test_a_metre_file_gives_named_placements_and_shapes_in_mm(tmp_path):
+    from cad2sim.io.step import length_unit_mm, named_placements, read_step
+
+    path = tmp_path / "metre.step"
+    write_boxes(
+        path,
+        [("plate", (100.0, 60.0, 10.0), (5.0, 0.0, 0.0))],
+        unit="M",
+        extra_entities=placement_lines(900001, "mount", (0.01, 0.02, 0.05)),
+    )
+    assert length_unit_mm(path.read_text()) == 1000.0
+    np.testing.assert_allclose(named_placements(path)["mount"][:3, 3], [10.0, 20.0, 50.0])
+    (plate,) = read_step(path)
+    np.testing.assert_allclose(plate.pose[:3, 3], [5.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_instances_with_one_name_all_count_and_placeholder_names_are_no_frames(tmp_path):
+    from cad2sim.io.cad_source import open_cad
+    from cad2sim.io.occ import mass_properties
+
+    path = tmp_path / "balls.step"
+    cubes = [("Ball", (2.0, 2.0, 2.0), (10.0 * k, 0.0, 0.0)) for k in range(14)]
+    extra = [
+        line
+        for k in range(3)
+        for line in placement_lines(900001 + 4 * k, "NONE", (float(k), 0.0, 0.0))
+    ]
+    write_boxes(path, cubes, extra_entities=extra + placement_lines(900101, "tip", (1.0, 2.0, 3.0)))
+    with pytest.warns(cad2sim.Cad2SimWarning, match="3 coordinate systems named NONE"):
+        cad = open_cad(path)
+        np.testing.assert_allclose(cad.frame("balls.step#tip")[:3, 3], [1.0, 2.0, 3.0])
+    solids = cad.parts["Ball"].solids()
+    assert len(solids) == 14
+    mass = sum(mass_properties(s, 1e9)[0] for s in solids)  # 1 kg per mm^3
+    assert mass == pytest.approx(14 * 8.0)

@@ -98,13 +98,16 @@ def open_cad(path: Path) -> CadFile:
             return named[key]
 
         digest = shape_cache.file_digest(path)
+        instances: dict[str, list] = {}  # a name -> every instance of it (14 balls named Ball)
+        for p in step_parts:
+            instances.setdefault(p.name, []).append(p)
         parts = {
-            p.name: CadPart(
-                partial(list, [p.shape]),
-                partial(list, [digest, p.name, p.pose.tolist()]),
-                partial(str, f"STEP part {p.name}"),
+            name: CadPart(
+                partial(list, [p.shape for p in same]),
+                partial(list, [digest, name, [p.pose.tolist() for p in same]]),
+                partial(str, f"STEP part {name}"),
             )
-            for p in step_parts
+            for name, same in instances.items()
         }
         return CadFile(path, step_frame, parts)
     if suffix != ".fcstd":

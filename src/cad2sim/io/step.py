@@ -9,12 +9,13 @@ OpenCASCADE is the ``cad2sim[cad]`` extra.
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.errors import Cad2SimWarning, ModelError, Problem
 from cad2sim.io.occ import moved, silenced
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array
@@ -75,23 +76,49 @@ def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> No
     parts.append(StepPart(_name(label), T, moved(XCAFDoc_ShapeTool.GetShape_s(label), T)))
 
 
+PLACEHOLDERS = {"", "NONE"}  # names CAD tools give every unnamed placement (SolidWorks: NONE)
+# A length unit's size in mm: SI prefixes of METRE, and the conversion-based units CAD writes
+SI_PREFIX_MM = {"": 1000.0, "MILLI": 1.0, "CENTI": 10.0, "DECI": 100.0, "MICRO": 1e-3, "KILO": 1e6}
+CONVERTED_MM = {"INCH": 25.4, "FOOT": 304.8, "MILLIMETRE": 1.0, "METRE": 1000.0}
+
+
+def length_unit_mm(text: str) -> float:
+    """The file's length unit in mm (its first LENGTH_UNIT; mm when it names none)."""
+    for entity in re.finditer(r"=\s*\(([^;]*?\bLENGTH_UNIT\s*\([^;]*)\)\s*;", text):
+        body = entity[1]
+        si = re.search(r"SI_UNIT\s*\(\s*(?:\.(\w+)\.|\$)\s*,\s*\.METRE\.", body)
+        if si:
+            return SI_PREFIX_MM.get(si[1] or "", 1.0)
+        converted = re.search(r"CONVERSION_BASED_UNIT\s*\(\s*'([^']*)'", body)
+        if converted:
+            return CONVERTED_MM.get(converted[1].strip().upper(), 1.0)
+    return 1.0
+
+
 def named_placements(path: Path) -> dict[str, Array]:
-    """Named ``AXIS2_PLACEMENT_3D`` entities: name -> pose (mm) as written.
+    """Named ``AXIS2_PLACEMENT_3D`` entities: name -> pose (mm, whatever unit the file is in).
+    Placeholder names (``NONE``, empty) are not names: such placements are skipped, and said
+    once per file.
 
     Raises:
         ModelError: every named placement that refers to a missing entity, has a point or a
             direction that is not three finite numbers, or a zero-length direction.
     """
     text = path.read_text(errors="replace")
+    to_mm = length_unit_mm(text)
     entities = {int(m[1]): (m[2], m[3]) for m in _ENTITY.finditer(text)}
     problems: list[Problem] = []
     out = {}
+    placeholders = 0
     for number, (kind, args) in entities.items():
         if kind != "AXIS2_PLACEMENT_3D":
             continue
         name, *refs = [a.strip() for a in args.split(",")]
         name = name.strip("'")
-        if not name or len(refs) != 3:
+        if len(refs) != 3:
+            continue
+        if name.strip().upper() in PLACEHOLDERS:
+            placeholders += name.strip().upper() == "NONE"
             continue
         try:
             origin = _triple(entities, refs[0], "location")
@@ -107,10 +134,18 @@ def named_placements(path: Path) -> dict[str, Array]:
         x = x / np.linalg.norm(x)
         T = np.eye(4)
         T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-        T[:3, 3] = origin
+        T[:3, 3] = origin * to_mm
         out[name] = T
     if problems:
         raise ModelError(problems)
+    if placeholders:
+        warnings.warn(
+            Cad2SimWarning(
+                f"{path.name}: {placeholders} coordinate systems named NONE (a CAD's name for "
+                f"unnamed ones) are not frames; name the ones the model needs"
+            ),
+            stacklevel=2,
+        )
     return out
 
 
