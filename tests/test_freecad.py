@@ -156,14 +156,38 @@ def test_a_label_from_cad_cannot_inject_yaml_into_the_draft(tmp_path):
     assert cad2sim.load(tmp_path / "draft").model.substructures == ()
 
 
-def test_a_document_without_parts_is_refused_with_what_it_holds(tmp_path):
-    empty = _with_document(
+NO_LINKS = ('type="App::Link"', 'type="App::FeaturePython"')
+NO_PARTS = [
+    (f'type="{t}"', 'type="Sketcher::SketchObject"')
+    for t in ("Part::Feature", "PartDesign::Body", "App::Part")
+]
+
+
+def test_parts_no_workbench_ties_are_drafted_fixed_and_said_so(tmp_path):
+    loose = _with_document(
         SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd",
-        tmp_path / "sketches.FCStd",
-        lambda text: text.replace('type="App::Link"', 'type="App::FeaturePython"'),
+        tmp_path / "loose.FCStd",
+        lambda text: text.replace(*NO_LINKS),
+    )
+    result = CliRunner().invoke(app, ["import-freecad", str(loose), "-o", str(tmp_path / "out")])
+    assert result.exit_code == 0, result.output
+    assert "its 4 parts are placed by their own placements" in result.output
+    mech = cad2sim.load(tmp_path / "out")
+    assert mech.dof == 0 and len(mech.model.links) == 5
+    assert {j.type for j in mech.model.joints} == {"fixed"}
+
+
+def test_a_document_without_parts_is_refused_with_what_it_holds(tmp_path):
+    def no_parts(text: str) -> str:
+        for old, new in [NO_LINKS, *NO_PARTS]:
+            text = text.replace(old, new)
+        return text
+
+    empty = _with_document(
+        SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd", tmp_path / "sketches.FCStd", no_parts
     )
     result = CliRunner().invoke(app, ["import-freecad", str(empty), "-o", str(tmp_path / "out")])
     assert result.exit_code == 2, result.output
-    assert "sketches.FCStd: holds no App::Link parts" in result.output
-    assert "it holds" in result.output
+    assert "sketches.FCStd: holds" in result.output
+    assert "and no parts: nothing to draft" in result.output
     assert not (tmp_path / "out").exists()

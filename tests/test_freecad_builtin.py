@@ -510,3 +510,31 @@ def test_broken_joints_are_all_reported_at_once_and_nothing_is_written(tmp_path)
     text = str(error.value)
     assert "JointType 99 is not one of FreeCAD's 13" in text and "names 'Nope'" in text
     assert not (tmp_path / "model").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "workbench"),
+    [
+        ({"sourceFile": '<String value="bracket.FCStd"/>'}, "A2plus constraints"),
+        ({"Proxy": '<Python module="freecad.asm3.assembly" class="AsmPart"/>'}, "Assembly3"),
+        ({"Proxy": '<Python module="Asm4_objects" class="VariantLink"/>'}, "variant links"),
+    ],
+)
+def test_parts_of_other_workbenches_are_drafted_fixed_with_their_workbench_named(
+    tmp_path, extra, workbench
+):
+    objects = {
+        name: (
+            "Part::FeaturePython",
+            {"Label": f'<String value="{name}"/>', "Placement": pl(x), **extra},
+        )
+        for name, x in (("base", 0.0), ("arm", 120.0))
+    }
+    path = tmp_path / "parts.FCStd"
+    write_fcstd(path, objects)
+    notes = import_freecad(path, tmp_path / "model")
+    assert any(workbench in n and "give each moving part its joint" in n for n in notes)
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    assert workbench in text.replace("\n# ", " ")
+    mech = cad2sim.load(tmp_path / "model")
+    np.testing.assert_allclose(mech.fk([])["F_1_3_3"][:3, 3], [0.12, 0, 0])

@@ -526,9 +526,16 @@ CASES = [
     ),
     Case(
         "draft of a document without parts",
-        draft(lambda d: d.replace('type="App::Link"', 'type="App::FeaturePython"')),
+        draft(
+            lambda d: (
+                d.replace('type="App::Link"', 'type="App::FeaturePython"')
+                .replace('type="Part::Feature"', 'type="Sketcher::SketchObject"')
+                .replace('type="PartDesign::Body"', 'type="Sketcher::SketchObject"')
+                .replace('type="App::Part"', 'type="Sketcher::SketchObject"')
+            )
+        ),
         2,
-        "holds no App::Link parts",
+        "and no parts: nothing to draft",
     ),
     Case(
         "draft over a user's model",

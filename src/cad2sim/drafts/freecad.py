@@ -11,7 +11,7 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 
 from __future__ import annotations
 
-from collections import Counter, deque
+from collections import deque
 from collections.abc import Callable, Mapping
 from functools import partial
 from pathlib import Path
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
-from cad2sim.errors import Cad2SimError, ModelError, Problem
+from cad2sim.errors import Cad2SimError, ModelError
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_kinematics import identifier, unique
@@ -52,7 +52,9 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
     notes = list(assembly.warnings)
     links = assembly.links
     if not links:
-        raise ModelError([Problem(Path(path).name, "", _nothing_to_draft(assembly))])
+        from cad2sim.drafts.freecad_parts import import_parts  # imports this module
+
+        return import_parts(assembly, folder, force)
     parent_of: dict[str, str] = {}
     for link in links:
         owner = (link.attached_to or "").partition("#")[0]
@@ -216,15 +218,6 @@ def _entry(key: object, value: object) -> str:
 
 def _comment(text: str) -> str:
     return "   # " + inert(text)
-
-
-def _nothing_to_draft(assembly: FcAssembly) -> str:
-    kinds = Counter(o.type for o in assembly.document.objects.values())
-    listed = ", ".join(f"{count} {kind}" for kind, count in kinds.most_common(6)) or "nothing"
-    return (
-        f"holds no App::Link parts to draft links from (it holds {listed}); import-freecad "
-        f"reads Assembly4 assemblies, whose parts are App::Links"
-    )
 
 
 def _write_frames(path: Path, frames: dict[str, Array]) -> None:

@@ -84,7 +84,7 @@ class FcBuiltinAssembly:
             raise self.document.error("", "holds no FreeCAD Assembly (Assembly::AssemblyObject)")
         self.assembly = assemblies[0]
         self.others = [a.label for a in assemblies[1:]]  # read the first, name the rest
-        raw = _raw_properties(self.path)
+        raw = raw_properties(self.path)
         group = self.assembly.group
         self.parts = [name for name in builtin_components(self.document) if name in group]
         members = set(group) | {
@@ -210,7 +210,7 @@ def builtin_components(document: FcDocument) -> list[str]:
     return out
 
 
-def _raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:
+def raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:
     """Each object's property elements by name (the joint fields FcDocument does not keep)."""
     with zipfile.ZipFile(path) as archive:
         root = ET.fromstring(read_member(archive, "Document.xml", path.name, MAX_DOCUMENT))

@@ -1,0 +1,125 @@
+"""``cad2sim import-freecad`` on a document whose parts no Assembly4 attachment or FreeCAD 1.0
+joint ties together (A2plus or Assembly3 parts, Assembly4 variant links, old Assembly4
+constraints, plain parts): every part becomes a link fixed at its saved placement, and the draft
+says which workbench placed them and what the user must add.  Never an empty draft: a document
+with no parts at all is refused with what it holds."""
+
+from __future__ import annotations
+
+from collections import Counter
+from functools import partial
+from pathlib import Path
+
+from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml, finish_draft
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io.freecad import FcAssembly
+from cad2sim.io.freecad_assembly import raw_properties
+from cad2sim.io.freecad_kinematics import identifier, unique
+from cad2sim.io.freecad_shapes import KINDS, component_mesh
+from cad2sim.staging import staged
+from cad2sim.text import inert
+from cad2sim.transforms import Array
+
+PART_TYPES = ("Part::Feature", "Part::FeaturePython", "PartDesign::Body", "App::Part")
+
+
+def import_parts(assembly: FcAssembly, folder: Path, force: bool) -> list[str]:
+    """Write a draft of fixed links, one per top-level part; returns notes for the user.
+
+    Raises:
+        ModelError: the document holds no parts.
+    """
+    document = assembly.document
+    label = assembly.path.name
+    parts = [
+        o.name
+        for o in document.objects.values()
+        if o.type in PART_TYPES
+        and o.placement is not None
+        and not _inside_part(document.container, document.objects, o.name)
+    ]
+    if not parts:
+        kinds = Counter(o.type for o in document.objects.values())
+        listed = ", ".join(
+            f"{count} {KINDS.get(kind, (kind, kind))[count != 1]}"
+            for kind, count in kinds.most_common(6)
+        )
+        raise ModelError(
+            [Problem(label, "", f"holds {listed or 'nothing'} and no parts: nothing to draft")]
+        )
+    workbench = _workbench(assembly.path)
+    names = unique(
+        [identifier(assembly.path.stem)] + [identifier(document.objects[p].label) for p in parts]
+    )
+    frames: dict[str, Array] = {}
+    joints = []
+    for k, part in enumerate(parts, start=2):
+        pose = document.local(part)
+        frames[f"F_1_{k}_1"] = frames[f"F_1_{k}_{k}"] = pose
+        joints.append(
+            _entry(f"1-{k}", {"type": "fixed"})
+            + _comment(f"{document.objects[part].label}: fixed at its saved placement")
+        )
+    spec = "\n".join(
+        [
+            f"# Draft written by cad2sim import-freecad from {inert(label)}: complete it.",
+            f"# Its parts are placed by {workbench}, which cad2sim does not read: every part is",
+            "# a link fixed at its saved placement. Give each moving part its joint: its type",
+            "# here and its two frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor,",
+            "# z along its axis), or build the assembly with FreeCAD's Assembly workbench",
+            "# (FreeCAD 1.0), whose joints import-freecad reads.",
+            _yaml("name", names[0]),
+            _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
+            "links:",
+            _entry(1, names[0]) + _comment("the document"),
+            *(_entry(k, names[k - 1]) for k in range(2, len(names) + 1)),
+            "joints:",
+            *joints,
+            _yaml("tree", [f"1-{k}" for k in range(2, len(names) + 1)]),
+        ]
+    )
+    notes = list(assembly.warnings)
+    notes.append(
+        f"{label}: its {len(parts)} parts are placed by {workbench}, which cad2sim does not "
+        f"read; drafted fixed at their placements: give each moving part its joint"
+    )
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with staged(folder.parent, ".cad2sim-import-") as staging:
+        _write_frames(staging / "frames.csv", frames)
+        (staging / "mechanism.yaml").write_text(spec + "\n")
+        meshes = {
+            names[k - 1]: partial(component_mesh, assembly, part)
+            for k, part in enumerate(parts, start=2)
+        }
+        finish_draft(staging, folder, force, label, meshes, notes)
+    return notes
+
+
+def _inside_part(container: dict[str, str], objects: dict, name: str) -> bool:
+    """Whether an object sits inside another part (a Body's features, a Part's children)."""
+    parent = container.get(name)
+    while parent is not None:
+        if parent in objects and objects[parent].type in PART_TYPES:
+            return True
+        parent = container.get(parent)
+    return False
+
+
+def _workbench(path: Path) -> str:
+    """Which workbench placed a document's parts, from what its objects hold."""
+    properties = raw_properties(path)
+    proxies = [
+        (python.get("module", ""), python.get("class", ""))
+        for props in properties.values()
+        if "Proxy" in props
+        for python in props["Proxy"].iter("Python")
+    ]
+    if any("a2p_Version" in props or "sourceFile" in props for props in properties.values()):
+        return "A2plus constraints"
+    if any("asm3" in module for module, _ in proxies):
+        return "Assembly3 constraints"
+    if any(cls == "VariantLink" for _, cls in proxies):
+        return "Assembly4 variant links"
+    if any(name.startswith("constr_") for name in properties):
+        return "old Assembly4 constraints"
+    return "their own placements (no assembly)"
