@@ -80,3 +80,31 @@ def test_mass_from_the_solids_agrees_with_their_tessellation():
     assert piston.mass == pytest.approx(abs(mesh.volume) * 1e-9 * 2700, rel=5e-3)
     np.testing.assert_allclose(piston.com, mesh.center_mass * 1e-3, atol=2e-4)
     assert 0.3 < piston.mass < 1.5  # an aluminium piston of about 90 mm bore
+
+
+def test_a_frame_mapping_can_name_the_joint_axis_of_its_cad_frame(example_copy):
+    """``{cad: ..., z: -x}``: the joint's z is the CAD frame's -x (a pin drawn about x)."""
+    from cad2sim.io.cad_source import read_cad
+    from cad2sim.io.spec import parse_spec
+    from cad2sim.io.spec_yaml import read_yaml
+
+    model = example_copy("v4_engine")
+    reference = cad2sim.load(model.folder).model.frame["F_2_3_2"].pose
+    model.replace(
+        "mechanism.yaml",
+        'F_2_3_2: "Bielle_1#LCS_CrankShaft"',
+        'F_2_3_2: {cad: "Bielle_1#LCS_CrankShaft", z: -x}',
+    )
+    with pytest.raises(cad2sim.ModelError, match="z axes of F_2_3_2 and F_2_3_3 differ by 90"):
+        cad2sim.load(model.folder)
+    raw, _ = read_yaml(model.folder / "mechanism.yaml", "mechanism.yaml")
+    spec, problems = parse_spec(raw, "mechanism.yaml")
+    assert not problems
+    shapes, problems = read_cad(model.folder, spec, "mechanism.yaml")
+    pose = next(row.pose for row in shapes.rows if row.name == "F_2_3_2")
+    np.testing.assert_allclose(pose[:3, 2], -reference[:3, 0], atol=1e-12)
+    np.testing.assert_allclose(pose[:3, 0], reference[:3, 2], atol=1e-12)  # a right-handed turn
+    np.testing.assert_allclose(pose[:3, 3], reference[:3, 3], atol=1e-15)
+    model.replace("mechanism.yaml", "z: -x}", "z: w}")
+    with pytest.raises(cad2sim.ModelError, match="z must be one of z, -z, x, -x, y, -y"):
+        cad2sim.load(model.folder)

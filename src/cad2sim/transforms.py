@@ -110,3 +110,13 @@ def rpy(R: Array) -> tuple[float, float, float]:
     Rz_Ry = np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
     Rx = Rz_Ry.T @ R
     return float(np.arctan2(Rx[2, 1], Rx[1, 1])), pitch, yaw
+
+
+def axis_rotation(axis: str, angle: float) -> Array:
+    """The 4x4 rotation by ``angle`` (rad) about coordinate axis ``axis`` (``"x"``, ``"y"``
+    or ``"z"``)."""
+    a, b = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
+    T = np.eye(4)
+    c, s = np.cos(angle), np.sin(angle)
+    T[a, a], T[a, b], T[b, a], T[b, b] = c, -s, s, c
+    return T

@@ -16,6 +16,7 @@ OpenCASCADE; frames never need it.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -39,11 +40,12 @@ from cad2sim.io.freecad_shapes import (
 )
 from cad2sim.io.occ import DEFLECTION, mass_properties, ocp_available, tessellate
 from cad2sim.io.spec import Spec
+from cad2sim.io.spec_sections import AXIS_TURNS
 from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
 from cad2sim.text import shown
-from cad2sim.transforms import Array
+from cad2sim.transforms import Array, axis_rotation
 
 if TYPE_CHECKING:
     import trimesh
@@ -171,6 +173,9 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
             ]
             continue
         T[:3, 3] *= MM
+        if name in spec.cad.axes:  # the joint's axis is another axis of the CAD frame
+            axis, degrees = AXIS_TURNS[spec.cad.axes[name]]
+            T = T @ axis_rotation(axis, math.radians(degrees))
         rows.append(FrameRow(name, T, n, file=label, where=f"frames.{name} ({cad_frame})"))
     meshes: dict[int, Path] = {}
     no_mesh: dict[int, str] = {}

@@ -5,7 +5,7 @@ like the rest of :mod:`cad2sim.io.spec`."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import PurePosixPath
 
 import numpy as np
@@ -16,6 +16,15 @@ from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, parse_joint_ke
 from cad2sim.text import shown
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
+# A CAD frame's axis -> the rotation (about its own axes) that makes that axis the new z
+AXIS_TURNS = {
+    "z": ("x", 0.0),
+    "-z": ("x", 180.0),
+    "x": ("y", 90.0),
+    "-x": ("y", -90.0),
+    "y": ("x", -90.0),
+    "-y": ("x", 90.0),
+}
 COUPLING_FIELDS = ("follower", "leader", "ratio", "radii", "pitch", "offset")
 COUPLING_FORMS = ("ratio", "radii", "pitch")
 
@@ -55,11 +64,14 @@ class CadSource:
         parts: Link name -> the CAD parts (Assembly4 App::Link names) that make it up.
         frames: Two-frame name -> CAD coordinate system, ``<part>#<LCS>`` or
             ``Parent Assembly#<LCS>`` (the assembly's own).
+        axes: Two-frame name -> which axis of its CAD frame is the joint's z (``x``, ``-y``,
+            ...), where it is not z (``{cad: "Bar_1#LCS_0", z: y}``: a pin about y).
     """
 
     file: str
     parts: dict[str, tuple[str, ...]]
     frames: dict[str, str]
+    axes: dict[str, str] = field(default_factory=dict)
 
 
 def parse_substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
@@ -204,14 +216,34 @@ def parse_cad(
             continue
         parts[str(link)] = tuple(items)
     mapping: dict[str, str] = {}
+    turns: dict[str, str] = {}
     if frames is not None:
-        if not isinstance(frames, Mapping) or not all(
-            isinstance(v, str) and "#" in v for v in frames.values()
-        ):
+        if not isinstance(frames, Mapping):
             r.add("frames", "expected frame -> '<part>#<LCS>' (or 'Parent Assembly#<LCS>')")
-        else:
-            mapping = {str(k): str(v) for k, v in frames.items()}
-    return CadSource(value["file"], parts, mapping)
+            frames = {}
+        for key, ref in frames.items():
+            where = f"frames.{key}"
+            if isinstance(ref, Mapping):
+                r.unknown_keys(dict(ref), ("cad", "z"), where)
+                axis = ref.get("z", "z")
+                if axis not in AXIS_TURNS:
+                    r.add(
+                        where,
+                        f"z must be one of {', '.join(AXIS_TURNS)} (the CAD frame's axis "
+                        f"that is the joint's), found {shown(axis)}",
+                    )
+                    continue
+                turns[str(key)] = str(axis)
+                ref = ref.get("cad")
+            if not isinstance(ref, str) or "#" not in ref:
+                r.add(
+                    where,
+                    f"expected '<part>#<LCS>' (or 'Parent Assembly#<LCS>'), or "
+                    f"{{cad: '<part>#<LCS>', z: y}}, found {shown(ref)}",
+                )
+                continue
+            mapping[str(key)] = ref
+    return CadSource(value["file"], parts, mapping, turns)
 
 
 def parse_couplings(value: object, r: Reporter) -> tuple[CouplingSpec, ...]:
