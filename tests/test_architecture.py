@@ -26,7 +26,7 @@ LAYERS = [
     {"io", "kinematics"},
     {"validation"},
     {"mechanism"},
-    {"export", "render", "drafts", "codegen"},
+    {"export", "render", "drafts", "codegen", "view"},
     {"verify"},
     {"report"},
     {"cli"},

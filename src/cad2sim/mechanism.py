@@ -25,6 +25,7 @@ from cad2sim.validation import load_model
 if TYPE_CHECKING:
     from cad2sim.codegen.kernel import Kernel
     from cad2sim.export import ExportResult
+    from cad2sim.view import Viewer
 
 WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent
 # Seconds of numpy kinematics after which a Mechanism compiles its kernel (the ski-rental rule:
@@ -221,6 +222,17 @@ class Mechanism:
         from cad2sim.export import export  # exporters sit above the mechanism: imported on use
 
         return export(self, formats, folder, force)
+
+    def view(self, host: str = "127.0.0.1", port: int = 8080) -> Viewer:
+        """Show the mechanism in the browser (:mod:`cad2sim.view`, the ``cad2sim[view]``
+        extra); the returned viewer's ``set_q(q)`` moves it, ``close()`` stops it.
+
+        Raises:
+            Cad2SimError: viser is not installed.
+        """
+        from cad2sim.view import Viewer  # the viewer sits above the mechanism: imported on use
+
+        return Viewer(self, host, port)
 
     def sample(self, n: int, rng: np.random.Generator | None = None) -> Array:
         """``n`` assemblable configurations (n, dof) within the limits (±π where a coordinate

@@ -3,6 +3,7 @@ the written files in their engines."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -172,6 +173,38 @@ def show(
     config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
     _run(lambda: mech.solve(config))  # a configuration that cannot be assembled: one line
     out.print(f"picture: {escape(inert(str(_run(lambda: picture(mech, [config], output)))))}")
+
+
+@app.command()
+def view(
+    model: ModelArg,
+    trust: TrustOption = False,
+    q: Annotated[
+        str, typer.Option("--q", help="Start at these coordinates (model units, as for fk).")
+    ] = "",
+    host: Annotated[str, typer.Option(help="Address to serve on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="Port to serve on.")] = 8080,
+    no_browser: Annotated[
+        bool, typer.Option("--no-browser", help="Do not open a browser tab.")
+    ] = False,
+) -> None:
+    """Show the mechanism in the browser: a slider per coordinate, loops solved live."""
+    import webbrowser
+
+    from cad2sim.view import Viewer
+
+    mech = load_model(model, trust)
+    values = _run(lambda: _parse_q(q, mech, si=False))
+    config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
+    viewer = _run(lambda: Viewer(mech, host=host, port=port, q=config))
+    out.print(f"viewer: {viewer.url} (Ctrl-C to stop)")
+    if not no_browser:
+        webbrowser.open(viewer.url)
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        viewer.close()
 
 
 @app.command()

@@ -1,0 +1,190 @@
+"""The mechanism in a browser (viser): drag a slider per coordinate and watch it move.
+
+Each link is a scene node at its body frame's pose; its mesh (or, without one, the segments
+between its frames) and its frames (axis triads with their names, toggled by group) hang from it
+with constant offsets, so one change of q moves one node per link.  Closed loops are solved by
+the model's own solvers at every change; a configuration that cannot be assembled shows a banner
+and leaves the last good pose.  viser is the ``cad2sim[view]`` extra.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
+
+import numpy as np
+
+from cad2sim.errors import AssemblyError, Cad2SimError
+from cad2sim.model.graph import body_pose, entering_frame
+from cad2sim.model.naming import JointFrameName, parse_frame_name
+from cad2sim.transforms import Array, invert, matrix_to_quat
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+
+INSTALL = "pip install 'cad2sim[view]'"
+FREE_RANGE = {"angle": np.pi, "length": 1.0}  # ± slider range where a coordinate has no limits
+
+
+@dataclass
+class LinkNode:
+    """A link's scene node: where it is and what hangs from it."""
+
+    index: int
+    name: str
+    node: Any  # viser FrameHandle at the link's body frame
+
+
+class Viewer:
+    """A running viewer of ``mech``; :meth:`set_q` moves it, :meth:`close` stops it."""
+
+    def __init__(
+        self, mech: Mechanism, host: str = "127.0.0.1", port: int = 8080, q: Array | None = None
+    ):
+        try:
+            import viser
+        except ImportError:
+            raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
+        self.mech = mech
+        model = mech.model
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.url = f"http://{host}:{self.server.get_port()}"
+        scale = _size(mech)
+        self.links: dict[int, LinkNode] = {}
+        self._bodies = {link.index: body_pose(model, link.index) for link in model.links}
+        self._entering = {link.index: entering_frame(model, link.index) for link in model.links}
+        frame_groups: dict[str, list[Any]] = {"joint frames": [], "frames of interest": []}
+        for link in model.links:
+            node = self.server.scene.add_frame(f"/links/{link.name}", show_axes=False)
+            self.links[link.index] = LinkNode(link.index, link.name, node)
+            inverse = invert(self._bodies[link.index])
+            self._add_body(link.index, link.name, inverse, scale)
+            for frame in model.frames:
+                if frame.link != link.index:
+                    continue
+                T = inverse @ frame.pose
+                group = (
+                    "joint frames"
+                    if isinstance(parse_frame_name(frame.name), JointFrameName)
+                    else "frames of interest"
+                )
+                handle = self.server.scene.add_frame(
+                    f"/links/{link.name}/{frame.name}",
+                    axes_length=scale / 12,
+                    axes_radius=scale / 400,
+                    position=T[:3, 3],
+                    wxyz=matrix_to_quat(T[:3, :3]),
+                )
+                self.server.scene.add_label(
+                    f"/links/{link.name}/{frame.name}/name", frame.name, font_screen_scale=0.6
+                )
+                frame_groups[group].append(handle)
+        self.banner = self.server.gui.add_markdown("")
+        self.sliders = self._add_sliders()
+        for group, handles in frame_groups.items():
+            self._add_toggle(group, handles)
+        self.q = np.zeros(mech.dof)
+        self.last_update = 0.0  # seconds the last change took on the server
+        self.set_q(self.q if q is None else np.asarray(q, float))
+
+    def set_q(self, q: Array) -> bool:
+        """Move to coordinates ``q`` (SI); False, with a banner, when it cannot be assembled
+        (the last good pose stays)."""
+        start = time.perf_counter()
+        q = np.asarray(q, dtype=float)
+        try:
+            poses = self.mech.fk(q, frames=[f for f in self._entering.values() if f])
+        except AssemblyError as error:
+            self.banner.content = f"**Cannot be assembled:** {error}"
+            return False
+        self.banner.content = ""
+        for index, link in self.links.items():
+            entering = self._entering[index]
+            T = poses[entering] if entering else self._bodies[index]
+            link.node.position = T[:3, 3]
+            link.node.wxyz = matrix_to_quat(T[:3, :3])
+        self.q = q
+        for slider, value, factor in zip(self.sliders, q, self._factors, strict=True):
+            if abs(slider.value - value / factor) > 1e-9:
+                self._quiet = True
+                slider.value = value / factor
+                self._quiet = False
+        self.last_update = time.perf_counter() - start
+        return True
+
+    def close(self) -> None:
+        self.server.stop()
+
+    def _add_body(self, index: int, name: str, inverse: Array, scale: float) -> None:
+        """The link's mesh in its body frame, or the segments between its frames."""
+        model = self.mech.model
+        if index in model.meshes:
+            import trimesh
+
+            mesh = cast(trimesh.Trimesh, trimesh.load(model.meshes[index], force="mesh"))
+            mesh.apply_scale(model.units.to_m)
+            mesh.apply_transform(inverse)
+            self.server.scene.add_mesh_trimesh(f"/links/{name}/mesh", mesh)
+            return
+        points = [inverse @ f.pose for f in model.frames if f.link == index]
+        origins = np.array([T[:3, 3] for T in points])
+        if len(origins) > 1:
+            segments = np.array([[origins[0], p] for p in origins[1:]])
+            self.server.scene.add_line_segments(
+                f"/links/{name}/segments", segments, (90, 90, 90), thickness=scale / 150
+            )
+
+    def _add_sliders(self) -> list[Any]:
+        model = self.mech.model
+        units = model.units
+        self._factors = []
+        self._quiet = False
+        sliders = []
+        folder = self.server.gui.add_folder("coordinates")
+        with folder:
+            for n, v in enumerate(model.coordinates):
+                factor = units.factor(v.quantity)
+                low, high = self.mech.limits[n]
+                if not np.isfinite(low):
+                    low, high = -FREE_RANGE[v.quantity], FREE_RANGE[v.quantity]
+                low, high = low / factor, high / factor
+                slider = self.server.gui.add_slider(
+                    f"{v.name} [{units.symbol(v.quantity)}]",
+                    min=float(low),
+                    max=float(high),
+                    step=float((high - low) / 1000),
+                    initial_value=float(np.clip(0.0, low, high)),
+                )
+                slider.on_update(lambda _event: self._slid())
+                sliders.append(slider)
+                self._factors.append(factor)
+            reset = self.server.gui.add_button("reset to zero")
+            reset.on_click(lambda _event: self._reset())
+        return sliders
+
+    def _reset(self) -> None:
+        self.set_q(np.zeros(self.mech.dof))
+
+    def _slid(self) -> None:
+        if self._quiet:
+            return
+        q = np.array([s.value * f for s, f in zip(self.sliders, self._factors, strict=True)])
+        self.set_q(q)
+
+    def _add_toggle(self, group: str, handles: list[Any]) -> None:
+        if not handles:
+            return
+        box = self.server.gui.add_checkbox(f"show {group}", True)
+
+        def toggled(_event: object) -> None:
+            for handle in handles:
+                handle.visible = box.value
+
+        box.on_update(toggled)
+
+
+def _size(mech: Mechanism) -> float:
+    """The mechanism's extent (m): the spread of its frames, at least 5 cm."""
+    origins = np.array([f.pose[:3, 3] for f in mech.model.frames])
+    return float(max(np.ptp(origins, axis=0).max(), 0.05))

@@ -1,0 +1,89 @@
+"""The browser viewer, server side: its scene follows mech.fk, bad inputs leave the last pose."""
+
+from __future__ import annotations
+
+import math
+import socket
+
+import numpy as np
+import pytest
+
+import cad2sim
+from cad2sim.model.graph import body_pose, entering_frame
+from cad2sim.transforms import quat_to_matrix
+from conftest import EXAMPLES
+from test_loops import planar_fourbar
+
+pytest.importorskip("viser", reason="the viewer needs viser (pip install 'cad2sim[view]')")
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@pytest.fixture
+def viewer_of():
+    viewers = []
+
+    def make(mech):
+        from cad2sim.view import Viewer
+
+        viewer = Viewer(mech, port=free_port())
+        viewers.append(viewer)
+        return viewer
+
+    yield make
+    for viewer in viewers:
+        viewer.close()
+
+
+def node_pose(node) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = quat_to_matrix(np.asarray(node.wxyz, float))
+    T[:3, 3] = node.position
+    return T
+
+
+@pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "gear_rack"])
+def test_every_link_node_sits_where_fk_puts_its_body_frame(example, viewer_of, rng):
+    mech = cad2sim.load(EXAMPLES / example)
+    viewer = viewer_of(mech)
+    for q in mech.sample(5, rng):
+        assert viewer.set_q(q)
+        for index, link in viewer.links.items():
+            frame = entering_frame(mech.model, index)
+            expected = mech.fk(q)[frame] if frame else body_pose(mech.model, index)
+            np.testing.assert_allclose(node_pose(link.node), expected, atol=1e-9)
+        # the sliders show q in the model's units
+        units = mech.model.units
+        shown = [
+            s.value * units.factor(v.quantity)
+            for s, v in zip(viewer.sliders, mech.model.coordinates, strict=True)
+        ]
+        np.testing.assert_allclose(shown, q, atol=1e-9)
+    assert viewer.last_update < 1.0  # seconds on the server for one change
+
+
+def test_an_input_that_cannot_be_assembled_shows_a_banner_and_keeps_the_last_pose(viewer_of):
+    mech = planar_fourbar(0.28, 0.35, 0.3, 0.4, math.radians(60))  # cannot point away (120 deg)
+    viewer = viewer_of(mech)
+    assert viewer.set_q([0.2])
+    before = {i: node_pose(link.node) for i, link in viewer.links.items()}
+    assert not viewer.set_q([math.radians(120)])
+    assert "Cannot be assembled" in viewer.banner.content
+    for i, link in viewer.links.items():
+        np.testing.assert_allclose(node_pose(link.node), before[i])
+    assert viewer.set_q([0.0]) and viewer.banner.content == ""
+
+
+def test_mech_view_returns_a_handle_that_moves_and_closes():
+    mech = cad2sim.load(EXAMPLES / "planar_2r")
+    viewer = mech.view(port=free_port())
+    try:
+        assert viewer.url.startswith("http://127.0.0.1:")
+        assert viewer.set_q([0.3, -0.4])
+        np.testing.assert_allclose(viewer.q, [0.3, -0.4])
+    finally:
+        viewer.close()
