@@ -87,3 +87,74 @@ def test_mech_view_returns_a_handle_that_moves_and_closes():
         np.testing.assert_allclose(viewer.q, [0.3, -0.4])
     finally:
         viewer.close()
+
+
+def _browser():
+    """Headless Chromium through selenium, or why there is none."""
+    import shutil
+
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.options import Options
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        pytest.skip("selenium is not installed (pip install selenium)")
+    driver = shutil.which("chromedriver")
+    if shutil.which("chromium") is None or driver is None:
+        pytest.skip("no Chromium (Debian: apt-get install chromium chromium-driver; CI has it)")
+    options = Options()
+    for argument in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-dev-shm-usage",
+        "--window-size=1200,800",
+        "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader",
+    ):
+        options.add_argument(argument)
+    return webdriver.Chrome(service=Service(driver), options=options)
+
+
+def _scene_pixels(path) -> np.ndarray:
+    """The screenshot's 3-D view (left of the control panel, below the notifications)."""
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGB"), dtype=int)[150:620, 330:850]
+
+
+def test_a_real_browser_draws_the_mechanism_and_a_slider_moves_it(viewer_of, tmp_path):
+    import os
+    import time
+    from pathlib import Path
+
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    browser = _browser()
+    folder = Path(os.environ.get("CAD2SIM_ARTIFACTS", tmp_path))
+    folder.mkdir(parents=True, exist_ok=True)
+    viewer = viewer_of(cad2sim.load(EXAMPLES / "arm_7dof"))
+    try:
+        browser.get(viewer.url)
+        deadline = time.time() + 60
+        while time.time() < deadline and not browser.find_elements(
+            By.CSS_SELECTOR, "[role=slider]"
+        ):
+            time.sleep(0.5)
+        time.sleep(4)  # the meshes arrive after the page
+        before, after = folder / "viewer-zero.png", folder / "viewer-moved.png"
+        browser.save_screenshot(str(before))
+        slider = browser.find_elements(By.CSS_SELECTOR, "[role=slider]")[0]
+        ActionChains(browser).click_and_hold(slider).move_by_offset(30, 0).release().perform()
+        deadline = time.time() + 20
+        while time.time() < deadline and viewer.q[0] == 0.0:
+            time.sleep(0.2)
+        time.sleep(3)
+        browser.save_screenshot(str(after))
+    finally:
+        browser.quit()
+    print(f"screenshots: {before} {after}")
+    assert viewer.q[0] > 0.1  # the page's slider moved the mechanism on the server
+    first, second = _scene_pixels(before), _scene_pixels(after)
+    assert (np.abs(first - 255).sum(axis=2) > 60).sum() > 2000  # not blank: the arm is there
+    assert (np.abs(first - second).sum(axis=2) > 60).sum() > 500  # and it moved

@@ -25,6 +25,18 @@ if TYPE_CHECKING:
 
 INSTALL = "pip install 'cad2sim[view]'"
 FREE_RANGE = {"angle": np.pi, "length": 1.0}  # ± slider range where a coordinate has no limits
+PALETTE = [  # one colour per link, as in `cad2sim show` (matplotlib's tab10)
+    (31, 119, 180, 255),
+    (255, 127, 14, 255),
+    (44, 160, 44, 255),
+    (214, 39, 40, 255),
+    (148, 103, 189, 255),
+    (140, 86, 75, 255),
+    (227, 119, 194, 255),
+    (127, 127, 127, 255),
+    (188, 189, 34, 255),
+    (23, 190, 207, 255),
+]
 
 
 @dataclass
@@ -51,6 +63,11 @@ class Viewer:
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.url = f"http://{host}:{self.server.get_port()}"
         scale = _size(mech)
+        centre = np.mean([f.pose[:3, 3] for f in model.frames], axis=0)
+        camera = self.server.initial_camera  # the whole mechanism in view, z up
+        camera.look_at = tuple(centre)
+        camera.position = tuple(centre + scale * np.array([0.9, -1.2, 0.7]))
+        camera.up = (0.0, 0.0, 1.0)
         self.links: dict[int, LinkNode] = {}
         self._bodies = {link.index: body_pose(model, link.index) for link in model.links}
         self._entering = {link.index: entering_frame(model, link.index) for link in model.links}
@@ -125,6 +142,7 @@ class Viewer:
             mesh = cast(trimesh.Trimesh, trimesh.load(model.meshes[index], force="mesh"))
             mesh.apply_scale(model.units.to_m)
             mesh.apply_transform(inverse)
+            mesh.visual.face_colors = PALETTE[(index - 1) % len(PALETTE)]
             self.server.scene.add_mesh_trimesh(f"/links/{name}/mesh", mesh)
             return
         points = [inverse @ f.pose for f in model.frames if f.link == index]
