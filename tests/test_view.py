@@ -158,3 +158,42 @@ def test_a_real_browser_draws_the_mechanism_and_a_slider_moves_it(viewer_of, tmp
     first, second = _scene_pixels(before), _scene_pixels(after)
     assert (np.abs(first - 255).sum(axis=2) > 60).sum() > 2000  # not blank: the arm is there
     assert (np.abs(first - second).sum(axis=2) > 60).sum() > 500  # and it moved
+
+
+def test_a_model_that_does_not_load_shows_its_problems_and_its_bad_frame_pair(example_copy):
+    from cad2sim.view import ProblemView
+
+    model = example_copy("planar_2r")
+    model.replace("frames.csv", "F_2_3_3,300.000000", "F_2_3_3,302.500000")  # 2.5 mm off
+    with pytest.raises(cad2sim.ModelError) as error:
+        cad2sim.load(model.folder)
+    view = ProblemView(model.folder, error.value, port=free_port())
+    try:
+        assert "does not load" in view.banner.content
+        assert "origins of F_2_3_2 and F_2_3_3 are 2.5 mm apart" in view.banner.content
+        assert view.bad_pairs == ["2-3"]
+    finally:
+        view.close()
+
+
+def test_the_viewer_reloads_a_changed_model_and_keeps_q(example_copy, viewer_of):
+    import time
+
+    model = example_copy("planar_2r")
+    viewer = viewer_of(cad2sim.load(model.folder))
+    viewer.watch(model.folder, interval=0.1)
+    assert viewer.set_q([0.4, -0.3])
+    first = viewer.mech
+    # the elbow moved 20 mm outwards in CAD (both of its frames), exported again
+    text = model.text("frames.csv").replace("300.000000,0.000000,80", "320.000000,0.000000,80")
+    model.write("frames.csv", text)
+    deadline = time.time() + 10
+    while viewer.mech is first and time.time() < deadline:
+        time.sleep(0.1)
+    assert viewer.mech is not first
+    np.testing.assert_allclose(viewer.q, [0.4, -0.3])
+    fore = next(i for i, link in viewer.links.items() if link.name == "fore")
+    expected = viewer.mech.fk([0.4, -0.3])[entering_frame(viewer.mech.model, fore)]
+    np.testing.assert_allclose(node_pose(viewer.links[fore].node), expected, atol=1e-9)
+    moved = expected[:3, 3] - first.fk([0.4, -0.3])["F_2_3_3"][:3, 3]
+    assert np.linalg.norm(moved) == pytest.approx(0.020, abs=1e-9)  # the elbow, 20 mm out

@@ -9,15 +9,19 @@ and leaves the last good pose.  viser is the ``cad2sim[view]`` extra.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from cad2sim.errors import AssemblyError, Cad2SimError
+from cad2sim.errors import AssemblyError, Cad2SimError, ModelError
 from cad2sim.model.graph import body_pose, entering_frame
 from cad2sim.model.naming import JointFrameName, parse_frame_name
+from cad2sim.model.placement import pair_deviation
+from cad2sim.text import inert
 from cad2sim.transforms import Array, invert, matrix_to_quat
 
 if TYPE_CHECKING:
@@ -58,10 +62,17 @@ class Viewer:
             import viser
         except ImportError:
             raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
-        self.mech = mech
-        model = mech.model
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.url = f"http://{host}:{self.server.get_port()}"
+        self.last_update = 0.0  # seconds the last change took on the server
+        self._closed = threading.Event()
+        self._build(mech)
+        self.set_q(self.q if q is None else np.asarray(q, float))
+
+    def _build(self, mech: Mechanism) -> None:
+        """The scene and the controls of ``mech``, at its zero configuration."""
+        self.mech = mech
+        model = mech.model
         scale = _size(mech)
         centre = np.mean([f.pose[:3, 3] for f in model.frames], axis=0)
         camera = self.server.initial_camera  # the whole mechanism in view, z up
@@ -102,8 +113,41 @@ class Viewer:
         for group, handles in frame_groups.items():
             self._add_toggle(group, handles)
         self.q = np.zeros(mech.dof)
-        self.last_update = 0.0  # seconds the last change took on the server
-        self.set_q(self.q if q is None else np.asarray(q, float))
+
+    def watch(self, folder: Path, trust: bool = False, interval: float = 0.5) -> None:
+        """Reload the model whenever a file of ``folder`` changes (frames.csv exported again,
+        the spec edited), keeping the coordinates' values; a model that no longer loads shows
+        its problems in the banner and the last good one stays."""
+        thread = threading.Thread(
+            target=self._watching, args=(Path(folder), trust, interval), daemon=True
+        )
+        thread.start()
+
+    def _watching(self, folder: Path, trust: bool, interval: float) -> None:
+        stamp = _stamp(folder)
+        while not self._closed.wait(interval):
+            now = _stamp(folder)
+            if now != stamp:
+                stamp = now
+                self._reload(folder, trust)
+
+    def _reload(self, folder: Path, trust: bool) -> None:
+        from cad2sim.mechanism import Mechanism
+        from cad2sim.validation import load_model
+
+        try:
+            mech = Mechanism(load_model(folder, trust))
+        except ModelError as error:
+            self.banner.content = f"**{inert(folder.name)} does not load:** " + "; ".join(
+                inert(str(p)) for p in error.problems
+            )
+            return
+        kept = dict(zip(self.mech.coordinates, self.q, strict=True))
+        self.server.scene.reset()
+        self.server.gui.reset()
+        self._build(mech)
+        if not self.set_q(np.array([kept.get(name, 0.0) for name in mech.coordinates])):
+            self.set_q(np.zeros(mech.dof))
 
     def set_q(self, q: Array) -> bool:
         """Move to coordinates ``q`` (SI); False, with a banner, when it cannot be assembled
@@ -131,6 +175,7 @@ class Viewer:
         return True
 
     def close(self) -> None:
+        self._closed.set()
         self.server.stop()
 
     def _add_body(self, index: int, name: str, inverse: Array, scale: float) -> None:
@@ -142,7 +187,9 @@ class Viewer:
             mesh = cast(trimesh.Trimesh, trimesh.load(model.meshes[index], force="mesh"))
             mesh.apply_scale(model.units.to_m)
             mesh.apply_transform(inverse)
-            mesh.visual.face_colors = PALETTE[(index - 1) % len(PALETTE)]
+            mesh.visual = trimesh.visual.ColorVisuals(
+                mesh, face_colors=PALETTE[(index - 1) % len(PALETTE)]
+            )
             self.server.scene.add_mesh_trimesh(f"/links/{name}/mesh", mesh)
             return
         points = [inverse @ f.pose for f in model.frames if f.link == index]
@@ -202,7 +249,88 @@ class Viewer:
         box.on_update(toggled)
 
 
+def _stamp(folder: Path) -> list[tuple[str, int, int]]:
+    """What changes when a file of the model folder (or of its meshes/) changes."""
+    paths = [p for p in folder.iterdir() if p.is_file()]
+    if (folder / "meshes").is_dir():
+        paths += [p for p in (folder / "meshes").iterdir() if p.is_file()]
+    out = []
+    for path in sorted(paths):
+        stat = path.stat()
+        out.append((path.name, stat.st_mtime_ns, stat.st_size))
+    return out
+
+
 def _size(mech: Mechanism) -> float:
     """The mechanism's extent (m): the spread of its frames, at least 5 cm."""
     origins = np.array([f.pose[:3, 3] for f in mech.model.frames])
     return float(max(np.ptp(origins, axis=0).max(), 0.05))
+
+
+class ProblemView:
+    """A model that does not load, in the browser: its problems on the page, in red, and where
+    its frames.csv and spec can be read, every frame, with each joint whose two frames disagree
+    drawn red with the gap between them."""
+
+    def __init__(self, folder: Path, error: ModelError, host: str = "127.0.0.1", port: int = 8080):
+        try:
+            import viser
+        except ImportError:
+            raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.url = f"http://{host}:{self.server.get_port()}"
+        listed = "\n".join(f"- {inert(str(p))}" for p in error.problems)
+        self.banner = self.server.gui.add_markdown(
+            f"<span style='color:#c00'>**{inert(folder.name)} does not load:**</span>\n\n{listed}"
+        )
+        self.bad_pairs = self._draw(folder)
+
+    def _draw(self, folder: Path) -> list[str]:
+        """Draw what can be read; returns the joints whose frames disagree ('i-j')."""
+        from cad2sim.io.frames_csv import read_frames
+        from cad2sim.io.spec import parse_spec
+        from cad2sim.io.spec_yaml import read_yaml
+
+        raw, _ = read_yaml(folder / "mechanism.yaml", "mechanism.yaml")
+        spec, _ = parse_spec(raw, "mechanism.yaml") if raw is not None else (None, [])
+        if spec is None or not (folder / "frames.csv").is_file():
+            return []
+        rows, _ = read_frames(folder / "frames.csv", "frames.csv", spec.units)
+        poses = {row.name: row.pose for row in rows}
+        origins = np.array([T[:3, 3] for T in poses.values()]) if poses else np.zeros((1, 3))
+        scale = float(max(np.ptp(origins, axis=0).max(), 0.05))
+        bad = []
+        for joint in spec.joints:
+            a, b = (joint.frame(k) for k in joint.key)
+            if a not in poses or b not in poses:
+                continue
+            deviation = pair_deviation(joint.key, poses[a], poses[b])
+            if (
+                deviation.distance <= spec.tolerances.position
+                and deviation.axis_angle <= spec.tolerances.angle
+            ):
+                continue
+            bad.append(f"{joint.key[0]}-{joint.key[1]}")
+            gap = np.array([[poses[a][:3, 3], poses[b][:3, 3]]])
+            self.server.scene.add_line_segments(
+                f"/problems/{a}_{b}", gap, (220, 0, 0), thickness=scale / 100
+            )
+            self.server.scene.add_label(
+                f"/problems/{a}_{b}/text",
+                f"joint {joint.label}: origins {deviation.distance * 1e3:.3g} mm apart, z axes "
+                f"{np.degrees(deviation.axis_angle):.3g} deg apart",
+                position=tuple(gap[0].mean(axis=0)),
+            )
+        for name, T in poses.items():
+            self.server.scene.add_frame(
+                f"/frames/{name}",
+                axes_length=scale / 12,
+                axes_radius=scale / 400,
+                position=T[:3, 3],
+                wxyz=matrix_to_quat(T[:3, :3]),
+            )
+            self.server.scene.add_label(f"/frames/{name}/name", name, font_screen_scale=0.6)
+        return bad
+
+    def close(self) -> None:
+        self.server.stop()

@@ -191,12 +191,23 @@ def view(
     """Show the mechanism in the browser: a slider per coordinate, loops solved live."""
     import webbrowser
 
-    from cad2sim.view import Viewer
+    from cad2sim.errors import ModelError
+    from cad2sim.mechanism import Mechanism
+    from cad2sim.validation import load_model as read_model
+    from cad2sim.view import ProblemView, Viewer
 
-    mech = load_model(model, trust)
-    values = _run(lambda: _parse_q(q, mech, si=False))
-    config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
-    viewer = _run(lambda: Viewer(mech, host=host, port=port, q=config))
+    try:
+        mech = Mechanism(read_model(model, trust))
+    except ModelError as error:  # show the problems where they are
+        for problem in error.problems:
+            err.print(f"[bold red]problem:[/] {escape(inert(str(problem)))}")
+        failure = error
+        viewer: Viewer | ProblemView = _run(lambda: ProblemView(model, failure, host, port))
+    else:
+        values = _run(lambda: _parse_q(q, mech, si=False))
+        config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
+        viewer = _run(lambda: Viewer(mech, host=host, port=port, q=config))
+        viewer.watch(model, trust)  # the CAD exported again: the viewer follows
     out.print(f"viewer: {viewer.url} (Ctrl-C to stop)")
     if not no_browser:
         webbrowser.open(viewer.url)
