@@ -197,3 +197,23 @@ def test_the_viewer_reloads_a_changed_model_and_keeps_q(example_copy, viewer_of)
     np.testing.assert_allclose(node_pose(viewer.links[fore].node), expected, atol=1e-9)
     moved = expected[:3, 3] - first.fk([0.4, -0.3])["F_2_3_3"][:3, 3]
     assert np.linalg.norm(moved) == pytest.approx(0.020, abs=1e-9)  # the elbow, 20 mm out
+
+
+def test_a_path_plays_and_the_record_button_writes_what_read_path_reads(viewer_of, tmp_path, rng):
+    from cad2sim.view import read_path
+
+    mech = cad2sim.load(EXAMPLES / "scara")
+    viewer = viewer_of(mech)
+    Q = mech.sample(4, rng)
+    poses = tmp_path / "poses.csv"
+    viewer.play(Q, record=poses)
+    for k in (2, 0, 3):
+        viewer._step.value = k  # what the time slider does
+        np.testing.assert_allclose(viewer.q, Q[k], atol=1e-12)
+        viewer.record(poses)
+    text = poses.read_text().splitlines()
+    assert text[0] == ",".join(mech.coordinates) and len(text) == 4
+    np.testing.assert_allclose(read_path(poses, mech), Q[[2, 0, 3]], atol=1e-9)
+    poses.write_text("q_1_2,q_2_3\n1,2\n")
+    with pytest.raises(cad2sim.InputError, match="expected the coordinates q_1_2"):
+        read_path(poses, mech)

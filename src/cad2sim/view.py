@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from cad2sim.errors import AssemblyError, Cad2SimError, ModelError
+from cad2sim.errors import AssemblyError, Cad2SimError, InputError, ModelError
 from cad2sim.model.graph import body_pose, entering_frame
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.model.placement import pair_deviation
@@ -113,6 +113,45 @@ class Viewer:
         for group, handles in frame_groups.items():
             self._add_toggle(group, handles)
         self.q = np.zeros(mech.dof)
+
+    def play(self, path: Array, record: Path | None = None) -> None:
+        """Controls for a path of configurations (N, dof), SI: a time slider and play/pause;
+        with ``record``, a button that appends the current configuration to that CSV file
+        (model units, a header of coordinate names), the format ``--path`` reads."""
+        path = np.asarray(path, dtype=float).reshape(-1, self.mech.dof)
+        self.path = path
+        with self.server.gui.add_folder("path"):
+            step: Any = self.server.gui.add_slider("configuration", 0, max(len(path) - 1, 1), 1, 0)
+            playing = self.server.gui.add_checkbox("play", False)
+
+            def stepped(_event: object) -> None:
+                self.set_q(path[min(int(step.value), len(path) - 1)])
+
+            step.on_update(stepped)
+            if record is not None:
+                button = self.server.gui.add_button(f"record the pose into {record.name}")
+                button.on_click(lambda _event: self.record(record))
+        self._step, self._playing = step, playing
+
+        def advance() -> None:
+            while not self._closed.wait(1 / 30):
+                if playing.value and len(path) > 1:
+                    step.value = (int(step.value) + 1) % len(path)
+
+        threading.Thread(target=advance, daemon=True).start()
+
+    def record(self, file: Path) -> None:
+        """Append the current configuration to ``file`` (model units; header when new)."""
+        units = self.mech.model.units
+        values = [
+            value / units.factor(v.quantity)
+            for v, value in zip(self.mech.model.coordinates, self.q, strict=True)
+        ]
+        new = not file.exists()
+        with open(file, "a", encoding="utf-8") as handle:
+            if new:
+                handle.write(",".join(self.mech.coordinates) + "\n")
+            handle.write(",".join(f"{v:.12g}" for v in values) + "\n")
 
     def watch(self, folder: Path, trust: bool = False, interval: float = 0.5) -> None:
         """Reload the model whenever a file of ``folder`` changes (frames.csv exported again,
@@ -247,6 +286,51 @@ class Viewer:
                 handle.visible = box.value
 
         box.on_update(toggled)
+
+
+def read_path(file: Path, mech: Mechanism) -> Array:
+    """Configurations from a CSV file, one per row in the model's units, optionally under a
+    header of coordinate names (which then give the columns' order); SI (N, dof).
+
+    Raises:
+        InputError: the file is missing, or a row is not dof numbers.
+    """
+    units = mech.model.units
+    try:
+        lines = [line.strip() for line in file.read_text(encoding="utf-8").splitlines()]
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"{file}: cannot be read ({error})") from None
+    lines = [line for line in lines if line and not line.startswith("#")]
+    order = list(range(mech.dof))
+    if lines and not _numeric(lines[0].split(",")[0]):
+        header = [name.strip() for name in lines.pop(0).split(",")]
+        if sorted(header) != sorted(mech.coordinates):
+            raise InputError(
+                f"{file}: the header names {', '.join(header)}; expected the coordinates "
+                f"{', '.join(mech.coordinates)}"
+            )
+        order = [header.index(name) for name in mech.coordinates]
+    rows, bad = [], []
+    for n, line in enumerate(lines, start=1):
+        cells = line.split(",")
+        if len(cells) != mech.dof or not all(_numeric(c) for c in cells):
+            bad.append(n)
+            continue
+        rows.append([float(cells[k]) for k in order])
+    if bad or not rows:
+        raise InputError(
+            f"{file}: expected rows of {mech.dof} numbers ({', '.join(mech.coordinates)}); "
+            + (f"rows {', '.join(map(str, bad[:5]))} are not" if bad else "found none")
+        )
+    factors = np.array([units.factor(v.quantity) for v in mech.model.coordinates])
+    return np.array(rows) * factors
+
+
+def _numeric(text: str) -> bool:
+    try:
+        return np.isfinite(float(text))
+    except ValueError:
+        return False
 
 
 def _stamp(folder: Path) -> list[tuple[str, int, int]]:

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 from rich.markup import escape
 
@@ -187,6 +188,13 @@ def view(
     no_browser: Annotated[
         bool, typer.Option("--no-browser", help="Do not open a browser tab.")
     ] = False,
+    path: Annotated[
+        Path | None,
+        typer.Option("--path", help="Animate the configurations of this CSV (model units)."),
+    ] = None,
+    record: Annotated[
+        Path, typer.Option("--record", help="Where the record button appends poses.")
+    ] = Path("poses.csv"),
 ) -> None:
     """Show the mechanism in the browser: a slider per coordinate, loops solved live."""
     import webbrowser
@@ -194,7 +202,7 @@ def view(
     from cad2sim.errors import ModelError
     from cad2sim.mechanism import Mechanism
     from cad2sim.validation import load_model as read_model
-    from cad2sim.view import ProblemView, Viewer
+    from cad2sim.view import ProblemView, Viewer, read_path
 
     try:
         mech = Mechanism(read_model(model, trust))
@@ -208,6 +216,11 @@ def view(
         config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
         viewer = _run(lambda: Viewer(mech, host=host, port=port, q=config))
         viewer.watch(model, trust)  # the CAD exported again: the viewer follows
+        if path is not None:
+            configurations = _run(lambda: read_path(path, mech))
+            viewer.play(configurations, record)
+        else:
+            viewer.play(np.zeros((1, mech.dof)), record)
     out.print(f"viewer: {viewer.url} (Ctrl-C to stop)")
     if not no_browser:
         webbrowser.open(viewer.url)
