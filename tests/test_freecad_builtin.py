@@ -538,3 +538,49 @@ def test_parts_of_other_workbenches_are_drafted_fixed_with_their_workbench_named
     assert workbench in text.replace("\n# ", " ")
     mech = cad2sim.load(tmp_path / "model")
     np.testing.assert_allclose(mech.fk([])["F_1_3_3"][:3, 3], [0.12, 0, 0])
+
+
+def test_references_through_links_into_other_files_and_a_second_assembly(tmp_path):
+    """A component that is an App::Link into another document (a Body there, whose own
+    placement the link replaces), and a second assembly in the document, named in a note."""
+    write_fcstd(
+        tmp_path / "arm_part.FCStd",
+        {"Body": ("PartDesign::Body", {"Label": '<String value="Body"/>', "Placement": pl(999.0)})},
+    )
+    link = '<XLink file="arm_part.FCStd" stamp="" name="Body"/>'
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {
+                "Placement": pl(),
+                "Label": '<String value="Main"/>',
+                "Group": links("Joints", "G", "ArmLink"),
+            },
+        ),
+        "Assembly001": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Label": '<String value="Spare"/>', "Group": links()},
+        ),
+        "Joints": ("Assembly::JointGroup", {"Group": links("Ground", "J1")}),
+        "G": ("Part::Feature", {"Label": '<String value="ground"/>', "Placement": pl()}),
+        "ArmLink": (
+            "App::Link",
+            {"Label": '<String value="arm"/>', "Placement": pl(50.0, 10.0), "LinkedObject": link},
+        ),
+        "Ground": (
+            "App::FeaturePython",
+            {"ObjectToGround": '<Link value="G"/>', "Placement": pl()},
+        ),
+        "J1": (
+            "App::FeaturePython",
+            joint(1, "Pin", "G.Edge1", pl(50.0, 10.0), "ArmLink.Edge1", pl()),
+        ),
+    }
+    path = tmp_path / "two.FCStd"
+    write_fcstd(path, objects)
+    notes = import_freecad(path, tmp_path / "model")
+    assert any("more assemblies" in n and "Spare" in n for n in notes)
+    mech = cad2sim.load(tmp_path / "model")
+    # the arm's JCS: the link's placement (50, 10) mm times Placement2 (identity), not the Body's
+    np.testing.assert_allclose(mech.model.frame["F_1_2_2"].pose[:3, 3], [0.05, 0.01, 0], atol=1e-12)
+    np.testing.assert_allclose(mech.model.frame["F_1_2_1"].pose[:3, 3], [0.05, 0.01, 0], atol=1e-12)

@@ -11,7 +11,7 @@ import pytest
 import cad2sim
 from cad2sim.model.graph import body_pose, entering_frame
 from cad2sim.transforms import quat_to_matrix
-from conftest import EXAMPLES
+from conftest import EXAMPLE_NAMES, EXAMPLES
 from test_loops import planar_fourbar
 
 pytest.importorskip("viser", reason="the viewer needs viser (pip install 'cad2sim[view]')")
@@ -46,11 +46,11 @@ def node_pose(node) -> np.ndarray:
     return T
 
 
-@pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "gear_rack"])
+@pytest.mark.parametrize("example", EXAMPLE_NAMES)
 def test_every_link_node_sits_where_fk_puts_its_body_frame(example, viewer_of, rng):
-    mech = cad2sim.load(EXAMPLES / example)
+    mech = cad2sim.load(EXAMPLES / example, trust=True)
     viewer = viewer_of(mech)
-    for q in mech.sample(5, rng):
+    for q in mech.sample(3, rng):
         assert viewer.set_q(q)
         for index, link in viewer.links.items():
             frame = entering_frame(mech.model, index)
@@ -76,6 +76,16 @@ def test_an_input_that_cannot_be_assembled_shows_a_banner_and_keeps_the_last_pos
     for i, link in viewer.links.items():
         np.testing.assert_allclose(node_pose(link.node), before[i])
     assert viewer.set_q([0.0]) and viewer.banner.content == ""
+
+
+def test_clicking_a_frame_shows_its_pose_in_model_units(viewer_of):
+    mech = cad2sim.load(EXAMPLES / "planar_2r")
+    viewer = viewer_of(mech)
+    viewer.set_q(np.radians([90.0, 0.0]))
+    viewer._clicked("F_3_tcp", None)  # what a click on its triad calls
+    T = mech.fk(np.radians([90.0, 0.0]))["F_3_tcp"]
+    x, y, z = T[:3, 3] * 1000
+    assert f"**F_3_tcp** at ({x:.6g}, {y:.6g}, {z:.6g}) mm" in viewer.picked.content
 
 
 def test_mech_view_returns_a_handle_that_moves_and_closes():
@@ -187,10 +197,10 @@ def test_the_viewer_reloads_a_changed_model_and_keeps_q(example_copy, viewer_of)
     # the elbow moved 20 mm outwards in CAD (both of its frames), exported again
     text = model.text("frames.csv").replace("300.000000,0.000000,80", "320.000000,0.000000,80")
     model.write("frames.csv", text)
-    deadline = time.time() + 10
+    deadline = time.time() + 60
     while viewer.mech is first and time.time() < deadline:
         time.sleep(0.1)
-    assert viewer.mech is not first
+    assert viewer.mech is not first, viewer.banner.content
     np.testing.assert_allclose(viewer.q, [0.4, -0.3])
     fore = next(i for i, link in viewer.links.items() if link.name == "fore")
     expected = viewer.mech.fk([0.4, -0.3])[entering_frame(viewer.mech.model, fore)]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -82,7 +83,11 @@ class Viewer:
         self.links: dict[int, LinkNode] = {}
         self._bodies = {link.index: body_pose(model, link.index) for link in model.links}
         self._entering = {link.index: entering_frame(model, link.index) for link in model.links}
-        frame_groups: dict[str, list[Any]] = {"joint frames": [], "frames of interest": []}
+        frame_groups: dict[str, list[Any]] = {
+            "joint frames": [],
+            "frames of interest": [],
+            "joint axes": [],
+        }
         for link in model.links:
             node = self.server.scene.add_frame(f"/links/{link.name}", show_axes=False)
             self.links[link.index] = LinkNode(link.index, link.name, node)
@@ -92,10 +97,9 @@ class Viewer:
                 if frame.link != link.index:
                     continue
                 T = inverse @ frame.pose
+                parsed = parse_frame_name(frame.name)
                 group = (
-                    "joint frames"
-                    if isinstance(parse_frame_name(frame.name), JointFrameName)
-                    else "frames of interest"
+                    "joint frames" if isinstance(parsed, JointFrameName) else "frames of interest"
                 )
                 handle = self.server.scene.add_frame(
                     f"/links/{link.name}/{frame.name}",
@@ -107,8 +111,24 @@ class Viewer:
                 self.server.scene.add_label(
                     f"/links/{link.name}/{frame.name}/name", frame.name, font_screen_scale=0.6
                 )
+                handle.on_click(partial(self._clicked, frame.name))
                 frame_groups[group].append(handle)
+                if group == "joint frames" and frame.name.endswith(f"_{link.index}"):
+                    continue  # a joint's axis is drawn once, through its parent-side frame
+                if group == "joint frames":
+                    axis = np.array(
+                        [[T[:3, 3] - T[:3, 2] * scale / 4, T[:3, 3] + T[:3, 2] * scale / 4]]
+                    )
+                    frame_groups["joint axes"].append(
+                        self.server.scene.add_line_segments(
+                            f"/links/{link.name}/{frame.name}/axis",
+                            axis @ np.eye(3),
+                            (0, 90, 200),
+                            thickness=scale / 300,
+                        )
+                    )
         self.banner = self.server.gui.add_markdown("")
+        self.picked = self.server.gui.add_markdown("click a frame for its pose")
         self.sliders = self._add_sliders()
         for group, handles in frame_groups.items():
             self._add_toggle(group, handles)
@@ -157,18 +177,24 @@ class Viewer:
         """Reload the model whenever a file of ``folder`` changes (frames.csv exported again,
         the spec edited), keeping the coordinates' values; a model that no longer loads shows
         its problems in the banner and the last good one stays."""
+        folder = Path(folder)
+        stamp = _stamp(folder)  # now, not when the thread gets going: no change slips past
         thread = threading.Thread(
-            target=self._watching, args=(Path(folder), trust, interval), daemon=True
+            target=self._watching, args=(folder, trust, interval, stamp), daemon=True
         )
         thread.start()
 
-    def _watching(self, folder: Path, trust: bool, interval: float) -> None:
-        stamp = _stamp(folder)
+    def _watching(
+        self, folder: Path, trust: bool, interval: float, stamp: list[tuple[str, int, int]]
+    ) -> None:
         while not self._closed.wait(interval):
-            now = _stamp(folder)
-            if now != stamp:
-                stamp = now
-                self._reload(folder, trust)
+            try:
+                now = _stamp(folder)
+                if now != stamp:
+                    stamp = now
+                    self._reload(folder, trust)
+            except Exception as error:  # a watcher that dies would leave the page stale
+                self.banner.content = f"**reloading {inert(folder.name)} failed:** {error}"
 
     def _reload(self, folder: Path, trust: bool) -> None:
         from cad2sim.mechanism import Mechanism
@@ -216,6 +242,16 @@ class Viewer:
     def close(self) -> None:
         self._closed.set()
         self.server.stop()
+
+    def _clicked(self, frame: str, _event: object) -> None:
+        """Show the clicked frame's pose at the current configuration, in model units."""
+        units = self.mech.model.units
+        T = self.mech.fk(self.q, frames=[frame])[frame]
+        position = ", ".join(f"{v / units.to_m:.6g}" for v in T[:3, 3])
+        quaternion = ", ".join(f"{v:.6f}" for v in matrix_to_quat(T[:3, :3]))
+        self.picked.content = (
+            f"**{frame}** at ({position}) {units.length}, quaternion (w, x, y, z) ({quaternion})"
+        )
 
     def _add_body(self, index: int, name: str, inverse: Array, scale: float) -> None:
         """The link's mesh in its body frame, or the segments between its frames."""
