@@ -251,3 +251,21 @@ def test_instances_with_one_name_all_count_and_placeholder_names_are_no_frames(t
     assert len(solids) == 14
     mass = sum(mass_properties(s, 1e9)[0] for s in solids)  # 1 kg per mm^3
     assert mass == pytest.approx(14 * 8.0)
+
+
+def test_import_step_drafts_a_model_that_checks(fixture_step, tmp_path):
+    from typer.testing import CliRunner
+
+    from cad2sim.cli import app
+
+    result = CliRunner().invoke(app, ["import-step", str(fixture_step), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    assert "2 parts drafted as fixed links and 1 named" in result.output
+    mech = cad2sim.load(tmp_path / "m")
+    assert [link.name for link in mech.model.links] == ["fixture", "plate", "block"]
+    assert sorted(mech.model.meshes) == [2, 3]
+    np.testing.assert_allclose(mech.model.frame["F_1_mount"].pose[:3, 3], [0.01, 0.02, 0.05])
+    # the block's frame pair sits at its saved placement: (50, 10, 10) mm, turned 30 deg
+    block = mech.model.frame["F_1_3_3"].pose
+    np.testing.assert_allclose(block[:3, 3], [0.05, 0.01, 0.01], atol=1e-12)
+    assert np.degrees(np.arctan2(block[1, 0], block[0, 0])) == pytest.approx(30.0)

@@ -252,6 +252,28 @@ def codegen(
         out.print(f"{path.suffix[1:]}: {escape(inert(str(path)))}")
 
 
+@app.command("import-step")
+def import_step_command(
+    step: Annotated[Path, typer.Argument(metavar="STEP", help="A STEP assembly (.step, .stp).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
+    ] = False,
+) -> None:
+    """Draft a model folder (frames.csv, mechanism.yaml, meshes) from a STEP assembly."""
+    from cad2sim.drafts.step import import_step
+
+    with err.status(f"reading {step.name}"):
+        notes = _run(lambda: import_step(step, output, force))
+    for note in notes:
+        err.print(f"[yellow]note:[/] {escape(inert(note))}")
+    out.print(
+        f"model draft: {escape(inert(str(output)))} (mechanism.yaml, frames.csv"
+        f"{', meshes/' if (output / 'meshes').is_dir() else ''}); review what its comments "
+        f"say, then: cad2sim check {escape(inert(str(output)))}"
+    )
+
+
 @app.command("import-freecad")
 def import_freecad_command(
     assembly: Annotated[
