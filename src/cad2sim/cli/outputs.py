@@ -277,7 +277,10 @@ def import_step_command(
 @app.command("import-freecad")
 def import_freecad_command(
     assembly: Annotated[
-        Path, typer.Argument(metavar="ASSEMBLY", help="An Assembly4 assembly (.FCStd).")
+        Path,
+        typer.Argument(
+            metavar="ASSEMBLY", help="A FreeCAD 1.0 Assembly or an Assembly4 assembly (.FCStd)."
+        ),
     ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
     force: Annotated[
