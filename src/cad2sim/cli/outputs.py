@@ -265,13 +265,7 @@ def import_step_command(
 
     with err.status(f"reading {step.name}"):
         notes = _run(lambda: import_step(step, output, force))
-    for note in notes:
-        err.print(f"[yellow]note:[/] {escape(inert(note))}")
-    out.print(
-        f"model draft: {escape(inert(str(output)))} (mechanism.yaml, frames.csv"
-        f"{', meshes/' if (output / 'meshes').is_dir() else ''}); review what its comments "
-        f"say, then: cad2sim check {escape(inert(str(output)))}"
-    )
+    _drafted(notes, output)
 
 
 @app.command("import-freecad")
@@ -292,6 +286,11 @@ def import_freecad_command(
 
     with err.status(f"reading {assembly.name}"):
         notes = _run(lambda: import_freecad(assembly, output, force))
+    _drafted(notes, output)
+
+
+def _drafted(notes: list[str], output: Path) -> None:
+    """What an import says: its notes, then where the draft is and what to do next."""
     for note in notes:
         err.print(f"[yellow]note:[/] {escape(inert(note))}")
     out.print(

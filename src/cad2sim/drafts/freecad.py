@@ -12,7 +12,7 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -134,6 +134,44 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         }
         finish_draft(staging, folder, force, Path(path).name, meshes, notes)
     return notes
+
+
+def fixed_draft(
+    folder: Path,
+    force: bool,
+    label: str,
+    comments: list[str],
+    names: list[str],
+    parts: Sequence[tuple[Array, str, Callable[[], trimesh.Trimesh | None]]],
+    interest: Mapping[str, Array],
+    notes: list[str],
+) -> None:
+    """A draft whose links 2.. are fixed to link 1 (``names[0]``) at their saved poses: for
+    CAD that places parts without joints.  ``parts``: (pose in mm, comment, mesh maker) of
+    links 2..; ``interest``: frames of interest (mm)."""
+    frames: dict[str, Array] = {}
+    joints = []
+    for k, (pose, remark, _) in enumerate(parts, start=2):
+        frames[f"F_1_{k}_1"] = frames[f"F_1_{k}_{k}"] = pose
+        joints.append(_entry(f"1-{k}", {"type": "fixed"}) + _comment(remark))
+    frames.update(interest)
+    spec = [
+        *(f"# {line}" for line in comments),
+        _yaml("name", names[0]),
+        _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
+        "links:",
+        _entry(1, names[0]),
+        *(_entry(k, names[k - 1]) for k in range(2, len(names) + 1)),
+        "joints:",
+        *joints,
+        _yaml("tree", [f"1-{k}" for k in range(2, len(names) + 1)]),
+    ]
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with staged(folder.parent, ".cad2sim-import-") as staging:
+        _write_frames(staging / "frames.csv", frames)
+        (staging / "mechanism.yaml").write_text("\n".join(spec) + "\n")
+        meshes = {names[k - 1]: make for k, (_, _, make) in enumerate(parts, start=2)}
+        finish_draft(staging, folder, force, label, meshes, notes)
 
 
 def finish_draft(

@@ -10,15 +10,13 @@ from collections import Counter
 from functools import partial
 from pathlib import Path
 
-from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml, finish_draft
+from cad2sim.drafts.freecad import fixed_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_assembly import raw_properties
 from cad2sim.io.freecad_kinematics import identifier, unique
 from cad2sim.io.freecad_shapes import KINDS, component_mesh
-from cad2sim.staging import staged
 from cad2sim.text import inert
-from cad2sim.transforms import Array
 
 PART_TYPES = ("Part::Feature", "Part::FeaturePython", "PartDesign::Body", "App::Part")
 
@@ -51,47 +49,28 @@ def import_parts(assembly: FcAssembly, folder: Path, force: bool) -> list[str]:
     names = unique(
         [identifier(assembly.path.stem)] + [identifier(document.objects[p].label) for p in parts]
     )
-    frames: dict[str, Array] = {}
-    joints = []
-    for k, part in enumerate(parts, start=2):
-        pose = document.local(part)
-        frames[f"F_1_{k}_1"] = frames[f"F_1_{k}_{k}"] = pose
-        joints.append(
-            _entry(f"1-{k}", {"type": "fixed"})
-            + _comment(f"{document.objects[part].label}: fixed at its saved placement")
-        )
-    spec = "\n".join(
-        [
-            f"# Draft written by cad2sim import-freecad from {inert(label)}: complete it.",
-            f"# Its parts are placed by {workbench}, which cad2sim does not read: every part is",
-            "# a link fixed at its saved placement. Give each moving part its joint: its type",
-            "# here and its two frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor,",
-            "# z along its axis), or build the assembly with FreeCAD's Assembly workbench",
-            "# (FreeCAD 1.0), whose joints import-freecad reads.",
-            _yaml("name", names[0]),
-            _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
-            "links:",
-            _entry(1, names[0]) + _comment("the document"),
-            *(_entry(k, names[k - 1]) for k in range(2, len(names) + 1)),
-            "joints:",
-            *joints,
-            _yaml("tree", [f"1-{k}" for k in range(2, len(names) + 1)]),
-        ]
-    )
     notes = list(assembly.warnings)
     notes.append(
         f"{label}: its {len(parts)} parts are placed by {workbench}, which cad2sim does not "
         f"read; drafted fixed at their placements: give each moving part its joint"
     )
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    with staged(folder.parent, ".cad2sim-import-") as staging:
-        _write_frames(staging / "frames.csv", frames)
-        (staging / "mechanism.yaml").write_text(spec + "\n")
-        meshes = {
-            names[k - 1]: partial(component_mesh, assembly, part)
-            for k, part in enumerate(parts, start=2)
-        }
-        finish_draft(staging, folder, force, label, meshes, notes)
+    comments = [
+        f"Draft written by cad2sim import-freecad from {inert(label)}: complete it.",
+        f"Its parts are placed by {workbench}, which cad2sim does not read: every part is",
+        "a link fixed at its saved placement. Give each moving part its joint: its type",
+        "here and its two frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor,",
+        "z along its axis), or build the assembly with FreeCAD's Assembly workbench",
+        "(FreeCAD 1.0), whose joints import-freecad reads.",
+    ]
+    placed = [
+        (
+            document.local(part),
+            f"{inert(document.objects[part].label)}: fixed at its saved placement",
+            partial(component_mesh, assembly, part),
+        )
+        for part in parts
+    ]
+    fixed_draft(folder, force, label, comments, names, placed, {}, notes)
     return notes
 
 

@@ -13,19 +13,17 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
-from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml, finish_draft
+from cad2sim.drafts.freecad import fixed_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.freecad_kinematics import identifier, unique
-from cad2sim.io.occ import ocp_available, tessellate
+from cad2sim.io.freecad_shapes import shapes_mesh
+from cad2sim.io.occ import ocp_available
 from cad2sim.io.step import StepPart, named_placements, read_step
-from cad2sim.staging import staged
 from cad2sim.text import inert
 from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
-    import trimesh
+    pass
 
 INSTALL = "pip install 'cad2sim[cad]'"
 
@@ -47,66 +45,34 @@ def import_step(path: Path, folder: Path, force: bool = False) -> list[str]:
     for part in parts:
         instances.setdefault(part.name or "part", []).append(part)
     names = unique([identifier(path.stem)] + [identifier(name) for name in instances])
-    frames: dict[str, Array] = {}
-    joints = []
-    for k, (name, same) in enumerate(instances.items(), start=2):
-        pose = same[0].pose
-        frames[f"F_1_{k}_1"] = frames[f"F_1_{k}_{k}"] = pose
-        joints.append(
-            _entry(f"1-{k}", {"type": "fixed"})
-            + _comment(f"STEP part {name} ({len(same)} instance{'s' * (len(same) > 1)})")
-        )
     placed = named_placements(path)
-    used = set(frames)
+    interest: dict[str, Array] = {}
+    used = {f"F_1_{k}_{j}" for k in range(2, len(names) + 1) for j in (1, k)}
     for name, pose in placed.items():
         frame = f"F_1_{identifier(name)}"
         while frame in used:
             frame += "_"
         used.add(frame)
-        frames[frame] = pose
-    spec = "\n".join(
-        [
-            f"# Draft written by cad2sim import-step from {inert(label)}: complete it.",
-            "# STEP holds parts, not joints: every part name is a link fixed at its saved",
-            "# placement (all its instances together), every named coordinate system a frame of",
-            "# interest on link 1. Give each moving part its joint: its type here and its two",
-            "# frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor, z along its axis);",
-            "# move frames of interest to the link they belong to (F_<link>_<name>).",
-            _yaml("name", names[0]),
-            _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
-            "links:",
-            _entry(1, names[0]) + _comment("the assembly"),
-            *(_entry(k, names[k - 1]) for k in range(2, len(names) + 1)),
-            "joints:",
-            *joints,
-            _yaml("tree", [f"1-{k}" for k in range(2, len(names) + 1)]),
-        ]
-    )
+        interest[frame] = pose
+    comments = [
+        f"Draft written by cad2sim import-step from {inert(label)}: complete it.",
+        "STEP holds parts, not joints: every part name is a link fixed at its saved",
+        "placement (all its instances together), every named coordinate system a frame of",
+        "interest on link 1. Give each moving part its joint: its type here and its two",
+        "frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor, z along its axis);",
+        "move frames of interest to the link they belong to (F_<link>_<name>).",
+    ]
     notes = [
         f"{label}: {len(instances)} parts drafted as fixed links and {len(placed)} named "
         f"coordinate systems as frames of interest: give each moving part its joint"
     ]
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    with staged(folder.parent, ".cad2sim-import-") as staging:
-        _write_frames(staging / "frames.csv", frames)
-        (staging / "mechanism.yaml").write_text(spec + "\n")
-        meshes = {
-            names[k - 1]: partial(_mesh, same) for k, same in enumerate(instances.values(), start=2)
-        }
-        finish_draft(staging, folder, force, label, meshes, notes)
+    parts_of = [
+        (
+            same[0].pose,
+            f"STEP part {inert(name)} ({len(same)} instance{'s' * (len(same) > 1)})",
+            partial(shapes_mesh, [p.shape for p in same]),
+        )
+        for name, same in instances.items()
+    ]
+    fixed_draft(folder, force, label, comments, names, parts_of, interest, notes)
     return notes
-
-
-def _mesh(parts: list[StepPart]) -> trimesh.Trimesh | None:
-    """Every instance's solids as one mesh in the assembly's frame (mm)."""
-    import trimesh
-
-    meshes = []
-    for part in parts:
-        triangles = tessellate(part.shape)
-        if triangles is not None:
-            meshes.append(trimesh.Trimesh(*triangles, process=True))
-    if not meshes:
-        return None
-    mesh = trimesh.util.concatenate(meshes)
-    return mesh if isinstance(mesh, trimesh.Trimesh) and len(np.asarray(mesh.faces)) else None

@@ -39,6 +39,7 @@ __all__ = [
     "link_mesh",
     "link_shapes",
     "ocp_available",
+    "shapes_mesh",
 ]
 
 
@@ -79,10 +80,10 @@ KINDS = {  # FreeCAD type -> (one, several)
 
 def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
     """The shapes a link places, as one mesh in the assembly's frame (mm)."""
-    return _mesh(link_shapes(assembly, link))
+    return shapes_mesh(link_shapes(assembly, link))
 
 
-def _mesh(shapes: list[object]) -> trimesh.Trimesh | None:
+def shapes_mesh(shapes: list[object]) -> trimesh.Trimesh | None:
     """OpenCASCADE shapes tessellated into one mesh, or None when none has a surface."""
     import trimesh
 
@@ -115,7 +116,7 @@ def component_fingerprint(assembly: FcAssembly, name: str) -> list[object]:
 
 def component_mesh(assembly: FcAssembly, name: str) -> trimesh.Trimesh | None:
     """A component's solids as one mesh in the document's frame (mm)."""
-    return _mesh(component_shapes(assembly, name))
+    return shapes_mesh(component_shapes(assembly, name))
 
 
 def _component_stored(
