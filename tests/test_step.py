@@ -246,7 +246,7 @@ def test_instances_with_one_name_all_count_and_placeholder_names_are_no_frames(t
     write_boxes(path, cubes, extra_entities=extra + placement_lines(900101, "tip", (1.0, 2.0, 3.0)))
     with pytest.warns(cad2sim.Cad2SimWarning, match="3 coordinate systems named NONE"):
         cad = open_cad(path)
-        np.testing.assert_allclose(cad.frame("balls.step#tip")[:3, 3], [1.0, 2.0, 3.0])
+        np.testing.assert_allclose(cad.frame("balls.step#tip")[0][:3, 3], [1.0, 2.0, 3.0])
     solids = cad.parts["Ball"].solids()
     assert len(solids) == 14
     mass = sum(mass_properties(s, 1e9)[0] for s in solids)  # 1 kg per mm^3

@@ -9,7 +9,8 @@ exact mass properties of its solids.  Both are kept in the user's shape cache
 OpenCASCADE; frames never need it.
 
 - FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad`): frames ``<part>#<LCS>`` or
-  ``Parent Assembly#<LCS>``, parts by App::Link name.
+  ``Parent Assembly#<LCS>``, or a pin's geometry, ``<part>#<object>#Edge12``
+  (:mod:`cad2sim.io.freecad_elements`); parts by App::Link name.
 - STEP (.step/.stp, :mod:`cad2sim.io.step`): frames ``<file>#<name>`` of named
   AXIS2_PLACEMENT_3D, parts by instance (or product) name.
 """
@@ -31,6 +32,7 @@ from cad2sim.io import shape_cache
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_assembly import builtin_components
+from cad2sim.io.freecad_elements import element_frame, is_element
 from cad2sim.io.freecad_shapes import (
     component_fingerprint,
     component_shapes,
@@ -44,6 +46,7 @@ from cad2sim.io.spec_sections import AXIS_TURNS
 from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
+from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.text import shown
 from cad2sim.transforms import Array, axis_rotation
 
@@ -70,7 +73,9 @@ class CadFile:
     """What the model needs from a CAD file, whatever its format."""
 
     path: Path
-    frame: Callable[[str], Array]  # a CAD frame path -> its pose (mm); ModelError if unknown
+    # a CAD frame path -> its pose (mm) and whether only its z axis is fixed (a cylindrical
+    # face); ModelError if unknown
+    frame: Callable[[str], tuple[Array, bool]]
     parts: dict[str, CadPart]
 
 
@@ -83,7 +88,7 @@ def open_cad(path: Path) -> CadFile:
         step_parts = read_step(path)
         named = named_placements(path)
 
-        def step_frame(cad_frame: str) -> Array:
+        def step_frame(cad_frame: str) -> tuple[Array, bool]:
             key = cad_frame.partition("#")[2]
             if key not in named:
                 raise ModelError(
@@ -97,7 +102,7 @@ def open_cad(path: Path) -> CadFile:
                         )
                     ]
                 )
-            return named[key]
+            return named[key], False
 
         digest = shape_cache.file_digest(path)
         instances: dict[str, list] = {}  # a name -> every instance of it (14 balls named Ball)
@@ -136,7 +141,13 @@ def open_cad(path: Path) -> CadFile:
                 partial(str, "holds no solids"),
             ),
         )
-    return CadFile(path, assembly.resolve, parts)
+
+    def freecad_frame(cad_frame: str) -> tuple[Array, bool]:
+        if is_element(cad_frame):
+            return element_frame(assembly, cad_frame)
+        return assembly.resolve(cad_frame), False
+
+    return CadFile(path, freecad_frame, parts)
 
 
 @dataclass(frozen=True)
@@ -157,10 +168,12 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
         cad = open_cad(folder / spec.cad.file)
     except ModelError as error:
         return CadShapes([], {}, {}, []), list(error.problems)
-    rows, problems = [], []
-    for n, (name, cad_frame) in enumerate(spec.cad.frames.items()):
+    poses: dict[str, Array] = {}
+    along: set[str] = set()  # frames whose origin may slide along their z axis
+    problems = []
+    for name, cad_frame in spec.cad.frames.items():
         try:
-            T = cad.frame(cad_frame).copy()
+            T, slides = cad.frame(cad_frame)
         except ModelError as error:
             problems += [
                 Problem(
@@ -172,11 +185,20 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
                 for p in error.problems
             ]
             continue
+        T = T.copy()
         T[:3, 3] *= MM
         if name in spec.cad.axes:  # the joint's axis is another axis of the CAD frame
             axis, degrees = AXIS_TURNS[spec.cad.axes[name]]
             T = T @ axis_rotation(axis, math.radians(degrees))
-        rows.append(FrameRow(name, T, n, file=label, where=f"frames.{name} ({cad_frame})"))
+            slides = slides and spec.cad.axes[name] in ("z", "-z")
+        poses[name] = T
+        if slides:
+            along.add(name)
+    _slide_to_partners(poses, along)
+    rows = [
+        FrameRow(name, T, n, file=label, where=f"frames.{name} ({spec.cad.frames[name]})")
+        for n, (name, T) in enumerate(poses.items())
+    ]
     meshes: dict[int, Path] = {}
     no_mesh: dict[int, str] = {}
     links = {link.name: link.index for link in spec.links}
@@ -202,6 +224,21 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
         else:
             no_mesh[links[link]] = f"{', '.join(names)}: {mesh}"
     return CadShapes(rows, meshes, no_mesh, [cad.path]), problems
+
+
+def _slide_to_partners(poses: dict[str, Array], along: set[str]) -> None:
+    """A cylindrical face fixes an axis, not a point: its frame's origin goes to the point of
+    the axis nearest its joint partner's origin (F_i_j_i <-> F_i_j_j), so the pair coincides."""
+    for name in sorted(along):
+        key = parse_frame_name(name)
+        if not isinstance(key, JointFrameName):
+            continue
+        partner = f"F_{key.i}_{key.j}_{key.j if key.k == key.i else key.i}"
+        if partner not in poses or (partner in along and partner > name):
+            continue  # two faces: the second one slides onto the first's middle
+        T = poses[name]
+        z = T[:3, 2]
+        T[:3, 3] += z * float(z @ (poses[partner][:3, 3] - T[:3, 3]))
 
 
 def _tessellate(parts: list[CadPart], scale: float) -> trimesh.Trimesh | str:

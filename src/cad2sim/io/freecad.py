@@ -257,13 +257,7 @@ class FcAssembly:
         """Pose of ``Parent Assembly#LCS_x`` or ``<link>#LCS_y`` in the assembly's frame, using the
         placements FreeCAD stored."""
         owner, _, name = path.partition("#")
-        if owner == PARENT_ASSEMBLY or owner == "":
-            return self.document.local(name)
-        links = {o.name: o for o in self.links}
-        if owner not in links:
-            raise self.document.error(owner, f"is not a link of the assembly (in {shown(path)})")
-        link = links[owner]
-        document, root = self.linked(link)
+        document, root, T_root = self.owner(owner, path)
         if name not in document.objects:
             raise ModelError(
                 [
@@ -274,7 +268,18 @@ class FcAssembly:
                     )
                 ]
             )
-        return self.stored(link) @ document.local(name, root)
+        return T_root @ document.local(name, root)
+
+    def owner(self, owner: str, path: str) -> tuple[FcDocument, str | None, Array]:
+        """What ``owner`` in a frame path names: ``Parent Assembly`` (or empty) -> the assembly's
+        document; a link -> the document and root object it places, and where (mm)."""
+        if owner == PARENT_ASSEMBLY or owner == "":
+            return self.document, None, np.eye(4)
+        links = {o.name: o for o in self.links}
+        if owner not in links:
+            raise self.document.error(owner, f"is not a link of the assembly (in {shown(path)})")
+        document, root = self.linked(links[owner])
+        return document, root, self.stored(links[owner])
 
     def frames(self) -> dict[str, Array]:
         """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm)."""

@@ -100,7 +100,7 @@ def component_shapes(assembly: FcAssembly, name: str) -> list[object]:
     or Body placed in the assembly itself), moved into the document's frame (mm)."""
     out = []
     for (doc, file), T in _component_stored(assembly, name):
-        shape = _read_brep(doc, file)
+        shape = read_brep(doc, file)
         if shape is not None:
             out.append(moved(shape, T))
     return out
@@ -135,7 +135,7 @@ def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:
     document, root = assembly.linked(link)
     out = []
     for (doc, file), T in _stored(assembly, document, root, assembly.stored(link)):
-        shape = _read_brep(doc, file)
+        shape = read_brep(doc, file)
         if shape is not None:
             out.append(moved(shape, T))
     return out
@@ -177,7 +177,7 @@ def _stored(
     return out
 
 
-def _read_brep(document: FcDocument, shape_file: str) -> object | None:
+def read_brep(document: FcDocument, shape_file: str) -> object | None:
     """A BRep file stored in the .FCStd, as an OpenCASCADE shape."""
     from OCP.BRep import BRep_Builder
     from OCP.BRepTools import BRepTools

@@ -8,6 +8,7 @@ import importlib.util
 import os
 import sys
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -96,3 +97,86 @@ def moved(shape: object, T: Array) -> object:
     transform = gp_Trsf()
     transform.SetValues(*T[:3].ravel())
     return shape.Moved(TopLoc_Location(transform))  # type: ignore[attr-defined]
+
+
+SUB_SHAPE_KINDS = ("Vertex", "Edge", "Face")
+
+
+def sub_shape(shape: object, kind: str, index: int) -> tuple[object | None, int]:
+    """The ``index``-th (1-based) vertex, edge or face of a shape as FreeCAD numbers them
+    (``Edge12``: the order of OpenCASCADE's TopExp::MapShapes), and how many there are."""
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
+    from OCP.TopExp import TopExp
+
+    try:  # OCP 7.8+
+        from OCP.collections import IndexedMap_TopoDS_Shape_TopTools_ShapeMapHasher as ShapeMap
+    except ImportError:  # OCP 7.7
+        from OCP.TopTools import TopTools_IndexedMapOfShape as ShapeMap
+
+    kinds = dict(zip(SUB_SHAPE_KINDS, (TopAbs_VERTEX, TopAbs_EDGE, TopAbs_FACE), strict=True))
+    found = ShapeMap()
+    TopExp.MapShapes_s(shape, kinds[kind], found)
+    count = found.Extent()
+    return (found.FindKey(index) if 1 <= index <= count else None), count
+
+
+@dataclass(frozen=True)
+class Element:
+    """The geometry of a vertex, circular edge or cylindrical face (mm): a point, and for
+    circles and cylinders their axis (``z``), reference direction (``x``) and, for a cylinder,
+    the extent along the axis.  ``kind`` names what it is when it is none of these."""
+
+    kind: str  # "vertex", "circle", "cylinder", or e.g. "line edge"
+    point: Array | None = None
+    z: Array | None = None
+    x: Array | None = None
+    extent: tuple[float, float] = (0.0, 0.0)
+
+
+def element_geometry(sub: object) -> Element:
+    """What a sub-shape from :func:`sub_shape` is, with its position where it has one."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+    from OCP.BRepTools import BRepTools
+    from OCP.GeomAbs import GeomAbs_Circle, GeomAbs_Cylinder
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+    from OCP.TopoDS import TopoDS
+
+    def vector(v: object) -> Array:
+        return np.array([v.X(), v.Y(), v.Z()])  # type: ignore[attr-defined]
+
+    kind = sub.ShapeType()  # type: ignore[attr-defined]
+    if kind == TopAbs_VERTEX:
+        return Element("vertex", vector(BRep_Tool.Pnt_s(TopoDS.Vertex(sub))))
+    if kind == TopAbs_EDGE:
+        curve = BRepAdaptor_Curve(TopoDS.Edge(sub))
+        if curve.GetType() != GeomAbs_Circle:
+            return Element(f"{_type_name(curve.GetType())} edge")
+        position = curve.Circle().Position()
+        return Element(
+            "circle",
+            vector(position.Location()),
+            vector(position.Direction()),
+            vector(position.XDirection()),
+        )
+    face = TopoDS.Face(sub)
+    surface = BRepAdaptor_Surface(face)
+    if surface.GetType() != GeomAbs_Cylinder:
+        return Element(f"{_type_name(surface.GetType())} face")
+    position = surface.Cylinder().Position()
+    _, _, v_min, v_max = BRepTools.UVBounds_s(face)  # v runs along the axis, in mm
+    return Element(
+        "cylinder",
+        vector(position.Location()),
+        vector(position.Direction()),
+        vector(position.XDirection()),
+        (v_min, v_max),
+    )
+
+
+def _type_name(value: object) -> str:
+    """``GeomAbs_BSplineCurve`` -> ``bspline``."""
+    name = str(getattr(value, "name", value))
+    for part in ("GeomAbs_", "Curve", "Surface"):
+        name = name.replace(part, "")
+    return name.lower()

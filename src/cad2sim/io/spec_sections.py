@@ -238,8 +238,9 @@ def parse_cad(
             if not isinstance(ref, str) or "#" not in ref:
                 r.add(
                     where,
-                    f"expected '<part>#<LCS>' (or 'Parent Assembly#<LCS>'), or "
-                    f"{{cad: '<part>#<LCS>', z: y}}, found {shown(ref)}",
+                    f"expected '<part>#<LCS>' (or 'Parent Assembly#<LCS>'), a part's "
+                    f"element ('<part>#<object>#Edge12': a circular edge, a cylindrical face, "
+                    f"a vertex), or {{cad: '<part>#<LCS>', z: y}}, found {shown(ref)}",
                 )
                 continue
             mapping[str(key)] = ref
