@@ -9,10 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+import yaml
 from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.cli import app
+from cad2sim.drafts.freecad import import_freecad
 from cad2sim.io.freecad import FcAssembly, read_document
 from cad2sim.io.freecad_shapes import ocp_available
 from conftest import DATA, EXAMPLES
@@ -98,16 +100,53 @@ def test_broken_inputs_name_the_file_and_object(tmp_path):
         read_document(empty)
     lonely = tmp_path / "asm.FCStd"
     lonely.write_bytes((SAMPLES / ASSEMBLIES[0]).read_bytes())  # its parts are not beside it
-    with pytest.raises(cad2sim.ModelError) as missing:  # every missing file at once
-        FcAssembly(lonely)
-    assert [p.where for p in missing.value.problems] == [
-        "object axis",
-        "object bearing_1, bearing_2, bearing_3",
+    warnings = FcAssembly(lonely).warnings  # every missing file at once, and going on
+    assert warnings == [
+        f"asm.FCStd: object {users}: links to '{file}', which is missing (not beside "
+        f"asm.FCStd): going on without its shapes and coordinate systems"
+        for users, file in (
+            ("axis", "axis.FCStd"),
+            ("bearing_1, bearing_2, bearing_3", "bearing.FCStd"),
+        )
     ]
-    assert "links to 'axis.FCStd', which is missing" in str(missing.value)
+    with pytest.raises(cad2sim.ModelError, match=r"links to 'bearing\.FCStd', which is missing"):
+        FcAssembly(lonely).resolve("bearing_1#LCS_2")  # a coordinate system in that file
     assembly = FcAssembly(SAMPLES / ASSEMBLIES[0])
     with pytest.raises(cad2sim.ModelError, match=r"axis.FCStd: object LCS_9: no such LCS"):
         assembly.resolve("axis#LCS_9")
+
+
+@pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+def test_missing_and_miscased_files_leave_a_draft_without_their_shapes(tmp_path):
+    """The first example without axis.FCStd and with bearing.FCStd saved as Bearing.fcstd:
+    the attachments whose LCS are known (the axis's own, where its attachment puts it) stay
+    joints, the one attached to an LCS inside the missing file is fixed and said, and the
+    bearings keep their meshes."""
+    folder = tmp_path / "cad"
+    folder.mkdir()
+    shutil.copy(SAMPLES / ASSEMBLIES[0], folder)
+    shutil.copy(SAMPLES / "Asm4_Example1" / "bearing.FCStd", folder / "Bearing.fcstd")
+    notes = import_freecad(folder / "asm_tuto1.FCStd", tmp_path / "model")
+    assert any("links to 'axis.FCStd', which is missing" in n for n in notes)
+    assert any("found as Bearing.fcstd (the case differs)" in n for n in notes)
+    assert any(n.startswith("bearing_3: its attachment axis#LCS_1 cannot be read") for n in notes)
+    spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
+    assert spec["joints"] == {
+        "1-2": {"type": "revolute"},
+        "2-3": {"type": "revolute"},
+        "2-4": {"type": "fixed"},
+        "3-5": {"type": "revolute"},
+    }
+    mech = cad2sim.load(tmp_path / "model")
+    reference = FcAssembly(SAMPLES / ASSEMBLIES[0])
+    # bearing_1's frames came through the missing axis file's attachment LCS: exactly FreeCAD's
+    np.testing.assert_allclose(
+        mech.model.frame["F_2_3_3"].pose[:3, 3] * 1e3,
+        reference.resolve("bearing_1#LCS_1")[:3, 3],
+        atol=1e-9,
+    )
+    meshes = sorted(p.name for p in (tmp_path / "model" / "meshes").iterdir())
+    assert meshes == ["bearing_1.stl", "bearing_2.stl", "bearing_3.stl"]
 
 
 def test_a_linked_file_whose_name_differs_in_case_is_found_and_said(tmp_path):

@@ -299,9 +299,10 @@ def test_synthetic_joints_types_limits_and_what_is_not_imported(tmp_path):
     assert spec["joints"]["2-3"]["type"] == "prismatic"
     assert "# not imported: FreeCAD Distance Gap (no lower pair)" in text
     assert "# not imported: FreeCAD Gears Gearing (a coupling of joints cad2sim could" in text
-    assert any("Gears Gearing not imported: B is not moved by a joint" in n for n in notes)
+    assert any("Gears Gearing not imported: gears and belts tie two pins" in n for n in notes)
     assert "# not imported: FreeCAD Revolute Spare (deactivated)" in text
-    assert any("B" in n and "left out" in n for n in notes)  # only the inactive joint reaches B
+    # only the deactivated joint reaches B: it stays where it was saved
+    assert "1-4: {type: fixed, name: unjoined_p}   # GUESSED: no joint in the CAD" in text
     mech = cad2sim.load(tmp_path / "model")
     # FreeCAD's slide length is J's origin along z of I: 150 mm at the saved pose... relative
     # to I at 100 mm: 50 mm; its limits 20..80 mm become q in -30..30 mm

@@ -78,20 +78,24 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
     for name in order[1:]:
         link = by_name[name]
         i, j = number[parent_of[name]], number[name]
-        if link.attached_to and link.attached_by:
-            parent_lcs = link.attached_to if "#" in link.attached_to else f"#{link.attached_to}"
-            own = f"{name}#{link.attached_by.split('#', 1)[-1]}"
-            owner = parent_lcs.partition("#")[0] or PARENT_ASSEMBLY
-            key_parent = f"{owner}#{parent_lcs.partition('#')[2]}"
-            # the AttachmentOffset belongs to the parent's side: with it, the pair coincides
-            offset = link.offset if link.offset is not None else np.eye(4)
-            frames[f"F_{i}_{j}_{i}"] = assembly.resolve(link.attached_to) @ offset
-            frames[f"F_{i}_{j}_{j}"] = assembly.resolve(own)
+        attachment = _attachment_frames(assembly, link) if link.attached_to else None
+        if isinstance(attachment, str):  # attached, but through a file that is missing
+            T = assembly.stored(link)
+            frames[f"F_{i}_{j}_{i}"] = frames[f"F_{i}_{j}_{j}"] = T
+            joint_lines.append(
+                _entry(f"{i}-{j}", {"type": "fixed"})
+                + _comment(f"GUESSED: fixed at its placement; {attachment}")
+            )
+            notes.append(f"{link.label}: {attachment}; its joint is written as fixed")
+        elif attachment is not None:
+            (F_i, key_parent), (F_j, own) = attachment
+            frames[f"F_{i}_{j}_{i}"], frames[f"F_{i}_{j}_{j}"] = F_i, F_j
             used.update({key_parent, own})
             joint_lines.append(
                 _entry(f"{i}-{j}", {"type": "revolute"})
                 + _comment(
-                    f"guessed: {link.label} attached by {own.split('#')[1]} to {link.attached_to}"
+                    f"GUESSED revolute about z: {link.label} attached by "
+                    f"{own.split('#')[1]} to {link.attached_to}"
                 )
             )
         else:
@@ -134,6 +138,25 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         }
         finish_draft(staging, folder, force, Path(path).name, meshes, notes)
     return notes
+
+
+def _attachment_frames(
+    assembly: FcAssembly, link: FcObject
+) -> tuple[tuple[Array, str], tuple[Array, str]] | str:
+    """An attachment's two frames (mm) with the LCS each comes from, or why they cannot be
+    read (the parent's LCS is in a missing file)."""
+    assert link.attached_to is not None
+    parent_lcs = link.attached_to if "#" in link.attached_to else f"#{link.attached_to}"
+    own = f"{link.name}#{(link.attached_by or '').split('#', 1)[-1]}"
+    owner = parent_lcs.partition("#")[0] or PARENT_ASSEMBLY
+    # the AttachmentOffset belongs to the parent's side: with it, the pair coincides
+    offset = link.offset if link.offset is not None else np.eye(4)
+    try:
+        F_i = assembly.resolve(link.attached_to) @ offset
+        F_j = assembly.resolve(own)
+    except ModelError as error:
+        return f"its attachment {link.attached_to} cannot be read: {error.problems[0].message}"
+    return (F_i, f"{owner}#{parent_lcs.partition('#')[2]}"), (F_j, own)
 
 
 def fixed_draft(

@@ -75,8 +75,11 @@ def _spec(label: str, kinematics: CadKinematics) -> str:
     joints = entries["joints"]
     assert isinstance(joints, dict)
     for p in k.pairs:
-        remark = f"FreeCAD {p.joint.type} {p.joint.label}: "
-        remark += f"{p.joint.first.element} / {p.joint.second.element}"
+        if not p.joint.name:  # not in the CAD
+            remark = "GUESSED: no joint in the CAD ties this part; fixed where it was saved"
+        else:
+            remark = f"FreeCAD {p.joint.type} {p.joint.label}: "
+            remark += f"{p.joint.first.element} / {p.joint.second.element}"
         if p.note:
             remark += f"; {p.note}"
         lines.append(_entry(f"{p.i}-{p.j}", joints[f"{p.i}-{p.j}"]) + _comment(remark))

@@ -34,6 +34,7 @@ from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_assembly import builtin_components
 from cad2sim.io.freecad_elements import element_frame, is_element
 from cad2sim.io.freecad_shapes import (
+    component_contents,
     component_fingerprint,
     component_shapes,
     link_contents,
@@ -138,7 +139,7 @@ def open_cad(path: Path) -> CadFile:
             CadPart(
                 partial(component_shapes, assembly, component),
                 partial(component_fingerprint, assembly, component),
-                partial(str, "holds no solids"),
+                partial(component_contents, assembly, component),
             ),
         )
 

@@ -41,6 +41,14 @@ class FcObject:
     attached_by: str | None = None
     offset: Array | None = None  # AttachmentOffset
     shape: str | None = None  # the BRep file in the zip
+    visible: bool | None = None  # as saved (FreeCAD 1.0 stores it); None when not stored
+
+    @property
+    def solid(self) -> bool:
+        """Whether it is a solid: a Body or a Part workbench feature (Box, Extrusion, Fuse, ...)
+        with a stored shape."""
+        kind = self.type == "PartDesign::Body" or self.type.startswith("Part::")
+        return kind and self.shape is not None
 
 
 @dataclass
@@ -154,6 +162,10 @@ def read_document(path: Path) -> FcDocument:
         obj.attached_to = _string(properties.get("AttachedTo"))
         obj.attached_by = _string(properties.get("AttachedBy"))
         obj.offset = _placement(properties.get("AttachmentOffset"), label, name)
+        visibility = properties.get("Visibility")
+        flag = visibility.find("Bool") if visibility is not None else None
+        if flag is not None:
+            obj.visible = flag.get("value") == "true"
         shape = properties.get("Shape")
         part = shape.find("Part") if shape is not None else None
         if part is not None:
@@ -173,15 +185,17 @@ class FcAssembly:
         self.path = Path(path)
         self.document = read_document(self.path)
         self._documents: dict[Path, FcDocument] = {self.path.resolve(): self.document}
-        self.warnings: list[str] = []  # linked files found under another case
+        self.warnings: list[str] = []  # linked files found under another case, or missing
+        self.missing: dict[tuple[Path, str], Problem] = {}  # (document, file) -> what is wrong
         self._files_of = {self.path.resolve(): self._linked_files(self.document)}
 
     def _linked_files(self, document: FcDocument) -> dict[str, Path]:
         """Every file the document's links name -> the file on disk: the exact name, else the
-        one name in that folder that differs only in case (with a warning); every file that is
-        missing is reported at once."""
+        one name in that folder that differs only in case (with a warning).  Missing files are
+        kept in ``missing`` and warned about, all at once: frames do not need them (a link's
+        own LCS is where its attachment puts it), so only what does need them fails, naming
+        the file."""
         out: dict[str, Path] = {}
-        problems = []
         files = {o.linked[0] for o in document.objects.values() if o.linked and o.linked[0]}
         for file in sorted(files):
             target = document.path.parent / file
@@ -202,16 +216,23 @@ class FcAssembly:
                 )
                 continue
             users = [o.name for o in document.objects.values() if o.linked and o.linked[0] == file]
-            problems.append(
-                Problem(
-                    document.path.name,
-                    f"object {', '.join(users)}",
-                    f"links to {shown(file)}, which is missing (looked for {target})",
-                )
+            problem = Problem(
+                document.path.name,
+                f"object {', '.join(users)}",
+                f"links to {shown(file)}, which is missing (not beside {document.path.name})",
             )
-        if problems:
-            raise ModelError(problems)
+            self.missing[(document.path.resolve(), file)] = problem
+            self.warnings.append(f"{problem}: going on without its shapes and coordinate systems")
         return out
+
+    def missing_file(self, document: FcDocument, link: FcObject) -> Problem | None:
+        """Why the document a link inside ``document`` places cannot be read, if it cannot."""
+        if link.linked is None or not link.linked[0]:
+            return None
+        key = document.path.resolve()
+        if key not in self._files_of:
+            self._files_of[key] = self._linked_files(document)
+        return self.missing.get((key, link.linked[0]))
 
     @property
     def links(self) -> list[FcObject]:
@@ -229,10 +250,10 @@ class FcAssembly:
         file, name = link.linked
         if not file:
             return document, name
-        key = document.path.resolve()
-        if key not in self._files_of:
-            self._files_of[key] = self._linked_files(document)
-        target = self._files_of[key][file].resolve()
+        problem = self.missing_file(document, link)
+        if problem is not None:
+            raise ModelError([problem])
+        target = self._files_of[document.path.resolve()][file].resolve()
         if target not in self._documents:
             self._documents[target] = read_document(target)
         return self._documents[target], name
@@ -257,6 +278,17 @@ class FcAssembly:
         """Pose of ``Parent Assembly#LCS_x`` or ``<link>#LCS_y`` in the assembly's frame, using the
         placements FreeCAD stored."""
         owner, _, name = path.partition("#")
+        link = next((o for o in self.links if o.name == owner), None)
+        if (
+            link is not None
+            and link.attached_by
+            and link.attached_to
+            and name == link.attached_by.split("#")[-1]
+            and self.missing_file(self.document, link) is not None
+        ):
+            # the link's own LCS is where its attachment puts it: no need for its file
+            offset = link.offset if link.offset is not None else np.eye(4)
+            return self.resolve(link.attached_to) @ offset
         document, root, T_root = self.owner(owner, path)
         if name not in document.objects:
             raise ModelError(
@@ -287,6 +319,8 @@ class FcAssembly:
             f"{PARENT_ASSEMBLY}#{name}": self.document.local(name) for name in self.document.lcs()
         }
         for link in self.links:
+            if self.missing_file(self.document, link) is not None:
+                continue  # its coordinate systems are in the missing file
             document, root = self.linked(link)
             for name in document.lcs(root):
                 out[f"{link.name}#{name}"] = self.stored(link) @ document.local(name, root)

@@ -20,7 +20,7 @@ import numpy as np
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io import shape_cache
 from cad2sim.io.freecad import FcAssembly, FcDocument
-from cad2sim.io.freecad_shapes import SOLID_TYPES, read_brep
+from cad2sim.io.freecad_shapes import read_brep
 from cad2sim.io.occ import element_geometry, ocp_available, sub_shape
 from cad2sim.text import shown
 from cad2sim.transforms import Array, from_rt, invert
@@ -117,16 +117,10 @@ def _shape_frame(document: FcDocument, root: str | None, name: str) -> Array:
 
 def _only_solid(document: FcDocument, root: str | None, path: str) -> str:
     """The one solid of a part, for ``<link>#Edge12`` without an object."""
-    if root is not None and document.objects[root].type in SOLID_TYPES:
+    if root is not None and document.objects[root].solid:
         return root
     members = document.objects[root].group if root is not None else list(document.objects)
-    solids = [
-        n
-        for n in members
-        if n in document.objects
-        and document.objects[n].type in SOLID_TYPES
-        and document.objects[n].shape
-    ]
+    solids = [n for n in members if n in document.objects and document.objects[n].solid]
     if len(solids) != 1:
         raise _error(
             document,

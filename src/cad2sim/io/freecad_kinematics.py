@@ -27,7 +27,7 @@ import numpy as np
 
 from cad2sim.errors import Cad2SimWarning, ModelError, Problem
 from cad2sim.io.frames_csv import FrameRow
-from cad2sim.io.freecad_assembly import COUPLINGS, FcBuiltinAssembly, FcJoint
+from cad2sim.io.freecad_assembly import COUPLINGS, Connector, FcBuiltinAssembly, FcJoint
 from cad2sim.transforms import Array
 from cad2sim.units import Units
 
@@ -138,20 +138,30 @@ def read_kinematics(path: Path) -> CadKinematics:
             ]
         )
     tree = _spanning_tree(lower_pairs, ground)
+    while unjoined := [p for p in assembly.parts if p not in _reached(tree, ground)]:
+        # a part (or group of parts) no joint ties to the ground stays where it was saved
+        lower_pairs.append(_fixed_in_place(assembly, ground, unjoined[0]))
+        notes.append(
+            f"no joint connects {assembly.document.objects[unjoined[0]].label} to the ground: "
+            f"fixed where it was saved (give it its joint)"
+        )
+        tree = _spanning_tree(lower_pairs, ground)
     number = {ground: 1}
-    queue = deque([ground])
-    while queue:  # breadth-first along the tree: parents numbered before children
-        part = queue.popleft()
-        for joint in tree:
-            ends = (joint.first.part, joint.second.part)
-            if part in ends:
-                other = ends[1] if ends[0] == part else ends[0]
-                if other not in number:
-                    number[other] = len(number) + 1
-                    queue.append(other)
-    unreached = [p for p in assembly.parts if p not in number]
-    if unreached:
-        notes.append(f"no joint connects {', '.join(unreached)} to the ground: left out")
+    cad_tree = [joint for joint in tree if joint.name]
+    # breadth-first along the CAD's joints: parents numbered before children; then the parts
+    # fixed in place, so that they come last
+    for start in [ground] + [j.second.part for j in tree if not j.name]:
+        number.setdefault(start, len(number) + 1)
+        queue = deque([start])
+        while queue:
+            part = queue.popleft()
+            for joint in cad_tree:
+                ends = (joint.first.part, joint.second.part)
+                if part in ends:
+                    other = ends[1] if ends[0] == part else ends[0]
+                    if other not in number:
+                        number[other] = len(number) + 1
+                        queue.append(other)
     pairs, seen = [], set()
     for joint in lower_pairs:
         a, b = joint.first.part, joint.second.part
@@ -218,6 +228,28 @@ def unique(names: list[str]) -> list[str]:
 # Which joints the spanning tree takes first: a loop is cut where a closing joint is easiest for
 # the solvers and every format (MJCF closes only revolute, spherical and fixed cut joints).
 TREE_PREFERENCE = {"fixed": 0, "prismatic": 1, "cylindrical": 2, "revolute": 3, "spherical": 4}
+
+
+def _reached(tree: list[FcJoint], ground: str) -> set[str]:
+    return {ground} | {c.part for joint in tree for c in (joint.first, joint.second)}
+
+
+def _fixed_in_place(assembly: FcBuiltinAssembly, ground: str, part: str) -> FcJoint:
+    """A fixed joint holding ``part`` to the ground at its saved pose (not in the CAD)."""
+    pose = assembly.pose(part)
+    label = f"unjoined_{assembly.document.objects[part].label}"
+    return FcJoint(
+        "",
+        label,
+        "Fixed",
+        Connector(ground, pose, ""),
+        Connector(part, pose, ""),
+        True,
+        (None, None),
+        (None, None),
+        0.0,
+        0.0,
+    )
 
 
 def _spanning_tree(joints: list[FcJoint], ground: str) -> list[FcJoint]:

@@ -30,9 +30,8 @@ from cad2sim.transforms import Array
 if TYPE_CHECKING:
     import trimesh
 
-SOLID_TYPES = ("PartDesign::Body", "Part::Feature", "Part::FeaturePython")
-
 __all__ = [
+    "component_contents",
     "component_mesh",
     "link_contents",
     "link_fingerprint",
@@ -46,6 +45,9 @@ __all__ = [
 def link_fingerprint(assembly: FcAssembly, link: FcObject) -> list[object]:
     """What a link's solids depend on: each stored shape's document digest, its name in the
     document, and where it sits (read from Document.xml alone, no OpenCASCADE)."""
+    missing = assembly.missing_file(assembly.document, link)
+    if missing is not None:
+        return ["missing", missing.message]
     document, root = assembly.linked(link)
     return [
         [file_digest(doc.path), file, np.round(T, 12).tolist()]
@@ -55,7 +57,10 @@ def link_fingerprint(assembly: FcAssembly, link: FcObject) -> list[object]:
 
 def link_contents(assembly: FcAssembly, link: FcObject) -> str:
     """What the part a link places holds, when it holds no solids: "holds no solids, only 8
-    sketches, 5 coordinate systems"."""
+    sketches, 5 coordinate systems", or that its file is missing."""
+    missing = assembly.missing_file(assembly.document, link)
+    if missing is not None:
+        return missing.message
     document, root = assembly.linked(link)
     kinds = Counter(
         document.objects[n].type for n in document.objects[root].group if n in document.objects
@@ -114,6 +119,13 @@ def component_fingerprint(assembly: FcAssembly, name: str) -> list[object]:
     ]
 
 
+def component_contents(assembly: FcAssembly, name: str) -> str:
+    """Why a component has no solids: its file is missing, or it holds none."""
+    obj = assembly.document.objects[name]
+    missing = assembly.missing_file(assembly.document, obj) if obj.type == LINK_TYPE else None
+    return missing.message if missing is not None else "holds no solids"
+
+
 def component_mesh(assembly: FcAssembly, name: str) -> trimesh.Trimesh | None:
     """A component's solids as one mesh in the document's frame (mm)."""
     return shapes_mesh(component_shapes(assembly, name))
@@ -125,13 +137,18 @@ def _component_stored(
     document = assembly.document
     obj = document.objects[name]
     if obj.type == LINK_TYPE:
+        if assembly.missing_file(document, obj) is not None:
+            return []
         linked, root = assembly.linked_from(document, obj)
         return _stored(assembly, linked, root, document.local(name))
     return _stored(assembly, document, name, document.local(name))
 
 
 def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:
-    """The solids a link places, as OpenCASCADE shapes moved into the assembly's frame (mm)."""
+    """The solids a link places, as OpenCASCADE shapes moved into the assembly's frame (mm);
+    none when its file is missing."""
+    if assembly.missing_file(assembly.document, link) is not None:
+        return []
     document, root = assembly.linked(link)
     out = []
     for (doc, file), T in _stored(assembly, document, root, assembly.stored(link)):
@@ -160,7 +177,7 @@ def _stored(
         )
     inside = (*inside, here)
     obj = document.objects[root]
-    if obj.type in SOLID_TYPES and (obj.shape or obj.type == "PartDesign::Body"):
+    if obj.type == "PartDesign::Body" or obj.solid:  # a link shows it, hidden or not
         inverse = np.linalg.inv(obj.placement) if obj.placement is not None else np.eye(4)
         return [((document, obj.shape), T_world_root @ inverse)] if obj.shape else []
     out = []
@@ -168,9 +185,14 @@ def _stored(
         child = document.objects.get(name)
         if child is None:
             continue
-        if child.type in SOLID_TYPES and child.shape:
+        if child.solid and child.shape and child.visible is not False:
+            # hidden solids are not shown (those a Fuse or Cut consumed, for one)
             out.append(((document, child.shape), T_world_root))
-        elif child.type == LINK_TYPE and child.linked is not None:
+        elif (
+            child.type == LINK_TYPE
+            and child.linked is not None
+            and assembly.missing_file(document, child) is None  # warned about when opened
+        ):
             linked, linked_root = assembly.linked_from(document, child)
             placement = child.placement if child.placement is not None else np.eye(4)
             out += _stored(assembly, linked, linked_root, T_world_root @ placement, inside)
