@@ -103,7 +103,10 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
             folder / DYNAMICS, DYNAMICS, spec.units, spec.links
         )
         problems += dynamics_problems
-        exact = cad_inertials(folder, spec, densities) if not problems else {}
+        try:  # even with other problems, so that a density is not blamed on the mesh
+            exact = cad_inertials(folder, spec, densities)
+        except ModelError:  # the CAD file cannot be read: read_cad said so
+            exact = {}
         inertials.update(exact)  # solids with a density: exact B-rep mass properties
         densities = {k: v for k, v in densities.items() if k not in exact}
     meshes, mesh_problems = find_meshes(folder / MESHES, MESHES, spec.links)
