@@ -15,6 +15,7 @@ import cad2sim
 from cad2sim.drafts.freecad import import_freecad
 from cad2sim.verify import verify
 from conftest import DATA
+from fcstd import links, pl, write_fcstd
 
 SAMPLES = DATA / "freecad-assembly"
 CRANK = SAMPLES / "crank-and-slider" / "crank_and_slider_assembly.FCStd"
@@ -167,25 +168,9 @@ def test_the_crank_and_slider_turns_fully_with_the_stroke_of_its_geometry(tmp_pa
 
 
 # --- synthetic documents -------------------------------------------------------------------
-def props_xml(props: dict[str, str]) -> str:
-    return "".join(f'<Property name="{k}" type="x">{v}</Property>' for k, v in props.items())
-
-
-def pl(x=0.0, y=0.0, z=0.0, q=(0.0, 0.0, 0.0, 1.0)) -> str:
-    return (
-        f'<PropertyPlacement Px="{x}" Py="{y}" Pz="{z}" Q0="{q[0]}" Q1="{q[1]}" Q2="{q[2]}" '
-        f'Q3="{q[3]}" A="0" Ox="0" Oy="0" Oz="1"/>'
-    )
-
-
 def reference(sub: str) -> str:
     xlink = '<XLink file="" stamp="" name="Assembly" count="2">'
     return f'{xlink}<Sub value="{sub}"/><Sub value="{sub}"/></XLink>'
-
-
-def links(*names: str) -> str:
-    items = "".join(f'<Link value="{n}"/>' for n in names)
-    return f'<LinkList count="{len(names)}">{items}</LinkList>'
 
 
 def joint(kind: int, label: str, ref1: str, p1: str, ref2: str, p2: str, **extra: str) -> dict:
@@ -199,20 +184,6 @@ def joint(kind: int, label: str, ref1: str, p1: str, ref2: str, p2: str, **extra
     }
     props.update(extra)
     return props
-
-
-def write_fcstd(path: Path, objects: dict[str, tuple[str, dict[str, str]]]) -> None:
-    types = "".join(f'<Object type="{t}" name="{n}"/>' for n, (t, _) in objects.items())
-    data = "".join(
-        f'<Object name="{n}"><Properties>{props_xml(p)}</Properties></Object>'
-        for n, (_, p) in objects.items()
-    )
-    xml = (
-        f'<Document ProgramVersion="1.0R39109"><Objects>{types}</Objects>'
-        f"<ObjectData>{data}</ObjectData></Document>"
-    )
-    with zipfile.ZipFile(path, "w") as archive:
-        archive.writestr("Document.xml", xml)
 
 
 ON = '<Bool value="true"/>'

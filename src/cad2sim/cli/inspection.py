@@ -118,6 +118,13 @@ def check(model: ModelArg, trust: TrustOption = False) -> None:
     if no_mass:
         out.print(f"links without dynamics: {', '.join(no_mass)}")
     out.print("[green]ok[/]: every frame is named by the rules and every joint's frames agree")
+    if m.draft:
+        out.print(
+            f"[yellow]draft[/]: {len(m.draft)} guess{'es' if len(m.draft) != 1 else ''} to "
+            f"decide (then delete the draft: section of the spec):"
+        )
+        for where, what in m.draft:
+            out.print(f"  {escape(where)}: {escape(what)}")
 
 
 @app.command()

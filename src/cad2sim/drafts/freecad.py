@@ -11,7 +11,6 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
@@ -21,13 +20,14 @@ import numpy as np
 import yaml
 
 from cad2sim.errors import Cad2SimError, ModelError
-from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
+from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
+from cad2sim.io.freecad_attachments import Attachment, motion, read_attachments
 from cad2sim.io.freecad_kinematics import identifier, unique
 from cad2sim.io.freecad_shapes import link_mesh, ocp_available
 from cad2sim.staging import install, staged
 from cad2sim.text import inert
-from cad2sim.transforms import Array, matrix_to_quat
+from cad2sim.transforms import Array, from_rt, matrix_to_quat
 from cad2sim.validation import load_model
 
 if TYPE_CHECKING:
@@ -50,113 +50,79 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
 
         return import_builtin(path, folder, force)
     notes = list(assembly.warnings)
-    links = assembly.links
-    if not links:
+    if not assembly.links:
         from cad2sim.drafts.freecad_parts import import_parts  # imports this module
 
         return import_parts(assembly, folder, force)
-    parent_of: dict[str, str] = {}
-    for link in links:
-        owner = (link.attached_to or "").partition("#")[0]
-        parent_of[link.name] = owner if owner in {o.name for o in links} else PARENT_ASSEMBLY
-    order = [PARENT_ASSEMBLY]
-    queue = deque([PARENT_ASSEMBLY])
-    while queue:
-        owner = queue.popleft()
-        for link in links:
-            if parent_of[link.name] == owner and link.name not in order:
-                order.append(link.name)
-                queue.append(link.name)
-    number = {name: n + 1 for n, name in enumerate(order)}
-    by_name = {o.name: o for o in links}
+    attachments = read_attachments(assembly)
+    number = {"": 1} | {a.key: n for n, a in enumerate(attachments, start=2)}
+    by_key = {a.key: a for a in attachments}
     names = unique(
-        [identifier(Path(path).stem)] + [identifier(by_name[n].label) for n in order[1:]]
+        [identifier(Path(path).stem)] + [identifier("_".join(a.labels)) for a in attachments]
     )
     frames: dict[str, Array] = {}
     used: set[str] = set()
     joint_lines = []
-    for name in order[1:]:
-        link = by_name[name]
-        i, j = number[parent_of[name]], number[name]
-        attachment = _attachment_frames(assembly, link) if link.attached_to else None
-        if isinstance(attachment, str):  # attached, but through a file that is missing
-            T = assembly.stored(link)
+    decide: dict[str, str] = {}
+    for a in attachments:
+        i, j = number[a.parent], number[a.key]
+        if a.frames is None:
+            T = a.scope.stored(a.link)
             frames[f"F_{i}_{j}_{i}"] = frames[f"F_{i}_{j}_{j}"] = T
             joint_lines.append(
                 _entry(f"{i}-{j}", {"type": "fixed"})
-                + _comment(f"GUESSED: fixed at its placement; {attachment}")
+                + _comment(f"GUESSED: fixed at its placement; {a.link.label} is {a.remark}")
             )
-            notes.append(f"{link.label}: {attachment}; its joint is written as fixed")
-        elif attachment is not None:
-            (F_i, key_parent), (F_j, own) = attachment
-            frames[f"F_{i}_{j}_{i}"], frames[f"F_{i}_{j}_{j}"] = F_i, F_j
-            used.update({key_parent, own})
-            joint_lines.append(
-                _entry(f"{i}-{j}", {"type": "revolute"})
-                + _comment(
-                    f"GUESSED revolute about z: {link.label} attached by "
-                    f"{own.split('#')[1]} to {link.attached_to}"
-                )
-            )
-        else:
-            T = assembly.stored(link)
-            frames[f"F_{i}_{j}_{i}"] = T
-            frames[f"F_{i}_{j}_{j}"] = T
-            joint_lines.append(
-                _entry(f"{i}-{j}", {"type": "fixed"})
-                + _comment(
-                    f"{link.label} is not attached in the CAD (placed by its own Placement): "
-                    f"choose its joint and frames"
-                )
-            )
-            notes.append(
-                f"{link.label} is not attached by Assembly4 LCS pairs (a cinematic "
-                f"model?): its joint is written as fixed at its placement"
-            )
-    for key, pose in assembly.frames().items():
-        if key in used:
+            decide[f"joints.{i}-{j}"] = f"{a.link.label} is {a.remark}: give it its joint"
+            notes.append(f"{a.link.label}: {a.remark}; its joint is written as fixed")
             continue
-        owner, _, lcs = key.partition("#")
-        k = number.get(owner, 1)
-        label = identifier(lcs)
-        if not label[0].isalpha():
-            label = f"lcs_{label}"
-        frame = f"F_{k}_{label}"
-        while frame in frames:
-            frame += "_"
-        frames[frame] = pose
+        move = motion(a, by_key.get(a.parent))
+        turn = from_rt(move.turn, np.zeros(3))
+        frames[f"F_{i}_{j}_{i}"] = a.frames[0] @ turn
+        frames[f"F_{i}_{j}_{j}"] = a.frames[1] @ turn
+        used.update(a.sources)
+        joint_lines.append(
+            _entry(f"{i}-{j}", {"type": move.type})
+            + _comment(f"{move.said}; {a.link.label} {a.remark}")
+        )
+        if move.guessed:
+            decide[f"joints.{i}-{j}"] = f"{move.said.split(':')[0]}: set its type and limits"
+    for a in [None, *attachments]:  # frames of interest: every other LCS
+        if a is not None and a.expanded is None:
+            continue
+        scope = assembly if a is None else a.expanded
+        owner = "" if a is None else a.key
+        prefix = f"{owner}/" if owner else ""
+        assert scope is not None
+        for key, pose in scope.frames().items():
+            lcs_owner, _, lcs = key.partition("#")
+            node = owner if lcs_owner == PARENT_ASSEMBLY else prefix + lcs_owner
+            source = f"{node or PARENT_ASSEMBLY}#{lcs}"
+            if source in used:
+                continue
+            used.add(source)
+            label = identifier(lcs)
+            if not label[0].isalpha():
+                label = f"lcs_{label}"
+            frame = f"F_{number.get(node, 1)}_{label}"
+            while frame in frames:
+                frame += "_"
+            frames[frame] = pose
     staging_parent = folder.parent
     staging_parent.mkdir(parents=True, exist_ok=True)
     with staged(staging_parent, ".cad2sim-import-") as staging:
         _write_frames(staging / "frames.csv", frames)
         (staging / "mechanism.yaml").write_text(
-            _spec(path, names, order, by_name, joint_lines, number, parent_of)
+            _spec(path, names, attachments, joint_lines, number, decide)
         )
         meshes = {
-            names[number[name] - 1]: partial(link_mesh, assembly, by_name[name])
-            for name in order[1:]
+            names[number[a.key] - 1]: partial(
+                link_mesh, a.scope, a.link, through_links=a.expanded is None
+            )
+            for a in attachments
         }
         finish_draft(staging, folder, force, Path(path).name, meshes, notes)
     return notes
-
-
-def _attachment_frames(
-    assembly: FcAssembly, link: FcObject
-) -> tuple[tuple[Array, str], tuple[Array, str]] | str:
-    """An attachment's two frames (mm) with the LCS each comes from, or why they cannot be
-    read (the parent's LCS is in a missing file)."""
-    assert link.attached_to is not None
-    parent_lcs = link.attached_to if "#" in link.attached_to else f"#{link.attached_to}"
-    own = f"{link.name}#{(link.attached_by or '').split('#', 1)[-1]}"
-    owner = parent_lcs.partition("#")[0] or PARENT_ASSEMBLY
-    # the AttachmentOffset belongs to the parent's side: with it, the pair coincides
-    offset = link.offset if link.offset is not None else np.eye(4)
-    try:
-        F_i = assembly.resolve(link.attached_to) @ offset
-        F_j = assembly.resolve(own)
-    except ModelError as error:
-        return f"its attachment {link.attached_to} cannot be read: {error.problems[0].message}"
-    return (F_i, f"{owner}#{parent_lcs.partition('#')[2]}"), (F_j, own)
 
 
 def fixed_draft(
@@ -228,42 +194,54 @@ def finish_draft(
 def _spec(
     path: Path,
     names: list[str],
-    order: list[str],
-    by_name: dict[str, FcObject],
+    attachments: list[Attachment],
     joint_lines: list[str],
     number: dict[str, int],
-    parent_of: dict[str, str],
+    decide: dict[str, str],
 ) -> str:
     """The draft mechanism.yaml: every value emitted by the YAML emitter, names from the CAD
     only in comments (control characters escaped), so no label can add YAML of its own."""
     lines = [
         f"# Draft written by cad2sim import-freecad from {inert(Path(path).name)}: complete it.",
         "# Each Assembly4 attachment (a part's AttachedBy LCS on its parent's AttachedTo LCS) is",
-        "# a two-frame joint pair in frames.csv. The joint types are GUESSED (revolute about the",
-        "# LCS z axis): set each joint's type and limits. Every other LCS is a frame of interest.",
-        "# An AttachmentOffset is folded into the parent's frame F_i_j_i, so each pair coincides.",
-        "# Parts placed by expressions (cinematic models) are fixed here, and parts attached to",
-        "# assembly-level LCS form a star around link 1: give them their joints, naming each",
-        "# joint's two frames from the CAD with a mapping, as examples/v4_engine does:",
+        "# a two-frame joint pair in frames.csv, the AttachmentOffset folded into the parent's",
+        "# frame F_i_j_i so that each pair coincides. A joint's type and axis are READ from the",
+        "# expression of Variables that drives its offset, else PROPOSED from the pins and holes",
+        "# both parts share at the attachment, else GUESSED (revolute about the LCS z axis).",
+        "# Moving sub-assemblies (driven by Variables) are expanded into their parts; rigid ones",
+        "# are one link. Parts placed by expressions (cinematic models) are fixed here. To name",
+        "# joint frames from the CAD instead (an LCS, a circular edge, a sketch vertex):",
         "#   cad: {file: <this assembly>, parts: {<link>: [<App::Link>, ...]}}",
-        "#   frames: {F_i_j_i: '<part>#<LCS>', F_i_j_j: '<part>#<LCS>'}",
+        "#   frames: {F_i_j_i: '<part>#<LCS>', F_i_j_j: '<part>#<object>#Edge12'}",
+        "# `cad2sim check` lists what is left to decide (the draft: section) until it is gone.",
         _yaml("name", names[0]),
         _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
         "links:",
         _entry(1, names[0]) + _comment(f"the assembly ({PARENT_ASSEMBLY})"),
     ]
-    for name in order[1:]:
-        link = by_name[name]
-        source = link.linked[0] if link.linked and link.linked[0] else "this document"
+    for a in attachments:
+        source = a.link.linked[0] if a.link.linked and a.link.linked[0] else "this document"
+        kind = ", a moving sub-assembly (its parts follow)" if a.expanded is not None else ""
         lines.append(
-            _entry(number[name], names[number[name] - 1])
-            + _comment(f"App::Link {link.name} -> {source}")
+            _entry(number[a.key], names[number[a.key] - 1])
+            + _comment(f"App::Link {a.key} -> {source}{kind}")
         )
     lines.append("joints:")
     lines += joint_lines
-    tree = [f"{number[parent_of[n]]}-{number[n]}" for n in order[1:]]
+    tree = [f"{number[a.parent]}-{number[a.key]}" for a in attachments]
     lines.append(_yaml("tree", tree))
+    lines += draft_section(decide)
     return "\n".join(lines) + "\n"
+
+
+def draft_section(decide: Mapping[str, str]) -> list[str]:
+    """The ``draft:`` section: each place of the spec that holds a guess, and what to decide
+    there (``check`` repeats it until the section is deleted)."""
+    if not decide:
+        return []
+    return ["draft:   # decide each, then delete its line (and this section when empty)"] + [
+        _entry(where, inert(what)) for where, what in decide.items()
+    ]
 
 
 def _yaml(key: object, value: object) -> str:

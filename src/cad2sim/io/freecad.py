@@ -11,6 +11,7 @@ assembly's frame.
 
 from __future__ import annotations
 
+import copy
 import math
 import xml.etree.ElementTree as ET
 import zipfile
@@ -40,8 +41,10 @@ class FcObject:
     attached_to: str | None = None
     attached_by: str | None = None
     offset: Array | None = None  # AttachmentOffset
+    offset_axis: Array | None = None  # its rotation axis as saved (kept when the angle is 0)
     shape: str | None = None  # the BRep file in the zip
     visible: bool | None = None  # as saved (FreeCAD 1.0 stores it); None when not stored
+    expressions: dict[str, str] = field(default_factory=dict)  # property path -> expression
 
     @property
     def solid(self) -> bool:
@@ -162,6 +165,12 @@ def read_document(path: Path) -> FcDocument:
         obj.attached_to = _string(properties.get("AttachedTo"))
         obj.attached_by = _string(properties.get("AttachedBy"))
         obj.offset = _placement(properties.get("AttachmentOffset"), label, name)
+        obj.offset_axis = _rotation_axis(properties.get("AttachmentOffset"))
+        engine = properties.get("ExpressionEngine")
+        for expression in engine.iter("Expression") if engine is not None else []:
+            obj.expressions[expression.get("path", "").lstrip(".")] = expression.get(
+                "expression", ""
+            )
         visibility = properties.get("Visibility")
         flag = visibility.find("Bool") if visibility is not None else None
         if flag is not None:
@@ -188,6 +197,25 @@ class FcAssembly:
         self.warnings: list[str] = []  # linked files found under another case, or missing
         self.missing: dict[tuple[Path, str], Problem] = {}  # (document, file) -> what is wrong
         self._files_of = {self.path.resolve(): self._linked_files(self.document)}
+        # the assembly's scope: the whole document here; a sub-assembly's root and pose in sub()
+        self.root: str | None = None
+        self.pose = np.eye(4)
+
+    def sub(self, link: FcObject) -> FcAssembly:
+        """The Assembly4 assembly a link places, as an assembly of its own, placed where the
+        link is (it shares this one's documents, warnings and missing files)."""
+        document, root = self.linked(link)
+        scope = copy.copy(self)
+        scope.document, scope.path, scope.root = document, document.path, root
+        scope.pose = self.stored(link)
+        return scope
+
+    def is_assembly(self, link: FcObject) -> bool:
+        """Whether a link places an Assembly4 assembly (parts attached by links)."""
+        if self.missing_file(self.document, link) is not None:
+            return False
+        sub = self.sub(link)
+        return any(o.attached_to for o in sub.links)
 
     def _linked_files(self, document: FcDocument) -> dict[str, Path]:
         """Every file the document's links name -> the file on disk: the exact name, else the
@@ -236,7 +264,19 @@ class FcAssembly:
 
     @property
     def links(self) -> list[FcObject]:
-        return [o for o in self.document.objects.values() if o.type == LINK_TYPE]
+        """The App::Links of the assembly (inside its root for a sub-assembly)."""
+        return [
+            o
+            for o in self.document.objects.values()
+            if o.type == LINK_TYPE and (self.root is None or self._inside(o.name, self.root))
+        ]
+
+    def _inside(self, name: str, root: str) -> bool:
+        while name in self.document.container:
+            name = self.document.container[name]
+            if name == root:
+                return True
+        return False
 
     def linked(self, link: FcObject) -> tuple[FcDocument, str]:
         """The document and root object a link of the assembly places."""
@@ -262,7 +302,7 @@ class FcAssembly:
         """The link's placement as FreeCAD solved and stored it (in the assembly's frame)."""
         if link.placement is None:
             raise self.document.error(link.name, "has no Placement")
-        return self._container_pose(link.name) @ link.placement
+        return self.pose @ self.document.local(link.name, self.root)
 
     def recomputed(self, link: FcObject) -> Array:
         """The link's placement from its attachment: parent LCS · offset · (own LCS)^-1."""
@@ -306,7 +346,7 @@ class FcAssembly:
         """What ``owner`` in a frame path names: ``Parent Assembly`` (or empty) -> the assembly's
         document; a link -> the document and root object it places, and where (mm)."""
         if owner == PARENT_ASSEMBLY or owner == "":
-            return self.document, None, np.eye(4)
+            return self.document, self.root, self.pose
         links = {o.name: o for o in self.links}
         if owner not in links:
             raise self.document.error(owner, f"is not a link of the assembly (in {shown(path)})")
@@ -316,7 +356,8 @@ class FcAssembly:
     def frames(self) -> dict[str, Array]:
         """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm)."""
         out = {
-            f"{PARENT_ASSEMBLY}#{name}": self.document.local(name) for name in self.document.lcs()
+            f"{PARENT_ASSEMBLY}#{name}": self.pose @ self.document.local(name, self.root)
+            for name in self.document.lcs(self.root)
         }
         for link in self.links:
             if self.missing_file(self.document, link) is not None:
@@ -325,10 +366,6 @@ class FcAssembly:
             for name in document.lcs(root):
                 out[f"{link.name}#{name}"] = self.stored(link) @ document.local(name, root)
         return out
-
-    def _container_pose(self, name: str) -> Array:
-        container = self.document.container.get(name)
-        return self.document.local(container) if container else np.eye(4)
 
 
 def _check_containers(label: str, container: dict[str, str]) -> None:
@@ -357,6 +394,20 @@ def _string(node: ET.Element | None) -> str | None:
 
 
 PLACEMENT_FIELDS = ("Px", "Py", "Pz", "Q0", "Q1", "Q2", "Q3")
+
+
+def _rotation_axis(node: ET.Element | None) -> Array | None:
+    """The rotation axis FreeCAD saves beside a placement's quaternion (Ox, Oy, Oz), which
+    says the axis even at angle 0; None when absent or not a direction."""
+    p = node.find("PropertyPlacement") if node is not None else None
+    if p is None:
+        return None
+    try:
+        axis = np.array([float(p.get(key, "nan")) for key in ("Ox", "Oy", "Oz")])
+    except ValueError:
+        return None
+    norm = float(np.linalg.norm(axis))
+    return axis / norm if math.isfinite(norm) and norm > 0 else None
 
 
 def _placement(node: ET.Element | None, label: str, name: str) -> Array | None:

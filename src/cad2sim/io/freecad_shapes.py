@@ -83,9 +83,13 @@ KINDS = {  # FreeCAD type -> (one, several)
 }
 
 
-def link_mesh(assembly: FcAssembly, link: FcObject) -> trimesh.Trimesh | None:
-    """The shapes a link places, as one mesh in the assembly's frame (mm)."""
-    return shapes_mesh(link_shapes(assembly, link))
+def link_mesh(
+    assembly: FcAssembly, link: FcObject, through_links: bool = True
+) -> trimesh.Trimesh | None:
+    """The shapes a link places, as one mesh in the assembly's frame (mm); without those of
+    the links inside it when not ``through_links`` (a sub-assembly whose parts are links of
+    their own)."""
+    return shapes_mesh(link_shapes(assembly, link, through_links))
 
 
 def shapes_mesh(shapes: list[object]) -> trimesh.Trimesh | None:
@@ -144,14 +148,15 @@ def _component_stored(
     return _stored(assembly, document, name, document.local(name))
 
 
-def link_shapes(assembly: FcAssembly, link: FcObject) -> list[object]:
+def link_shapes(assembly: FcAssembly, link: FcObject, through_links: bool = True) -> list[object]:
     """The solids a link places, as OpenCASCADE shapes moved into the assembly's frame (mm);
     none when its file is missing."""
     if assembly.missing_file(assembly.document, link) is not None:
         return []
     document, root = assembly.linked(link)
     out = []
-    for (doc, file), T in _stored(assembly, document, root, assembly.stored(link)):
+    stored = _stored(assembly, document, root, assembly.stored(link), through_links=through_links)
+    for (doc, file), T in stored:
         shape = read_brep(doc, file)
         if shape is not None:
             out.append(moved(shape, T))
@@ -164,6 +169,7 @@ def _stored(
     root: str,
     T_world_root: Array,
     inside: tuple[tuple[Path, str], ...] = (),
+    through_links: bool = True,
 ) -> list[tuple[tuple[FcDocument, str], Array]]:
     """The stored shapes that make up ``root`` and where each sits, through links into other
     documents (a part may itself be an assembly).  A Body's stored shape carries the Body's
@@ -189,7 +195,8 @@ def _stored(
             # hidden solids are not shown (those a Fuse or Cut consumed, for one)
             out.append(((document, child.shape), T_world_root))
         elif (
-            child.type == LINK_TYPE
+            through_links
+            and child.type == LINK_TYPE
             and child.linked is not None
             and assembly.missing_file(document, child) is None  # warned about when opened
         ):

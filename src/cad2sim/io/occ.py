@@ -180,3 +180,29 @@ def _type_name(value: object) -> str:
     for part in ("GeomAbs_", "Curve", "Surface"):
         name = name.replace(part, "")
     return name.lower()
+
+
+def axes_through(shapes: list[object], point: Array, tolerance: float = 1e-4) -> list[Array]:
+    """Directions (unit, sign made canonical) of the circular edges and cylindrical faces of
+    the shapes whose axis passes within ``tolerance`` mm of ``point``: the pins and holes
+    there.  Each direction once."""
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+
+    out: list[Array] = []
+    for shape in shapes:
+        for kind in (TopAbs_EDGE, TopAbs_FACE):
+            explorer = TopExp_Explorer(shape, kind)
+            while explorer.More():
+                geometry = element_geometry(explorer.Current())
+                explorer.Next()
+                if geometry.z is None or geometry.point is None:
+                    continue
+                offset = point - geometry.point
+                if np.linalg.norm(np.cross(offset, geometry.z)) > tolerance:
+                    continue
+                z = geometry.z / np.linalg.norm(geometry.z)
+                z = -z if z[np.argmax(np.abs(z) > 1e-12)] < 0 else z
+                if not any(abs(z @ known) > 1 - 1e-9 for known in out):
+                    out.append(z)
+    return out

@@ -38,6 +38,7 @@ SPEC_FIELDS = (
     "end_effectors",
     "cad",
     "frames",
+    "draft",
 )
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
 
@@ -59,6 +60,8 @@ class Spec:
     end_effectors: tuple[EndEffector, ...] = ()
     cad: CadSource | None = None
     couplings: tuple[CouplingSpec, ...] = ()
+    # what a draft (import-freecad, import-step) left to decide: (where in the spec, what)
+    draft: tuple[tuple[str, str], ...] = ()
 
 
 def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
@@ -79,6 +82,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     end_effectors = parse_end_effectors(raw.get("end_effectors", []), links, r)
     cad = parse_cad(raw.get("cad"), raw.get("frames"), links, r)
     couplings = parse_couplings(raw.get("couplings", []), r)
+    draft = _draft(raw.get("draft") or {}, r)
     if not links or not (joints or unreadable):
         return None, r.problems
     return Spec(
@@ -93,7 +97,16 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
         end_effectors,
         cad,
         couplings,
+        draft,
     ), r.problems
+
+
+def _draft(value: object, r: Reporter) -> tuple[tuple[str, str], ...]:
+    """``draft: {where: what to decide}``, as a draft writes it."""
+    if not isinstance(value, Mapping):
+        r.add("draft", f"expected a mapping of spec places to what to decide, found {shown(value)}")
+        return ()
+    return tuple((str(where), str(what)) for where, what in value.items())
 
 
 def _name(value: object, r: Reporter) -> str:

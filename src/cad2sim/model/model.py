@@ -204,6 +204,7 @@ class Model:
     end_effectors: tuple[EndEffector, ...] = ()
     folder: Path | None = None  # the model folder, where plugin solver modules are looked up
     couplings: tuple[Coupling, ...] = ()  # in the order they are evaluated (leaders first)
+    draft: tuple[tuple[str, str], ...] = ()  # a draft's open decisions: (spec place, what)
 
     def __post_init__(self) -> None:
         _freeze_mappings(self)

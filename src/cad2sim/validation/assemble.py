@@ -217,6 +217,7 @@ def _assemble(
         substructures=substructures,
         end_effectors=spec.end_effectors,
         couplings=couplings,
+        draft=spec.draft,
         **files,
     )
     model, loop_problems = resolve_loops(model, spec_label, trust)

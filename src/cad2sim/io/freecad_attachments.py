@@ -1,0 +1,187 @@
+"""An Assembly4 assembly as a tree of attachments: what ``import-freecad`` drafts from it.
+
+Every App::Link is a link.  An attachment (the child's ``AttachedBy`` LCS on the parent's
+``AttachedTo`` LCS, the ``AttachmentOffset`` between) is a two-frame joint pair: ``F_i_j_i`` is
+the parent's LCS times the offset, ``F_i_j_j`` the child's LCS, so the pair coincides at the
+saved pose.  A link placing an Assembly4 assembly that an expression of ``Variables`` drives
+(on an AttachmentOffset inside it) is a moving sub-assembly: its parts are links of their own,
+attached as inside it, recursively.  A sub-assembly nothing drives is rigid: one link with all
+its solids.
+
+What moves an attachment is, in this order: read from the expression driving its offset
+(``AttachmentOffset.Rotation.Angle`` turns about the offset's axis, ``.Base.x`` slides along
+x); proposed from the geometry (the one axis that pins or holes of both parts share through the
+attachment's origin); else guessed (revolute about the LCS z axis).  Each says which.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from cad2sim.errors import ModelError
+from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
+from cad2sim.io.freecad_shapes import link_shapes
+from cad2sim.io.occ import axes_through, ocp_available
+from cad2sim.transforms import Array
+
+DRIVE = re.compile(r"AttachmentOffset\.(Rotation\.Angle|Rotation\.Yaw|Base\.[xyz])")
+AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+MAX_DEPTH = 16  # sub-assemblies inside sub-assemblies (real ones nest 2-3 deep)
+
+
+@dataclass
+class Attachment:
+    """One App::Link of the assembly or of a moving sub-assembly, as a link of the draft."""
+
+    key: str  # the link path from the top assembly: "Crank", "Arm/Wrist"
+    labels: tuple[str, ...]  # the FreeCAD labels along that path
+    scope: FcAssembly  # the assembly holding the link, placed where it sits
+    link: FcObject
+    parent: str  # the parent attachment's key; "" is the top assembly (link 1)
+    expanded: FcAssembly | None  # the moving sub-assembly it places, whose parts follow
+    frames: tuple[Array, Array] | None  # (on the parent, on the child), mm; None: see remark
+    sources: tuple[str, str]  # the LCS the frames come from, as "key#LCS"
+    remark: str  # what the attachment is, or why it has no frames
+
+
+@dataclass(frozen=True)
+class Motion:
+    """How an attachment moves: the joint type, the turn that puts the axis on z (applied to
+    both frames), what it was read or guessed from, and whether it is a guess."""
+
+    type: str
+    turn: Array
+    said: str
+    guessed: bool
+
+
+def read_attachments(assembly: FcAssembly) -> list[Attachment]:
+    """Every link, breadth-first from the assembly along the attachments (T-compatible)."""
+    found = _attachments(assembly, "", (), 0)
+    children: dict[str, list[Attachment]] = {}
+    for a in found:
+        children.setdefault(a.parent, []).append(a)
+    order: list[Attachment] = []
+    queue = deque([""])
+    while queue:
+        for child in children.get(queue.popleft(), []):
+            order.append(child)
+            queue.append(child.key)
+    return order
+
+
+def _attachments(
+    scope: FcAssembly, owner: str, labels: tuple[str, ...], depth: int
+) -> list[Attachment]:
+    prefix = f"{owner}/" if owner else ""
+    siblings = {link.name for link in scope.links}
+    out = []
+    for link in scope.links:
+        key = prefix + link.name
+        parent_name = (link.attached_to or "").partition("#")[0]
+        parent = prefix + parent_name if parent_name in siblings else owner
+        inner = None
+        if depth < MAX_DEPTH and scope.is_assembly(link):
+            sub = scope.sub(link)
+            inner = sub if _driven(sub) else None
+        frames, sources, remark = _frames(scope, link, owner, prefix)
+        path = (*labels, link.label)
+        out.append(Attachment(key, path, scope, link, parent, inner, frames, sources, remark))
+        if inner is not None:
+            out += _attachments(inner, key, path, depth + 1)
+    return out
+
+
+def _frames(
+    scope: FcAssembly, link: FcObject, owner: str, prefix: str
+) -> tuple[tuple[Array, Array] | None, tuple[str, str], str]:
+    if not (link.attached_to and link.attached_by):
+        return None, ("", ""), "not attached in the CAD (placed by its own Placement)"
+    parent_path = link.attached_to if "#" in link.attached_to else f"#{link.attached_to}"
+    parent_owner, _, parent_lcs = parent_path.partition("#")
+    own = link.attached_by.split("#", 1)[-1]
+    offset = link.offset if link.offset is not None else np.eye(4)
+    try:
+        on_parent = scope.resolve(link.attached_to) @ offset
+        on_child = scope.resolve(f"{link.name}#{own}")
+    except ModelError as error:
+        why = f"its attachment {link.attached_to} cannot be read: {error.problems[0].message}"
+        return None, ("", ""), why
+    parent_key = owner if parent_owner in ("", PARENT_ASSEMBLY) else prefix + parent_owner
+    sources = (f"{parent_key or PARENT_ASSEMBLY}#{parent_lcs}", f"{prefix}{link.name}#{own}")
+    return (on_parent, on_child), sources, f"attached by {own} to {link.attached_to}"
+
+
+def _driven(scope: FcAssembly) -> bool:
+    """Whether an expression of Variables moves an attachment of the assembly."""
+    return any(drive(link) is not None for link in scope.links)
+
+
+def drive(link: FcObject) -> tuple[str, str] | None:
+    """The offset field an expression of Variables drives, and the expression."""
+    for path, expression in link.expressions.items():
+        match = DRIVE.fullmatch(path)
+        if match and "Variables." in expression:
+            return match.group(1), expression
+    return None
+
+
+def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
+    """How the attachment moves (see the module's docstring for the order of sources)."""
+    link = attachment.link
+    assert attachment.frames is not None
+    driven = drive(link)
+    offset = link.offset if link.offset is not None else np.eye(4)
+    if driven is not None:
+        field, expression = driven
+        said = f"read: AttachmentOffset.{field} = {expression}"
+        if field == "Rotation.Angle":
+            axis = link.offset_axis if link.offset_axis is not None else AXES["z"]
+            return Motion("revolute", _turn(axis), said, False)
+        if field == "Rotation.Yaw":  # about the parent LCS's z
+            return Motion("revolute", _turn(offset[:3, :3].T @ AXES["z"]), said, False)
+        along = offset[:3, :3].T @ AXES[field[-1]]  # Base.x: along the parent LCS's x
+        return Motion("prismatic", _turn(along), said, False)
+    shared = _shared_axes(attachment, parent)
+    if len(shared) == 1:
+        axis = attachment.frames[0][:3, :3].T @ shared[0]  # in the frame's own axes
+        name = next((n for n, a in AXES.items() if abs(axis @ a) > 1 - 1e-9), None)
+        where = f"the LCS {name} axis" if name else "an axis off the LCS axes"
+        said = f"PROPOSED revolute about {where}: the pins and holes both parts share there"
+        return Motion("revolute", _turn(axis), said, True)
+    why = "" if ocp_available() else " (no OpenCASCADE to look at the geometry)"
+    if len(shared) > 1:
+        why = f" (the parts share {len(shared)} axes there)"
+    return Motion("revolute", np.eye(3), f"GUESSED revolute about the LCS z axis{why}", True)
+
+
+def _shared_axes(attachment: Attachment, parent: Attachment | None) -> list[Array]:
+    """The axes of pins and holes both parts have through the attachment's origin."""
+    if not ocp_available() or parent is None or attachment.frames is None:
+        return []
+    origin = attachment.frames[0][:3, 3]
+    try:
+        child = axes_through(link_shapes(attachment.scope, attachment.link), origin)
+        if not child:
+            return []
+        mine = axes_through(link_shapes(parent.scope, parent.link), origin)
+    except ModelError:
+        return []
+    return [a for a in child if any(abs(a @ b) > 1 - 1e-9 for b in mine)]
+
+
+def _turn(axis: Array) -> Array:
+    """A rotation taking z onto ``axis`` (the least turn; 180° about x for -z)."""
+    z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    c = float(z[2])
+    if c > 1 - 1e-12:
+        return np.eye(3)
+    if c < -1 + 1e-12:
+        return np.diag([1.0, -1.0, -1.0])
+    v = np.cross([0.0, 0.0, 1.0], z)
+    skew = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + skew + skew @ skew / (1 + c)

@@ -1,0 +1,81 @@
+"""Assembly4 structure the shared samples do not show, in documents written by the tests:
+sub-assemblies inside assemblies, and joints read from the expressions that drive them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+import cad2sim
+from cad2sim.drafts.freecad import import_freecad
+from fcstd import asm4_link, group, lcs, pl, write_fcstd
+
+WRIST = {".AttachmentOffset.Rotation.Angle": "Variables.wrist"}
+LIFT = {".AttachmentOffset.Base.x": "Variables.lift * 2"}
+
+
+def arm(folder: Path, wrist: dict[str, str] | None = WRIST) -> Path:
+    """A base on the assembly's origin, an upper arm 100 mm up that is a sub-assembly (a
+    forearm and, 40 mm along it, a hand that ``wrist`` turns about the offset's y axis)."""
+    folder.mkdir()
+    part = {"Model": group("LCS_0", "LCS_tip"), "LCS_0": lcs(), "LCS_tip": lcs(z=40)}
+    write_fcstd(folder / "part.FCStd", part)
+    base = {"Model": group("LCS_0", "LCS_top"), "LCS_0": lcs(), "LCS_top": lcs(z=100)}
+    write_fcstd(folder / "base.FCStd", base)
+    upper = {
+        "Model": group("LCS_0", "Forearm", "Hand"),
+        "LCS_0": lcs(),
+        "Forearm": asm4_link("part.FCStd", "Parent Assembly#LCS_0", "LCS_0", pl()),
+        "Hand": asm4_link(
+            "part.FCStd", "Forearm#LCS_tip", "LCS_0", pl(z=40), pl(axis=(0, 1, 0)), wrist
+        ),
+    }
+    write_fcstd(folder / "upper.FCStd", upper)
+    top = {
+        "Model": group("LCS_0", "Base", "Upper"),
+        "LCS_0": lcs(),
+        "Base": asm4_link("base.FCStd", "Parent Assembly#LCS_0", "LCS_0", pl()),
+        "Upper": asm4_link("upper.FCStd", "Base#LCS_top", "LCS_0", pl(z=100)),
+    }
+    write_fcstd(folder / "arm.FCStd", top)
+    return folder / "arm.FCStd"
+
+
+def test_a_moving_sub_assembly_is_its_parts_and_the_driven_joint_is_read(tmp_path):
+    import_freecad(arm(tmp_path / "cad"), tmp_path / "model")
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    spec = yaml.safe_load(text)
+    assert spec["links"] == {1: "arm", 2: "Base", 3: "Upper", 4: "Upper_Forearm", 5: "Upper_Hand"}
+    assert spec["tree"] == ["1-2", "2-3", "3-4", "4-5"]
+    assert "read: AttachmentOffset.Rotation.Angle = Variables.wrist" in text
+    assert set(spec["draft"]) == {"joints.1-2", "joints.2-3", "joints.3-4"}  # not the read one
+    mech = cad2sim.load(tmp_path / "model")
+    frame = mech.model.frame
+    # the hand turns about the offset's y axis (the world's y) through the forearm's tip
+    np.testing.assert_allclose(frame["F_4_5_4"].pose[:3, 2], [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(frame["F_4_5_4"].pose[:3, 3], [0, 0, 0.14], atol=1e-12)
+    tip = "F_5_LCS_tip"
+    np.testing.assert_allclose(frame[tip].pose[:3, 3], [0, 0, 0.18], atol=1e-12)
+    q = np.zeros(mech.dof)
+    q[mech.coordinates.index("q_4_5")] = np.pi / 2
+    moved = mech.fk(q, frames=[tip])[tip][:3, 3]
+    np.testing.assert_allclose(moved, [0.04, 0, 0.14], atol=1e-12)  # +90 deg about y: z -> x
+
+
+def test_a_sub_assembly_nothing_drives_is_one_rigid_link(tmp_path):
+    import_freecad(arm(tmp_path / "cad", wrist=None), tmp_path / "model")
+    spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
+    assert spec["links"] == {1: "arm", 2: "Base", 3: "Upper"}
+    assert set(spec["draft"]) == {"joints.1-2", "joints.2-3"}
+    assert cad2sim.load(tmp_path / "model").dof == 2
+
+
+def test_a_slide_is_read_from_a_driven_offset_base(tmp_path):
+    import_freecad(arm(tmp_path / "cad", wrist=LIFT), tmp_path / "model")
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    assert yaml.safe_load(text)["joints"]["4-5"] == {"type": "prismatic"}
+    assert "read: AttachmentOffset.Base.x = Variables.lift * 2" in text
+    mech = cad2sim.load(tmp_path / "model")
+    np.testing.assert_allclose(mech.model.frame["F_4_5_4"].pose[:3, 2], [1, 0, 0], atol=1e-12)
