@@ -230,3 +230,62 @@ def test_a_document_without_parts_is_refused_with_what_it_holds(tmp_path):
     assert "sketches.FCStd: holds" in result.output
     assert "and no parts: nothing to draft" in result.output
     assert not (tmp_path / "out").exists()
+
+
+def _turned(source: Path, target: Path, objects: dict[str, tuple[str, np.ndarray]]) -> Path:
+    """A copy of an .FCStd whose named objects' placements (property -> right-multiplied by a
+    rotation) are changed, as FreeCAD would store them."""
+    import xml.etree.ElementTree as ET
+
+    from scipy.spatial.transform import Rotation
+
+    from cad2sim.io.freecad import _placement
+
+    def edit(text: str) -> str:
+        root = ET.fromstring(text)
+        for node in root.find("ObjectData"):
+            if node.get("name") not in objects:
+                continue
+            prop, R = objects[node.get("name")]
+            for p in node.iter("Property"):
+                if p.get("name") == prop:
+                    T = _placement(p, "", "")
+                    x, y, z, w = Rotation.from_matrix(T[:3, :3] @ R).as_quat()
+                    p.find("PropertyPlacement").attrib.update(
+                        {
+                            "Q0": repr(float(x)),
+                            "Q1": repr(float(y)),
+                            "Q2": repr(float(z)),
+                            "Q3": repr(float(w)),
+                        }
+                    )
+        return ET.tostring(root, encoding="unicode")
+
+    return _with_document(source, target, edit)
+
+
+@pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+def test_the_pin_axis_is_proposed_from_the_geometry_when_it_is_not_the_lcs_z(tmp_path):
+    """The first example with the bearings' LCS_1 turned 90 deg about x (and the attachment
+    offsets with it, so FreeCAD's placements still hold): the bearings' bores and the axis'
+    shaft are now about LCS_1's y axis, and the draft says so and puts z there."""
+    quarter = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # 90 deg about x
+    folder = tmp_path / "cad"
+    shutil.copytree(SAMPLES / "Asm4_Example1", folder)
+    _turned(
+        SAMPLES / "Asm4_Example1" / "bearing.FCStd",
+        folder / "bearing.FCStd",
+        {"LCS_1": ("Placement", quarter)},
+    )
+    bearings = {f"bearing_{k}": ("AttachmentOffset", quarter) for k in (1, 2, 3)}
+    _turned(SAMPLES / ASSEMBLIES[0], folder / "asm_tuto1.FCStd", bearings)
+    import_freecad(folder / "asm_tuto1.FCStd", tmp_path / "turned")
+    text = (tmp_path / "turned" / "mechanism.yaml").read_text()
+    assert text.count("# PROPOSED revolute about the LCS y axis: the pins and holes") == 3
+    import_freecad(SAMPLES / ASSEMBLIES[0], tmp_path / "plain")
+    turned = cad2sim.load(tmp_path / "turned").model.frame
+    plain = cad2sim.load(tmp_path / "plain").model.frame
+    for name in ("F_2_3_3", "F_2_4_2", "F_3_5_5"):
+        # the same pin axis as the sample's own LCS z, which the designer put on the pin
+        assert abs(turned[name].pose[:3, 2] @ plain[name].pose[:3, 2]) == pytest.approx(1, abs=1e-9)
+        np.testing.assert_allclose(turned[name].pose[:3, 3], plain[name].pose[:3, 3], atol=1e-12)
