@@ -556,3 +556,56 @@ def test_references_through_links_into_other_files_and_a_second_assembly(tmp_pat
     # the arm's JCS: the link's placement (50, 10) mm times Placement2 (identity), not the Body's
     np.testing.assert_allclose(mech.model.frame["F_1_2_2"].pose[:3, 3], [0.05, 0.01, 0], atol=1e-12)
     np.testing.assert_allclose(mech.model.frame["F_1_2_1"].pose[:3, 3], [0.05, 0.01, 0], atol=1e-12)
+
+
+def sub_assembly(tmp_path: Path, rigid: bool) -> Path:
+    """Ground G and a sub-assembly Sub (an AssemblyLink) of two links: L1 pinned to G at the
+    origin, L2 pinned to L1 at x = 100 mm by the sub-assembly's own joint (FreeCAD copies it
+    into the AssemblyLink's joint group when Sub is flexible)."""
+    part = ("Part::Feature", {"Placement": pl()})
+    flag = "true" if rigid else "false"
+    inner = ["Inner", "L1", "L2"] if not rigid else ["L1", "L2"]
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Group": links("Joints", "G", "Sub")},
+        ),
+        "Joints": ("Assembly::JointGroup", {"Group": links("Ground", "J1")}),
+        "G": part,
+        "P1": part,
+        "P2": part,
+        "Sub": (
+            "Assembly::AssemblyLink",
+            {"Placement": pl(), "Rigid": f'<Bool value="{flag}"/>', "Group": links(*inner)},
+        ),
+        "L1": ("App::Link", {"LinkedObject": '<Link value="P1"/>', "Placement": pl()}),
+        "L2": ("App::Link", {"LinkedObject": '<Link value="P2"/>', "Placement": pl(100.0)}),
+        "Ground": ("App::FeaturePython", {"ObjectToGround": '<Link value="G"/>'}),
+        "J1": ("App::FeaturePython", joint(1, "Hip", "G.Edge1", pl(), "Sub.L1.Edge1", pl())),
+    }
+    if not rigid:
+        objects["Inner"] = ("Assembly::JointGroup", {"Group": links("J2")})
+        objects["J2"] = (
+            "App::FeaturePython",
+            joint(1, "Knee", "Sub.L1.Edge1", pl(100.0), "Sub.L2.Edge1", pl()),
+        )
+    path = tmp_path / "leg.FCStd"
+    write_fcstd(path, objects)
+    return path
+
+
+def test_a_flexible_sub_assembly_brings_its_parts_and_joints(tmp_path):
+    import_freecad(sub_assembly(tmp_path, rigid=False), tmp_path / "model")
+    spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
+    assert list(spec["links"].values()) == ["G", "L1", "L2"]
+    assert {k: v["name"] for k, v in spec["joints"].items()} == {"1-2": "Hip", "2-3": "Knee"}
+    mech = cad2sim.load(tmp_path / "model")
+    knee = mech.fk(np.radians([90.0, 0.0]))["F_2_3_3"]
+    np.testing.assert_allclose(knee[:3, 3], [0.0, 0.1, 0.0], atol=1e-12)
+
+
+def test_a_rigid_sub_assembly_is_one_link(tmp_path):
+    import_freecad(sub_assembly(tmp_path, rigid=True), tmp_path / "model")
+    spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
+    assert list(spec["links"].values()) == ["G", "Sub"]
+    assert list(spec["joints"]) == ["1-2"]

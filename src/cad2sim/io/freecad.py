@@ -45,6 +45,7 @@ class FcObject:
     shape: str | None = None  # the BRep file in the zip
     visible: bool | None = None  # as saved (FreeCAD 1.0 stores it); None when not stored
     expressions: dict[str, str] = field(default_factory=dict)  # property path -> expression
+    rigid: bool | None = None  # an AssemblyLink's Rigid (a flexible one moves its parts)
 
     @property
     def solid(self) -> bool:
@@ -171,6 +172,10 @@ def read_document(path: Path) -> FcDocument:
             obj.expressions[expression.get("path", "").lstrip(".")] = expression.get(
                 "expression", ""
             )
+        rigid = properties.get("Rigid")
+        flag = rigid.find("Bool") if rigid is not None else None
+        if flag is not None:
+            obj.rigid = flag.get("value") != "false"
         visibility = properties.get("Visibility")
         flag = visibility.find("Bool") if visibility is not None else None
         if flag is not None:

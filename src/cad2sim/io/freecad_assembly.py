@@ -1,12 +1,15 @@
 """FreeCAD 1.0's built-in Assembly, read from Document.xml: parts, joints and the ground.
 
 An ``Assembly::AssemblyObject`` lists its components (App::Links, Part::Features, Bodies) and a
-``JointGroup`` of joint objects.  Each joint names its type (an index into FreeCAD's fixed list),
-two references — ``[root, [element path, vertex path]]``, object Names joined by dots — and for
-each a joint coordinate system ``PlacementN`` in the frame of the object the reference resolves
-to.  A joint's world frame is the chain of placements down that path times ``PlacementN``
-(freecad-assembly-format.md §5, §10); the moving part is the first component on the path.
-Poses are 4x4 in mm, in the document's frame.
+``JointGroup`` of joint objects.  A sub-assembly is an ``Assembly::AssemblyLink``: rigid, it is
+one component; flexible (``Rigid`` false), FreeCAD keeps a link per component of the
+sub-assembly and a copy of its joints inside it (references rewritten through it), so its
+components and joints are the assembly's own, recursively.  Each joint names its type (an
+index into FreeCAD's fixed list), two references — ``[root, [element path, vertex path]]``,
+object Names joined by dots — and for each a joint coordinate system ``PlacementN`` in the
+frame of the object the reference resolves to.  A joint's world frame is the chain of
+placements down that path times ``PlacementN`` (freecad-assembly-format.md §5, §10); the
+moving part is the first component on the path.  Poses are 4x4 in mm, in the document's frame.
 """
 
 from __future__ import annotations
@@ -42,7 +45,8 @@ JOINT_TYPES = (
     "Belt",
 )
 COUPLINGS = ("RackPinion", "Screw", "Gears", "Belt")  # tie two joints' motions, no lower pair
-COMPONENT_TYPES = ("App::Link", "Part::Feature", "PartDesign::Body", "App::Part")
+ASSEMBLY_LINK = "Assembly::AssemblyLink"
+COMPONENT_TYPES = ("App::Link", "PartDesign::Body", "App::Part", ASSEMBLY_LINK)
 ELEMENT = re.compile(r"(Edge|Face|Vertex)\d+")
 DATUM_TYPES = ("Sketcher::SketchObject", "PartDesign::CoordinateSystem", "PartDesign::Plane")
 
@@ -85,9 +89,9 @@ class FcBuiltinAssembly:
         self.assembly = assemblies[0]
         self.others = [a.label for a in assemblies[1:]]  # read the first, name the rest
         raw = raw_properties(self.path)
-        group = self.assembly.group
+        group = members(self.document, self.assembly.group)
         self.parts = [name for name in builtin_components(self.document) if name in group]
-        members = set(group) | {
+        inside = set(group) | {
             child
             for name in group
             if self.document.objects.get(name) is not None
@@ -96,12 +100,12 @@ class FcBuiltinAssembly:
         }
         self.grounded = [
             _link(raw[name].get("ObjectToGround"))
-            for name in sorted(members)
+            for name in sorted(inside)
             if name in raw and "ObjectToGround" in raw[name]
         ]
         self.joints: list[FcJoint] = []
         self.problems: list[Problem] = []
-        for name in sorted(members, key=lambda n: group.index(n) if n in group else len(group)):
+        for name in sorted(inside, key=lambda n: group.index(n) if n in group else len(group)):
             properties = raw.get(name, {})
             if "JointType" in properties and "Reference1" in properties:
                 try:
@@ -204,9 +208,27 @@ def builtin_components(document: FcDocument) -> list[str]:
         if assembly.type == ASSEMBLY_TYPE:
             out += [
                 name
-                for name in assembly.group
-                if name in document.objects and document.objects[name].type in COMPONENT_TYPES
+                for name in members(document, assembly.group)
+                if name in document.objects and _component(document.objects[name])
             ]
+    return out
+
+
+def _component(obj: FcObject) -> bool:
+    return obj.type in COMPONENT_TYPES or obj.type.startswith("Part::")
+
+
+def members(document: FcDocument, names: list[str]) -> list[str]:
+    """An assembly's group with every flexible AssemblyLink replaced by its own members (its
+    component links and joint group), recursively; groups cannot nest in a circle
+    (:func:`cad2sim.io.freecad.read_document` refuses that)."""
+    out = []
+    for name in names:
+        obj = document.objects.get(name)
+        if obj is not None and obj.type == ASSEMBLY_LINK and obj.rigid is False:
+            out += members(document, obj.group)
+        else:
+            out.append(name)
     return out
 
 
