@@ -289,3 +289,18 @@ def test_the_pin_axis_is_proposed_from_the_geometry_when_it_is_not_the_lcs_z(tmp
         # the same pin axis as the sample's own LCS z, which the designer put on the pin
         assert abs(turned[name].pose[:3, 2] @ plain[name].pose[:3, 2]) == pytest.approx(1, abs=1e-9)
         np.testing.assert_allclose(turned[name].pose[:3, 3], plain[name].pose[:3, 3], atol=1e-12)
+
+
+def test_check_on_a_draft_points_at_each_guess_until_the_section_is_gone(tmp_path):
+    folder = tmp_path / "draft"
+    import_freecad(SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd", folder)
+    result = CliRunner().invoke(app, ["check", str(folder)])
+    assert result.exit_code == 0, result.output
+    assert "draft: 3 guesses to decide" in result.output
+    for key in ("1-2", "1-3", "1-4"):
+        assert f"joints.{key}: GUESSED revolute about the LCS z axis" in result.output
+    spec = folder / "mechanism.yaml"
+    text = spec.read_text()
+    spec.write_text(text[: text.index("\ndraft:") + 1])
+    result = CliRunner().invoke(app, ["check", str(folder)])
+    assert result.exit_code == 0 and "draft" not in result.output

@@ -269,3 +269,101 @@ def test_import_step_drafts_a_model_that_checks(fixture_step, tmp_path):
     block = mech.model.frame["F_1_3_3"].pose
     np.testing.assert_allclose(block[:3, 3], [0.05, 0.01, 0.01], atol=1e-12)
     assert np.degrees(np.arctan2(block[1, 0], block[0, 0])) == pytest.approx(30.0)
+
+
+TWO_FILES = """\
+name: two_files
+units: {length: mm, angle: deg}
+links: {1: base, 2: arm}
+joints: {1-2: {type: revolute}}
+tree: [1-2]
+cad:
+  files:
+    - base.step
+    - {file: arm.step, placement: {xyz: [20, 20, 100], rpy: [0, 0, 90]}}
+  parts: {base: [base], arm: ["arm#link"]}
+frames:
+  F_1_2_1: "base#J1"
+  F_1_2_2: "arm#J1"
+  F_2_tip: "arm#tip"
+"""
+
+
+def test_a_robot_published_as_one_step_file_per_link(tmp_path):
+    """Two files, each link in its own coordinates: the base in mm, the arm in metres, placed
+    by the spec at the base's pin (20, 20, 100) mm and turned 90 deg about z; frames, shapes
+    and mass come out where that placement puts them."""
+    folder = tmp_path / "two_files"
+    folder.mkdir()
+    write_boxes(
+        folder / "base.step",
+        [("plinth", (40.0, 40.0, 100.0), (0.0, 0.0, 0.0))],
+        extra_entities=placement_lines(900001, "J1", (20.0, 20.0, 100.0)),
+    )
+    write_boxes(  # the arm stands on its own origin: 20 x 20 x 200 mm, its pin at (10, 10, 0)
+        folder / "arm.step",
+        [("link", (20.0, 20.0, 200.0), (0.0, 0.0, 0.0))],
+        unit="M",
+        extra_entities=placement_lines(900001, "J1", (0.0, 0.0, 0.0))
+        + placement_lines(900011, "tip", (0.01, 0.0, 0.2)),
+    )
+    (folder / "mechanism.yaml").write_text(TWO_FILES)
+    (folder / "dynamics.yaml").write_text("arm: {density: 1000}\n")
+    mech = cad2sim.load(folder)
+    frame = mech.model.frame
+    # the arm's origin (its pin J1) sits on the base's J1 at (20, 20, 100) mm
+    np.testing.assert_allclose(frame["F_1_2_2"].pose[:3, 3], [0.02, 0.02, 0.1], atol=1e-12)
+    np.testing.assert_allclose(frame["F_1_2_1"].pose[:3, 3], [0.02, 0.02, 0.1], atol=1e-12)
+    # its tip (10, 0, 200) mm in its own axes, turned 90 deg about z: (20, 30, 300) mm
+    np.testing.assert_allclose(frame["F_2_tip"].pose[:3, 3], [0.02, 0.03, 0.3], atol=1e-12)
+    arm = mech.model.inertials[2]
+    assert arm.mass == pytest.approx(20 * 20 * 200 * 1e-9 * 1000, rel=1e-9)
+    # the box's centre (10, 10, 100) mm in its own axes -> (10, 30, 200) mm in the model
+    np.testing.assert_allclose(arm.com, [0.01, 0.03, 0.2], atol=1e-9)
+    # turning the arm 90 deg about z through the pin takes the tip from (20, 30) to (10, 20)
+    tip = mech.fk([np.pi / 2], frames=["F_2_tip"])["F_2_tip"][:3, 3]
+    np.testing.assert_allclose(tip, [0.01, 0.02, 0.3], atol=1e-12)
+    assert sorted(mech.model.meshes) == [1, 2]
+    assert sorted(p.name for p in mech.model.sources if p.suffix == ".step") == [
+        "arm.step",
+        "base.step",
+    ]
+
+
+def test_several_step_files_are_checked_all_at_once(tmp_path):
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    write_boxes(folder / "base.step", [("plinth", (1.0, 1.0, 1.0), (0.0, 0.0, 0.0))])
+    spec = TWO_FILES.replace(
+        "    - base.step\n", "    - base.step\n    - {file: base.step}\n    - ../up.step\n"
+    ).replace('"arm#J1"', '"wrist#J1"')
+    (folder / "mechanism.yaml").write_text(spec)
+    with pytest.raises(cad2sim.ModelError) as error:
+        cad2sim.load(folder)
+    text = str(error.value)
+    assert "cad.files[1]: name 'base' is used by another file: give each a name" in text
+    assert "cad.files[2]: must be a path inside the model folder" in text
+
+
+def test_import_step_drafts_several_files_in_one_coordinate_system(tmp_path):
+    from typer.testing import CliRunner
+
+    from cad2sim.cli import app
+
+    write_boxes(tmp_path / "base.step", [("plinth", (40.0, 40.0, 100.0), (0.0, 0.0, 0.0))])
+    write_boxes(
+        tmp_path / "arm.step",
+        [("link", (20.0, 20.0, 200.0), (10.0, 10.0, 100.0))],
+        extra_entities=placement_lines(900001, "J1", (20.0, 20.0, 100.0)),
+    )
+    files = [str(tmp_path / "base.step"), str(tmp_path / "arm.step")]
+    result = CliRunner().invoke(app, ["import-step", *files, "-o", str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    assert "the 2 files are taken in one coordinate system (GUESSED)" in result.output
+    mech = cad2sim.load(tmp_path / "m")
+    assert [link.name for link in mech.model.links] == ["base", "base_plinth", "arm_link"]
+    np.testing.assert_allclose(mech.model.frame["F_1_arm_J1"].pose[:3, 3], [0.02, 0.02, 0.1])
+    np.testing.assert_allclose(mech.model.frame["F_1_3_3"].pose[:3, 3], [0.01, 0.01, 0.1])
+    assert [where for where, _ in mech.model.draft] == ["joints.1-2", "joints.1-3"]
+    missing = CliRunner().invoke(app, ["import-step", files[0], "nope.step", "-o", "x"])
+    assert missing.exit_code == 2 and "nope.step: not found" in missing.output

@@ -112,6 +112,11 @@ def rpy(R: Array) -> tuple[float, float, float]:
     return float(np.arctan2(Rx[2, 1], Rx[1, 1])), pitch, yaw
 
 
+def from_rpy(roll: float, pitch: float, yaw: float) -> Array:
+    """The 4x4 rotation Rz(yaw) Ry(pitch) Rx(roll) (rad; the inverse of :func:`rpy`)."""
+    return axis_rotation("z", yaw) @ axis_rotation("y", pitch) @ axis_rotation("x", roll)
+
+
 def axis_rotation(axis: str, angle: float) -> Array:
     """The 4x4 rotation by ``angle`` (rad) about coordinate axis ``axis`` (``"x"``, ``"y"``
     or ``"z"``)."""

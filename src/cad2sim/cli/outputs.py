@@ -254,17 +254,24 @@ def codegen(
 
 @app.command("import-step")
 def import_step_command(
-    step: Annotated[Path, typer.Argument(metavar="STEP", help="A STEP assembly (.step, .stp).")],
+    steps: Annotated[
+        list[Path],
+        typer.Argument(
+            metavar="STEP...",
+            help="A STEP assembly (.step, .stp), or several files in one coordinate system "
+            "(a robot published as one file per link).",
+        ),
+    ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
     force: Annotated[
         bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
     ] = False,
 ) -> None:
-    """Draft a model folder (frames.csv, mechanism.yaml, meshes) from a STEP assembly."""
+    """Draft a model folder (frames.csv, mechanism.yaml, meshes) from STEP files."""
     from cad2sim.drafts.step import import_step
 
-    with err.status(f"reading {step.name}"):
-        notes = _run(lambda: import_step(step, output, force))
+    with err.status(f"reading {', '.join(step.name for step in steps)}"):
+        notes = _run(lambda: import_step(steps, output, force))
     _drafted(notes, output)
 
 

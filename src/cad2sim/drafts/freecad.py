@@ -144,6 +144,10 @@ def fixed_draft(
         frames[f"F_1_{k}_1"] = frames[f"F_1_{k}_{k}"] = pose
         joints.append(_entry(f"1-{k}", {"type": "fixed"}) + _comment(remark))
     frames.update(interest)
+    decide = {
+        f"joints.1-{k}": f"GUESSED fixed ({remark}): give it its joint"
+        for k, (_, remark, _) in enumerate(parts, start=2)
+    }
     spec = [
         *(f"# {line}" for line in comments),
         _yaml("name", names[0]),
@@ -154,6 +158,7 @@ def fixed_draft(
         "joints:",
         *joints,
         _yaml("tree", [f"1-{k}" for k in range(2, len(names) + 1)]),
+        *draft_section(decide),
     ]
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-import-") as staging:

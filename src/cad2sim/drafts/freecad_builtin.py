@@ -9,7 +9,14 @@ from pathlib import Path
 
 import yaml
 
-from cad2sim.drafts.freecad import _comment, _entry, _write_frames, _yaml, finish_draft
+from cad2sim.drafts.freecad import (
+    _comment,
+    _entry,
+    _write_frames,
+    _yaml,
+    draft_section,
+    finish_draft,
+)
 from cad2sim.io.freecad_assembly import COUPLINGS
 from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, identifier, read_kinematics
 from cad2sim.io.freecad_shapes import component_mesh
@@ -74,9 +81,11 @@ def _spec(label: str, kinematics: CadKinematics) -> str:
     lines.append("joints:")
     joints = entries["joints"]
     assert isinstance(joints, dict)
+    decide: dict[str, str] = {}
     for p in k.pairs:
         if not p.joint.name:  # not in the CAD
             remark = "GUESSED: no joint in the CAD ties this part; fixed where it was saved"
+            decide[f"joints.{p.i}-{p.j}"] = "GUESSED fixed (no joint in the CAD): give it one"
         else:
             remark = f"FreeCAD {p.joint.type} {p.joint.label}: "
             remark += f"{p.joint.first.element} / {p.joint.second.element}"
@@ -86,7 +95,8 @@ def _spec(label: str, kinematics: CadKinematics) -> str:
     lines.append(_yaml("tree", entries["tree"]))
     if k.substructures:
         lines.append("substructures:")
-        for name, keys, proposed in k.substructures:
+        for n, (name, keys, proposed) in enumerate(k.substructures):
+            decide[f"substructures[{n}].inputs"] = f"PROPOSED {proposed}: the actuated joint?"
             lines.append(f"  - {_yaml('name', name)}")
             lines.append(f"    {_yaml('joints', keys)}")
             lines.append(
@@ -95,8 +105,10 @@ def _spec(label: str, kinematics: CadKinematics) -> str:
             lines.append(f"    {_yaml('solver', 'auto')}")
     if k.couplings:
         lines.append("couplings:")
-        for body, remark in k.couplings:
+        for n, (body, remark) in enumerate(k.couplings):
             lines.append(f"  - {_yaml_flow(body)}" + _comment(remark))
+            if "PROPOSED" in remark:
+                decide[f"couplings[{n}]"] = remark
     for joint in k.skipped:
         why = (
             "a coupling of joints cad2sim could not tie (see the import's notes)"
@@ -108,4 +120,5 @@ def _spec(label: str, kinematics: CadKinematics) -> str:
             else "repeats a joint between the same parts"
         )
         lines.append(f"# not imported: FreeCAD {joint.type} {inert(joint.label)} ({why})")
+    lines += draft_section(decide)
     return "\n".join(lines) + "\n"

@@ -1,17 +1,18 @@
-"""``cad2sim import-step``: a STEP assembly as a draft model folder.
+"""``cad2sim import-step``: a STEP assembly, or several STEP files, as a draft model folder.
 
 STEP holds parts and their placements, not joints: every part name becomes a link (all
 instances of one name together, as the model's ``cad.parts`` reads them), fixed to link 1 at
 the saved placement of its first instance, with its solids as the link's mesh; every named
 coordinate system (AXIS2_PLACEMENT_3D) becomes a frame of interest on link 1 for the user to
-move to its link or to turn into a joint pair.  The draft says so in its comments.
+move to its link or to turn into a joint pair.  Several files are taken in one coordinate
+system (as a CAD exports an assembly's parts one per file); the draft says so, and how to
+place each file instead (``cad: {files: [...]}``).
 """
 
 from __future__ import annotations
 
 from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from cad2sim.drafts.freecad import fixed_draft
 from cad2sim.errors import ModelError, Problem
@@ -22,30 +23,39 @@ from cad2sim.io.step import StepPart, named_placements, read_step
 from cad2sim.text import inert
 from cad2sim.transforms import Array
 
-if TYPE_CHECKING:
-    pass
-
 INSTALL = "pip install 'cad2sim[cad]'"
 
 
-def import_step(path: Path, folder: Path, force: bool = False) -> list[str]:
-    """Write the draft model folder of a STEP assembly; returns notes for the user.
+def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> list[str]:
+    """Write the draft model folder of STEP files; returns notes for the user.
 
     Raises:
-        ModelError: OpenCASCADE is missing, or the file cannot be read or holds no parts.
+        ModelError: OpenCASCADE is missing, or a file cannot be read or none holds parts
+            (every file's problems at once).
     """
-    path = Path(path)
-    label = path.name
+    paths = [Path(p) for p in (paths if isinstance(paths, list) else [paths])]
+    label = ", ".join(p.name for p in paths)
     if not ocp_available():
         raise ModelError([Problem(label, "", f"reading STEP needs OpenCASCADE: {INSTALL}")])
-    parts = read_step(path)
-    if not parts:
-        raise ModelError([Problem(label, "", "holds no parts: nothing to draft")])
     instances: dict[str, list[StepPart]] = {}
-    for part in parts:
-        instances.setdefault(part.name or "part", []).append(part)
-    names = unique([identifier(path.stem)] + [identifier(name) for name in instances])
-    placed = named_placements(path)
+    placed: dict[str, Array] = {}
+    problems: list[Problem] = []
+    for path in paths:
+        try:
+            parts = read_step(path)
+            named = named_placements(path)
+        except ModelError as error:
+            problems += error.problems
+            continue
+        prefix = f"{path.stem}_" if len(paths) > 1 else ""
+        for part in parts:  # one name's instances together; files kept apart
+            instances.setdefault(prefix + (part.name or "part"), []).append(part)
+        placed.update({prefix + name: pose for name, pose in named.items()})
+    if problems:
+        raise ModelError(problems)
+    if not instances:
+        raise ModelError([Problem(label, "", "holds no parts: nothing to draft")])
+    names = unique([identifier(paths[0].stem)] + [identifier(name) for name in instances])
     interest: dict[str, Array] = {}
     used = {f"F_1_{k}_{j}" for k in range(2, len(names) + 1) for j in (1, k)}
     for name, pose in placed.items():
@@ -62,10 +72,18 @@ def import_step(path: Path, folder: Path, force: bool = False) -> list[str]:
         "frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor, z along its axis);",
         "move frames of interest to the link they belong to (F_<link>_<name>).",
     ]
+    if len(paths) > 1:
+        comments += [
+            "GUESSED: the files share one coordinate system (as an assembly's parts exported",
+            "one per file). If each is drawn about its own origin, place them instead with",
+            "  cad: {files: [a.step, {file: b.step, placement: {xyz: [...], rpy: [...]}}]}",
+        ]
     notes = [
         f"{label}: {len(instances)} parts drafted as fixed links and {len(placed)} named "
         f"coordinate systems as frames of interest: give each moving part its joint"
     ]
+    if len(paths) > 1:
+        notes.append(f"the {len(paths)} files are taken in one coordinate system (GUESSED)")
     parts_of = [
         (
             same[0].pose,

@@ -41,9 +41,9 @@ from cad2sim.io.freecad_shapes import (
     link_fingerprint,
     link_shapes,
 )
-from cad2sim.io.occ import DEFLECTION, mass_properties, ocp_available, tessellate
+from cad2sim.io.occ import DEFLECTION, mass_properties, moved, ocp_available, tessellate
 from cad2sim.io.spec import Spec
-from cad2sim.io.spec_sections import AXIS_TURNS
+from cad2sim.io.spec_sections import AXIS_TURNS, CadSource
 from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
@@ -78,6 +78,7 @@ class CadFile:
     # face); ModelError if unknown
     frame: Callable[[str], tuple[Array, bool]]
     parts: dict[str, CadPart]
+    sources: tuple[Path, ...] = ()  # the files read, when several (else ``path``)
 
 
 def open_cad(path: Path) -> CadFile:
@@ -151,6 +152,64 @@ def open_cad(path: Path) -> CadFile:
     return CadFile(path, freecad_frame, parts)
 
 
+def open_sources(folder: Path, source: CadSource) -> CadFile:
+    """The spec's CAD file, or its several files as one: references ``<file name>#...`` go
+    to that file, its frames and solids placed where the spec puts the file; a part path
+    ``<file name>`` alone is all of that file's parts.  Every file that cannot be read is
+    reported at once (ModelError)."""
+    if not source.several:
+        return open_cad(folder / source.file)
+    opened: dict[str, tuple[CadFile, Array]] = {}
+    problems: list[Problem] = []
+    for ref in source.files:
+        try:
+            cad = open_cad(folder / ref.file)
+        except ModelError as error:
+            problems += error.problems
+            continue
+        pose = ref.pose.copy()
+        pose[:3, 3] /= MM  # the CAD's coordinates are mm
+        opened[ref.name] = (cad, pose)
+    if problems:
+        raise ModelError(problems)
+    parts: dict[str, CadPart] = {}
+    for name, (cad, pose) in opened.items():
+        placed = {f"{name}#{part}": _placed(p, pose) for part, p in cad.parts.items()}
+        parts.update(placed)
+        parts[name] = _joined(list(placed.values()), f"{name}: no parts")
+
+    def frame(path: str) -> tuple[Array, bool]:
+        name, _, rest = path.partition("#")
+        if name not in opened:
+            raise ModelError(
+                [Problem("", "", f"names no file of cad.files; they are {', '.join(opened)}")]
+            )
+        cad, pose = opened[name]
+        T, slides = cad.frame(path if cad.path.suffix.lower() != ".fcstd" else rest)
+        return pose @ T, slides
+
+    files = tuple(folder / ref.file for ref in source.files)
+    return CadFile(Path("cad.files"), frame, parts, files)
+
+
+def _placed(part: CadPart, pose: Array) -> CadPart:
+    """A part moved by ``pose`` (mm), its cache key saying where."""
+    return CadPart(
+        lambda: [moved(shape, pose) for shape in part.solids()],
+        lambda: [part.fingerprint(), np.round(pose, 12).tolist()],
+        part.contents,
+    )
+
+
+def _joined(parts: list[CadPart], empty: str) -> CadPart:
+    """Several parts as one (a whole file's parts for one link)."""
+    return CadPart(
+        lambda: [shape for p in parts for shape in p.solids()],
+        lambda: [p.fingerprint() for p in parts],
+        lambda: "; ".join(p.contents() for p in parts) or empty,
+    )
+
+
 @dataclass(frozen=True)
 class CadShapes:
     """What a model reads from its CAD file: frame rows (SI), a mesh per link (in the model's
@@ -166,7 +225,7 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
     """Frames and shapes from the spec's CAD file, and every problem found."""
     assert spec.cad is not None
     try:
-        cad = open_cad(folder / spec.cad.file)
+        cad = open_sources(folder, spec.cad)
     except ModelError as error:
         return CadShapes([], {}, {}, []), list(error.problems)
     poses: dict[str, Array] = {}
@@ -224,7 +283,7 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
             meshes[links[link]] = mesh
         else:
             no_mesh[links[link]] = f"{', '.join(names)}: {mesh}"
-    return CadShapes(rows, meshes, no_mesh, [cad.path]), problems
+    return CadShapes(rows, meshes, no_mesh, list(cad.sources or [cad.path])), problems
 
 
 def _slide_to_partners(poses: dict[str, Array], along: set[str]) -> None:
@@ -261,7 +320,7 @@ def cad_inertials(folder: Path, spec: Spec, densities: dict[int, float]) -> dict
     integrals over the B-rep, not over its tessellation (cached like the meshes)."""
     if spec.cad is None:
         return {}
-    cad = open_cad(folder / spec.cad.file)
+    cad = open_sources(folder, spec.cad)
     links = {link.name: link.index for link in spec.links}
     out = {}
     for link, names in spec.cad.parts.items():

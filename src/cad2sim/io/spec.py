@@ -80,7 +80,7 @@ def parse_spec(raw: object, file: str) -> tuple[Spec | None, list[Problem]]:
     tolerances = _tolerances(raw.get("tolerances", {}), units, r)
     substructures = parse_substructures(raw.get("substructures", []), r)
     end_effectors = parse_end_effectors(raw.get("end_effectors", []), links, r)
-    cad = parse_cad(raw.get("cad"), raw.get("frames"), links, r)
+    cad = parse_cad(raw.get("cad"), raw.get("frames"), links, units, r)
     couplings = parse_couplings(raw.get("couplings", []), r)
     draft = _draft(raw.get("draft") or {}, r)
     if not links or not (joints or unreadable):

@@ -14,6 +14,8 @@ from cad2sim.io.values import Reporter
 from cad2sim.model.model import EndEffector, Link, frozen
 from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, parse_joint_key
 from cad2sim.text import shown
+from cad2sim.transforms import Array, from_rpy, from_rt
+from cad2sim.units import Units
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
 # A CAD frame's axis -> the rotation (about its own axes) that makes that axis the new z
@@ -56,22 +58,44 @@ class SubstructureSpec:
 
 
 @dataclass(frozen=True)
+class CadFileRef:
+    """One CAD file of a model: the name references use, its path relative to the model
+    folder, and where its coordinates sit in the model (SI, 4x4)."""
+
+    name: str
+    file: str
+    pose: Array
+
+
+@dataclass(frozen=True)
 class CadSource:
-    """A CAD file the model reads frames and shapes from (instead of frames.csv / meshes/).
+    """The CAD file(s) the model reads frames and shapes from (instead of frames.csv /
+    meshes/).
 
     Attributes:
-        file: The assembly, relative to the model folder.
-        parts: Link name -> the CAD parts (Assembly4 App::Link names) that make it up.
-        frames: Two-frame name -> CAD coordinate system, ``<part>#<LCS>`` or
-            ``Parent Assembly#<LCS>`` (the assembly's own).
+        files: ``cad: {file}`` gives one, placed at the origin; ``cad: {files: [...]}`` several
+            (a robot published as one STEP file per link), each referred to by its name.
+        parts: Link name -> the CAD parts (Assembly4 App::Link names, STEP instance names)
+            that make it up; with several files ``<file name>#<part>``, or ``<file name>``
+            for all of a file's parts.
+        frames: Two-frame name -> CAD frame path, ``<part>#<LCS>`` or
+            ``Parent Assembly#<LCS>`` (the assembly's own), ``<part>#<object>#Edge12``; with
+            several files prefixed by the file's name.
         axes: Two-frame name -> which axis of its CAD frame is the joint's z (``x``, ``-y``,
             ...), where it is not z (``{cad: "Bar_1#LCS_0", z: y}``: a pin about y).
+        several: Whether the spec named ``files`` (references are prefixed by file name).
     """
 
-    file: str
+    files: tuple[CadFileRef, ...]
     parts: dict[str, tuple[str, ...]]
     frames: dict[str, str]
     axes: dict[str, str] = field(default_factory=dict)
+    several: bool = False
+
+    @property
+    def file(self) -> str:
+        """The (first) file, relative to the model folder."""
+        return self.files[0].file
 
 
 def parse_substructures(value: object, r: Reporter) -> tuple[SubstructureSpec, ...]:
@@ -171,34 +195,32 @@ def parse_end_effectors(
 
 
 def parse_cad(
-    value: object, frames: object, links: tuple[Link, ...], r: Reporter
+    value: object, frames: object, links: tuple[Link, ...], units: Units, r: Reporter
 ) -> CadSource | None:
-    """``cad: {file, parts}`` and the ``frames:`` mapping of two-frame names to CAD frames."""
+    """``cad: {file | files, parts}`` and the ``frames:`` mapping of two-frame names to CAD
+    frames."""
     if value is None:
         if frames is not None:
             r.add("frames", "maps frames to a CAD file, but the spec names none (cad: {file: ...})")
         return None
-    if not isinstance(value, Mapping) or not isinstance(value.get("file"), str):
+    if not isinstance(value, Mapping) or ("file" in value) == ("files" in value):
         r.add(
             "cad",
-            f"expected {{file: assembly.FCStd, parts: {{link: [part, ...]}}}}"
-            f", found {shown(value)}",
+            f"expected {{file: assembly.FCStd, parts: {{link: [part, ...]}}}} or "
+            f"{{files: [a.step, {{file: b.step, placement: {{xyz: [...], rpy: [...]}}}}], "
+            f"parts: ...}}, found {shown(value)}",
         )
         return None
-    r.unknown_keys(dict(value), ("file", "parts", "joints"), "cad")
+    r.unknown_keys(dict(value), ("file", "files", "parts", "joints"), "cad")
     if "joints" in value and value["joints"] != "from-cad":
         r.add(
             "cad.joints",
             f"expected from-cad (take them from a FreeCAD Assembly), found "
             f"{shown(value['joints'])}",
         )
-    file = PurePosixPath(value["file"].replace("\\", "/"))
-    if file.is_absolute() or ".." in file.parts or not file.parts:
-        r.add(
-            "cad.file",
-            f"must be a path inside the model folder (no '..', not absolute), found "
-            f"{shown(value['file'])}",
-        )
+    several = "files" in value
+    files = _cad_files(value["files"] if several else [value["file"]], several, units, r)
+    if not files:
         return None
     names = {link.name for link in links}
     parts: dict[str, tuple[str, ...]] = {}
@@ -244,7 +266,61 @@ def parse_cad(
                 )
                 continue
             mapping[str(key)] = ref
-    return CadSource(value["file"], parts, mapping, turns)
+    return CadSource(files, parts, mapping, turns, several)
+
+
+def _cad_files(value: object, several: bool, units: Units, r: Reporter) -> tuple[CadFileRef, ...]:
+    """The ``files:`` list (or the one ``file:``), every problem reported."""
+    where = "cad.files" if several else "cad.file"
+    if not isinstance(value, list | tuple) or not value:
+        r.add(where, f"expected a list of CAD files, found {shown(value)}")
+        return ()
+    out: list[CadFileRef] = []
+    for n, entry in enumerate(value):
+        at = f"{where}[{n}]" if several else where
+        body = entry if isinstance(entry, Mapping) else {"file": entry}
+        if several:
+            r.unknown_keys(dict(body), ("file", "name", "placement"), at)
+        path = body.get("file")
+        if not isinstance(path, str):
+            r.add(at, f"expected a file name, found {shown(path)}")
+            continue
+        file = PurePosixPath(path.replace("\\", "/"))
+        if file.is_absolute() or ".." in file.parts or not file.parts:
+            r.add(
+                at,
+                f"must be a path inside the model folder (no '..', not absolute), found "
+                f"{shown(path)}",
+            )
+            continue
+        name = body.get("name", file.stem)
+        if not isinstance(name, str) or not name or "#" in name:
+            r.add(at, f"name must be text without '#', found {shown(name)}")
+            continue
+        if name in {f.name for f in out}:
+            r.add(at, f"name {shown(name)} is used by another file: give each a name")
+            continue
+        pose = _placement(body.get("placement", {}), units, at, r)
+        if pose is not None:
+            out.append(CadFileRef(name, path, pose))
+    return tuple(out)
+
+
+def _placement(value: object, units: Units, where: str, r: Reporter) -> Array | None:
+    """``placement: {xyz, rpy}`` in the model's units -> a pose in SI."""
+    if not isinstance(value, Mapping):
+        r.add(
+            f"{where}.placement",
+            f"expected {{xyz: [x, y, z], rpy: [r, p, y]}}, found {shown(value)}",
+        )
+        return None
+    r.unknown_keys(dict(value), ("xyz", "rpy"), f"{where}.placement")
+    xyz = r.vector(value.get("xyz", [0, 0, 0]), 3, f"{where}.placement", "xyz")
+    angles = r.vector(value.get("rpy", [0, 0, 0]), 3, f"{where}.placement", "rpy")
+    if xyz is None or angles is None:
+        return None
+    roll, pitch, yaw = (a * units.to_rad for a in angles)
+    return from_rt(from_rpy(roll, pitch, yaw)[:3, :3], np.array(xyz) * units.to_m)
 
 
 def parse_couplings(value: object, r: Reporter) -> tuple[CouplingSpec, ...]:
