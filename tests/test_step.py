@@ -249,6 +249,8 @@ def test_instances_with_one_name_all_count_and_placeholder_names_are_no_frames(t
         np.testing.assert_allclose(cad.frame("balls.step#tip")[0][:3, 3], [1.0, 2.0, 3.0])
     solids = cad.parts["Ball"].solids()
     assert len(solids) == 14
+    (third,) = cad.parts["Ball[3]"].solids()  # one instance alone, numbered in file order
+    assert mass_properties(third, 1e9)[1] == pytest.approx([21.0, 1.0, 1.0])
     mass = sum(mass_properties(s, 1e9)[0] for s in solids)  # 1 kg per mm^3
     assert mass == pytest.approx(14 * 8.0)
 

@@ -110,14 +110,20 @@ def open_cad(path: Path) -> CadFile:
         instances: dict[str, list] = {}  # a name -> every instance of it (14 balls named Ball)
         for p in step_parts:
             instances.setdefault(p.name, []).append(p)
-        parts = {
-            name: CadPart(
-                partial(list, [p.shape for p in same]),
-                partial(list, [digest, name, [p.pose.tolist() for p in same]]),
-                partial(str, f"STEP part {name}"),
+        parts = {}
+        for name, same in instances.items():
+            # the name is all its instances; "Ball[3]" is the third alone
+            numbered = (
+                [(name, same)]
+                if len(same) == 1
+                else [(name, same)] + [(f"{name}[{k}]", [p]) for k, p in enumerate(same, start=1)]
             )
-            for name, same in instances.items()
-        }
+            for key, chosen in numbered:
+                parts[key] = CadPart(
+                    partial(list, [p.shape for p in chosen]),
+                    partial(list, [digest, key, [p.pose.tolist() for p in chosen]]),
+                    partial(str, f"STEP part {key}"),
+                )
         return CadFile(path, step_frame, parts)
     if suffix != ".fcstd":
         raise ModelError(
