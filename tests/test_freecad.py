@@ -132,7 +132,7 @@ def test_missing_and_miscased_files_leave_a_draft_without_their_shapes(tmp_path)
     assert any(n.startswith("bearing_3: its attachment axis#LCS_1 cannot be read") for n in notes)
     spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
     assert spec["joints"] == {
-        "1-2": {"type": "revolute"},
+        "1-2": {"type": "fixed"},  # on the assembly's own LCS
         "2-3": {"type": "revolute"},
         "2-4": {"type": "fixed"},
         "3-5": {"type": "revolute"},
@@ -291,14 +291,34 @@ def test_the_pin_axis_is_proposed_from_the_geometry_when_it_is_not_the_lcs_z(tmp
         np.testing.assert_allclose(turned[name].pose[:3, 3], plain[name].pose[:3, 3], atol=1e-12)
 
 
+@pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+def test_pins_on_a_master_sketch_are_proposed_about_its_normal_at_its_vertices(tmp_path):
+    """Tutorial 2 hangs the disk and the arm on LCS attached to Sketch_master's vertices: the
+    draft's joint axes pass through those vertices (read from the sketch's own shape)."""
+    from cad2sim.io.freecad_elements import element_frame
+
+    assembly = FcAssembly(SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd")
+    import_freecad(assembly.path, tmp_path / "model")
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    assert "1-3: {type: revolute}   # PROPOSED revolute about the sketch's normal: Parent" in text
+    frame = cad2sim.load(tmp_path / "model").model.frame
+    for joint, vertex in (("1-3", "Vertex1"), ("1-4", "Vertex3")):
+        at, _ = element_frame(assembly, f"Parent Assembly#Sketch_master#{vertex}")
+        pose = frame[f"F_{joint.replace('-', '_')}_1"].pose
+        np.testing.assert_allclose(pose[:3, 2], at[:3, 2], atol=1e-12)
+        off_axis = np.cross(at[:3, 3] - pose[:3, 3] * 1e3, pose[:3, 2])  # the vertex is on it
+        np.testing.assert_allclose(off_axis, 0.0, atol=1e-9)
+
+
 def test_check_on_a_draft_points_at_each_guess_until_the_section_is_gone(tmp_path):
     folder = tmp_path / "draft"
     import_freecad(SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd", folder)
     result = CliRunner().invoke(app, ["check", str(folder)])
     assert result.exit_code == 0, result.output
     assert "draft: 3 guesses to decide" in result.output
-    for key in ("1-2", "1-3", "1-4"):
-        assert f"joints.{key}: GUESSED revolute about the LCS z axis" in result.output
+    assert "joints.1-2: GUESSED fixed" in result.output  # the base, on the assembly's LCS_0
+    for key in ("1-3", "1-4"):  # the disk and the arm hang on the master sketch's vertices
+        assert f"joints.{key}: PROPOSED revolute about the sketch's normal" in result.output
     spec = folder / "mechanism.yaml"
     text = spec.read_text()
     spec.write_text(text[: text.index("\ndraft:") + 1])

@@ -69,7 +69,7 @@ def test_a_sub_assembly_nothing_drives_is_one_rigid_link(tmp_path):
     spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
     assert spec["links"] == {1: "arm", 2: "Base", 3: "Upper"}
     assert set(spec["draft"]) == {"joints.1-2", "joints.2-3"}
-    assert cad2sim.load(tmp_path / "model").dof == 2
+    assert cad2sim.load(tmp_path / "model").dof == 1  # the base on the assembly's LCS is fixed
 
 
 def test_a_slide_is_read_from_a_driven_offset_base(tmp_path):

@@ -46,7 +46,8 @@ def check(model: ModelArg, trust: TrustOption = False) -> None:
     m = mech.model
     u = m.units
     out.print(
-        f"[bold]{m.name}[/]: {len(m.links)} links, {len(m.joints)} joints, "
+        f"[bold]{m.name}[/]: {len(m.links)} link{'s' * (len(m.links) != 1)}, "
+        f"{len(m.joints)} joint{'s' * (len(m.joints) != 1)}, "
         f"{mech.dof} coordinate{'s' * (mech.dof != 1)}; units {u.length}, {u.angle}, {u.mass}"
     )
 

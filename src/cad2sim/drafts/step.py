@@ -79,9 +79,10 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
             "  cad: {files: [a.step, {file: b.step, placement: {xyz: [...], rpy: [...]}}]}",
         ]
     notes = [
-        f"{label}: {len(instances)} part{'s' * (len(instances) != 1)} drafted as fixed "
-        f"links and {len(placed)} named coordinate system{'s' * (len(placed) != 1)} as "
-        f"frames of interest: give each moving part its joint"
+        f"{label}: {len(instances)} part{'s' * (len(instances) != 1)} drafted as "
+        f"{'fixed links' if len(instances) != 1 else 'a fixed link'} and {len(placed)} named "
+        f"coordinate system{'s' * (len(placed) != 1)} as frames of interest: give each "
+        f"moving part its joint"
     ]
     if len(paths) > 1:
         notes.append(f"the {len(paths)} files are taken in one coordinate system (GUESSED)")

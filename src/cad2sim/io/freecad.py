@@ -46,6 +46,7 @@ class FcObject:
     visible: bool | None = None  # as saved (FreeCAD 1.0 stores it); None when not stored
     expressions: dict[str, str] = field(default_factory=dict)  # property path -> expression
     rigid: bool | None = None  # an AssemblyLink's Rigid (a flexible one moves its parts)
+    support: list[tuple[str, str]] = field(default_factory=list)  # attached to (object, element)
 
     @property
     def solid(self) -> bool:
@@ -172,6 +173,9 @@ def read_document(path: Path) -> FcDocument:
             obj.expressions[expression.get("path", "").lstrip(".")] = expression.get(
                 "expression", ""
             )
+        support = properties.get("AttachmentSupport") or properties.get("Support")
+        for item in support.iter("Link") if support is not None else []:
+            obj.support.append((item.get("obj", ""), item.get("sub", "")))
         rigid = properties.get("Rigid")
         flag = rigid.find("Bool") if rigid is not None else None
         if flag is not None:

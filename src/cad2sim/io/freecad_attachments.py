@@ -10,8 +10,10 @@ its solids.
 
 What moves an attachment is, in this order: read from the expression driving its offset
 (``AttachmentOffset.Rotation.Angle`` turns about the offset's axis, ``.Base.x`` slides along
-x); proposed from the geometry (the one axis that pins or holes of both parts share through the
-attachment's origin); else guessed (revolute about the LCS z axis).  Each says which.
+x); proposed from the master sketch its parent LCS sits on (a vertex: a pin about the sketch's
+normal) or from the geometry (the one axis that pins or holes of both parts share through the
+attachment's origin); else guessed (fixed on the assembly's own LCS, revolute about the LCS z
+axis on a part's).  Each says which.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from cad2sim.transforms import Array
 
 DRIVE = re.compile(r"AttachmentOffset\.(Rotation\.Angle|Rotation\.Yaw|Base\.[xyz])")
 AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+SKETCH = "Sketcher::SketchObject"
 MAX_DEPTH = 16  # sub-assemblies inside sub-assemblies (real ones nest 2-3 deep)
 
 
@@ -146,6 +149,15 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
             return Motion("revolute", _turn(offset[:3, :3].T @ AXES["z"]), said, False)
         along = offset[:3, :3].T @ AXES[field[-1]]  # Base.x: along the parent LCS's x
         return Motion("prismatic", _turn(along), said, False)
+    sketch = _master_sketch(attachment)
+    if sketch is not None:
+        name, vertex, normal = sketch
+        axis = attachment.frames[0][:3, :3].T @ normal
+        said = (
+            f"PROPOSED revolute about the sketch's normal: {attachment.link.attached_to} sits "
+            f"on {vertex} of the master sketch {name}"
+        )  # a pin of the drawn linkage, most often; a fixed or sliding part may sit there too
+        return Motion("revolute", _turn(axis), said, True)
     shared = _shared_axes(attachment, parent)
     if len(shared) == 1:
         axis = attachment.frames[0][:3, :3].T @ shared[0]  # in the frame's own axes
@@ -153,10 +165,29 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
         where = f"the LCS {name} axis" if name else "an axis off the LCS axes"
         said = f"PROPOSED revolute about {where}: the pins and holes both parts share there"
         return Motion("revolute", _turn(axis), said, True)
+    if parent is None:  # on the assembly's own LCS, and nothing moves it
+        said = "GUESSED fixed: on an LCS of the assembly itself that nothing drives"
+        return Motion("fixed", np.eye(3), said, True)
     why = "" if ocp_available() else " (no OpenCASCADE to look at the geometry)"
     if len(shared) > 1:
         why = f" (the parts share {len(shared)} axes there)"
     return Motion("revolute", np.eye(3), f"GUESSED revolute about the LCS z axis{why}", True)
+
+
+def _master_sketch(attachment: Attachment) -> tuple[str, str, Array] | None:
+    """The sketch and vertex the parent's LCS is attached to (Assembly4's master sketch: the
+    mechanism drawn as a sketch, each pin an LCS on one of its vertices), and the sketch's
+    normal (world); None when the LCS is attached to something else."""
+    scope, link = attachment.scope, attachment.link
+    owner, _, lcs = (link.attached_to or "").partition("#")
+    if owner not in ("", PARENT_ASSEMBLY) or lcs not in scope.document.objects:
+        return None
+    for target, element in scope.document.objects[lcs].support:
+        sketch = scope.document.objects.get(target)
+        if sketch is not None and sketch.type == SKETCH and element.startswith("Vertex"):
+            pose = scope.pose @ scope.document.local(target, scope.root)
+            return sketch.label, element, pose[:3, 2]
+    return None
 
 
 def _shared_axes(attachment: Attachment, parent: Attachment | None) -> list[Array]:
