@@ -324,3 +324,51 @@ def test_check_on_a_draft_points_at_each_guess_until_the_section_is_gone(tmp_pat
     spec.write_text(text[: text.index("\ndraft:") + 1])
     result = CliRunner().invoke(app, ["check", str(folder)])
     assert result.exit_code == 0 and "draft" not in result.output
+
+
+def _loose_body(attached_to: str | None):
+    """Tutorial 2 with the base's Body moved out of its part into the assembly's Model (and
+    the base's link deleted): a solid placed in the assembly itself, attached to
+    ``attached_to`` when given."""
+    import xml.etree.ElementTree as ET
+
+    def edit(text: str) -> str:
+        root = ET.fromstring(text)
+        objects = {node.get("name"): node for node in root.find("ObjectData")}
+        for owner, change in (("Model", "add"), ("base", "remove")):
+            group = next(p for p in objects[owner].iter("Property") if p.get("name") == "Group")
+            links = group.find("LinkList")
+            if change == "add":
+                ET.SubElement(links, "Link", value="Body")
+            else:
+                links.remove(next(k for k in links if k.get("value") == "Body"))
+        model = next(p for p in objects["Model"].iter("Property") if p.get("name") == "Group")
+        links = model.find("LinkList")
+        links.remove(next(k for k in links if k.get("value") == "base001"))
+        if attached_to:
+            props = objects["Body"].find("Properties")
+            prop = ET.SubElement(props, "Property", name="AttachmentSupport", type="x")
+            sub = ET.SubElement(prop, "LinkSubList", count="1")
+            ET.SubElement(sub, "Link", obj=attached_to, sub="LCS_1001")
+        return ET.tostring(root, encoding="unicode")
+
+    return edit
+
+
+@pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+def test_solids_placed_in_the_assembly_belong_to_link_1_or_the_link_they_are_attached_to(
+    tmp_path,
+):
+    source = SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd"
+    import_freecad(source, tmp_path / "plain")
+    base = trimesh.load(tmp_path / "plain" / "meshes" / "base001.stl").bounds
+    loose = _with_document(source, tmp_path / "loose.FCStd", _loose_body(None))
+    import_freecad(loose, tmp_path / "loose")
+    np.testing.assert_allclose(
+        trimesh.load(tmp_path / "loose" / "meshes" / "loose.stl").bounds, base, atol=1e-9
+    )
+    attached = _with_document(source, tmp_path / "attached.FCStd", _loose_body("disk001"))
+    import_freecad(attached, tmp_path / "attached")
+    assert not (tmp_path / "attached" / "meshes" / "attached.stl").exists()
+    disk = trimesh.load(tmp_path / "attached" / "meshes" / "disk001.stl").bounds
+    assert (disk[0] <= base[0] + 1e-9).all() and (disk[1] >= base[1] - 1e-9).all()

@@ -12,7 +12,7 @@ revolute joints and says so; meshes are tessellated from the stored BRep shapes 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -24,7 +24,7 @@ from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_attachments import Attachment, motion, read_attachments
 from cad2sim.io.freecad_kinematics import identifier, unique
-from cad2sim.io.freecad_shapes import link_mesh, ocp_available
+from cad2sim.io.freecad_shapes import link_shapes, loose_solids, ocp_available, shapes_mesh
 from cad2sim.staging import install, staged
 from cad2sim.text import inert
 from cad2sim.transforms import Array, from_rt, matrix_to_quat
@@ -115,14 +115,28 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         (staging / "mechanism.yaml").write_text(
             _spec(path, names, attachments, joint_lines, number, decide)
         )
-        meshes = {
+        loose = cache(partial(loose_solids, assembly))  # solids beside the links, read once
+        meshes = {names[0]: partial(_mesh, [], loose, "")} | {
             names[number[a.key] - 1]: partial(
-                link_mesh, a.scope, a.link, through_links=a.expanded is None
+                _mesh,
+                [partial(link_shapes, a.scope, a.link, a.expanded is None)],
+                loose,
+                a.key,
             )
             for a in attachments
         }
         finish_draft(staging, folder, force, Path(path).name, meshes, notes)
     return notes
+
+
+def _mesh(
+    parts: list[Callable[[], list[object]]],
+    loose: Callable[[], dict[str, list[object]]],
+    owner: str,
+) -> trimesh.Trimesh | None:
+    """One link's mesh: the solids its parts place and those placed beside the links but
+    attached to it (``owner``: the link's key, ``""`` for the assembly)."""
+    return shapes_mesh([s for part in parts for s in part()] + loose().get(owner, []))
 
 
 def fixed_draft(

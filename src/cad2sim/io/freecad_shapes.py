@@ -163,6 +163,26 @@ def link_shapes(assembly: FcAssembly, link: FcObject, through_links: bool = True
     return out
 
 
+def loose_solids(assembly: FcAssembly) -> dict[str, list[object]]:
+    """Solids placed in the assembly itself (beside its links, not through one), moved into
+    its frame (mm), by the link the solid is attached to (its attachment support names the
+    link) or ``""`` for the assembly itself."""
+    links = {link.name for link in assembly.links}
+    document = assembly.document
+    roots = {document.container.get(name) for name in links} - {None}
+    out: dict[str, list[object]] = {}
+    for root in sorted(r for r in roots if r is not None):
+        for name in document.objects[root].group:
+            child = document.objects.get(name)
+            if child is None or not child.solid or child.visible is False or not child.shape:
+                continue
+            owner = next((target for target, _ in child.support if target in links), "")
+            shape = read_brep(document, child.shape)
+            if shape is not None:
+                out.setdefault(owner, []).append(moved(shape, document.local(root)))
+    return out
+
+
 def _stored(
     assembly: FcAssembly,
     document: FcDocument,
