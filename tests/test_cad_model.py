@@ -108,3 +108,19 @@ def test_a_frame_mapping_can_name_the_joint_axis_of_its_cad_frame(example_copy):
     model.replace("mechanism.yaml", "z: -x}", "z: w}")
     with pytest.raises(cad2sim.ModelError, match="z must be one of z, -z, x, -x, y, -y"):
         cad2sim.load(model.folder)
+
+
+def test_a_missing_linked_file_costs_only_its_shapes(example_copy):
+    """The V4 engine without Cylindre.FCStd: the model still loads and moves (no frame comes
+    from that file); the block, made of the four cylinders, has no mesh, and says why."""
+    model = example_copy("v4_engine")
+    (model.folder / "cad" / "Cylindre.FCStd").unlink()
+    model.replace("dynamics.yaml", "block: {density: 7200}", "")
+    with pytest.warns(cad2sim.Cad2SimWarning, match="links to 'Cylindre.FCStd', which is missing"):
+        mech = cad2sim.load(model.folder)
+    block = 1  # mechanism.yaml: links: {1: block, ...}
+    assert block not in mech.model.meshes
+    assert mech.model.no_mesh[block].count("which is missing") == 1
+    reference = cad2sim.load(EXAMPLES / "v4_engine")
+    q = np.array([[0.7]])
+    np.testing.assert_allclose(mech.solve(q), reference.solve(q), atol=1e-12)

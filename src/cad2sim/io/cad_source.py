@@ -315,7 +315,7 @@ def _tessellate(parts: list[CadPart], scale: float) -> trimesh.Trimesh | str:
         return f"no mesh without OpenCASCADE ({INSTALL})"
     triangles = [t for part in parts for shape in part.solids() if (t := tessellate(shape))]
     if not triangles:
-        return "; ".join(part.contents() for part in parts)
+        return "; ".join(dict.fromkeys(part.contents() for part in parts))  # each reason once
     mesh = trimesh.util.concatenate([trimesh.Trimesh(*t, process=True) for t in triangles])
     mesh.apply_scale(scale)
     return cast(trimesh.Trimesh, mesh)
