@@ -105,8 +105,19 @@ def test_a_frame_mapping_can_name_the_joint_axis_of_its_cad_frame(example_copy):
     np.testing.assert_allclose(pose[:3, 2], -reference[:3, 0], atol=1e-12)
     np.testing.assert_allclose(pose[:3, 0], reference[:3, 2], atol=1e-12)  # a right-handed turn
     np.testing.assert_allclose(pose[:3, 3], reference[:3, 3], atol=1e-15)
+    # the same turn as a direction in the CAD frame's axes, and as roll-pitch-yaw (deg)
+    for turn in ("z: [-2, 0, 0]}", "rpy: [0, -90, 0]}"):
+        model.replace("mechanism.yaml", "z: -x}", turn)
+        raw, _ = read_yaml(model.folder / "mechanism.yaml", "mechanism.yaml")
+        shapes, _ = read_cad(model.folder, parse_spec(raw, "mechanism.yaml")[0], "x")
+        turned = next(row.pose for row in shapes.rows if row.name == "F_2_3_2")
+        np.testing.assert_allclose(turned, pose, atol=1e-12)
+        model.replace("mechanism.yaml", turn, "z: -x}")
     model.replace("mechanism.yaml", "z: -x}", "z: w}")
     with pytest.raises(cad2sim.ModelError, match="z must be one of z, -z, x, -x, y, -y"):
+        cad2sim.load(model.folder)
+    model.replace("mechanism.yaml", "z: w}", "z: y, rpy: [0, 0, 1]}")
+    with pytest.raises(cad2sim.ModelError, match=r"give z .* or rpy .*, not both"):
         cad2sim.load(model.folder)
 
 

@@ -112,6 +112,20 @@ def rpy(R: Array) -> tuple[float, float, float]:
     return float(np.arctan2(Rx[2, 1], Rx[1, 1])), pitch, yaw
 
 
+def z_onto(axis: ArrayLike) -> Array:
+    """The least rotation (3x3) taking z onto ``axis`` (180° about x for -z): turns a frame so
+    that its z is ``axis``, given in the frame's own axes."""
+    z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    c = float(z[2])
+    if c > 1 - 1e-12:
+        return np.eye(3)
+    if c < -1 + 1e-12:
+        return np.diag([1.0, -1.0, -1.0])
+    v = np.cross([0.0, 0.0, 1.0], z)
+    skew = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + skew + skew @ skew / (1 + c)
+
+
 def from_rpy(roll: float, pitch: float, yaw: float) -> Array:
     """The 4x4 rotation Rz(yaw) Ry(pitch) Rx(roll) (rad; the inverse of :func:`rpy`)."""
     return axis_rotation("z", yaw) @ axis_rotation("y", pitch) @ axis_rotation("x", roll)

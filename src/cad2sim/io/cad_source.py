@@ -17,7 +17,6 @@ OpenCASCADE; frames never need it.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -43,13 +42,13 @@ from cad2sim.io.freecad_shapes import (
 )
 from cad2sim.io.occ import DEFLECTION, mass_properties, moved, ocp_available, tessellate
 from cad2sim.io.spec import Spec
-from cad2sim.io.spec_sections import AXIS_TURNS, CadSource
+from cad2sim.io.spec_sections import CadSource
 from cad2sim.io.step import named_placements, read_step
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.text import shown
-from cad2sim.transforms import Array, axis_rotation
+from cad2sim.transforms import Array, from_rt
 
 if TYPE_CHECKING:
     import trimesh
@@ -253,10 +252,10 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
             continue
         T = T.copy()
         T[:3, 3] *= MM
-        if name in spec.cad.axes:  # the joint's axis is another axis of the CAD frame
-            axis, degrees = AXIS_TURNS[spec.cad.axes[name]]
-            T = T @ axis_rotation(axis, math.radians(degrees))
-            slides = slides and spec.cad.axes[name] in ("z", "-z")
+        if name in spec.cad.turns:  # the joint frame is turned from the CAD's
+            turn = spec.cad.turns[name]
+            T = T @ from_rt(turn, np.zeros(3))
+            slides = slides and abs(turn[2, 2]) > 1 - 1e-12  # the axis is still the CAD's
         poses[name] = T
         if slides:
             along.add(name)

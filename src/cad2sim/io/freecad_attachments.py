@@ -28,7 +28,7 @@ from cad2sim.errors import ModelError
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_shapes
 from cad2sim.io.occ import axes_through, ocp_available
-from cad2sim.transforms import Array
+from cad2sim.transforms import Array, z_onto
 
 DRIVE = re.compile(r"AttachmentOffset\.(Rotation\.Angle|Rotation\.Yaw|Base\.[xyz])")
 AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
@@ -144,11 +144,11 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
         said = f"read: AttachmentOffset.{field} = {expression}"
         if field == "Rotation.Angle":
             axis = link.offset_axis if link.offset_axis is not None else AXES["z"]
-            return Motion("revolute", _turn(axis), said, False)
+            return Motion("revolute", z_onto(axis), said, False)
         if field == "Rotation.Yaw":  # about the parent LCS's z
-            return Motion("revolute", _turn(offset[:3, :3].T @ AXES["z"]), said, False)
+            return Motion("revolute", z_onto(offset[:3, :3].T @ AXES["z"]), said, False)
         along = offset[:3, :3].T @ AXES[field[-1]]  # Base.x: along the parent LCS's x
-        return Motion("prismatic", _turn(along), said, False)
+        return Motion("prismatic", z_onto(along), said, False)
     sketch = _master_sketch(attachment)
     if sketch is not None:
         name, vertex, normal = sketch
@@ -157,14 +157,14 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
             f"PROPOSED revolute about the sketch's normal: {attachment.link.attached_to} sits "
             f"on {vertex} of the master sketch {name}"
         )  # a pin of the drawn linkage, most often; a fixed or sliding part may sit there too
-        return Motion("revolute", _turn(axis), said, True)
+        return Motion("revolute", z_onto(axis), said, True)
     shared = _shared_axes(attachment, parent)
     if len(shared) == 1:
         axis = attachment.frames[0][:3, :3].T @ shared[0]  # in the frame's own axes
         name = next((n for n, a in AXES.items() if abs(axis @ a) > 1 - 1e-9), None)
         where = f"the LCS {name} axis" if name else "an axis off the LCS axes"
         said = f"PROPOSED revolute about {where}: the pins and holes both parts share there"
-        return Motion("revolute", _turn(axis), said, True)
+        return Motion("revolute", z_onto(axis), said, True)
     if parent is None:  # on the assembly's own LCS, and nothing moves it
         said = "GUESSED fixed: on an LCS of the assembly itself that nothing drives"
         return Motion("fixed", np.eye(3), said, True)
@@ -203,16 +203,3 @@ def _shared_axes(attachment: Attachment, parent: Attachment | None) -> list[Arra
     except ModelError:
         return []
     return [a for a in child if any(abs(a @ b) > 1 - 1e-9 for b in mine)]
-
-
-def _turn(axis: Array) -> Array:
-    """A rotation taking z onto ``axis`` (the least turn; 180° about x for -z)."""
-    z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    c = float(z[2])
-    if c > 1 - 1e-12:
-        return np.eye(3)
-    if c < -1 + 1e-12:
-        return np.diag([1.0, -1.0, -1.0])
-    v = np.cross([0.0, 0.0, 1.0], z)
-    skew = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + skew + skew @ skew / (1 + c)

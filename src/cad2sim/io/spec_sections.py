@@ -14,7 +14,7 @@ from cad2sim.io.values import Reporter
 from cad2sim.model.model import EndEffector, Link, frozen
 from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, parse_joint_key
 from cad2sim.text import shown
-from cad2sim.transforms import Array, from_rpy, from_rt
+from cad2sim.transforms import Array, axis_rotation, from_rpy, from_rt, z_onto
 from cad2sim.units import Units
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
@@ -81,15 +81,16 @@ class CadSource:
         frames: Two-frame name -> CAD frame path, ``<part>#<LCS>`` or
             ``Parent Assembly#<LCS>`` (the assembly's own), ``<part>#<object>#Edge12``; with
             several files prefixed by the file's name.
-        axes: Two-frame name -> which axis of its CAD frame is the joint's z (``x``, ``-y``,
-            ...), where it is not z (``{cad: "Bar_1#LCS_0", z: y}``: a pin about y).
+        turns: Two-frame name -> the rotation (3x3, in the CAD frame's own axes) from the CAD
+            frame to the joint frame, where they differ (``{cad: "Bar_1#LCS_0", z: y}``: a
+            pin about the LCS's y axis; ``z: [0, 1, 1]``; ``rpy: [0, 90, 0]``).
         several: Whether the spec named ``files`` (references are prefixed by file name).
     """
 
     files: tuple[CadFileRef, ...]
     parts: dict[str, tuple[str, ...]]
     frames: dict[str, str]
-    axes: dict[str, str] = field(default_factory=dict)
+    turns: dict[str, Array] = field(default_factory=dict)
     several: bool = False
 
     @property
@@ -238,7 +239,7 @@ def parse_cad(
             continue
         parts[str(link)] = tuple(items)
     mapping: dict[str, str] = {}
-    turns: dict[str, str] = {}
+    turns: dict[str, Array] = {}
     if frames is not None:
         if not isinstance(frames, Mapping):
             r.add("frames", "expected frame -> '<part>#<LCS>' (or 'Parent Assembly#<LCS>')")
@@ -246,16 +247,10 @@ def parse_cad(
         for key, ref in frames.items():
             where = f"frames.{key}"
             if isinstance(ref, Mapping):
-                r.unknown_keys(dict(ref), ("cad", "z"), where)
-                axis = ref.get("z", "z")
-                if axis not in AXIS_TURNS:
-                    r.add(
-                        where,
-                        f"z must be one of {', '.join(AXIS_TURNS)} (the CAD frame's axis "
-                        f"that is the joint's), found {shown(axis)}",
-                    )
+                turn = _frame_turn(ref, units, where, r)
+                if turn is None:
                     continue
-                turns[str(key)] = str(axis)
+                turns[str(key)] = turn
                 ref = ref.get("cad")
             if not isinstance(ref, str) or "#" not in ref:
                 r.add(
@@ -267,6 +262,39 @@ def parse_cad(
                 continue
             mapping[str(key)] = ref
     return CadSource(files, parts, mapping, turns, several)
+
+
+def _frame_turn(ref: Mapping, units: Units, where: str, r: Reporter) -> Array | None:
+    """``{cad, z}`` or ``{cad, rpy}``: the rotation (3x3, in the CAD frame's own axes) that
+    turns the CAD frame into the joint frame; ``z`` names the axis that is the joint's (``y``,
+    ``-x``, ...) or gives it as a direction, ``rpy`` is any turn (the spec's angle unit)."""
+    r.unknown_keys(dict(ref), ("cad", "z", "rpy"), where)
+    if "z" in ref and "rpy" in ref:
+        r.add(where, "give z (the joint's axis) or rpy (a turn), not both")
+        return None
+    if "rpy" in ref:
+        angles = r.vector(ref["rpy"], 3, where, "rpy")
+        if angles is None:
+            return None
+        return from_rpy(*(a * units.to_rad for a in angles))[:3, :3]
+    axis = ref.get("z", "z")
+    if isinstance(axis, list | tuple):
+        direction = r.vector(axis, 3, where, "z")
+        if direction is None:
+            return None
+        if not any(direction):
+            r.add(where, "z must not be the zero vector")
+            return None
+        return z_onto(direction)
+    if axis not in AXIS_TURNS:
+        r.add(
+            where,
+            f"z must be one of {', '.join(AXIS_TURNS)} (the CAD frame's axis that is the "
+            f"joint's) or a direction [x, y, z] in the CAD frame's axes, found {shown(axis)}",
+        )
+        return None
+    turn_axis, degrees = AXIS_TURNS[str(axis)]
+    return axis_rotation(turn_axis, np.radians(degrees))[:3, :3]
 
 
 def _cad_files(value: object, several: bool, units: Units, r: Reporter) -> tuple[CadFileRef, ...]:
