@@ -20,10 +20,10 @@ import numpy as np
 import yaml
 
 from cad2sim.errors import Cad2SimError, ModelError
+from cad2sim.io.cad_names import identifier, unique
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_attachments import Attachment, motion, read_attachments
-from cad2sim.io.freecad_kinematics import identifier, unique
 from cad2sim.io.freecad_shapes import link_shapes, loose_solids, ocp_available, shapes_mesh
 from cad2sim.staging import install, staged
 from cad2sim.text import inert

@@ -17,8 +17,9 @@ from cad2sim.drafts.freecad import (
     draft_section,
     finish_draft,
 )
+from cad2sim.io.cad_names import identifier
 from cad2sim.io.freecad_assembly import COUPLINGS
-from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, identifier, read_kinematics
+from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, read_kinematics
 from cad2sim.io.freecad_shapes import component_mesh
 from cad2sim.staging import staged
 from cad2sim.text import inert

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cad2sim.drafts.freecad import fixed_draft
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad_kinematics import identifier, unique
+from cad2sim.io.cad_names import identifier, unique
 from cad2sim.io.freecad_shapes import shapes_mesh
 from cad2sim.io.occ import ocp_available
 from cad2sim.io.step import StepPart, named_placements, read_step

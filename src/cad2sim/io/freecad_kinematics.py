@@ -8,28 +8,25 @@ input.  ``F_i_j_i`` is the JCS on link i; ``F_i_j_j`` the JCS on link j, turned 
 where its z axis points the other way (FreeCAD allows both) and, for slides, moved along z onto
 ``F_i_j_i``'s origin, so that the saved pose is the zero configuration.  Gears, belts, racks and
 screws between two parts' joints become couplings.  ``import-freecad`` writes this as a draft
-model folder; ``cad: {file: ..., joints: from-cad}`` reads it at every load.  Lengths in mm,
+model folder; ``cad: {file: ..., joints: from-cad}`` reads it at every load
+(:mod:`cad2sim.io.freecad_live`).  Lengths in mm,
 angles in deg, as FreeCAD stores them.
 """
 
 from __future__ import annotations
 
 import math
-import re
-import warnings
 from collections import deque
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimWarning, ModelError, Problem
-from cad2sim.io.frames_csv import FrameRow
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io.cad_names import identifier, unique
 from cad2sim.io.freecad_assembly import COUPLINGS, Connector, FcBuiltinAssembly, FcJoint
 from cad2sim.transforms import Array
-from cad2sim.units import Units
 
 # FreeCAD JointType -> cad2sim joint type; the others are not lower pairs
 JOINT_TYPE = {
@@ -204,25 +201,6 @@ def read_kinematics(path: Path) -> CadKinematics:
         _tolerances(pairs),
         notes,
     )
-
-
-def identifier(text: str) -> str:
-    """A CAD label as a name the spec accepts (letters, digits, _)."""
-    return re.sub(r"[^A-Za-z0-9_]", "_", text).strip("_") or "part"
-
-
-def unique(names: list[str]) -> list[str]:
-    """Names made unique by numbering the repeats."""
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        if name in seen:
-            seen[name] += 1
-            name = f"{name}_{seen[name]}"
-        else:
-            seen[name] = 0
-        out.append(name)
-    return out
 
 
 # Which joints the spanning tree takes first: a loop is cut where a closing joint is easiest for
@@ -400,89 +378,3 @@ def _tolerances(pairs: list[Pair]) -> tuple[float, float] | None:
     if gap <= DEFAULT_POSITION and angle <= DEFAULT_ANGLE:
         return None
     return max(DEFAULT_POSITION, 1.1 * gap), max(DEFAULT_ANGLE, 1.1 * angle)
-
-
-FROM_CAD = "from-cad"  # cad: {file: ..., joints: from-cad}
-CAD_UNITS = {"length": "mm", "angle": "deg"}
-
-
-def live_spec(
-    raw: Mapping[str, Any], folder: Path
-) -> tuple[dict[str, Any], list[FrameRow], list[Problem]]:
-    """A spec with ``cad: {file, joints: from-cad}``, completed from the FreeCAD Assembly: its
-    links, joints, tree, substructures, couplings, tolerances and parts where the spec gives
-    none (joints merged entry by entry, the spec's fields winning), in the spec's units (the
-    CAD's mm and deg where it names none), and the joint frames as rows (m)."""
-    cad = raw["cad"]
-    file = PurePosixPath(str(cad.get("file", "")).replace("\\", "/"))
-    if file.is_absolute() or ".." in file.parts or not file.parts:
-        return dict(raw), [], []  # the spec's own check reports the path
-    path = folder / file
-    try:
-        kinematics = read_kinematics(path)
-    except ModelError as error:
-        return dict(raw), [], list(error.problems)
-    for warning in kinematics.assembly.files.warnings:
-        warnings.warn(Cad2SimWarning(warning), stacklevel=2)
-    spec = dict(raw)
-    spec.setdefault("units", dict(CAD_UNITS))  # a spec that names none is in the CAD's
-    units = _units(spec["units"])
-    entries = _converted(kinematics, units) if units is not None else kinematics.spec()
-    for key in ("links", "tree", "substructures", "couplings", "tolerances"):
-        if key in entries and key not in raw:
-            spec[key] = entries[key]
-    joints = {str(k): dict(v) for k, v in entries["joints"].items()}
-    own = raw.get("joints")
-    if isinstance(own, Mapping):
-        for key, body in own.items():
-            joints[str(key)] = {
-                **joints.get(str(key), {}),
-                **(body if isinstance(body, Mapping) else {}),
-            }
-    spec["joints"] = joints
-    if not cad.get("parts"):
-        spec["cad"] = {
-            **cad,
-            "parts": {kinematics.labels[n - 1]: [part] for n, part in kinematics.parts.items()},
-        }
-    label = file.name
-    rows = [
-        FrameRow(name, _metres(T), n, file=label, where=f"{name} (a FreeCAD joint's JCS)")
-        for n, (name, T) in enumerate(kinematics.frames.items())
-    ]
-    return spec, rows, []
-
-
-def _metres(T: Array) -> Array:
-    out = T.copy()
-    out[:3, 3] *= 1e-3
-    return out
-
-
-def _units(raw: object) -> Units | None:
-    """The spec's units, or None where they are not readable (the spec's check says why)."""
-    if not isinstance(raw, Mapping):
-        return None
-    units = Units(**{k: v for k, v in raw.items() if k in ("length", "angle", "mass")})
-    try:
-        units.to_m, units.to_rad  # noqa: B018  (unknown names raise)
-    except KeyError:
-        return None
-    return units
-
-
-def _converted(kinematics: CadKinematics, units: Units) -> dict[str, Any]:
-    """The CAD's spec entries (mm, deg) in ``units``."""
-    length, angle = 1e-3 / units.to_m, (math.pi / 180) / units.to_rad
-    entries = kinematics.spec()
-    for body in entries["joints"].values():
-        if "limits" in body:
-            scale = angle if body["type"] == "revolute" else length
-            body["limits"] = [round(v * scale, 12) for v in body["limits"]]
-    for body in entries.get("couplings", []):
-        if "pitch" in body:
-            body["pitch"] = body["pitch"] * length
-    if "tolerances" in entries:
-        t = entries["tolerances"]
-        entries["tolerances"] = {"position": t["position"] * length, "angle": t["angle"] * angle}
-    return entries

@@ -16,7 +16,7 @@ from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_source import cad_inertials, read_cad
 from cad2sim.io.dynamics import read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
-from cad2sim.io.freecad_kinematics import FROM_CAD, live_spec
+from cad2sim.io.freecad_live import FROM_CAD, live_spec
 from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
 from cad2sim.io.spec import Spec, parse_spec
 from cad2sim.io.spec_python import read_python_spec
