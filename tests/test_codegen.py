@@ -20,8 +20,7 @@ GOLDEN = EXAMPLES.parent / "tests" / "golden"
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler (gcc)")
 LOOPS_WITHOUT_CLOSED_FORM = {"platform_3rrr", "rssr", "v4_engine"}
-COUPLED = {"gear_rack"}  # couplings are not generated yet (tests/test_couplings.py)
-GENERATED = [e for e in EXAMPLE_NAMES if e not in LOOPS_WITHOUT_CLOSED_FORM | COUPLED]
+GENERATED = [e for e in EXAMPLE_NAMES if e not in LOOPS_WITHOUT_CLOSED_FORM]
 
 
 def compiled(mech, folder):

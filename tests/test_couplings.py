@@ -4,6 +4,7 @@ kinematics, the Jacobians and every exported format's engine."""
 from __future__ import annotations
 
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -93,14 +94,28 @@ def test_openrave_and_sdf_write_the_relation(mech, tmp_path):
     assert all(c.status in ("pass", "skipped") for c in checks.values())
 
 
-def test_the_compiled_kernel_and_codegen_refuse_couplings_by_name(mech, tmp_path):
-    from cad2sim.codegen import write_c
-    from cad2sim.errors import ExportError
-
-    with pytest.raises(ExportError, match="couplings"):
-        write_c(mech, tmp_path)
-    with pytest.raises(cad2sim.Cad2SimError, match="couplings"):
-        cad2sim.Mechanism(mech.model, kernel="auto").compile()
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_the_compiled_kernel_follows_couplings_into_a_loop(example_copy, rng):
+    """The palletizer's parallelogram input q_3_4 made to follow its shoulder q_2_3 (a belt
+    with a ratio and an offset): the generated C, compiled, reproduces numpy's FK and
+    Jacobians, the chain rule going through the coupling and the loop's closed form."""
+    model = example_copy("palletizer")
+    spec = yaml.safe_load(model.text("mechanism.yaml"))
+    spec["couplings"] = [{"follower": "q_3_4", "leader": "q_2_3", "ratio": -0.5, "offset": 5}]
+    model.write("mechanism.yaml", yaml.safe_dump(spec))
+    reference = cad2sim.load(model.folder, kernel="numpy")
+    assert reference.coordinates == ["q_1_2", "q_2_3", "q_5_7"]
+    compiled = cad2sim.load(model.folder, kernel="auto")
+    compiled.compile()
+    assert compiled.kernel is not None
+    Q = reference.sample(200, rng)
+    for frame in reference.frames:
+        np.testing.assert_allclose(
+            compiled.fk(Q, frames=[frame])[frame], reference.fk(Q)[frame], atol=1e-12
+        )
+        np.testing.assert_allclose(
+            compiled.jacobian(Q[:20], frame), reference.jacobian(Q[:20], frame), atol=1e-12
+        )
 
 
 @pytest.mark.parametrize(

@@ -60,11 +60,6 @@ def write_c(
     if unknown:
         raise ExportError(f"unknown frame(s) {', '.join(unknown)}")
     name = model.name.lower()
-    if model.couplings:
-        raise ExportError(
-            f"{model.name} has couplings ({', '.join(c.follower for c in model.couplings)} "
-            f"follow other joints), which are not generated yet"
-        )
     loops = closed_forms(mech)
     if lang not in ("c", "cpp"):
         raise ExportError(f"unknown language {lang!r}; expected c or cpp")

@@ -189,6 +189,10 @@ def _assemble(
     out.append("    for (int i = 0; i < NV; ++i) { v[i] = 0.0; dv[i] = 0.0; }")
     for n, coordinate in enumerate(model.coordinates):
         out.append(f"    v[{column[coordinate.name]}] = q[{n}];")
+    for coupling in model.couplings:  # leaders first, before the loops (as the Assembly)
+        follower, leader = column[coupling.follower], column[coupling.leader]
+        offset = f" + {number(coupling.offset)}" if coupling.offset else ""
+        out.append(f"    v[{follower}] = {number(coupling.ratio)} * v[{leader}]{offset};")
     out.append("    int failed = 0;")
     for sub in model.substructures:
         (u,) = sub.inputs
@@ -212,17 +216,25 @@ def _assemble(
 
 
 def _jacobian_map(mech: Mechanism, column: dict, dof: int) -> list[str]:
-    """J (6 x DOF) from Jv (6 x NV): each coordinate's column, plus its loops' passive columns
-    times their derivatives (the chain rule through the closed forms)."""
+    """J (6 x DOF) from Jv (6 x NV), by the chain rule: every variable moves with exactly one
+    coordinate (a coupling's follower with its leader's, times the ratio; a loop's passive
+    variable with its input's, times its derivative dv), so each coordinate's column is the sum
+    of its variables' columns times their factors."""
     model = mech.model
-    follows = {v: sub.inputs[0] for sub in model.substructures for v in sub.passive}
+    root: dict[str, tuple[str, str]] = {c.name: (c.name, "") for c in model.coordinates}
+    for coupling in model.couplings:  # leaders first
+        coordinate, factor = root[coupling.leader]
+        root[coupling.follower] = (coordinate, f" * {number(coupling.ratio)}{factor}")
+    for sub in model.substructures:
+        coordinate, factor = root[sub.inputs[0]]
+        for p in sub.passive:
+            root[p] = (coordinate, f" * dv[{column[p]}]{factor}")
     out = []
     for n, coordinate in enumerate(model.coordinates):
-        terms = [f"Jv[r * NV + {column[coordinate.name]}]"]
-        terms += [
-            f"Jv[r * NV + {column[p]}] * dv[{column[p]}]"
-            for p, u in follows.items()
-            if u == coordinate.name
+        terms = [
+            f"Jv[r * NV + {column[variable]}]{factor}"
+            for variable, (owner, factor) in root.items()
+            if owner == coordinate.name
         ]
         out.append(f"    for (int r = 0; r < 6; ++r) J[r * {dof} + {n}] = {' + '.join(terms)};")
     return out

@@ -299,8 +299,6 @@ def build(
         )
     from cad2sim.codegen import closed_forms, header  # the package imports this module
 
-    if model.couplings:
-        raise KernelUnavailableError("its couplings are not generated yet")
     for sub in model.substructures:
         if sub.solver_class not in BUILTIN.values():
             raise KernelUnavailableError(
