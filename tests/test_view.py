@@ -227,3 +227,35 @@ def test_a_path_plays_and_the_record_button_writes_what_read_path_reads(viewer_o
     poses.write_text("q_1_2,q_2_3\n1,2\n")
     with pytest.raises(cad2sim.InputError, match="expected the coordinates q_1_2"):
         read_path(poses, mech)
+
+
+def test_a_broken_model_becomes_the_live_viewer_once_fixed(example_copy):
+    """The problem page draws the meshes it can read, follows the folder, and turns into the
+    viewer (sliders, link nodes where fk puts them) when the frames are exported right again."""
+    import time
+
+    from cad2sim.view import ProblemView
+
+    model = example_copy("scara")
+    good = model.text("frames.csv")
+    model.replace("frames.csv", "F_2_3_3,", "F_2_3_3_typo,")
+    with pytest.raises(cad2sim.ModelError) as error:
+        cad2sim.load(model.folder)
+    view = ProblemView(model.folder, error.value, port=free_port())
+    try:
+        assert sorted(view.meshes) == sorted(cad2sim.load(EXAMPLES / "scara").model.meshes)
+        view.watch(model.folder, interval=0.1)
+        model.write("frames.csv", good)
+        deadline = time.time() + 60
+        while view.viewer is None and time.time() < deadline:
+            time.sleep(0.1)
+        assert view.viewer is not None, view.banner.content
+        mech = view.viewer.mech
+        assert view.viewer.set_q(np.array([0.3, -0.2, 0.05, 0.1]))
+        for index, link in view.viewer.links.items():
+            frame = entering_frame(mech.model, index)
+            q = [0.3, -0.2, 0.05, 0.1]
+            expected = mech.fk(q)[frame] if frame else body_pose(mech.model, index)
+            np.testing.assert_allclose(node_pose(link.node), expected, atol=1e-9)
+    finally:
+        view.close()

@@ -57,13 +57,14 @@ class Viewer:
     """A running viewer of ``mech``; :meth:`set_q` moves it, :meth:`close` stops it."""
 
     def __init__(
-        self, mech: Mechanism, host: str = "127.0.0.1", port: int = 8080, q: Array | None = None
+        self,
+        mech: Mechanism,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        q: Array | None = None,
+        server: Any = None,
     ):
-        try:
-            import viser
-        except ImportError:
-            raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server = server if server is not None else _server(host, port)
         self.url = f"http://{host}:{self.server.get_port()}"
         self.last_update = 0.0  # seconds the last change took on the server
         self._closed = threading.Event()
@@ -75,11 +76,7 @@ class Viewer:
         self.mech = mech
         model = mech.model
         scale = _size(mech)
-        centre = np.mean([f.pose[:3, 3] for f in model.frames], axis=0)
-        camera = self.server.initial_camera  # the whole mechanism in view, z up
-        camera.look_at = tuple(centre)
-        camera.position = tuple(centre + scale * np.array([0.9, -1.2, 0.7]))
-        camera.up = (0.0, 0.0, 1.0)
+        _aim(self.server, np.array([f.pose[:3, 3] for f in model.frames]), scale)
         self.links: dict[int, LinkNode] = {}
         self._bodies = {link.index: body_pose(model, link.index) for link in model.links}
         self._entering = {link.index: entering_frame(model, link.index) for link in model.links}
@@ -381,6 +378,23 @@ def _stamp(folder: Path) -> list[tuple[str, int, int]]:
     return out
 
 
+def _server(host: str, port: int) -> Any:
+    try:
+        import viser
+    except ImportError:
+        raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
+    return viser.ViserServer(host=host, port=port, verbose=False)
+
+
+def _aim(server: Any, origins: Array, scale: float) -> None:
+    """The initial camera: the whole mechanism (its frames' origins) in view, z up."""
+    centre = origins.mean(axis=0)
+    camera = server.initial_camera
+    camera.look_at = tuple(centre)
+    camera.position = tuple(centre + scale * np.array([0.9, -1.2, 0.7]))
+    camera.up = (0.0, 0.0, 1.0)
+
+
 def _size(mech: Mechanism) -> float:
     """The mechanism's extent (m): the spread of its frames, at least 5 cm."""
     origins = np.array([f.pose[:3, 3] for f in mech.model.frames])
@@ -389,25 +403,69 @@ def _size(mech: Mechanism) -> float:
 
 class ProblemView:
     """A model that does not load, in the browser: its problems on the page, in red, and where
-    its frames.csv and spec can be read, every frame, with each joint whose two frames disagree
-    drawn red with the gap between them."""
+    its frames.csv and spec can be read, every frame and link mesh, with each joint whose two
+    frames disagree drawn red with the gap between them.  :meth:`watch` redraws it when the
+    folder changes and turns the page into the live :class:`Viewer` once the model loads."""
 
     def __init__(self, folder: Path, error: ModelError, host: str = "127.0.0.1", port: int = 8080):
-        try:
-            import viser
-        except ImportError:
-            raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server = _server(host, port)
         self.url = f"http://{host}:{self.server.get_port()}"
+        self.viewer: Viewer | None = None  # the live viewer, once the model loads
+        self._closed = threading.Event()
+        self._show(folder, error)
+
+    def _show(self, folder: Path, error: ModelError) -> None:
         listed = "\n".join(f"- {inert(str(p))}" for p in error.problems)
         self.banner = self.server.gui.add_markdown(
             f"<span style='color:#c00'>**{inert(folder.name)} does not load:**</span>\n\n{listed}"
         )
+        self.meshes: list[int] = []  # the links whose meshes are drawn
         self.bad_pairs = self._draw(folder)
+
+    def watch(self, folder: Path, trust: bool = False, interval: float = 0.5) -> None:
+        """Follow the folder: its problems as they change, then the live viewer (which goes on
+        watching) when the model loads."""
+        folder = Path(folder)
+        stamp = _stamp(folder)
+        thread = threading.Thread(
+            target=self._watching, args=(folder, trust, interval, stamp), daemon=True
+        )
+        thread.start()
+
+    def _watching(
+        self, folder: Path, trust: bool, interval: float, stamp: list[tuple[str, int, int]]
+    ) -> None:
+        from cad2sim.mechanism import Mechanism
+        from cad2sim.validation import load_model
+
+        while not self._closed.wait(interval):
+            try:
+                now = _stamp(folder)
+                if now == stamp:
+                    continue
+                stamp = now
+                try:
+                    mech = Mechanism(load_model(folder, trust))
+                except ModelError as error:
+                    self.server.scene.reset()
+                    self.server.gui.reset()
+                    self._show(folder, error)
+                    continue
+                self.server.scene.reset()
+                self.server.gui.reset()
+                self.viewer = Viewer(mech, server=self.server)
+                self.viewer.play(np.zeros((1, mech.dof)))
+                self.viewer.watch(folder, trust, interval)
+                return
+            except Exception as error:  # a watcher that dies would leave the page stale
+                self.banner.content = f"**reloading {inert(folder.name)} failed:** {error}"
 
     def _draw(self, folder: Path) -> list[str]:
         """Draw what can be read; returns the joints whose frames disagree ('i-j')."""
+        import trimesh
+
         from cad2sim.io.frames_csv import read_frames
+        from cad2sim.io.meshes import find_meshes
         from cad2sim.io.spec import parse_spec
         from cad2sim.io.spec_yaml import read_yaml
 
@@ -419,6 +477,7 @@ class ProblemView:
         poses = {row.name: row.pose for row in rows}
         origins = np.array([T[:3, 3] for T in poses.values()]) if poses else np.zeros((1, 3))
         scale = float(max(np.ptp(origins, axis=0).max(), 0.05))
+        _aim(self.server, origins, scale)
         bad = []
         for joint in spec.joints:
             a, b = (joint.frame(k) for k in joint.key)
@@ -441,6 +500,18 @@ class ProblemView:
                 f"{np.degrees(deviation.axis_angle):.3g} deg apart",
                 position=tuple(gap[0].mean(axis=0)),
             )
+        meshes, _ = find_meshes(folder / "meshes", "meshes", spec.links)
+        for index, path in meshes.items():  # as the CAD placed them (zero configuration)
+            try:
+                mesh = cast("trimesh.Trimesh", trimesh.load(path, force="mesh"))
+            except Exception:  # an unreadable mesh is one of the problems listed
+                continue
+            mesh.apply_scale(spec.units.to_m)
+            mesh.visual = trimesh.visual.ColorVisuals(
+                mesh, face_colors=PALETTE[(index - 1) % len(PALETTE)]
+            )
+            self.server.scene.add_mesh_trimesh(f"/meshes/{index}", mesh)
+            self.meshes.append(index)
         for name, T in poses.items():
             self.server.scene.add_frame(
                 f"/frames/{name}",
@@ -453,4 +524,8 @@ class ProblemView:
         return bad
 
     def close(self) -> None:
-        self.server.stop()
+        self._closed.set()
+        if self.viewer is not None:
+            self.viewer.close()
+        else:
+            self.server.stop()

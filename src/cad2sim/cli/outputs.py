@@ -211,6 +211,7 @@ def view(
             err.print(f"[bold red]problem:[/] {escape(inert(str(problem)))}")
         failure = error
         viewer: Viewer | ProblemView = _run(lambda: ProblemView(model, failure, host, port))
+        viewer.watch(model, trust)  # fixed in CAD or the spec: the live viewer takes over
     else:
         values = _run(lambda: _parse_q(q, mech, si=False))
         config = values * _factors(mech.model.coordinates, mech.model.units, si=False)
