@@ -79,3 +79,19 @@ def test_a_slide_is_read_from_a_driven_offset_base(tmp_path):
     assert "read: AttachmentOffset.Base.x = Variables.lift * 2" in text
     mech = cad2sim.load(tmp_path / "model")
     np.testing.assert_allclose(mech.model.frame["F_4_5_4"].pose[:3, 2], [1, 0, 0], atol=1e-12)
+
+
+def test_sub_assemblies_that_place_each_other_in_a_circle_are_refused(tmp_path):
+    import pytest
+
+    path = arm(tmp_path / "cad")
+    upper = {
+        "Model": group("LCS_0", "Forearm", "Hand"),
+        "LCS_0": lcs(),
+        "Forearm": asm4_link("part.FCStd", "Parent Assembly#LCS_0", "LCS_0", pl()),
+        "Hand": asm4_link("upper.FCStd", "Forearm#LCS_tip", "LCS_0", pl(z=40), expressions=WRIST),
+    }
+    write_fcstd(path.parent / "upper.FCStd", upper)  # the hand is the upper arm again
+    with pytest.raises(cad2sim.ModelError, match="sub-assemblies place each other in a circle"):
+        import_freecad(path, tmp_path / "model")
+    assert not (tmp_path / "model").exists()

@@ -505,6 +505,43 @@ CASES = [
         "cad.file: must be a path inside the model folder",
     ),
     Case(
+        "cad files outside the folder",
+        lambda f: (
+            cad_model(f, document("", "")),
+            edit(
+                f / "model" / "mechanism.yaml",
+                "file: asm.FCStd",
+                "files: [asm.FCStd, {file: /etc/passwd, name: p}, ../up.step]",
+            ),
+            ["check", str(f / "model")],
+        )[2],
+        2,
+        "cad.files[2]: must be a path inside the model folder",
+    ),
+    Case(
+        "cad element path with escape codes",
+        lambda f: (
+            cad_model(f, document(*lcs("LCS_0"))),
+            edit(
+                f / "model" / "mechanism.yaml",
+                "F_1_2_1: 'Parent Assembly#LCS_0'",
+                'F_1_2_1: "Parent Assembly#\\e[31mSketch#Edge9999999"',
+            ),
+            ["check", str(f / "model")],
+        )[2],
+        2,
+        "frames.F_1_2_1",
+    ),
+    Case(
+        "import-step of a file that is missing beside one that is not STEP",
+        lambda f: (
+            (f / "x.step").write_text("not step"),
+            ["import-step", str(f / "x.step"), str(f / "gone.step"), "-o", str(f / "draft")],
+        )[1],
+        2,
+        "gone.step: not found",
+    ),
+    Case(
         "step unreadable (OpenCASCADE's coloured messages silenced)",
         step_model,
         2,

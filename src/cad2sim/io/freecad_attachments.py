@@ -21,13 +21,15 @@ from __future__ import annotations
 import re
 from collections import deque
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import ModelError
+from cad2sim.errors import ModelError, Problem
 from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
 from cad2sim.io.freecad_shapes import link_shapes
 from cad2sim.io.occ import axes_through, ocp_available
+from cad2sim.text import shown
 from cad2sim.transforms import Array, z_onto
 
 DRIVE = re.compile(r"AttachmentOffset\.(Rotation\.Angle|Rotation\.Yaw|Base\.[xyz])")
@@ -63,8 +65,13 @@ class Motion:
 
 
 def read_attachments(assembly: FcAssembly) -> list[Attachment]:
-    """Every link, breadth-first from the assembly along the attachments (T-compatible)."""
-    found = _attachments(assembly, "", (), 0)
+    """Every link, breadth-first from the assembly along the attachments (T-compatible).
+
+    Raises:
+        ModelError: moving sub-assemblies place each other in a circle, or nest deeper than
+            MAX_DEPTH.
+    """
+    found = _attachments(assembly, "", (), ((assembly.path.resolve(), None),))
     children: dict[str, list[Attachment]] = {}
     for a in found:
         children.setdefault(a.parent, []).append(a)
@@ -78,7 +85,10 @@ def read_attachments(assembly: FcAssembly) -> list[Attachment]:
 
 
 def _attachments(
-    scope: FcAssembly, owner: str, labels: tuple[str, ...], depth: int
+    scope: FcAssembly,
+    owner: str,
+    labels: tuple[str, ...],
+    inside: tuple[tuple[Path, str | None], ...],
 ) -> list[Attachment]:
     prefix = f"{owner}/" if owner else ""
     siblings = {link.name for link in scope.links}
@@ -88,14 +98,28 @@ def _attachments(
         parent_name = (link.attached_to or "").partition("#")[0]
         parent = prefix + parent_name if parent_name in siblings else owner
         inner = None
-        if depth < MAX_DEPTH and scope.is_assembly(link):
+        if scope.is_assembly(link):
             sub = scope.sub(link)
             inner = sub if _driven(sub) else None
+        if inner is not None:
+            here = (inner.path.resolve(), inner.root)
+            if here in inside or len(inside) > MAX_DEPTH:
+                chain = " -> ".join(f"{path.name}#{root or ''}" for path, root in (*inside, here))
+                raise ModelError(
+                    [
+                        Problem(
+                            scope.path.name,
+                            f"object {link.name}",
+                            f"sub-assemblies place each other in a circle or nest deeper than "
+                            f"{MAX_DEPTH}: {shown(chain)}",
+                        )
+                    ]
+                )
         frames, sources, remark = _frames(scope, link, owner, prefix)
         path = (*labels, link.label)
         out.append(Attachment(key, path, scope, link, parent, inner, frames, sources, remark))
         if inner is not None:
-            out += _attachments(inner, key, path, depth + 1)
+            out += _attachments(inner, key, path, (*inside, (inner.path.resolve(), inner.root)))
     return out
 
 
