@@ -31,13 +31,32 @@ ASSEMBLIES = [
 ]
 
 
-@pytest.mark.parametrize("path", ASSEMBLIES)
+@pytest.mark.parametrize("path", [*ASSEMBLIES, "Asm4_Example3/asm_Hypnotic.fcstd"])
 def test_attachments_recomputed_match_what_freecad_stored(path):
+    """Also through the constr_<link> objects of Assembly4 before 0.7 (the Hypnotic toy, the
+    V4's crankshaft), whose placement expressions FreeCAD solved."""
     assembly = FcAssembly(SAMPLES / path)
     attached = [link for link in assembly.links if link.attached_to and link.attached_by]
     assert attached
+    if "Hypnotic" in str(path):
+        assert len(attached) == 3
     for link in attached:
         np.testing.assert_allclose(assembly.recomputed(link), assembly.stored(link), atol=1e-9)
+
+
+@pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
+def test_a_joint_driven_through_its_lcs_is_read_with_its_axis(tmp_path):
+    """The V4's crankshaft hangs on LCS_crankshaft, whose AttachmentOffset angle is
+    Variables.Angle_Crankshaft: the draft reads a revolute about the crank axis of the shipped
+    model (examples/v4_engine, checked against the slider-crank formula)."""
+    import_freecad(V4 / "asm_V4.FCStd", tmp_path / "v4")
+    text = (tmp_path / "v4" / "mechanism.yaml").read_text()
+    assert "1-2: {type: revolute}   # read: LCS_crankshaft.AttachmentOffset.Rotation.Angle" in text
+    drafted = cad2sim.load(tmp_path / "v4").model.frame["F_1_2_1"].pose
+    shipped = cad2sim.load(EXAMPLES / "v4_engine").model.frame["F_1_2_1"].pose
+    assert abs(drafted[:3, 2] @ shipped[:3, 2]) == pytest.approx(1.0, abs=1e-12)
+    off_axis = np.cross(drafted[:3, 3] - shipped[:3, 3], shipped[:3, 2])
+    np.testing.assert_allclose(off_axis, 0.0, atol=1e-12)
 
 
 def test_lcs_world_poses_of_the_first_example():

@@ -142,6 +142,7 @@ def read_document(path: Path) -> FcDocument:
     types = {o.get("name"): o.get("type") for o in root.iter("Object") if o.get("type")}
     objects: dict[str, FcObject] = {}
     container: dict[str, str] = {}
+    constraints: list[tuple[str, FcObject]] = []  # old Assembly4: (link name, its constr_ object)
     data = root.find("ObjectData")
     for node in data if data is not None else []:
         name = node.get("name", "")
@@ -166,6 +167,12 @@ def read_document(path: Path) -> FcDocument:
                     obj.linked = ("", link.get("value", ""))
         obj.attached_to = _string(properties.get("AttachedTo"))
         obj.attached_by = _string(properties.get("AttachedBy"))
+        if _string(properties.get("ConstraintType")) == "AttachmentByLCS":
+            # Assembly4 before 0.7: the attachment sits on a constr_<link> object
+            lcs = _string(properties.get("AttachedToLCS")) or ""
+            obj.attached_to = f"{obj.attached_to or PARENT_ASSEMBLY}#{lcs.lstrip('#')}"
+            obj.attached_by = _string(properties.get("AttachedByLCS"))
+            constraints.append((_string(properties.get("LinkName")) or "", obj))
         obj.offset = _placement(properties.get("AttachmentOffset"), label, name)
         obj.offset_axis = _rotation_axis(properties.get("AttachmentOffset"))
         engine = properties.get("ExpressionEngine")
@@ -189,6 +196,14 @@ def read_document(path: Path) -> FcDocument:
         if part is not None:
             obj.shape = part.get("file")
         objects[name] = obj
+    for link, constraint in constraints:
+        target = objects.get(link)
+        if target is not None and target.type == LINK_TYPE and not target.attached_to:
+            target.attached_to, target.attached_by = constraint.attached_to, constraint.attached_by
+            target.offset, target.offset_axis = constraint.offset, constraint.offset_axis
+            target.expressions.update(
+                {k: v for k, v in constraint.expressions.items() if k.startswith("Attachment")}
+            )
     for obj in objects.values():
         for child in obj.group:
             container.setdefault(child, obj.name)

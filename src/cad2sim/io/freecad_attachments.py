@@ -161,18 +161,13 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
     """How the attachment moves (see the module's docstring for the order of sources)."""
     link = attachment.link
     assert attachment.frames is not None
-    driven = drive(link)
     offset = link.offset if link.offset is not None else np.eye(4)
-    if driven is not None:
-        field, expression = driven
-        said = f"read: AttachmentOffset.{field} = {expression}"
-        if field == "Rotation.Angle":
-            axis = link.offset_axis if link.offset_axis is not None else AXES["z"]
-            return Motion("revolute", z_onto(axis), said, False)
-        if field == "Rotation.Yaw":  # about the parent LCS's z
-            return Motion("revolute", z_onto(offset[:3, :3].T @ AXES["z"]), said, False)
-        along = offset[:3, :3].T @ AXES[field[-1]]  # Base.x: along the parent LCS's x
-        return Motion("prismatic", z_onto(along), said, False)
+    read = _driven_offset(link, "", np.eye(3))
+    lcs = _parent_lcs(attachment)
+    if read is None and lcs is not None:  # the parent's LCS itself is driven (as the V4's
+        read = _driven_offset(lcs, f"{lcs.name}.", offset[:3, :3].T)  # crankshaft is)
+    if read is not None:
+        return read
     sketch = _master_sketch(attachment)
     if sketch is not None:
         name, vertex, normal = sketch
@@ -198,15 +193,42 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
     return Motion("revolute", np.eye(3), f"GUESSED revolute about the LCS z axis{why}", True)
 
 
+def _driven_offset(obj: FcObject, owner: str, into: Array) -> Motion | None:
+    """The motion an expression of Variables on ``obj``'s AttachmentOffset makes, in the axes
+    of the frame ``obj``'s placement gives, turned by ``into`` (3x3) into the joint frame's."""
+    driven = drive(obj)
+    if driven is None:
+        return None
+    field, expression = driven
+    said = f"read: {owner}AttachmentOffset.{field} = {expression}"
+    rotation = obj.offset[:3, :3] if obj.offset is not None else np.eye(3)
+    if field == "Rotation.Angle":  # about the offset's own axis, which it leaves in place
+        axis = obj.offset_axis if obj.offset_axis is not None else AXES["z"]
+        return Motion("revolute", z_onto(into @ axis), said, False)
+    if field == "Rotation.Yaw":  # about the z axis of the frame it is attached to
+        return Motion("revolute", z_onto(into @ rotation.T @ AXES["z"]), said, False)
+    along = into @ rotation.T @ AXES[field[-1]]  # Base.x: along that frame's x
+    return Motion("prismatic", z_onto(along), said, False)
+
+
+def _parent_lcs(attachment: Attachment) -> FcObject | None:
+    """The parent-side LCS object when it is the assembly's own (a part's LCS lives in its
+    document, where no expression of this assembly's Variables can reach)."""
+    scope, link = attachment.scope, attachment.link
+    owner, _, lcs = (link.attached_to or "").partition("#")
+    if owner not in ("", PARENT_ASSEMBLY):
+        return None
+    return scope.document.objects.get(lcs)
+
+
 def _master_sketch(attachment: Attachment) -> tuple[str, str, Array] | None:
     """The sketch and vertex the parent's LCS is attached to (Assembly4's master sketch: the
     mechanism drawn as a sketch, each pin an LCS on one of its vertices), and the sketch's
     normal (world); None when the LCS is attached to something else."""
-    scope, link = attachment.scope, attachment.link
-    owner, _, lcs = (link.attached_to or "").partition("#")
-    if owner not in ("", PARENT_ASSEMBLY) or lcs not in scope.document.objects:
+    scope, lcs = attachment.scope, _parent_lcs(attachment)
+    if lcs is None:
         return None
-    for target, element in scope.document.objects[lcs].support:
+    for target, element in lcs.support:
         sketch = scope.document.objects.get(target)
         if sketch is not None and sketch.type == SKETCH and element.startswith("Vertex"):
             pose = scope.pose @ scope.document.local(target, scope.root)
