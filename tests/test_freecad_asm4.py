@@ -95,3 +95,22 @@ def test_sub_assemblies_that_place_each_other_in_a_circle_are_refused(tmp_path):
     with pytest.raises(cad2sim.ModelError, match="sub-assemblies place each other in a circle"):
         import_freecad(path, tmp_path / "model")
     assert not (tmp_path / "model").exists()
+
+
+def test_a_live_model_reaches_into_sub_assemblies(tmp_path):
+    """Frames and parts paths `<link>/<link inside>#...` name what a sub-assembly holds."""
+    path = arm(tmp_path / "cad")
+    (path.parent / "mechanism.yaml").write_text(
+        "name: wrist\nunits: {length: mm, angle: deg}\nlinks: {1: forearm, 2: hand}\n"
+        "joints: {1-2: {type: revolute}}\ntree: [1-2]\n"
+        "cad: {file: arm.FCStd, parts: {forearm: [Upper/Forearm], hand: [Upper/Hand]}}\n"
+        "frames:\n"
+        "  F_1_2_1: {cad: 'Upper/Forearm#LCS_tip', z: y}\n"
+        "  F_1_2_2: {cad: 'Upper/Hand#LCS_0', z: y}\n"
+    )
+    mech = cad2sim.load(path.parent)
+    for name in ("F_1_2_1", "F_1_2_2"):
+        pose = mech.model.frame[name].pose
+        np.testing.assert_allclose(pose[:3, 3], [0, 0, 0.14], atol=1e-12)
+        np.testing.assert_allclose(pose[:3, 2], [0, 1, 0], atol=1e-12)
+    assert "holds no solids" in mech.model.no_mesh[2]

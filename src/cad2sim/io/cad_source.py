@@ -139,6 +139,12 @@ def open_cad(path: Path) -> CadFile:
         )
         for link in assembly.links
     }
+    for name, scope, link in assembly.nested_links():  # parts inside sub-assemblies
+        parts[name] = CadPart(
+            partial(link_shapes, scope, link),
+            partial(link_fingerprint, scope, link),
+            partial(link_contents, scope, link),
+        )
     for component in builtin_components(assembly.document):  # FreeCAD 1.0 Assembly parts
         parts.setdefault(
             component,

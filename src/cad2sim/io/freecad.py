@@ -340,8 +340,11 @@ class FcAssembly:
 
     def resolve(self, path: str) -> Array:
         """Pose of ``Parent Assembly#LCS_x`` or ``<link>#LCS_y`` in the assembly's frame, using the
-        placements FreeCAD stored."""
+        placements FreeCAD stored; ``<link>/<link inside>#LCS`` reaches into sub-assemblies."""
         owner, _, name = path.partition("#")
+        if "/" in owner:
+            outer, _, rest = owner.partition("/")
+            return self.sub(self._link(outer, path)).resolve(f"{rest}#{name}")
         link = next((o for o in self.links if o.name == owner), None)
         if (
             link is not None
@@ -371,11 +374,34 @@ class FcAssembly:
         document; a link -> the document and root object it places, and where (mm)."""
         if owner == PARENT_ASSEMBLY or owner == "":
             return self.document, self.root, self.pose
-        links = {o.name: o for o in self.links}
-        if owner not in links:
-            raise self.document.error(owner, f"is not a link of the assembly (in {shown(path)})")
-        document, root = self.linked(links[owner])
-        return document, root, self.stored(links[owner])
+        if "/" in owner:  # a link inside a sub-assembly
+            outer, _, rest = owner.partition("/")
+            return self.sub(self._link(outer, path)).owner(rest, path)
+        link = self._link(owner, path)
+        document, root = self.linked(link)
+        return document, root, self.stored(link)
+
+    def _link(self, name: str, path: str) -> FcObject:
+        link = next((o for o in self.links if o.name == name), None)
+        if link is None:
+            raise self.document.error(name, f"is not a link of the assembly (in {shown(path)})")
+        return link
+
+    def nested_links(self, depth: int = 8) -> list[tuple[str, FcAssembly, FcObject]]:
+        """Every link inside the sub-assemblies this assembly's links place, as
+        (``outer/inner`` path, the sub-assembly, the link), ``depth`` levels down at most (so
+        documents that place each other end)."""
+        out: list[tuple[str, FcAssembly, FcObject]] = []
+        if depth <= 0:
+            return out
+        for link in self.links:
+            if not self.is_assembly(link):
+                continue
+            sub = self.sub(link)
+            for inner in sub.links:
+                out.append((f"{link.name}/{inner.name}", sub, inner))
+            out += [(f"{link.name}/{p}", s, o) for p, s, o in sub.nested_links(depth - 1)]
+        return out
 
     def frames(self) -> dict[str, Array]:
         """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm)."""
