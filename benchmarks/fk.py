@@ -8,7 +8,8 @@ Run: ``python benchmarks/fk.py``.  Prints, each as the best of interleaved repet
   ``computeFrameJacobian`` from Python on an equivalent URDF this script writes;
 - batches of 1e2, 1e4 and 1e6 configurations, one frame, next to pinocchio's Python loop;
 - all frames of a batch next to the time numpy needs merely to write an output that size;
-- the four-bar and the palletizer (closed loops) single and batched,
+- the four-bar and the palletizer (closed loops) single and batched, and the loops that only
+  Newton's method solves (rssr, v4_engine),
 
 and the ratios the targets are stated in.
 """
@@ -179,6 +180,9 @@ def main() -> None:
     print("closed loops, compiled (numpy)              single us   batch of 1e5 us/config")
     for example, frame in (("fourbar", "F_4_output"), ("palletizer", None)):
         loop_row(example, frame, n, rng, args.repeat)
+    print("closed loops without a closed form (Newton's method in the C)")
+    for example in ("rssr", "v4_engine"):
+        loop_row(example, None, n // 10, rng, args.repeat, target="")
 
 
 def batch_row(numpy_path, compiled, pinocchio, batch: np.ndarray, repeat: int) -> None:
@@ -210,7 +214,14 @@ def batch_row(numpy_path, compiled, pinocchio, batch: np.ndarray, repeat: int) -
     )
 
 
-def loop_row(example: str, frame: str | None, n: int, rng, repeat: int) -> None:
+def loop_row(
+    example: str,
+    frame: str | None,
+    n: int,
+    rng,
+    repeat: int,
+    target: str = "   target single < 5 us",
+) -> None:
     """A closed-loop example: single call and a batch, compiled and numpy."""
     slow = cad2sim.load(EXAMPLE.parent / example, kernel="numpy")
     fast = cad2sim.Mechanism(slow.model, kernel="auto")
@@ -228,8 +239,7 @@ def loop_row(example: str, frame: str | None, n: int, rng, repeat: int) -> None:
     )
     print(
         f"  {example + ' ' + frames[0]:<38} {single[0] * 1e6:6.2f} ({single[1] * 1e6:.0f})"
-        f"   {best['compiled'] / n * 1e6:8.3f} ({best['numpy'] / n * 1e6:.3f})"
-        "   target single < 5 us"
+        f"   {best['compiled'] / n * 1e6:8.3f} ({best['numpy'] / n * 1e6:.3f}){target}"
     )
 
 

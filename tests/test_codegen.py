@@ -19,13 +19,19 @@ from conftest import EXAMPLE_NAMES, EXAMPLES
 GOLDEN = EXAMPLES.parent / "tests" / "golden"
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler (gcc)")
-LOOPS_WITHOUT_CLOSED_FORM = {"platform_3rrr", "rssr", "v4_engine"}
-GENERATED = [e for e in EXAMPLE_NAMES if e not in LOOPS_WITHOUT_CLOSED_FORM]
+# loops with several inputs and no closed form (Newton in C covers one-input loops)
+LOOPS_NOT_GENERATED = {"platform_3rrr"}
+NEWTON = {"rssr", "v4_engine"}  # loops without a closed form: Newton's method in the C
+GENERATED = [e for e in EXAMPLE_NAMES if e not in LOOPS_NOT_GENERATED]
 
 
 def compiled(mech, folder):
     write_c(mech, folder)
-    name = mech.name.lower()
+    return built(folder, mech.name.lower())
+
+
+def built(folder, name):
+    """The generated source in ``folder``, compiled as strictly as users may compile it."""
     library = folder / f"lib{name}.so"
     run = subprocess.run(
         [
@@ -104,14 +110,46 @@ def test_generation_is_deterministic(tmp_path):
         assert text == golden.read_text()
 
 
-@pytest.mark.parametrize("example", sorted(LOOPS_WITHOUT_CLOSED_FORM))
-def test_loops_without_a_closed_form_are_refused_by_name(example, tmp_path):
+@pytest.mark.parametrize("example", sorted(LOOPS_NOT_GENERATED))
+def test_loops_the_generator_cannot_solve_are_refused_by_name(example, tmp_path):
     mech = cad2sim.load(EXAMPLES / example)
     with pytest.raises(
-        ExportError, match=f"substructure {mech.model.substructures[0].name} has no"
+        ExportError,
+        match=f"substructure {mech.model.substructures[0].name} has no closed form .* and it "
+        f"has 3 inputs",
     ):
         write_c(mech, tmp_path)
     assert not list(tmp_path.iterdir())
+
+
+def test_newton_in_c_fails_exactly_where_numpy_cannot_assemble(tmp_path):
+    """A four-bar whose crank cannot turn all the way round, solved by Newton's method in the C
+    (its closed form set aside): over a whole turn of the input the C returns 1 with NaN poses
+    exactly where numpy's auto solver cannot assemble it, and numpy's poses elsewhere."""
+    from cad2sim.codegen import header
+    from cad2sim.codegen.c_newton import numeric_loop
+    from cad2sim.codegen.c_source import source
+    from test_loops import planar_fourbar
+
+    mech = planar_fourbar(0.3, 0.2, 0.3, 0.35, 0.4)  # a triple rocker: a gap in the crank's turn
+    (sub,) = mech.model.substructures
+    frames, name = mech.frames, "rocker"
+    (tmp_path / f"{name}_kinematics.h").write_text(header(mech, frames, name))
+    plans = {sub.name: numeric_loop(mech, sub)}
+    (tmp_path / f"{name}_kinematics.c").write_text(source(mech, frames, name, plans))
+    lib, _ = built(tmp_path, name)
+    Q = np.linspace(-np.pi, np.pi, 721)[:, None]
+    reference = mech.fk(Q, on_failure="nan")
+    unreachable = np.isnan(reference[frames[-1]]).any(axis=(1, 2))
+    assert 50 < unreachable.sum() < 650  # both kinds of input are in the sweep
+    T = np.zeros((len(frames), 16))
+    fk = getattr(lib, f"{name}_fk")
+    for n in range(len(Q)):
+        q = np.ascontiguousarray(Q[n])
+        failed = fk(q.ctypes.data_as(ctypes.c_void_p), T.ctypes.data_as(ctypes.c_void_p))
+        assert failed == int(unreachable[n]), Q[n]
+        for k, frame in enumerate(frames):
+            np.testing.assert_allclose(T[k].reshape(4, 4), reference[frame][n], atol=1e-12)
 
 
 CPP_MAIN = """

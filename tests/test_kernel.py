@@ -16,7 +16,7 @@ from cad2sim.codegen import kernel
 from cad2sim.errors import SlowPathWarning
 from cad2sim.mechanism import Mechanism
 from conftest import EXAMPLES
-from test_codegen import GENERATED, LOOPS_WITHOUT_CLOSED_FORM
+from test_codegen import GENERATED, LOOPS_NOT_GENERATED, NEWTON
 from test_loops import planar_fourbar
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
@@ -45,7 +45,9 @@ def test_compiled_fk_jacobian_and_solve_match_numpy(example, rng):
         for name, T in got.items():
             np.testing.assert_allclose(T, expected[name], rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.solve(Q), reference.solve(Q), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fast._kernel.solve(Q)[1], wrapped(reference, Q), rtol=0, atol=1e-12)
+    # closed forms give passive angles in [-pi, pi); Newton follows the branch as numpy does
+    expected_full = reference.solve(Q) if example in NEWTON else wrapped(reference, Q)
+    np.testing.assert_allclose(fast._kernel.solve(Q)[1], expected_full, rtol=0, atol=1e-12)
     for frame in frames:
         np.testing.assert_allclose(
             fast.jacobian(Q[:100], frame), reference.jacobian(Q[:100], frame), rtol=0, atol=1e-12
@@ -136,7 +138,7 @@ def test_limits_warn_and_unknown_frames_are_refused_as_on_numpy():
         fast.fk(np.zeros(3))
 
 
-@pytest.mark.parametrize("example", sorted(LOOPS_WITHOUT_CLOSED_FORM | OWN_SOLVER))
+@pytest.mark.parametrize("example", sorted(LOOPS_NOT_GENERATED | OWN_SOLVER))
 def test_models_the_generator_does_not_cover_say_why(example):
     mech = cad2sim.load(EXAMPLES / example, kernel="auto", trust=True)
     with pytest.raises(cad2sim.Cad2SimError, match="no compiled kinematics: substructure"):

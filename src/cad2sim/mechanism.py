@@ -16,6 +16,7 @@ from cad2sim.errors import Cad2SimError, LimitWarning, SlowPathWarning
 from cad2sim.kinematics.assembly import ON_FAILURE, Assembly, OnFailure
 from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.loops.closure import LoopClosure
+from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
 from cad2sim.model.placement import PairDeviation, pair_deviation
@@ -193,8 +194,8 @@ class Mechanism:
         the model's generated C (:mod:`cad2sim.codegen`) and agree with numpy to 1e-12.
 
         Raises:
-            Cad2SimError: why this model cannot be compiled here (no C compiler, a loop with no
-                closed form, too many frames), and it stays on numpy.
+            Cad2SimError: why this model cannot be compiled here (no C compiler, a loop with
+                several inputs and no closed form, too many frames), and it stays on numpy.
         """
         from cad2sim.codegen.kernel import KernelUnavailableError, build
 
@@ -259,6 +260,13 @@ class Mechanism:
         for loop in self._assembly.loops:
             if loop.closure.name == name:
                 return loop.closure
+        raise KeyError(f"no substructure {name!r}")
+
+    def loop_solver(self, name: str) -> LoopSolver:
+        """The solver of substructure ``name`` (the generated C reads the auto solver's table)."""
+        for loop in self._assembly.loops:
+            if loop.closure.name == name:
+                return loop.solver
         raise KeyError(f"no substructure {name!r}")
 
     def frame_pairs(self) -> list[PairDeviation]:

@@ -18,8 +18,10 @@ units, row-major 4x4, world axes)::
 
 Every function returns 0, or 1 when a closed loop cannot be assembled at ``q`` (the outputs are
 then NaN).  Closed loops are generated from the exact closed forms (parallelogram, four-bar,
-slider-crank: passive variables and their derivatives as expressions of the input); a
-substructure none of them describes is refused with its name.
+slider-crank: passive variables and their derivatives as expressions of the input); other
+one-input loops as Newton's method on the auto solver's traced branch
+(:mod:`cad2sim.codegen.c_newton`); a substructure with several inputs and no closed form is
+refused with its name.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim import __version__
+from cad2sim.codegen.c_newton import NumericLoop, numeric_loop, why_not_numeric
 from cad2sim.codegen.c_source import source
 from cad2sim.errors import ExportError
 from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
@@ -60,7 +63,8 @@ def write_c(
     if unknown:
         raise ExportError(f"unknown frame(s) {', '.join(unknown)}")
     name = model.name.lower()
-    loops = closed_forms(mech)
+    loop_kinds(mech)  # every loop can be generated, or ExportError says which cannot
+    loops = loop_plans(mech)
     if lang not in ("c", "cpp"):
         raise ExportError(f"unknown language {lang!r}; expected c or cpp")
     folder = Path(folder)
@@ -73,17 +77,54 @@ def write_c(
         return install(staging, folder)
 
 
-def closed_forms(mech: Mechanism) -> dict[str, dict[str, Expr]]:
-    """Every substructure's passive variables as exact expressions of its input.
+def loop_plans(mech: Mechanism) -> dict[str, dict[str, Expr] | NumericLoop]:
+    """How the C solves each substructure: its passive variables as exact expressions of its
+    input where a closed form describes it, else Newton's method on the auto solver's branch.
 
     Raises:
-        ExportError: a substructure has no closed form.
+        ExportError: a substructure has neither (a plugin solver, several inputs).
     """
-    return {sub.name: _closed_form(mech, sub) for sub in mech.model.substructures}
+    out: dict[str, dict[str, Expr] | NumericLoop] = {}
+    for sub in mech.model.substructures:
+        closed = closed_form(mech, sub)
+        if closed is not None:
+            out[sub.name] = closed
+            continue
+        numeric = numeric_loop(mech, sub)
+        if isinstance(numeric, str):
+            raise _refused(sub, numeric)
+        out[sub.name] = numeric
+    return out
 
 
-def _closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr]:
-    """The substructure's passive variables as exact expressions of its one input."""
+def loop_kinds(mech: Mechanism) -> dict[str, str]:
+    """``"closed form"`` or ``"newton"`` per substructure, cheaply (no branch traced).
+
+    Raises:
+        ExportError: a substructure can be generated neither way, naming it and why.
+    """
+    out = {}
+    for sub in mech.model.substructures:
+        if closed_form(mech, sub) is not None:
+            out[sub.name] = "closed form"
+            continue
+        why = why_not_numeric(mech, sub)
+        if why is not None:
+            raise _refused(sub, why)
+        out[sub.name] = "newton"
+    return out
+
+
+def _refused(sub: Substructure, why: str) -> ExportError:
+    return ExportError(
+        f"substructure {sub.name} has no closed form (four-bar, parallelogram, slider-crank) to "
+        f"generate, and {why}"
+    )
+
+
+def closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr] | None:
+    """The substructure's passive variables as exact expressions of its input, if a closed
+    form describes it."""
     view = mech.loop(sub.name).view
     builtin = {cls.name: cls for cls in CLOSED_FORMS}
     candidates = [builtin[sub.solver]] if sub.solver in builtin else list(CLOSED_FORMS)
@@ -92,10 +133,7 @@ def _closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr]:
             return cls(view).symbolic()
         except LoopSetupError:
             continue
-    raise ExportError(
-        f"substructure {sub.name} has no closed form (four-bar, parallelogram, slider-crank) to "
-        f"generate; its solver ({sub.solver_label}) is not generated yet"
-    )
+    return None
 
 
 def header(mech: Mechanism, frames: list[str], name: str) -> str:
@@ -149,7 +187,9 @@ def header(mech: Mechanism, frames: list[str], name: str) -> str:
     return "\n".join(lines)
 
 
-def _cpp(mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict]) -> str:
+def _cpp(
+    mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict[str, Expr] | NumericLoop]
+) -> str:
     """The header-only C++17 file: the C code's statements in ``namespace <name>``, plus
     std::array overloads of fk, fk_frame and jacobian."""
     upper = name.upper()

@@ -13,71 +13,23 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim import __version__
+from cad2sim.codegen.c_newton import NumericLoop, cut_frames, newton_source
+from cad2sim.codegen.c_writer import Writer, number
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.tree import tree_steps
 from cad2sim.model.graph import BASE, body_pose
-from cad2sim.model.joints import X, Y, Z
 from cad2sim.transforms import invert
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
 
-PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}  # a rotation about an axis turns column a towards b
-
-
-def number(value: float) -> str:
-    return repr(float(value)) if value == value else "NAN"
-
-
-class Writer:
-    """Emits the statements of one traversal: 3x4 poses as 12 doubles, row-major."""
-
-    def __init__(self) -> None:
-        self.lines: list[str] = []
-        self.count = 0
-
-    def fresh(self) -> str:
-        self.count += 1
-        return f"p{self.count}"
-
-    def times_constant(self, P: str | None, K: np.ndarray) -> str:
-        """A new pose P · K (K constant 4x4), or K itself for the base (P None)."""
-        out = self.fresh()
-        cells = []
-        for r in range(3):
-            for c in range(4):
-                if P is None:
-                    cells.append(number(K[r, c]))
-                    continue
-                terms = []
-                for k in range(4):
-                    factor = K[k, c] if k < 3 else (1.0 if c == 3 else 0.0)
-                    if factor == 0.0:
-                        continue
-                    cell = f"{P}[{4 * r + k}]"
-                    terms.append(cell if factor == 1.0 else f"{number(factor)} * {cell}")
-                cells.append(" + ".join(terms) if terms else "0.0")
-        self.lines.append(f"    double {out}[12] = {{{', '.join(cells)}}};")
-        return out
-
-    def rotate(self, P: str, axis: int, angle: str) -> None:
-        a, b = PLANE[axis]
-        c, s = self.fresh(), self.fresh()
-        self.lines.append(f"    const double {c} = cos({angle}), {s} = sin({angle});")
-        for r in range(3):
-            ia, ib = 4 * r + a, 4 * r + b
-            self.lines.append(
-                f"    {{ const double a = {P}[{ia}], b = {P}[{ib}]; "
-                f"{P}[{ia}] = {c} * a + {s} * b; {P}[{ib}] = {c} * b - {s} * a; }}"
-            )
-
-    def translate(self, P: str, axis: int, value: str) -> None:
-        for r in range(3):
-            self.lines.append(f"    {P}[{4 * r + 3}] += {value} * {P}[{4 * r + axis}];")
-
 
 def source(
-    mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict], cpp: bool = False
+    mech: Mechanism,
+    frames: list[str],
+    name: str,
+    loops: dict[str, dict[str, Expr] | NumericLoop],
+    cpp: bool = False,
 ) -> str:
     """The C99 source; with ``cpp``, the same code as the body of a header-only C++17
     namespace (inline functions, std::isnan, names without the model's prefix)."""
@@ -122,8 +74,12 @@ def source(
         "    T[12] = 0.0; T[13] = 0.0; T[14] = 0.0; T[15] = 1.0;",
         "}",
         "",
-        *_assemble(mech, loops, column, storage, "std::isnan" if cpp else "isnan"),
     ]
+    cuts = {frame: f"cut_frame_{k}" for k, frame in enumerate(cut_frames(mech, dict(loops)))}
+    for frame, function in cuts.items():
+        lines.append(_frame_function(mech, frame, 0, steps, body_inverse, storage, name=function))
+    lines += newton_source(mech, dict(loops), column, storage, cuts)
+    lines += _assemble(mech, loops, column, storage, "std::isnan" if cpp else "isnan")
     for k, frame in enumerate(frames):
         lines.append(_frame_function(mech, frame, k, steps, body_inverse, storage))
     lines.append(_all_frames(mech, frames, steps, body_inverse, storage))
@@ -170,13 +126,22 @@ def source(
 
 
 def _assemble(
-    mech: Mechanism, loops: dict[str, dict[str, Expr]], column: dict, storage: str, isnan: str
+    mech: Mechanism,
+    loops: dict[str, dict[str, Expr] | NumericLoop],
+    column: dict,
+    storage: str,
+    isnan: str,
 ) -> list[str]:
     """``assemble(q, v, dv)``: every variable from the coordinates, each passive one's derivative
     by its loop's input in ``dv``; 1 (and NaN) where a loop cannot be assembled."""
     model = mech.model
     out = []
-    passive = [column[p] for sub in model.substructures for p in sub.passive]
+    passive = [
+        column[p]
+        for sub in model.substructures
+        if not isinstance(loops[sub.name], NumericLoop)
+        for p in sub.passive
+    ]
     if any(model.variables[index].quantity == "angle" for index in passive):
         out += [
             f"{storage} double wrap_angle(double a) {{",
@@ -194,11 +159,19 @@ def _assemble(
         offset = f" + {number(coupling.offset)}" if coupling.offset else ""
         out.append(f"    v[{follower}] = {number(coupling.ratio)} * v[{leader}]{offset};")
     out.append("    int failed = 0;")
-    for sub in model.substructures:
+    for n, sub in enumerate(model.substructures):
+        plan = loops[sub.name]
+        if isinstance(plan, NumericLoop):  # Newton's method (c_newton.py)
+            indices = [column[variable] for variable in sub.passive]
+            out.append(f"    if (loop_{n}_solve(v, dv)) {{")
+            out.append("        failed = 1;")
+            out += [f"        v[{i}] = NAN; dv[{i}] = NAN;" for i in indices]
+            out.append("    }")
+            continue
         (u,) = sub.inputs
         argument = f"v[{column[u]}]"
-        indices = [column[variable] for variable in loops[sub.name]]
-        for index, expression in zip(indices, loops[sub.name].values(), strict=True):
+        indices = [column[variable] for variable in plan]
+        for index, expression in zip(indices, plan.values(), strict=True):
             value = expression.text(argument)
             if model.variables[index].quantity == "angle":  # to [-pi, pi), as numpy's solvers
                 value = f"wrap_angle({value})"
@@ -285,7 +258,13 @@ def _all_frames(
 
 
 def _frame_function(
-    mech: Mechanism, frame: str, k: int, steps: dict, body_inverse: dict, storage: str
+    mech: Mechanism,
+    frame: str,
+    k: int,
+    steps: dict,
+    body_inverse: dict,
+    storage: str,
+    name: str | None = None,
 ) -> str:
     """``frame_k(v, T, Jv)``: the frame's pose at the variables ``v`` and, when Jv is given, its
     6 x NV Jacobian by every variable."""
@@ -298,7 +277,9 @@ def _frame_function(
     path.reverse()
     dof = len(model.variables)
     w = Writer()
-    w.lines.append(f"{storage} int frame_{k}(const double v[], double T[16], double J[]) {{")
+    w.lines.append(
+        f"{storage} int {name or f'frame_{k}'}(const double v[], double T[16], double J[]) {{"
+    )
     w.lines.append("    (void)v;  /* a frame on the base does not move */")
     P = w.times_constant(None, np.eye(4))
     twists = []  # (variable index, kind, scale, snapshot name) for the Jacobian

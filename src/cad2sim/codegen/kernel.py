@@ -4,7 +4,8 @@ The model's generated C (:mod:`cad2sim.codegen.c_source`) plus a few batch loops
 the system's C compiler into a shared library in the user cache folder, named by a SHA-256 of
 its source, and called through ctypes (which lets go of the GIL, so large batches run on every
 core).  A C compiler is never required: without one, or for a model the generator does not
-cover (a loop without a closed form), the numpy kinematics run, and are the reference the
+cover (a loop with several inputs and no closed form, a plugin solver), the numpy kinematics
+run, and are the reference the
 compiled path is tested against.
 
 Why generated C and not a JIT: the generator already folds the initial traversal into
@@ -33,7 +34,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim import __version__
-from cad2sim.codegen.c_source import number, source
+from cad2sim.codegen.c_source import source
+from cad2sim.codegen.c_writer import number
 from cad2sim.errors import Cad2SimError, ExportError
 from cad2sim.io.shape_cache import cache_folder
 from cad2sim.kinematics.loops.registry import BUILTIN
@@ -297,7 +299,7 @@ def build(
         raise KernelUnavailableError(
             f"{len(model.frames)} frames, more than the {MAX_FRAMES} the compiled path generates"
         )
-    from cad2sim.codegen import closed_forms, header  # the package imports this module
+    from cad2sim.codegen import header, loop_kinds, loop_plans  # the package imports this
 
     for sub in model.substructures:
         if sub.solver_class not in BUILTIN.values():
@@ -306,7 +308,7 @@ def build(
                 f"Python runs"
             )
     try:
-        loops = closed_forms(mech)
+        kinds = loop_kinds(mech)
     except ExportError as error:
         raise KernelUnavailableError(str(error)) from None
     frames = mech.frames
@@ -315,12 +317,16 @@ def build(
         if not compile_missing:
             return None
         limits = {"lower": _c_array(bounds[0]), "upper": _c_array(bounds[1])}
-        text = source(mech, frames, NAME, loops) + GLUE % limits
+        text = source(mech, frames, NAME, loop_plans(mech)) + GLUE % limits
         _compile(header(mech, frames, NAME), text, library)
     # The auto solver gives passive angles continuous along the branch it traced from the CAD
     # pose, the closed forms give them in [-pi, pi): poses and Jacobians agree, the variables
-    # may differ by turns, so solve() stays on numpy for such a model.
-    solves = all(sub.solver_class is not BUILTIN["auto"] for sub in model.substructures)
+    # may differ by turns, so solve() stays on numpy for an auto loop with a closed form
+    # (Newton in the C follows the branch as numpy does).
+    solves = all(
+        sub.solver_class is not BUILTIN["auto"] or kinds[sub.name] == "newton"
+        for sub in model.substructures
+    )
     return Kernel(library, frames, mech.dof, len(model.variables), solves)
 
 

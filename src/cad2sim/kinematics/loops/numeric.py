@@ -92,6 +92,18 @@ class AutoSolver:
         return self.closure.closes(self.closure.gaps(inputs, passive))
 
     # --- one input: a traced table of the branch -------------------------------------------
+    @property
+    def input_range(self) -> tuple[str, tuple[float, float] | None]:
+        """The one input's quantity and limits (None: unlimited), as the table uses them."""
+        return self._input_quantities[0], self._input_limits[0]
+
+    def branch(self) -> tuple[Array, Array, Array, Array | None]:
+        """The traced branch of a one-input substructure: input grid (G,), passive values and
+        their slopes (G, m), and, for an unlimited revolute input traced over a whole turn,
+        what the passive variables gain per turn (m,) — the table Newton starts from (the
+        generated C prints it)."""
+        return self._branch_table()
+
     def _table_start(self, u: Array) -> Array:
         grid, values, slopes, per_turn = self._branch_table()
         turns = None

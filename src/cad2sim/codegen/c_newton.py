@@ -1,0 +1,398 @@
+"""Closed loops without a closed form, in the generated C: the ``auto`` solver's Newton method.
+
+The numpy solver traces its substructure's branch from the CAD pose once
+(:mod:`cad2sim.kinematics.loops.numeric`); the generator prints that table (input grid, passive
+values and slopes) as constants, so the C starts Newton from the same Hermite interpolation and
+lands on the same branch.  Each iteration evaluates, for every cut joint J_ab,
+
+    W = P(F_a_b_a) · D_ab · M_ab(q_ab)      E = W^-1 · P(F_a_b_b)      e = (t_E, rotvec R_E)
+
+with its Jacobian from the two frames' geometric Jacobians (generated like every other frame's)
+and the cut joint's own motions — the same σ = Ad_{W^-1}(ξ_b − ξ_W) numpy uses, so the iterates
+agree away from closure too; keeps the independent rows (the constant basis the numpy closure
+found at the CAD pose), weighs them as numpy does, and solves the square system by Gaussian
+elimination with partial pivoting.  A configuration is accepted when every cut closes within the
+model's tolerances, as in numpy; the passive variables' derivatives by the input follow from the
+implicit function theorem.  One input per substructure (several need a homotopy: refused).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cad2sim.codegen.c_writer import Writer, number
+from cad2sim.kinematics.loops.closure import LoopClosure
+from cad2sim.kinematics.loops.numeric import CONVERGED, JUMP, AutoSolver
+from cad2sim.transforms import Array, invert
+
+if TYPE_CHECKING:
+    from cad2sim.mechanism import Mechanism
+    from cad2sim.model.model import Substructure
+
+ITERATIONS = 12  # Newton steps from the table's start (numpy's auto solver takes as many)
+
+
+@dataclass(frozen=True)
+class NumericLoop:
+    """What the C needs to solve one substructure by Newton's method."""
+
+    closure: LoopClosure
+    grid: Array  # (G,) input values along the traced branch
+    values: Array  # (G, m) passive values there
+    slopes: Array  # (G, m) their derivatives by the input
+    per_turn: Array | None  # (m,) gained per turn of an unlimited revolute input traced whole
+    quantity: str  # the input's
+    limit: tuple[float, float] | None  # the input's limits, None when unlimited
+
+
+def why_not_numeric(mech: Mechanism, sub: Substructure) -> str | None:
+    """Why Newton's method in C cannot solve the substructure (None: it can), without tracing
+    its branch."""
+    if not isinstance(mech.loop_solver(sub.name), AutoSolver):
+        return f"its solver ({sub.solver_label}) is not generated"
+    if len(sub.inputs) != 1:
+        return f"it has {len(sub.inputs)} inputs (only one-input loops are generated)"
+    return None
+
+
+def numeric_loop(mech: Mechanism, sub: Substructure) -> NumericLoop | str:
+    """The substructure's Newton plan (its branch traced, if numpy has not yet), or why it
+    cannot be generated."""
+    why = why_not_numeric(mech, sub)
+    if why is not None:
+        return why
+    solver = mech.loop_solver(sub.name)
+    assert isinstance(solver, AutoSolver)
+    grid, values, slopes, per_turn = solver.branch()
+    quantity, limit = solver.input_range
+    return NumericLoop(mech.loop(sub.name), grid, values, slopes, per_turn, quantity, limit)
+
+
+def cut_frames(mech: Mechanism, plans: dict[str, object]) -> list[str]:
+    """The frames the Newton code needs poses and Jacobians of: both frames of every cut joint
+    of every numeric loop, in order."""
+    out: list[str] = []
+    model = mech.model
+    for sub in model.substructures:
+        if isinstance(plans.get(sub.name), NumericLoop):
+            for key in sub.cut_joints:
+                joint = model.joint[key]
+                out += [joint.frame(key[0]), joint.frame(key[1])]
+    return out
+
+
+def newton_source(
+    mech: Mechanism, plans: dict[str, object], column: dict[str, int], storage: str, fn: dict
+) -> list[str]:
+    """The C of every numeric loop: ``loop_<n>_solve(v, dv)`` sets its passive variables in
+    ``v`` (and their derivatives by the input in ``dv``), returns 1 where it cannot close.
+    ``fn`` maps each cut frame to the name of its generated frame function."""
+    numeric = [
+        (n, sub, plan)
+        for n, sub in enumerate(mech.model.substructures)
+        if isinstance(plan := plans.get(sub.name), NumericLoop)
+    ]
+    if not numeric:
+        return []
+    out = _gauss(storage)
+    for n, sub, plan in numeric:
+        out += _loop(mech, n, sub, plan, column, storage, fn)
+    return out
+
+
+def _gauss(storage: str) -> list[str]:
+    return [
+        "/* x = A^-1 b (n x n, row-major), partial pivoting; 1 when A is singular */",
+        f"{storage} int solve_square(int n, double *A, double *b, double *x) {{",
+        "    for (int c = 0; c < n; ++c) {",
+        "        int p = c;",
+        "        for (int r = c + 1; r < n; ++r)",
+        "            if (fabs(A[r * n + c]) > fabs(A[p * n + c])) p = r;",
+        "        if (!(fabs(A[p * n + c]) > 1e-300)) return 1;",
+        "        if (p != c) {",
+        "            for (int k = 0; k < n; ++k) {",
+        "                const double t = A[c * n + k];",
+        "                A[c * n + k] = A[p * n + k]; A[p * n + k] = t;",
+        "            }",
+        "            const double t = b[c]; b[c] = b[p]; b[p] = t;",
+        "        }",
+        "        for (int r = c + 1; r < n; ++r) {",
+        "            const double f = A[r * n + c] / A[c * n + c];",
+        "            for (int k = c; k < n; ++k) A[r * n + k] -= f * A[c * n + k];",
+        "            b[r] -= f * b[c];",
+        "        }",
+        "    }",
+        "    for (int r = n - 1; r >= 0; --r) {",
+        "        double s = b[r];",
+        "        for (int k = r + 1; k < n; ++k) s -= A[r * n + k] * x[k];",
+        "        x[r] = s / A[r * n + r];",
+        "    }",
+        "    return 0;",
+        "}",
+        "",
+        "/* rotation vector of a 3x3 row-major rotation (accurate near zero angle) */",
+        f"{storage} void rotation_vector(const double R[9], double out[3]) {{",
+        "    const double s0 = R[7] - R[5], s1 = R[2] - R[6], s2 = R[3] - R[1];",
+        "    const double sin2 = sqrt(s0 * s0 + s1 * s1 + s2 * s2);",
+        "    const double angle = atan2(sin2, R[0] + R[4] + R[8] - 1.0);",
+        "    const double f = angle < 1e-6 ? 0.5 + angle * angle / 12.0 : angle / sin2;",
+        "    out[0] = f * s0; out[1] = f * s1; out[2] = f * s2;",
+        "}",
+        "",
+    ]
+
+
+def _array(values: Array | list[float]) -> str:
+    return "{" + ", ".join(number(v) for v in np.asarray(values, dtype=float).ravel()) + "}"
+
+
+def _loop(
+    mech: Mechanism,
+    n: int,
+    sub: Substructure,
+    plan: NumericLoop,
+    column: dict[str, int],
+    storage: str,
+    fn: dict,
+) -> list[str]:
+    model = mech.model
+    c = plan.closure
+    m = len(c.passive)
+    rows = 6 * len(c.cut_joints)
+    basis = c.constraints  # (rows, rank): the independent closure equations
+    rank = basis.shape[1]
+    assert rank == m, "the validation layer checked the loop's mobility"
+    weight = {name: w for name, w in zip(c.variables, c.column_weight, strict=True)}
+    cols = [column[p] for p in c.passive] + [column[c.inputs[0]]]
+    g = len(plan.grid)
+    name = f"loop_{n}"
+    out = [
+        f"/* substructure {sub.name}: Newton's method from the traced branch of {c.inputs[0]} */",
+        f"{storage} const double {name}_basis[{rows * rank}] = {_array(basis)};",
+        f"{storage} const double {name}_row_weight[{rows}] = {_array(c.row_weight)};",
+        f"{storage} const double {name}_weight[{m + 1}] = "
+        + _array([weight[p] for p in c.passive] + [weight[c.inputs[0]]])
+        + ";",
+        f"{storage} const int {name}_columns[{m + 1}] = {{{', '.join(map(str, cols))}}};",
+        f"{storage} const double {name}_grid[{g}] = {_array(plan.grid)};",
+        f"{storage} const double {name}_values[{g * m}] = {_array(plan.values)};",
+        f"{storage} const double {name}_slopes[{g * m}] = {_array(plan.slopes)};",
+        "",
+        f"{storage} void {name}_start(double u, double x[{m}]) {{",
+    ]
+    turn = 2 * math.pi
+    if plan.per_turn is not None:  # periodic: one turn of the table, plus whole turns
+        out += [
+            f"    static const double per_turn[{m}] = {_array(plan.per_turn)};",
+            f"    const double turns = floor((u + {number(math.pi)}) / {number(turn)});",
+            f"    u -= {number(turn)} * turns;",
+        ]
+    elif plan.quantity == "angle" and plan.limit is None:  # a turn more or less: same pose
+        out += [
+            f"    const double shift = {number(turn)} * ceil(({name}_grid[0] - u)"
+            f" / {number(turn)});",
+            f"    if (u + shift >= {name}_grid[0] && u + shift <= {name}_grid[{g - 1}])"
+            " u += shift;",
+        ]
+    out += [
+        f"    if (u < {name}_grid[0]) u = {name}_grid[0];",
+        f"    if (u > {name}_grid[{g - 1}]) u = {name}_grid[{g - 1}];",
+        f"    int lo = 0, hi = {max(g - 1, 0)};",
+        "    while (hi - lo > 1) {",
+        "        const int mid = (lo + hi) / 2;",
+        f"        if ({name}_grid[mid] < u) lo = mid; else hi = mid;",
+        "    }",
+    ]
+    if g < 2:
+        out.append(f"    for (int i = 0; i < {m}; ++i) x[i] = {name}_values[i];")
+    else:
+        out += [
+            f"    const double h = {name}_grid[hi] - {name}_grid[lo];",
+            f"    const double t = (u - {name}_grid[lo]) / h, t2 = t * t, t3 = t2 * t;",
+            f"    for (int i = 0; i < {m}; ++i)",
+            f"        x[i] = (2 * t3 - 3 * t2 + 1) * {name}_values[lo * {m} + i]",
+            f"            + (t3 - 2 * t2 + t) * h * {name}_slopes[lo * {m} + i]",
+            f"            + (-2 * t3 + 3 * t2) * {name}_values[hi * {m} + i]",
+            f"            + (t3 - t2) * h * {name}_slopes[hi * {m} + i];",
+        ]
+    if plan.per_turn is not None:
+        out.append(f"    for (int i = 0; i < {m}; ++i) x[i] += turns * per_turn[i];")
+    out += ["}", ""]
+    out += _closure(mech, name, c, cols, column, storage, fn)
+    tolerance = model.tolerances
+    cuts = len(c.cut_joints)
+    out += [
+        f"{storage} int {name}_solve(double v[], double dv[]) {{",
+        f"    double x[{m}], e[{rows}], J[{rows * (m + 1)}], r[{m}], A[{m * m}], s[{m}];",
+        f"    const double *B = {name}_basis, *RW = {name}_row_weight, *WT = {name}_weight;",
+        f"    const double u = v[{cols[-1]}];",
+        f"    {name}_start(u, x);",
+        f"    for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] = x[i];",
+        # numpy's iteration exactly (kinematics/loops/numeric.py): the Jacobian refreshed
+        # every third step (the chord method), a step on every unclosed iteration, the last
+        # one included, then the tolerance check at the final variables
+        f"    double chord[{m * m}];",
+        f"    for (int iteration = 0; iteration <= {ITERATIONS}; ++iteration) {{",
+        f"        {name}_closure(v, e, J);",
+        "        double worst = 0.0;",
+        f"        for (int k = 0; k < {m}; ++k) {{",
+        "            double sum = 0.0;",
+        f"            for (int i = 0; i < {rows}; ++i)",
+        f"                sum += B[i * {rank} + k] * RW[i] * e[i];",
+        "            r[k] = -sum;",
+        "            if (fabs(sum) > worst) worst = fabs(sum);",
+        "        }",
+        f"        if (worst < {number(CONVERGED)}) break;",
+        "        if (iteration % 3 == 0)",
+        f"            for (int k = 0; k < {m}; ++k)",
+        f"                for (int j = 0; j < {m}; ++j) {{",
+        "                    double a = 0.0;",
+        f"                    for (int i = 0; i < {rows}; ++i)",
+        f"                        a += B[i * {rank} + k] * RW[i] * J[i * {m + 1} + j];",
+        f"                    chord[k * {m} + j] = a * WT[j];",
+        "                }",
+        "        memcpy(A, chord, sizeof chord);",
+        f"        if (solve_square({m}, A, r, s)) break;",
+        "        double biggest = 0.0;",
+        f"        for (int i = 0; i < {m}; ++i) if (fabs(s[i]) > biggest) biggest = fabs(s[i]);",
+        f"        const double cap = biggest > {number(JUMP)} ? biggest / {number(JUMP)} : 1.0;",
+        f"        for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] += s[i] / cap * WT[i];",
+        "    }",
+        f"    {name}_closure(v, e, J);",
+        f"    for (int k = 0; k < {cuts}; ++k) {{  /* closed as well as the CAD's frames agree */",
+        "        const double *t = e + 6 * k, *w = e + 6 * k + 3;",
+        "        if (!(sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) <= "
+        f"{number(tolerance.position)})) return 1;",
+        "        if (!(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) <= "
+        f"{number(tolerance.angle)})) return 1;",
+        "    }",
+        "    /* d passive / d input: C_p dx = -C_u (the implicit function theorem) */",
+        f"    for (int k = 0; k < {m}; ++k) {{",
+        "        double b = 0.0;",
+        f"        for (int i = 0; i < {rows}; ++i)",
+        f"            b += B[i * {rank} + k] * RW[i] * J[i * {m + 1} + {m}];",
+        f"        r[k] = -b * WT[{m}];",
+        f"        for (int j = 0; j < {m}; ++j) {{",
+        "            double a = 0.0;",
+        f"            for (int i = 0; i < {rows}; ++i)",
+        f"                a += B[i * {rank} + k] * RW[i] * J[i * {m + 1} + j];",
+        f"            A[k * {m} + j] = a * WT[j];",
+        "        }",
+        "    }",
+        f"    if (solve_square({m}, A, r, s)) return 1;",
+        f"    for (int i = 0; i < {m}; ++i)",
+        f"        dv[{name}_columns[i]] = s[i] * WT[i] / WT[{m}];",
+        "    return 0;",
+        "}",
+        "",
+    ]
+    return out
+
+
+def _closure(
+    mech: Mechanism,
+    name: str,
+    c: LoopClosure,
+    cols: list[int],
+    column: dict[str, int],
+    storage: str,
+    fn: dict,
+) -> list[str]:
+    """``<name>_closure(v, e, J)``: every cut joint's residual (6 rows: m, rad) and its
+    derivatives by the passive variables and the input (J: rows x (m + 1), row-major)."""
+    model = mech.model
+    m = len(cols) - 1
+    nv = len(model.variables)
+    w = Writer()
+    w.lines += [
+        f"{storage} void {name}_closure(const double v[], double e[], double J[]) {{",
+        f"    double Ta[16], Tb[16], Ja[{6 * nv}], Jb[{6 * nv}];",
+        f"    double dpw[{m + 1}][3], ww[{m + 1}][3], dpb[{m + 1}][3], wb[{m + 1}][3];",
+    ]
+    for k, key in enumerate(c.cut_joints):
+        joint = model.joint[key]
+        frame_a, frame_b = joint.frame(key[0]), joint.frame(key[1])
+        D = invert(model.frame[frame_a].pose) @ model.frame[frame_b].pose  # the joint's offset
+        w.lines += [
+            f"    /* cut joint {joint.label} */",
+            f"    {fn[frame_a]}(v, Ta, Ja);",
+            f"    {fn[frame_b]}(v, Tb, Jb);",
+        ]
+        W = w.times_constant("Ta", D)
+        snapshots = []
+        for motion in joint.motions:
+            index = column[joint.variables[motion.variable].name]
+            value = f"v[{index}]" if motion.scale == 1.0 else f"{number(motion.scale)} * v[{index}]"
+            snap = w.fresh()
+            cells = ", ".join(f"{W}[{x}]" for x in (motion.axis, 4 + motion.axis, 8 + motion.axis))
+            w.lines.append(f"    const double {snap}[6] = {{{cells}, {W}[3], {W}[7], {W}[11]}};")
+            snapshots.append((index, motion.kind, motion.scale, snap))
+            if motion.kind == "rot":
+                w.rotate(W, motion.axis, value)
+            else:
+                w.translate(W, motion.axis, value)
+        w.lines += [
+            f"    {{ const double d[3] = {{Tb[3] - {W}[3], Tb[7] - {W}[7], Tb[11] - {W}[11]}};",
+            "      for (int r = 0; r < 3; ++r)",
+            f"          e[{6 * k} + r] = {W}[r] * d[0] + {W}[4 + r] * d[1] + {W}[8 + r] * d[2];",
+            "      double RE[9];",
+            "      for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)",
+            f"          RE[3 * i + j] = {W}[i] * Tb[j] + {W}[4 + i] * Tb[4 + j]"
+            f" + {W}[8 + i] * Tb[8 + j];",
+            f"      rotation_vector(RE, e + {6 * k + 3});",
+            f"      const double arm[3] = {{{W}[3] - Ta[3], {W}[7] - Ta[7], {W}[11] - Ta[11]}};",
+            f"      for (int q = 0; q <= {m}; ++q) {{",
+            f"          const int g = {name}_columns[q];",
+            f"          const double va[3] = {{Ja[g], Ja[{nv} + g], Ja[{2 * nv} + g]}};",
+            f"          const double wa[3] = {{Ja[{3 * nv} + g], Ja[{4 * nv} + g],"
+            f" Ja[{5 * nv} + g]}};",
+            "          dpw[q][0] = va[0] + wa[1] * arm[2] - wa[2] * arm[1];",
+            "          dpw[q][1] = va[1] + wa[2] * arm[0] - wa[0] * arm[2];",
+            "          dpw[q][2] = va[2] + wa[0] * arm[1] - wa[1] * arm[0];",
+            "          for (int r = 0; r < 3; ++r) {",
+            "              ww[q][r] = wa[r];",
+            f"              dpb[q][r] = Jb[r * {nv} + g]; wb[q][r] = Jb[({3} + r) * {nv} + g];",
+            "          }",
+            "      }",
+        ]
+        for index, kind, scale, snap in snapshots:
+            if index not in cols:
+                continue  # an idle variable, held at zero
+            q = cols.index(index)
+            s = number(scale)
+            if kind == "rot":
+                w.lines += [
+                    f"      {{ const double a[3] = {{{s} * {snap}[0], {s} * {snap}[1],"
+                    f" {s} * {snap}[2]}};",
+                    f"        const double o[3] = {{{W}[3] - {snap}[3], {W}[7] - {snap}[4],"
+                    f" {W}[11] - {snap}[5]}};",
+                    f"        dpw[{q}][0] += a[1] * o[2] - a[2] * o[1];",
+                    f"        dpw[{q}][1] += a[2] * o[0] - a[0] * o[2];",
+                    f"        dpw[{q}][2] += a[0] * o[1] - a[1] * o[0];",
+                    f"        for (int r = 0; r < 3; ++r) ww[{q}][r] += a[r]; }}",
+                ]
+            else:
+                w.lines.append(f"      for (int r = 0; r < 3; ++r) dpw[{q}][r] += {s} * {snap}[r];")
+        w.lines += [
+            f"      for (int q = 0; q <= {m}; ++q) {{",
+            "          const double lin[3] = {",
+            "              dpb[q][0] - dpw[q][0] - (wb[q][1] * d[2] - wb[q][2] * d[1]),",
+            "              dpb[q][1] - dpw[q][1] - (wb[q][2] * d[0] - wb[q][0] * d[2]),",
+            "              dpb[q][2] - dpw[q][2] - (wb[q][0] * d[1] - wb[q][1] * d[0])};",
+            "          const double ang[3] = {wb[q][0] - ww[q][0], wb[q][1] - ww[q][1],"
+            " wb[q][2] - ww[q][2]};",
+            "          for (int r = 0; r < 3; ++r) {",
+            f"              J[({6 * k} + r) * {m + 1} + q] ="
+            f" {W}[r] * lin[0] + {W}[4 + r] * lin[1] + {W}[8 + r] * lin[2];",
+            f"              J[({6 * k + 3} + r) * {m + 1} + q] ="
+            f" {W}[r] * ang[0] + {W}[4 + r] * ang[1] + {W}[8 + r] * ang[2];",
+            "          }",
+            "      }",
+            "    }",
+        ]
+    w.lines += ["}", ""]
+    return w.lines
