@@ -19,9 +19,12 @@ from conftest import EXAMPLE_NAMES, EXAMPLES
 GOLDEN = EXAMPLES.parent / "tests" / "golden"
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler (gcc)")
-# loops with several inputs and no closed form (Newton in C covers one-input loops)
-LOOPS_NOT_GENERATED = {"platform_3rrr"}
-NEWTON = {"rssr", "v4_engine"}  # loops without a closed form: Newton's method in the C
+LOOPS_NOT_GENERATED: set[str] = set()  # every example's loops are generated
+NEWTON = {"rssr", "v4_engine", "platform_3rrr"}  # no closed form: Newton's method in the C
+# Newton stops at a 1e-13 residual in C and in numpy alike, each from its own iterates (the
+# homotopy steps per configuration in C, per batch in numpy): poses agree to 1e-12, derivatives
+# through the implicit function theorem, amplified near the platform's singular poses, to 1e-10
+NEWTON_JACOBIAN = 1e-10
 GENERATED = [e for e in EXAMPLE_NAMES if e not in LOOPS_NOT_GENERATED]
 
 
@@ -78,7 +81,8 @@ def test_generated_c_matches_the_numpy_fk_and_jacobian(example, tmp_path, rng):
         for n in range(50):
             q = np.ascontiguousarray(Q[n])
             jacobian(q.ctypes.data_as(ctypes.c_void_p), k, J.ctypes.data_as(ctypes.c_void_p))
-            np.testing.assert_allclose(J.reshape(6, mech.dof), expected[n], rtol=0, atol=1e-12)
+            atol = NEWTON_JACOBIAN if example in NEWTON else 1e-12
+            np.testing.assert_allclose(J.reshape(6, mech.dof), expected[n], rtol=0, atol=atol)
 
 
 def test_the_header_names_coordinates_frames_and_limits(tmp_path):
@@ -110,16 +114,27 @@ def test_generation_is_deterministic(tmp_path):
         assert text == golden.read_text()
 
 
-@pytest.mark.parametrize("example", sorted(LOOPS_NOT_GENERATED))
-def test_loops_the_generator_cannot_solve_are_refused_by_name(example, tmp_path):
-    mech = cad2sim.load(EXAMPLES / example)
-    with pytest.raises(
-        ExportError,
-        match=f"substructure {mech.model.substructures[0].name} has no closed form .* and it "
-        f"has 3 inputs",
-    ):
-        write_c(mech, tmp_path)
-    assert not list(tmp_path.iterdir())
+def test_loops_the_generator_cannot_solve_are_refused_by_name(tmp_path):
+    """A loop without a closed form solved by a plugin of the user's (Python code) is not
+    generated: the C would not be the solver the model names."""
+    from dataclasses import replace
+
+    from cad2sim.mechanism import Mechanism
+
+    class Mine:
+        def __init__(self, view):
+            self.view = view
+
+        def solve(self, inputs):
+            return np.zeros((len(inputs), len(self.view.passive)))
+
+    reference = cad2sim.load(EXAMPLES / "rssr")
+    sub = reference.model.substructures[0]
+    mine = replace(sub, solver="mine", solver_class=Mine)
+    model = replace(reference.model, substructures=(mine,))
+    with pytest.raises(ExportError, match=r"substructure rssr has no closed form .* its solver"):
+        write_c(Mechanism(model), tmp_path / "out")
+    assert not (tmp_path / "out").exists()
 
 
 def test_newton_in_c_fails_exactly_where_numpy_cannot_assemble(tmp_path):
@@ -172,7 +187,7 @@ int main() {{
 
 
 @pytest.mark.skipif(shutil.which("g++") is None, reason="no C++ compiler (g++)")
-@pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "camera_rig"])
+@pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "camera_rig", "platform_3rrr"])
 def test_the_header_only_cpp_matches_the_numpy_path(example, tmp_path, rng):
     mech = cad2sim.load(EXAMPLES / example)
     write_c(mech, tmp_path, lang="cpp")
@@ -208,7 +223,8 @@ def test_the_header_only_cpp_matches_the_numpy_path(example, tmp_path, rng):
         T = rows[:, 1 + 16 * k : 17 + 16 * k].reshape(-1, 4, 4)
         np.testing.assert_allclose(T, reference[frame], rtol=0, atol=1e-12)
     J = rows[:, 1 + 16 * len(frames) :].reshape(-1, 6, mech.dof)
-    np.testing.assert_allclose(J, mech.jacobian(Q, frames[-1]), rtol=0, atol=1e-12)
+    atol = NEWTON_JACOBIAN if example in NEWTON else 1e-12
+    np.testing.assert_allclose(J, mech.jacobian(Q, frames[-1]), rtol=0, atol=atol)
 
 
 def test_a_loop_that_cannot_be_assembled_returns_1_and_nan(tmp_path):

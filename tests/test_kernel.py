@@ -16,7 +16,7 @@ from cad2sim.codegen import kernel
 from cad2sim.errors import SlowPathWarning
 from cad2sim.mechanism import Mechanism
 from conftest import EXAMPLES
-from test_codegen import GENERATED, LOOPS_NOT_GENERATED, NEWTON
+from test_codegen import GENERATED, LOOPS_NOT_GENERATED, NEWTON, NEWTON_JACOBIAN
 from test_loops import planar_fourbar
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
@@ -44,22 +44,33 @@ def test_compiled_fk_jacobian_and_solve_match_numpy(example, rng):
         assert list(got) == (frames if selection is None else selection)
         for name, T in got.items():
             np.testing.assert_allclose(T, expected[name], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fast.solve(Q), reference.solve(Q), rtol=0, atol=1e-12)
+    # Newton stops at a 1e-13 residual in C and in numpy, each from its own iterates (the
+    # homotopy takes steps per configuration in C, per batch in numpy): passive variables and
+    # derivatives agree to ~1e-12 there, poses to 1e-12 (test_codegen)
+    loose = 1e-11 if example in NEWTON else 1e-12
+    np.testing.assert_allclose(fast.solve(Q), reference.solve(Q), rtol=0, atol=loose)
     # closed forms give passive angles in [-pi, pi); Newton follows the branch as numpy does
     expected_full = reference.solve(Q) if example in NEWTON else wrapped(reference, Q)
-    np.testing.assert_allclose(fast._kernel.solve(Q)[1], expected_full, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast._kernel.solve(Q)[1], expected_full, rtol=0, atol=loose)
+    jacobian_atol = NEWTON_JACOBIAN if example in NEWTON else 1e-12
     for frame in frames:
         np.testing.assert_allclose(
-            fast.jacobian(Q[:100], frame), reference.jacobian(Q[:100], frame), rtol=0, atol=1e-12
+            fast.jacobian(Q[:100], frame),
+            reference.jacobian(Q[:100], frame),
+            rtol=0,
+            atol=jacobian_atol,
         )
     for q in Q[:20]:  # single configurations take their own road through the kernel
         one = fast.fk(q, frames=[frames[-1]])[frames[-1]]
         np.testing.assert_allclose(one, reference.fk(q)[frames[-1]], rtol=0, atol=1e-12)
         assert one.shape == (4, 4)
         np.testing.assert_allclose(
-            fast.jacobian(q, frames[-1]), reference.jacobian(q, frames[-1]), rtol=0, atol=1e-12
+            fast.jacobian(q, frames[-1]),
+            reference.jacobian(q, frames[-1]),
+            rtol=0,
+            atol=jacobian_atol,
         )
-        np.testing.assert_allclose(fast.solve(q), reference.solve(q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.solve(q), reference.solve(q), rtol=0, atol=loose)
 
 
 def wrapped(mech: Mechanism, Q: np.ndarray) -> np.ndarray:

@@ -194,8 +194,8 @@ class Mechanism:
         the model's generated C (:mod:`cad2sim.codegen`) and agree with numpy to 1e-12.
 
         Raises:
-            Cad2SimError: why this model cannot be compiled here (no C compiler, a loop with
-                several inputs and no closed form, too many frames), and it stays on numpy.
+            Cad2SimError: why this model cannot be compiled here (no C compiler, a loop with a
+                plugin solver, too many frames), and it stays on numpy.
         """
         from cad2sim.codegen.kernel import KernelUnavailableError, build
 

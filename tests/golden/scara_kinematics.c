@@ -4,6 +4,7 @@
 #include <string.h>
 
 #define NV 4  /* every joint variable, passive ones of loops included */
+#define DV 1  /* a passive variable's derivatives by its loop's inputs: dv[p * DV + j] */
 
 const char *const scara_coordinate_names[SCARA_DOF] = {"q_1_2", "q_2_3", "q_3_4", "q_4_5"};
 const char *const scara_frame_names[SCARA_NFRAMES] = {"F_1_2_1", "F_1_2_2", "F_2_3_2", "F_2_3_3", "F_3_4_3", "F_3_4_4", "F_4_5_4", "F_4_5_5", "F_5_tool", "F_1_mount"};
@@ -17,7 +18,8 @@ static void output(const double P[12], const double D[16], double T[16]) {
 }
 
 static int assemble(const double q[], double v[], double dv[]) {
-    for (int i = 0; i < NV; ++i) { v[i] = 0.0; dv[i] = 0.0; }
+    for (int i = 0; i < NV; ++i) v[i] = 0.0;
+    for (int i = 0; i < NV * DV; ++i) dv[i] = 0.0;
     v[0] = q[0];
     v[1] = q[1];
     v[2] = q[2];
@@ -396,7 +398,7 @@ static void all_frames(const double v[], double T[][16]) {
 }
 
 int scara_fk_frame(const double q[], int frame, double T[16]) {
-    double v[NV], dv[NV];
+    double v[NV], dv[NV * DV];
     if (frame < 0 || frame >= SCARA_NFRAMES) return -1;
     if (assemble(q, v, dv)) { for (int i = 0; i < 16; ++i) T[i] = NAN; return 1; }
     switch (frame) {
@@ -415,7 +417,7 @@ int scara_fk_frame(const double q[], int frame, double T[16]) {
 }
 
 int scara_fk(const double q[], double T[][16]) {
-    double v[NV], dv[NV];
+    double v[NV], dv[NV * DV];
     if (assemble(q, v, dv)) {
         for (int k = 0; k < SCARA_NFRAMES; ++k) { double *P = T[k]; for (int i = 0; i < 16; ++i) P[i] = NAN; }
         return 1;
@@ -425,7 +427,7 @@ int scara_fk(const double q[], double T[][16]) {
 }
 
 int scara_jacobian(const double q[], int frame, double J[]) {
-    double v[NV], dv[NV], T[16], Jv[6 * NV];
+    double v[NV], dv[NV * DV], T[16], Jv[6 * NV];
     if (frame < 0 || frame >= SCARA_NFRAMES) return -1;
     int failed = assemble(q, v, dv);
     switch (frame) {

@@ -18,10 +18,9 @@ units, row-major 4x4, world axes)::
 
 Every function returns 0, or 1 when a closed loop cannot be assembled at ``q`` (the outputs are
 then NaN).  Closed loops are generated from the exact closed forms (parallelogram, four-bar,
-slider-crank: passive variables and their derivatives as expressions of the input); other
-one-input loops as Newton's method on the auto solver's traced branch
-(:mod:`cad2sim.codegen.c_newton`); a substructure with several inputs and no closed form is
-refused with its name.
+slider-crank: passive variables and their derivatives as expressions of the input); every other
+loop as the auto solver's Newton method (:mod:`cad2sim.codegen.c_newton`); a loop with a plugin
+solver of the user's is refused with its name.
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ import numpy as np
 
 from cad2sim import __version__
 from cad2sim.codegen.c_newton import NumericLoop, numeric_loop, why_not_numeric
-from cad2sim.codegen.c_source import source
+from cad2sim.codegen.c_source import derivative_width, source
 from cad2sim.errors import ExportError
 from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
@@ -208,6 +207,7 @@ def _cpp(
             f"inline constexpr int {upper}_DOF = {dof};",
             f"inline constexpr int {upper}_NFRAMES = {count};",
             f"inline constexpr int NV = {len(mech.model.variables)};",
+            f"inline constexpr int DV = {derivative_width(mech.model)};",
             source(mech, frames, name, loops, cpp=True),
             "using Pose = std::array<double, 16>;",
             f"using Configuration = std::array<double, {dof}>;",

@@ -13,7 +13,8 @@ agree away from closure too; keeps the independent rows (the constant basis the 
 found at the CAD pose), weighs them as numpy does, and solves the square system by Gaussian
 elimination with partial pivoting.  A configuration is accepted when every cut closes within the
 model's tolerances, as in numpy; the passive variables' derivatives by the input follow from the
-implicit function theorem.  One input per substructure (several need a homotopy: refused).
+implicit function theorem.  Several inputs: numpy's homotopy, from the CAD pose to the
+inputs along a straight line in steps.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 
 from cad2sim.codegen.c_writer import Writer, number
 from cad2sim.kinematics.loops.closure import LoopClosure
-from cad2sim.kinematics.loops.numeric import CONVERGED, JUMP, AutoSolver
+from cad2sim.kinematics.loops.numeric import CONVERGED, JUMP, MULTI_STEP, AutoSolver
 from cad2sim.transforms import Array, invert
 
 if TYPE_CHECKING:
@@ -41,6 +42,7 @@ class NumericLoop:
     """What the C needs to solve one substructure by Newton's method."""
 
     closure: LoopClosure
+    # one input: the traced branch Newton starts from (several: a homotopy, no table)
     grid: Array  # (G,) input values along the traced branch
     values: Array  # (G, m) passive values there
     slopes: Array  # (G, m) their derivatives by the input
@@ -54,8 +56,6 @@ def why_not_numeric(mech: Mechanism, sub: Substructure) -> str | None:
     its branch."""
     if not isinstance(mech.loop_solver(sub.name), AutoSolver):
         return f"its solver ({sub.solver_label}) is not generated"
-    if len(sub.inputs) != 1:
-        return f"it has {len(sub.inputs)} inputs (only one-input loops are generated)"
     return None
 
 
@@ -67,9 +67,13 @@ def numeric_loop(mech: Mechanism, sub: Substructure) -> NumericLoop | str:
         return why
     solver = mech.loop_solver(sub.name)
     assert isinstance(solver, AutoSolver)
+    closure = mech.loop(sub.name)
+    if len(sub.inputs) > 1:  # the homotopy needs no table
+        empty = np.zeros((0, len(sub.passive)))
+        return NumericLoop(closure, np.zeros(0), empty, empty, None, "", None)
     grid, values, slopes, per_turn = solver.branch()
     quantity, limit = solver.input_range
-    return NumericLoop(mech.loop(sub.name), grid, values, slopes, per_turn, quantity, limit)
+    return NumericLoop(closure, grid, values, slopes, per_turn, quantity, limit)
 
 
 def cut_frames(mech: Mechanism, plans: dict[str, object]) -> list[str]:
@@ -161,30 +165,157 @@ def _loop(
 ) -> list[str]:
     model = mech.model
     c = plan.closure
-    m = len(c.passive)
+    m, k_in = len(c.passive), len(c.inputs)
+    width = m + k_in  # the Jacobian's columns: passive variables, then inputs
     rows = 6 * len(c.cut_joints)
     basis = c.constraints  # (rows, rank): the independent closure equations
     rank = basis.shape[1]
     assert rank == m, "the validation layer checked the loop's mobility"
     weight = {name: w for name, w in zip(c.variables, c.column_weight, strict=True)}
-    cols = [column[p] for p in c.passive] + [column[c.inputs[0]]]
-    g = len(plan.grid)
+    cols = [column[p] for p in c.passive] + [column[u] for u in c.inputs]
     name = f"loop_{n}"
     out = [
-        f"/* substructure {sub.name}: Newton's method from the traced branch of {c.inputs[0]} */",
+        f"/* substructure {sub.name}: Newton's method, "
+        + (
+            f"from the traced branch of {c.inputs[0]} */"
+            if k_in == 1
+            else "homotopy from the CAD pose */"
+        ),
         f"{storage} const double {name}_basis[{rows * rank}] = {_array(basis)};",
         f"{storage} const double {name}_row_weight[{rows}] = {_array(c.row_weight)};",
-        f"{storage} const double {name}_weight[{m + 1}] = "
-        + _array([weight[p] for p in c.passive] + [weight[c.inputs[0]]])
+        f"{storage} const double {name}_weight[{width}] = "
+        + _array([weight[v] for v in (*c.passive, *c.inputs)])
         + ";",
-        f"{storage} const int {name}_columns[{m + 1}] = {{{', '.join(map(str, cols))}}};",
+        f"{storage} const int {name}_columns[{width}] = {{{', '.join(map(str, cols))}}};",
+        "",
+    ]
+    if k_in == 1:
+        out += _table(name, plan, m, storage)
+    out += _closure(mech, name, c, cols, column, storage, fn)
+    tolerance = model.tolerances
+    cuts = len(c.cut_joints)
+    weighted = [
+        f"    const double *B = {name}_basis, *RW = {name}_row_weight, *WT = {name}_weight;",
+    ]
+
+    def project(column_index: str, target: str) -> list[str]:
+        """target[k] = (U^T diag(row weight) J[:, column]) [k] for k < m."""
+        return [
+            f"        for (int k = 0; k < {m}; ++k) {{",
+            "            double a = 0.0;",
+            f"            for (int i = 0; i < {rows}; ++i)",
+            f"                a += B[i * {rank} + k] * RW[i] * J[i * {width} + {column_index}];",
+            f"            {target} = a;",
+            "        }",
+        ]
+
+    # numpy's iteration exactly (kinematics/loops/numeric.py): the Jacobian refreshed every
+    # third step (the chord method), a step on every unclosed iteration, the last one included
+    out += [
+        f"/* Newton from the passive variables in v; 1 when it closed to {CONVERGED} */",
+        f"{storage} int {name}_newton(double v[], int iterations) {{",
+        f"    double e[{rows}], J[{rows * width}], r[{m}], A[{m * m}], s[{m}], chord[{m * m}];",
+        *weighted,
+        "    for (int iteration = 0; iteration <= iterations; ++iteration) {",
+        f"        {name}_closure(v, e, J);",
+        "        double worst = 0.0;",
+        f"        for (int k = 0; k < {m}; ++k) {{",
+        "            double sum = 0.0;",
+        f"            for (int i = 0; i < {rows}; ++i) sum += B[i * {rank} + k] * RW[i] * e[i];",
+        "            r[k] = -sum;",
+        "            if (fabs(sum) > worst) worst = fabs(sum);",
+        "        }",
+        f"        if (worst < {number(CONVERGED)}) return 1;",
+        "        if (iteration % 3 == 0)",
+        f"            for (int j = 0; j < {m}; ++j) {{",
+        *(
+            line.replace("        ", "            ", 1)
+            for line in project("j", f"chord[k * {m} + j]")
+        ),
+        f"                for (int k = 0; k < {m}; ++k) chord[k * {m} + j] *= WT[j];",
+        "            }",
+        "        memcpy(A, chord, sizeof chord);",
+        f"        if (solve_square({m}, A, r, s)) return 0;",
+        "        double biggest = 0.0;",
+        f"        for (int i = 0; i < {m}; ++i) if (fabs(s[i]) > biggest) biggest = fabs(s[i]);",
+        f"        const double cap = biggest > {number(JUMP)} ? biggest / {number(JUMP)} : 1.0;",
+        f"        for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] += s[i] / cap * WT[i];",
+        "    }",
+        "    return 0;",
+        "}",
+        "",
+        f"{storage} int {name}_solve(double v[], double dv[]) {{",
+        f"    double e[{rows}], J[{rows * width}], r[{m}], A[{m * m}], s[{m}], C[{m * m}];",
+        *weighted,
+    ]
+    if k_in == 1:
+        out += [
+            f"    double x[{m}];",
+            f"    {name}_start(v[{cols[-1]}], x);",
+            f"    for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] = x[i];",
+            f"    {name}_newton(v, {ITERATIONS});",
+        ]
+    else:  # numpy's homotopy: from the CAD pose to the inputs along a line, in steps
+        out += [
+            f"    double u[{k_in}], size = 0.0;",
+            f"    for (int j = 0; j < {k_in}; ++j) {{",
+            f"        u[j] = v[{name}_columns[{m} + j]];",
+            f"        if (fabs(u[j] / WT[{m} + j]) > size) size = fabs(u[j] / WT[{m} + j]);",
+            "    }",
+            f"    int steps = (int)ceil(size / {number(MULTI_STEP)});",
+            "    if (steps < 1) steps = 1;",
+            f"    for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] = 0.0;",
+            "    for (int step = 1; step <= steps; ++step) {",
+            f"        for (int j = 0; j < {k_in}; ++j)"
+            f" v[{name}_columns[{m} + j]] = u[j] * step / steps;",
+            f"        const int closed = {name}_newton(v, step < steps ? 8 : {ITERATIONS});",
+            "        if (!closed && step < steps) {",
+            f"            for (int j = 0; j < {k_in}; ++j) v[{name}_columns[{m} + j]] = u[j];",
+            "            return 1;",
+            "        }",
+            "    }",
+        ]
+    out += [
+        f"    {name}_closure(v, e, J);",
+        f"    for (int k = 0; k < {cuts}; ++k) {{  /* closed as well as the CAD's frames agree */",
+        "        const double *t = e + 6 * k, *w = e + 6 * k + 3;",
+        "        if (!(sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) <= "
+        f"{number(tolerance.position)})) return 1;",
+        "        if (!(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) <= "
+        f"{number(tolerance.angle)})) return 1;",
+        "    }",
+        "    /* d passive / d input j: C_p dx = -C_u_j (the implicit function theorem) */",
+        f"    for (int j = 0; j < {m}; ++j) {{",
+        *project("j", f"C[k * {m} + j]"),
+        f"        for (int k = 0; k < {m}; ++k) C[k * {m} + j] *= WT[j];",
+        "    }",
+        f"    for (int j = 0; j < {k_in}; ++j) {{",
+        *project(f"{m} + j", "r[k]"),
+        f"        for (int k = 0; k < {m}; ++k) r[k] *= -WT[{m} + j];",
+        "        memcpy(A, C, sizeof C);",
+        f"        if (solve_square({m}, A, r, s)) return 1;",
+        f"        for (int i = 0; i < {m}; ++i)",
+        f"            dv[{name}_columns[i] * DV + j] = s[i] * WT[i] / WT[{m} + j];",
+        "    }",
+        "    return 0;",
+        "}",
+        "",
+    ]
+    return out
+
+
+def _table(name: str, plan: NumericLoop, m: int, storage: str) -> list[str]:
+    """The traced branch and ``<name>_start(u, x)``: its Hermite interpolation at ``u``, as
+    numpy's auto solver starts (a turn of an unlimited revolute input handled alike)."""
+    g = len(plan.grid)
+    turn = 2 * math.pi
+    out = [
         f"{storage} const double {name}_grid[{g}] = {_array(plan.grid)};",
         f"{storage} const double {name}_values[{g * m}] = {_array(plan.values)};",
         f"{storage} const double {name}_slopes[{g * m}] = {_array(plan.slopes)};",
         "",
         f"{storage} void {name}_start(double u, double x[{m}]) {{",
     ]
-    turn = 2 * math.pi
     if plan.per_turn is not None:  # periodic: one turn of the table, plus whole turns
         out += [
             f"    static const double per_turn[{m}] = {_array(plan.per_turn)};",
@@ -222,74 +353,6 @@ def _loop(
     if plan.per_turn is not None:
         out.append(f"    for (int i = 0; i < {m}; ++i) x[i] += turns * per_turn[i];")
     out += ["}", ""]
-    out += _closure(mech, name, c, cols, column, storage, fn)
-    tolerance = model.tolerances
-    cuts = len(c.cut_joints)
-    out += [
-        f"{storage} int {name}_solve(double v[], double dv[]) {{",
-        f"    double x[{m}], e[{rows}], J[{rows * (m + 1)}], r[{m}], A[{m * m}], s[{m}];",
-        f"    const double *B = {name}_basis, *RW = {name}_row_weight, *WT = {name}_weight;",
-        f"    const double u = v[{cols[-1]}];",
-        f"    {name}_start(u, x);",
-        f"    for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] = x[i];",
-        # numpy's iteration exactly (kinematics/loops/numeric.py): the Jacobian refreshed
-        # every third step (the chord method), a step on every unclosed iteration, the last
-        # one included, then the tolerance check at the final variables
-        f"    double chord[{m * m}];",
-        f"    for (int iteration = 0; iteration <= {ITERATIONS}; ++iteration) {{",
-        f"        {name}_closure(v, e, J);",
-        "        double worst = 0.0;",
-        f"        for (int k = 0; k < {m}; ++k) {{",
-        "            double sum = 0.0;",
-        f"            for (int i = 0; i < {rows}; ++i)",
-        f"                sum += B[i * {rank} + k] * RW[i] * e[i];",
-        "            r[k] = -sum;",
-        "            if (fabs(sum) > worst) worst = fabs(sum);",
-        "        }",
-        f"        if (worst < {number(CONVERGED)}) break;",
-        "        if (iteration % 3 == 0)",
-        f"            for (int k = 0; k < {m}; ++k)",
-        f"                for (int j = 0; j < {m}; ++j) {{",
-        "                    double a = 0.0;",
-        f"                    for (int i = 0; i < {rows}; ++i)",
-        f"                        a += B[i * {rank} + k] * RW[i] * J[i * {m + 1} + j];",
-        f"                    chord[k * {m} + j] = a * WT[j];",
-        "                }",
-        "        memcpy(A, chord, sizeof chord);",
-        f"        if (solve_square({m}, A, r, s)) break;",
-        "        double biggest = 0.0;",
-        f"        for (int i = 0; i < {m}; ++i) if (fabs(s[i]) > biggest) biggest = fabs(s[i]);",
-        f"        const double cap = biggest > {number(JUMP)} ? biggest / {number(JUMP)} : 1.0;",
-        f"        for (int i = 0; i < {m}; ++i) v[{name}_columns[i]] += s[i] / cap * WT[i];",
-        "    }",
-        f"    {name}_closure(v, e, J);",
-        f"    for (int k = 0; k < {cuts}; ++k) {{  /* closed as well as the CAD's frames agree */",
-        "        const double *t = e + 6 * k, *w = e + 6 * k + 3;",
-        "        if (!(sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) <= "
-        f"{number(tolerance.position)})) return 1;",
-        "        if (!(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) <= "
-        f"{number(tolerance.angle)})) return 1;",
-        "    }",
-        "    /* d passive / d input: C_p dx = -C_u (the implicit function theorem) */",
-        f"    for (int k = 0; k < {m}; ++k) {{",
-        "        double b = 0.0;",
-        f"        for (int i = 0; i < {rows}; ++i)",
-        f"            b += B[i * {rank} + k] * RW[i] * J[i * {m + 1} + {m}];",
-        f"        r[k] = -b * WT[{m}];",
-        f"        for (int j = 0; j < {m}; ++j) {{",
-        "            double a = 0.0;",
-        f"            for (int i = 0; i < {rows}; ++i)",
-        f"                a += B[i * {rank} + k] * RW[i] * J[i * {m + 1} + j];",
-        f"            A[k * {m} + j] = a * WT[j];",
-        "        }",
-        "    }",
-        f"    if (solve_square({m}, A, r, s)) return 1;",
-        f"    for (int i = 0; i < {m}; ++i)",
-        f"        dv[{name}_columns[i]] = s[i] * WT[i] / WT[{m}];",
-        "    return 0;",
-        "}",
-        "",
-    ]
     return out
 
 
@@ -303,15 +366,15 @@ def _closure(
     fn: dict,
 ) -> list[str]:
     """``<name>_closure(v, e, J)``: every cut joint's residual (6 rows: m, rad) and its
-    derivatives by the passive variables and the input (J: rows x (m + 1), row-major)."""
+    derivatives by the passive variables and the inputs (J: rows x width, row-major)."""
     model = mech.model
-    m = len(cols) - 1
+    width = len(cols)  # passive variables, then inputs
     nv = len(model.variables)
     w = Writer()
     w.lines += [
         f"{storage} void {name}_closure(const double v[], double e[], double J[]) {{",
         f"    double Ta[16], Tb[16], Ja[{6 * nv}], Jb[{6 * nv}];",
-        f"    double dpw[{m + 1}][3], ww[{m + 1}][3], dpb[{m + 1}][3], wb[{m + 1}][3];",
+        f"    double dpw[{width}][3], ww[{width}][3], dpb[{width}][3], wb[{width}][3];",
     ]
     for k, key in enumerate(c.cut_joints):
         joint = model.joint[key]
@@ -345,7 +408,7 @@ def _closure(
             f" + {W}[8 + i] * Tb[8 + j];",
             f"      rotation_vector(RE, e + {6 * k + 3});",
             f"      const double arm[3] = {{{W}[3] - Ta[3], {W}[7] - Ta[7], {W}[11] - Ta[11]}};",
-            f"      for (int q = 0; q <= {m}; ++q) {{",
+            f"      for (int q = 0; q < {width}; ++q) {{",
             f"          const int g = {name}_columns[q];",
             f"          const double va[3] = {{Ja[g], Ja[{nv} + g], Ja[{2 * nv} + g]}};",
             f"          const double wa[3] = {{Ja[{3 * nv} + g], Ja[{4 * nv} + g],"
@@ -378,7 +441,7 @@ def _closure(
             else:
                 w.lines.append(f"      for (int r = 0; r < 3; ++r) dpw[{q}][r] += {s} * {snap}[r];")
         w.lines += [
-            f"      for (int q = 0; q <= {m}; ++q) {{",
+            f"      for (int q = 0; q < {width}; ++q) {{",
             "          const double lin[3] = {",
             "              dpb[q][0] - dpw[q][0] - (wb[q][1] * d[2] - wb[q][2] * d[1]),",
             "              dpb[q][1] - dpw[q][1] - (wb[q][2] * d[0] - wb[q][0] * d[2]),",
@@ -386,9 +449,9 @@ def _closure(
             "          const double ang[3] = {wb[q][0] - ww[q][0], wb[q][1] - ww[q][1],"
             " wb[q][2] - ww[q][2]};",
             "          for (int r = 0; r < 3; ++r) {",
-            f"              J[({6 * k} + r) * {m + 1} + q] ="
+            f"              J[({6 * k} + r) * {width} + q] ="
             f" {W}[r] * lin[0] + {W}[4 + r] * lin[1] + {W}[8 + r] * lin[2];",
-            f"              J[({6 * k + 3} + r) * {m + 1} + q] ="
+            f"              J[({6 * k + 3} + r) * {width} + q] ="
             f" {W}[r] * ang[0] + {W}[4 + r] * ang[1] + {W}[8 + r] * ang[2];",
             "          }",
             "      }",

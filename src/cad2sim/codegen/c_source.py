@@ -22,6 +22,7 @@ from cad2sim.transforms import invert
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
+    from cad2sim.model.model import Model
 
 
 def source(
@@ -53,6 +54,8 @@ def source(
                 "#include <string.h>",
                 "",
                 f"#define NV {nv}  /* every joint variable, passive ones of loops included */",
+                f"#define DV {derivative_width(model)}  /* a passive variable's derivatives by"
+                " its loop's inputs: dv[p * DV + j] */",
                 "",
             ]
         ),
@@ -87,7 +90,7 @@ def source(
     public = f"{'inline ' if cpp else ''}int {prefix}"
     lines += [
         f"{public}fk_frame(const double q[], int frame, double T[16]) {{",
-        "    double v[NV], dv[NV];",
+        "    double v[NV], dv[NV * DV];",
         "    if (frame < 0 || frame >= " + f"{upper}_NFRAMES) return -1;",
         f"    if (assemble(q, v, dv)) {{ {nan_pose} return 1; }}",
         "    switch (frame) {",
@@ -97,7 +100,7 @@ def source(
         "}",
         "",
         f"{public}fk(const double q[], double T[][16]) {{",
-        "    double v[NV], dv[NV];",
+        "    double v[NV], dv[NV * DV];",
         "    if (assemble(q, v, dv)) {",
         f"        for (int k = 0; k < {upper}_NFRAMES; ++k) {{ double *P = T[k]; "
         + nan_pose.replace("T[i]", "P[i]")
@@ -109,7 +112,7 @@ def source(
         "}",
         "",
         f"{public}jacobian(const double q[], int frame, double J[]) {{",
-        "    double v[NV], dv[NV], T[16], Jv[6 * NV];",
+        "    double v[NV], dv[NV * DV], T[16], Jv[6 * NV];",
         "    if (frame < 0 || frame >= " + f"{upper}_NFRAMES) return -1;",
         "    int failed = assemble(q, v, dv);",
         "    switch (frame) {",
@@ -151,7 +154,8 @@ def _assemble(
             "",
         ]
     out.append(f"{storage} int assemble(const double q[], double v[], double dv[]) {{")
-    out.append("    for (int i = 0; i < NV; ++i) { v[i] = 0.0; dv[i] = 0.0; }")
+    out.append("    for (int i = 0; i < NV; ++i) v[i] = 0.0;")
+    out.append("    for (int i = 0; i < NV * DV; ++i) dv[i] = 0.0;")
     for n, coordinate in enumerate(model.coordinates):
         out.append(f"    v[{column[coordinate.name]}] = q[{n}];")
     for coupling in model.couplings:  # leaders first, before the loops (as the Assembly)
@@ -165,7 +169,7 @@ def _assemble(
             indices = [column[variable] for variable in sub.passive]
             out.append(f"    if (loop_{n}_solve(v, dv)) {{")
             out.append("        failed = 1;")
-            out += [f"        v[{i}] = NAN; dv[{i}] = NAN;" for i in indices]
+            out += [f"        v[{i}] = NAN;" for i in indices]
             out.append("    }")
             continue
         (u,) = sub.inputs
@@ -176,11 +180,11 @@ def _assemble(
             if model.variables[index].quantity == "angle":  # to [-pi, pi), as numpy's solvers
                 value = f"wrap_angle({value})"
             out.append(f"    v[{index}] = {value};")
-            out.append(f"    dv[{index}] = {expression.derivative().text(argument)};")
+            out.append(f"    dv[{index} * DV] = {expression.derivative().text(argument)};")
         # a loop that cannot be assembled leaves its own passive variables NaN, as numpy does
         out.append(f"    if ({' || '.join(f'{isnan}(v[{i}])' for i in indices)}) {{")
         out.append("        failed = 1;")
-        out += [f"        v[{i}] = NAN; dv[{i}] = NAN;" for i in indices]
+        out += [f"        v[{i}] = NAN; dv[{i} * DV] = NAN;" for i in indices]
         out.append("    }")
     if not model.substructures:
         out.append("    (void)dv;")
@@ -188,28 +192,40 @@ def _assemble(
     return out
 
 
+def derivative_width(model: Model) -> int:
+    """How many derivatives a passive variable has: its loop's inputs (at least 1)."""
+    return max([len(sub.inputs) for sub in model.substructures] + [1])
+
+
 def _jacobian_map(mech: Mechanism, column: dict, dof: int) -> list[str]:
-    """J (6 x DOF) from Jv (6 x NV), by the chain rule: every variable moves with exactly one
-    coordinate (a coupling's follower with its leader's, times the ratio; a loop's passive
-    variable with its input's, times its derivative dv), so each coordinate's column is the sum
-    of its variables' columns times their factors."""
+    """J (6 x DOF) from Jv (6 x NV), by the chain rule: every variable moves with the
+    coordinates as a sum of (coordinate, factor) terms — a coupling's follower as its leader
+    times the ratio, a loop's passive variable as each of its inputs times its derivative by
+    that input (``dv[p * DV + j]``) — so each coordinate's column sums its variables' columns
+    times their factors."""
     model = mech.model
-    root: dict[str, tuple[str, str]] = {c.name: (c.name, "") for c in model.coordinates}
+    terms: dict[str, list[tuple[str, str]]] = {c.name: [(c.name, "")] for c in model.coordinates}
     for coupling in model.couplings:  # leaders first
-        coordinate, factor = root[coupling.leader]
-        root[coupling.follower] = (coordinate, f" * {number(coupling.ratio)}{factor}")
+        terms[coupling.follower] = [
+            (coordinate, f" * {number(coupling.ratio)}{factor}")
+            for coordinate, factor in terms[coupling.leader]
+        ]
     for sub in model.substructures:
-        coordinate, factor = root[sub.inputs[0]]
         for p in sub.passive:
-            root[p] = (coordinate, f" * dv[{column[p]}]{factor}")
+            terms[p] = [
+                (coordinate, f" * dv[{column[p]} * DV + {j}]{factor}")
+                for j, u in enumerate(sub.inputs)
+                for coordinate, factor in terms[u]
+            ]
     out = []
     for n, coordinate in enumerate(model.coordinates):
-        terms = [
+        sums = [
             f"Jv[r * NV + {column[variable]}]{factor}"
-            for variable, (owner, factor) in root.items()
+            for variable, contributions in terms.items()
+            for owner, factor in contributions
             if owner == coordinate.name
         ]
-        out.append(f"    for (int r = 0; r < 6; ++r) J[r * {dof} + {n}] = {' + '.join(terms)};")
+        out.append(f"    for (int r = 0; r < 6; ++r) J[r * {dof} + {n}] = {' + '.join(sums)};")
     return out
 
 

@@ -4,8 +4,7 @@ The model's generated C (:mod:`cad2sim.codegen.c_source`) plus a few batch loops
 the system's C compiler into a shared library in the user cache folder, named by a SHA-256 of
 its source, and called through ctypes (which lets go of the GIL, so large batches run on every
 core).  A C compiler is never required: without one, or for a model the generator does not
-cover (a loop with several inputs and no closed form, a plugin solver), the numpy kinematics
-run, and are the reference the
+cover (a loop with a plugin solver), the numpy kinematics run, and are the reference the
 compiled path is tested against.
 
 Why generated C and not a JIT: the generator already folds the initial traversal into
@@ -101,7 +100,7 @@ int batch_jacobian(long begin, long end, const double *Q, int frame, double *J) 
 /* Every joint variable into V (n, NV); a loop that cannot be assembled leaves its own NaN. */
 int batch_solve(long begin, long end, const double *Q, double *V) {
     int status = 0;
-    double dv[NV];
+    double dv[NV * DV];
     for (long i = begin; i < end; ++i) {
         const double *q = Q + (size_t)i * CAD2SIM_DOF;
         if (outside(q)) status |= 1;
