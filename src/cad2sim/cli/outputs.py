@@ -249,7 +249,9 @@ def codegen(
 
     mech = load_model(model, trust)
     wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
-    for path in _run(lambda: write_c(mech, output, wanted, lang)):
+    with err.status(f"generating the kinematics of {mech.name}"):
+        written = _run(lambda: write_c(mech, output, wanted, lang))
+    for path in written:
         out.print(f"{path.suffix[1:]}: {escape(inert(str(path)))}")
 
 

@@ -81,7 +81,7 @@ def loop_plans(mech: Mechanism) -> dict[str, dict[str, Expr] | NumericLoop]:
     input where a closed form describes it, else Newton's method on the auto solver's branch.
 
     Raises:
-        ExportError: a substructure has neither (a plugin solver, several inputs).
+        ExportError: a substructure has neither (a plugin solver of the user's).
     """
     out: dict[str, dict[str, Expr] | NumericLoop] = {}
     for sub in mech.model.substructures:
