@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -175,23 +176,12 @@ class Viewer:
         the spec edited), keeping the coordinates' values; a model that no longer loads shows
         its problems in the banner and the last good one stays."""
         folder = Path(folder)
-        stamp = _stamp(folder)  # now, not when the thread gets going: no change slips past
-        thread = threading.Thread(
-            target=self._watching, args=(folder, trust, interval, stamp), daemon=True
-        )
-        thread.start()
 
-    def _watching(
-        self, folder: Path, trust: bool, interval: float, stamp: list[tuple[str, int, int]]
-    ) -> None:
-        while not self._closed.wait(interval):
-            try:
-                now = _stamp(folder)
-                if now != stamp:
-                    stamp = now
-                    self._reload(folder, trust)
-            except Exception as error:  # a watcher that dies would leave the page stale
-                self.banner.content = f"**reloading {inert(folder.name)} failed:** {error}"
+        def changed() -> bool:
+            self._reload(folder, trust)
+            return False  # go on watching
+
+        _follow(folder, self._closed, interval, changed, self)
 
     def _reload(self, folder: Path, trust: bool) -> None:
         from cad2sim.mechanism import Mechanism
@@ -378,6 +368,35 @@ def _stamp(folder: Path) -> list[tuple[str, int, int]]:
     return out
 
 
+def _follow(
+    folder: Path,
+    closed: threading.Event,
+    interval: float,
+    changed: Callable[[], bool],
+    page: Viewer | ProblemView,
+) -> None:
+    """Call ``changed()`` in a thread whenever a file of ``folder`` changes, until it returns
+    True or ``closed`` is set.  The folder is stamped now, not when the thread gets going, so
+    no change slips past; an error goes to the page's banner (a watcher that died would leave
+    the page stale)."""
+    stamp = _stamp(folder)
+
+    def run() -> None:
+        nonlocal stamp
+        while not closed.wait(interval):
+            try:
+                now = _stamp(folder)
+                if now == stamp:
+                    continue
+                stamp = now
+                if changed():
+                    return
+            except Exception as error:
+                page.banner.content = f"**reloading {inert(folder.name)} failed:** {error}"
+
+    threading.Thread(target=run, daemon=True).start()
+
+
 def _server(host: str, port: int) -> Any:
     try:
         import viser
@@ -425,40 +444,27 @@ class ProblemView:
     def watch(self, folder: Path, trust: bool = False, interval: float = 0.5) -> None:
         """Follow the folder: its problems as they change, then the live viewer (which goes on
         watching) when the model loads."""
-        folder = Path(folder)
-        stamp = _stamp(folder)
-        thread = threading.Thread(
-            target=self._watching, args=(folder, trust, interval, stamp), daemon=True
-        )
-        thread.start()
-
-    def _watching(
-        self, folder: Path, trust: bool, interval: float, stamp: list[tuple[str, int, int]]
-    ) -> None:
         from cad2sim.mechanism import Mechanism
         from cad2sim.validation import load_model
 
-        while not self._closed.wait(interval):
+        folder = Path(folder)
+
+        def changed() -> bool:
             try:
-                now = _stamp(folder)
-                if now == stamp:
-                    continue
-                stamp = now
-                try:
-                    mech = Mechanism(load_model(folder, trust))
-                except ModelError as error:
-                    self.server.scene.reset()
-                    self.server.gui.reset()
-                    self._show(folder, error)
-                    continue
+                mech = Mechanism(load_model(folder, trust))
+            except ModelError as error:
                 self.server.scene.reset()
                 self.server.gui.reset()
-                self.viewer = Viewer(mech, server=self.server)
-                self.viewer.play(np.zeros((1, mech.dof)))
-                self.viewer.watch(folder, trust, interval)
-                return
-            except Exception as error:  # a watcher that dies would leave the page stale
-                self.banner.content = f"**reloading {inert(folder.name)} failed:** {error}"
+                self._show(folder, error)
+                return False
+            self.server.scene.reset()
+            self.server.gui.reset()
+            self.viewer = Viewer(mech, server=self.server)
+            self.viewer.play(np.zeros((1, mech.dof)))
+            self.viewer.watch(folder, trust, interval)
+            return True  # the live viewer watches from now on
+
+        _follow(folder, self._closed, interval, changed, self)
 
     def _draw(self, folder: Path) -> list[str]:
         """Draw what can be read; returns the joints whose frames disagree ('i-j')."""
