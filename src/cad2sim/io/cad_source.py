@@ -250,8 +250,7 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
                 Problem(
                     label,
                     f"frames.{name}",
-                    f"{shown(cad_frame)}"
-                    f": {p.message} ({p.file}{', ' + p.where if p.where else ''})",
+                    f"{shown(cad_frame)}: {p.message}{_located(p)}",
                 )
                 for p in error.problems
             ]
@@ -295,6 +294,12 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
         else:
             no_mesh[links[link]] = f"{', '.join(names)}: {mesh}"
     return CadShapes(rows, meshes, no_mesh, list(cad.sources or [cad.path])), problems
+
+
+def _located(problem: Problem) -> str:
+    """`` (file, where)`` of a problem found inside a CAD file, or nothing."""
+    where = ", ".join(part for part in (problem.file, problem.where) if part)
+    return f" ({where})" if where else ""
 
 
 def _slide_to_partners(poses: dict[str, Array], along: set[str]) -> None:
