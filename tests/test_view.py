@@ -259,3 +259,24 @@ def test_a_broken_model_becomes_the_live_viewer_once_fixed(example_copy):
             np.testing.assert_allclose(node_pose(link.node), expected, atol=1e-9)
     finally:
         view.close()
+
+
+def test_the_problem_page_of_a_cad_model_draws_its_cad_frames_and_shapes(example_copy):
+    """The V4 engine with one frame mapped to an LCS that does not exist: the page still draws
+    every other CAD frame and the links' shapes from the CAD."""
+    from cad2sim.io.freecad_shapes import ocp_available
+    from cad2sim.view import ProblemView
+
+    if not ocp_available():
+        pytest.skip("OpenCASCADE (cad2sim[cad]) missing")
+    model = example_copy("v4_engine")
+    model.replace("mechanism.yaml", '"Piston_1#LCS_0"', '"Piston_1#LCS_nowhere"')
+    with pytest.raises(cad2sim.ModelError) as error:
+        cad2sim.load(model.folder)
+    view = ProblemView(model.folder, error.value, port=free_port())
+    try:
+        assert "LCS_nowhere" in view.banner.content
+        shipped = cad2sim.load(EXAMPLES / "v4_engine").model
+        assert sorted(view.meshes) == sorted(shipped.meshes)
+    finally:
+        view.close()

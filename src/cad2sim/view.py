@@ -470,16 +470,25 @@ class ProblemView:
         """Draw what can be read; returns the joints whose frames disagree ('i-j')."""
         import trimesh
 
-        from cad2sim.io.frames_csv import read_frames
+        from cad2sim.io.cad_source import read_cad
+        from cad2sim.io.frames_csv import FrameRow, read_frames
         from cad2sim.io.meshes import find_meshes
         from cad2sim.io.spec import parse_spec
         from cad2sim.io.spec_yaml import read_yaml
 
         raw, _ = read_yaml(folder / "mechanism.yaml", "mechanism.yaml")
         spec, _ = parse_spec(raw, "mechanism.yaml") if raw is not None else (None, [])
-        if spec is None or not (folder / "frames.csv").is_file():
+        if spec is None:
             return []
-        rows, _ = read_frames(folder / "frames.csv", "frames.csv", spec.units)
+        rows: list[FrameRow] = []
+        cad_meshes: dict[int, Path] = {}
+        if (folder / "frames.csv").is_file():
+            rows, _ = read_frames(folder / "frames.csv", "frames.csv", spec.units)
+        if spec.cad is not None:  # frames and shapes from the CAD: what of them can be read
+            shapes, _ = read_cad(folder, spec, "mechanism.yaml")
+            rows, cad_meshes = [*rows, *shapes.rows], shapes.meshes
+        if not rows:
+            return []
         poses = {row.name: row.pose for row in rows}
         origins = np.array([T[:3, 3] for T in poses.values()]) if poses else np.zeros((1, 3))
         scale = float(max(np.ptp(origins, axis=0).max(), 0.05))
@@ -507,7 +516,8 @@ class ProblemView:
                 position=tuple(gap[0].mean(axis=0)),
             )
         meshes, _ = find_meshes(folder / "meshes", "meshes", spec.links)
-        for index, path in meshes.items():  # as the CAD placed them (zero configuration)
+        # as the CAD placed them (the zero configuration)
+        for index, path in (meshes | cad_meshes).items():
             try:
                 mesh = cast("trimesh.Trimesh", trimesh.load(path, force="mesh"))
             except Exception:  # an unreadable mesh is one of the problems listed
