@@ -31,8 +31,10 @@ if TYPE_CHECKING:
 WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent
 # Seconds of numpy kinematics after which a Mechanism compiles its kernel (the ski-rental rule:
 # compiling costs about as long, so neither a short script nor a long loop pays more than twice
-# what the better choice would have cost).
+# what the better choice would have cost); a loop the auto solver solves costs a few seconds
+# more (tracing its branch, compiling Newton's method with its table: rssr 3.8 s, v4 5 s).
 COMPILE_AFTER = 1.0
+COMPILE_AFTER_PER_AUTO_LOOP = 3.0
 KernelChoice = Literal["auto", "numpy"]
 _said_slow: set[str] = set()  # why the compiled path is missing, said once per process
 
@@ -326,7 +328,10 @@ class Mechanism:
         compiled once numpy has taken :data:`COMPILE_AFTER` seconds; None where there is none."""
         if self._kernel is not None or self._kernel_missing is not None:
             return self._kernel
-        rented_enough = self._numpy_seconds >= COMPILE_AFTER
+        auto_loops = sum(sub.solver == "auto" for sub in self.model.substructures)
+        rented_enough = self._numpy_seconds >= COMPILE_AFTER * (
+            1 + COMPILE_AFTER_PER_AUTO_LOOP * auto_loops
+        )
         if self._kernel_looked_up and not rented_enough:
             return None
         from cad2sim.codegen.kernel import KernelUnavailableError, build
