@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 import yaml
 
 import cad2sim
@@ -609,3 +610,35 @@ def test_a_rigid_sub_assembly_is_one_link(tmp_path):
     spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
     assert list(spec["links"].values()) == ["G", "Sub"]
     assert list(spec["joints"]) == ["1-2"]
+
+
+CNC = DATA / "freecad-assembly" / "wooden-cnc-external-links" / "Wooden CNC.FCStd"
+
+
+def test_a_real_assembly_with_a_missing_file_and_no_joints_is_drafted(tmp_path):
+    """The wooden CNC (FreeCAD 1.0, parts in other documents, only a GroundedJoint) with its
+    router's document missing: every part a link fixed where it was saved, the router without
+    a mesh and the missing file said; the carriage (Part-workbench fusions) meshed from its one
+    visible fusion, not from every feature it consumed."""
+    pytest.importorskip("OCP", reason="OpenCASCADE (cad2sim[cad]) missing")
+    notes = import_freecad(CNC, tmp_path / "cnc")
+    assert any("links to 'Wooden CNC Router.FCStd', which is missing" in n for n in notes)
+    mech = cad2sim.load(tmp_path / "cnc")
+    names = [link.name for link in mech.model.links]
+    assert names == ["Base", "Gantry", "Carriage", "SpindleAndRouter001"]
+    assert {j.type for j in mech.model.joints} == {"fixed"} and len(mech.model.draft) == 3
+    meshes = {names[k - 1] for k in mech.model.meshes}
+    assert meshes == {"Base", "Gantry", "Carriage"}
+    # the carriage's mesh is its visible fusion: its volume is that solid's, exactly
+    from cad2sim.io.freecad import FcAssembly, read_document
+    from cad2sim.io.freecad_shapes import read_brep
+    from cad2sim.io.occ import mass_properties
+
+    carriage_doc = read_document(CNC.parent / "Wooden CNC Carriage.FCStd")
+    (visible,) = [
+        o for o in carriage_doc.objects.values() if o.solid and o.visible and o.type != "App::Part"
+    ]
+    volume = mass_properties(read_brep(carriage_doc, visible.shape), 1e9)[0]  # 1 kg per mm^3
+    mesh = trimesh.load(mech.model.meshes[names.index("Carriage") + 1])
+    assert mesh.volume == pytest.approx(volume, rel=1e-3)  # mm^3: the draft is in mm
+    assert FcAssembly(CNC).missing  # and the reader says so without raising
