@@ -12,9 +12,9 @@ and the cut joint's own motions — the same σ = Ad_{W^-1}(ξ_b − ξ_W) numpy
 agree away from closure too; keeps the independent rows (the constant basis the numpy closure
 found at the CAD pose), weighs them as numpy does, and solves the square system by Gaussian
 elimination with partial pivoting.  A configuration is accepted when every cut closes within the
-model's tolerances, as in numpy; the passive variables' derivatives by the input follow from the
-implicit function theorem.  Several inputs: numpy's homotopy, from the CAD pose to the
-inputs along a straight line in steps.
+model's tolerances, as in numpy; the passive variables' derivatives by each input
+(``dv[p * DV + j]``) follow from the implicit function theorem.  Several inputs: numpy's
+homotopy, from the CAD pose to the inputs along a straight line in steps.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ def newton_source(
     mech: Mechanism, plans: dict[str, object], column: dict[str, int], storage: str, fn: dict
 ) -> list[str]:
     """The C of every numeric loop: ``loop_<n>_solve(v, dv)`` sets its passive variables in
-    ``v`` (and their derivatives by the input in ``dv``), returns 1 where it cannot close.
+    ``v`` (and their derivatives by its inputs in ``dv``), returns 1 where it cannot close.
     ``fn`` maps each cut frame to the name of its generated frame function."""
     numeric = [
         (n, sub, plan)
