@@ -15,7 +15,8 @@ from typer.testing import CliRunner
 import cad2sim
 from cad2sim.cli import app
 from cad2sim.drafts.freecad import import_freecad
-from cad2sim.io.freecad import FcAssembly, read_document
+from cad2sim.io.freecad import read_document
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import ocp_available
 from conftest import DATA, EXAMPLES
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import cad2sim
-from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_elements import element_frame
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import ocp_available, read_brep
 
 pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")

@@ -323,15 +323,18 @@ class Mechanism:
         if len(self._warned) <= WARNINGS_PER_MECHANISM:
             warnings.warn(LimitWarning(f"{self.name}: {message}"), stacklevel=stacklevel)
 
+    @cached_property
+    def _rent(self) -> float:
+        """Seconds of numpy worth spending before compiling: about what compiling costs."""
+        auto_loops = sum(sub.solver == "auto" for sub in self.model.substructures)
+        return COMPILE_AFTER * (1 + COMPILE_AFTER_PER_AUTO_LOOP * auto_loops)
+
     def _compiled(self) -> Kernel | None:
         """The compiled kernel when it is there: looked up in the cache at the first call, and
         compiled once numpy has taken :data:`COMPILE_AFTER` seconds; None where there is none."""
         if self._kernel is not None or self._kernel_missing is not None:
             return self._kernel
-        auto_loops = sum(sub.solver == "auto" for sub in self.model.substructures)
-        rented_enough = self._numpy_seconds >= COMPILE_AFTER * (
-            1 + COMPILE_AFTER_PER_AUTO_LOOP * auto_loops
-        )
+        rented_enough = self._numpy_seconds >= self._rent
         if self._kernel_looked_up and not rented_enough:
             return None
         from cad2sim.codegen.kernel import KernelUnavailableError, build

@@ -20,6 +20,7 @@ homotopy, from the CAD pose to the inputs along a straight line in steps.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -76,7 +77,7 @@ def numeric_loop(mech: Mechanism, sub: Substructure) -> NumericLoop | str:
     return NumericLoop(closure, grid, values, slopes, per_turn, quantity, limit)
 
 
-def cut_frames(mech: Mechanism, plans: dict[str, object]) -> list[str]:
+def cut_frames(mech: Mechanism, plans: Mapping[str, object]) -> list[str]:
     """The frames the Newton code needs poses and Jacobians of: both frames of every cut joint
     of every numeric loop, in order."""
     out: list[str] = []
@@ -90,7 +91,7 @@ def cut_frames(mech: Mechanism, plans: dict[str, object]) -> list[str]:
 
 
 def newton_source(
-    mech: Mechanism, plans: dict[str, object], column: dict[str, int], storage: str, fn: dict
+    mech: Mechanism, plans: Mapping[str, object], column: dict[str, int], storage: str, fn: dict
 ) -> list[str]:
     """The C of every numeric loop: ``loop_<n>_solve(v, dv)`` sets its passive variables in
     ``v`` (and their derivatives by its inputs in ``dv``), returns 1 where it cannot close.

@@ -78,10 +78,10 @@ def source(
         "}",
         "",
     ]
-    cuts = {frame: f"cut_frame_{k}" for k, frame in enumerate(cut_frames(mech, dict(loops)))}
+    cuts = {frame: f"cut_frame_{k}" for k, frame in enumerate(cut_frames(mech, loops))}
     for frame, function in cuts.items():
         lines.append(_frame_function(mech, frame, 0, steps, body_inverse, storage, name=function))
-    lines += newton_source(mech, dict(loops), column, storage, cuts)
+    lines += newton_source(mech, loops, column, storage, cuts)
     lines += _assemble(mech, loops, column, storage, "std::isnan" if cpp else "isnan")
     for k, frame in enumerate(frames):
         lines.append(_frame_function(mech, frame, k, steps, body_inverse, storage))

@@ -21,9 +21,10 @@ import yaml
 
 from cad2sim.errors import Cad2SimError, ModelError
 from cad2sim.io.cad_names import identifier, unique
-from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly
+from cad2sim.io.freecad import PARENT_ASSEMBLY
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_attachments import Attachment, motion, read_attachments
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import link_shapes, loose_solids, ocp_available, shapes_mesh
 from cad2sim.staging import install, staged
 from cad2sim.text import inert

@@ -13,8 +13,8 @@ from pathlib import Path
 from cad2sim.drafts.freecad import fixed_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_names import identifier, unique
-from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_assembly import raw_properties
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import KINDS, component_mesh
 from cad2sim.text import inert
 

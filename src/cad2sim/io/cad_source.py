@@ -8,7 +8,7 @@ exact mass properties of its solids.  Both are kept in the user's shape cache
 (:mod:`cad2sim.io.shape_cache`), never in the model folder, so a second load needs no
 OpenCASCADE; frames never need it.
 
-- FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad`): frames ``<part>#<LCS>`` or
+- FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad_links`): frames ``<part>#<LCS>`` or
   ``Parent Assembly#<LCS>``, or a pin's geometry, ``<part>#<object>#Edge12``
   (:mod:`cad2sim.io.freecad_elements`); parts by App::Link name.
 - STEP (.step/.stp, :mod:`cad2sim.io.step`): frames ``<file>#<name>`` of named
@@ -29,9 +29,9 @@ import numpy as np
 from cad2sim.errors import Cad2SimWarning, ModelError, Problem
 from cad2sim.io import shape_cache
 from cad2sim.io.frames_csv import FrameRow
-from cad2sim.io.freecad import FcAssembly
 from cad2sim.io.freecad_assembly import builtin_components
 from cad2sim.io.freecad_elements import element_frame, is_element
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import (
     component_contents,
     component_fingerprint,

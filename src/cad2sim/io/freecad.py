@@ -1,17 +1,15 @@
-"""Read FreeCAD documents (.FCStd) without FreeCAD: objects, placements, Assembly4 links.
+"""Read FreeCAD documents (.FCStd) without FreeCAD: objects, their placements and properties.
 
 An .FCStd is a zip holding ``Document.xml``.  Objects carry a ``Placement`` (mm, quaternion
-Q0..Q3 = x, y, z, w) relative to the container whose ``Group`` lists them (Part, Body).  An
-Assembly4 ``App::Link`` places another document's root object (``LinkedObject``, a file path
-relative to this one); it is attached by an LCS of its own (``AttachedBy``) to an LCS of its parent
-(``AttachedTo``: ``Parent Assembly#LCS_x`` or ``<link>#LCS_y``), and FreeCAD stores the solved
-placement ``parent LCS · AttachmentOffset · (child LCS)^-1``.  Poses here are 4x4 in mm, in the
-assembly's frame.
+Q0..Q3 = x, y, z, w) relative to the container whose ``Group`` lists them (Part, Body), and the
+properties the readers use: an App::Link's target, Assembly4's attachment (also from the
+``constr_<link>`` objects of Assembly4 before 0.7), expressions, attachment supports,
+visibility.  Poses here are 4x4 in mm, in the document's frame; links across documents are
+:mod:`cad2sim.io.freecad_links`.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import xml.etree.ElementTree as ET
 import zipfile
@@ -23,7 +21,7 @@ import numpy as np
 
 from cad2sim.errors import ModelError, Problem
 from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array, from_rt, invert, quat_to_matrix
+from cad2sim.transforms import Array, from_rt, quat_to_matrix
 
 PARENT_ASSEMBLY = "Parent Assembly"
 LCS_TYPE = "PartDesign::CoordinateSystem"
@@ -183,14 +181,8 @@ def read_document(path: Path) -> FcDocument:
         support = properties.get("AttachmentSupport") or properties.get("Support")
         for item in support.iter("Link") if support is not None else []:
             obj.support.append((item.get("obj", ""), item.get("sub", "")))
-        rigid = properties.get("Rigid")
-        flag = rigid.find("Bool") if rigid is not None else None
-        if flag is not None:
-            obj.rigid = flag.get("value") != "false"
-        visibility = properties.get("Visibility")
-        flag = visibility.find("Bool") if visibility is not None else None
-        if flag is not None:
-            obj.visible = flag.get("value") == "true"
+        obj.rigid = boolean(properties.get("Rigid"), None)
+        obj.visible = boolean(properties.get("Visibility"), None)
         shape = properties.get("Shape")
         part = shape.find("Part") if shape is not None else None
         if part is not None:
@@ -211,213 +203,6 @@ def read_document(path: Path) -> FcDocument:
     return FcDocument(path, objects, container)
 
 
-class FcAssembly:
-    """An Assembly4 assembly: its document, the documents its links bring in, and poses."""
-
-    def __init__(self, path: Path):
-        self.path = Path(path)
-        self.document = read_document(self.path)
-        self._documents: dict[Path, FcDocument] = {self.path.resolve(): self.document}
-        self.warnings: list[str] = []  # linked files found under another case, or missing
-        self.missing: dict[tuple[Path, str], Problem] = {}  # (document, file) -> what is wrong
-        self._files_of = {self.path.resolve(): self._linked_files(self.document)}
-        # the assembly's scope: the whole document here; a sub-assembly's root and pose in sub()
-        self.root: str | None = None
-        self.pose = np.eye(4)
-
-    def sub(self, link: FcObject) -> FcAssembly:
-        """The Assembly4 assembly a link places, as an assembly of its own, placed where the
-        link is (it shares this one's documents, warnings and missing files)."""
-        document, root = self.linked(link)
-        scope = copy.copy(self)
-        scope.document, scope.path, scope.root = document, document.path, root
-        scope.pose = self.stored(link)
-        return scope
-
-    def is_assembly(self, link: FcObject) -> bool:
-        """Whether a link places an Assembly4 assembly (parts attached by links)."""
-        if self.missing_file(self.document, link) is not None:
-            return False
-        sub = self.sub(link)
-        return any(o.attached_to for o in sub.links)
-
-    def _linked_files(self, document: FcDocument) -> dict[str, Path]:
-        """Every file the document's links name -> the file on disk: the exact name, else the
-        one name in that folder that differs only in case (with a warning).  Missing files are
-        kept in ``missing`` and warned about, all at once: frames do not need them (a link's
-        own LCS is where its attachment puts it), so only what does need them fails, naming
-        the file."""
-        out: dict[str, Path] = {}
-        files = {o.linked[0] for o in document.objects.values() if o.linked and o.linked[0]}
-        for file in sorted(files):
-            target = document.path.parent / file
-            if target.is_file():
-                out[file] = target
-                continue
-            folder = target.parent
-            others = (
-                [p for p in folder.iterdir() if p.name.lower() == target.name.lower()]
-                if folder.is_dir()
-                else []
-            )
-            if len(others) == 1 and others[0].is_file():
-                out[file] = others[0]
-                self.warnings.append(
-                    f"{document.path.name} links to {file}, found as {others[0].name} (the "
-                    f"case differs)"
-                )
-                continue
-            users = [o.name for o in document.objects.values() if o.linked and o.linked[0] == file]
-            problem = Problem(
-                document.path.name,
-                f"object {', '.join(users)}",
-                f"links to {shown(file)}, which is missing (not beside {document.path.name})",
-            )
-            self.missing[(document.path.resolve(), file)] = problem
-            self.warnings.append(f"{problem}: going on without its shapes and coordinate systems")
-        return out
-
-    def missing_file(self, document: FcDocument, link: FcObject) -> Problem | None:
-        """Why the document a link inside ``document`` places cannot be read, if it cannot."""
-        if link.linked is None or not link.linked[0]:
-            return None
-        key = document.path.resolve()
-        if key not in self._files_of:
-            self._files_of[key] = self._linked_files(document)
-        return self.missing.get((key, link.linked[0]))
-
-    @property
-    def links(self) -> list[FcObject]:
-        """The App::Links of the assembly (inside its root for a sub-assembly)."""
-        return [
-            o
-            for o in self.document.objects.values()
-            if o.type == LINK_TYPE and (self.root is None or self._inside(o.name, self.root))
-        ]
-
-    def _inside(self, name: str, root: str) -> bool:
-        while name in self.document.container:
-            name = self.document.container[name]
-            if name == root:
-                return True
-        return False
-
-    def linked(self, link: FcObject) -> tuple[FcDocument, str]:
-        """The document and root object a link of the assembly places."""
-        return self.linked_from(self.document, link)
-
-    def linked_from(self, document: FcDocument, link: FcObject) -> tuple[FcDocument, str]:
-        """The document and root object a link inside ``document`` places (paths are relative
-        to the document holding the link)."""
-        if link.linked is None:
-            raise document.error(link.name, "is an App::Link without LinkedObject")
-        file, name = link.linked
-        if not file:
-            return document, name
-        problem = self.missing_file(document, link)
-        if problem is not None:
-            raise ModelError([problem])
-        target = self._files_of[document.path.resolve()][file].resolve()
-        if target not in self._documents:
-            self._documents[target] = read_document(target)
-        return self._documents[target], name
-
-    def stored(self, link: FcObject) -> Array:
-        """The link's placement as FreeCAD solved and stored it (in the assembly's frame)."""
-        if link.placement is None:
-            raise self.document.error(link.name, "has no Placement")
-        return self.pose @ self.document.local(link.name, self.root)
-
-    def recomputed(self, link: FcObject) -> Array:
-        """The link's placement from its attachment: parent LCS · offset · (own LCS)^-1."""
-        if not link.attached_to or not link.attached_by:
-            raise self.document.error(link.name, "is not attached (AttachedTo / AttachedBy)")
-        parent = self.resolve(link.attached_to)
-        document, root = self.linked(link)
-        own = link.attached_by.split("#", 1)[-1]
-        offset = link.offset if link.offset is not None else np.eye(4)
-        return parent @ offset @ invert(document.local(own, root))
-
-    def resolve(self, path: str) -> Array:
-        """Pose of ``Parent Assembly#LCS_x`` or ``<link>#LCS_y`` in the assembly's frame, using the
-        placements FreeCAD stored; ``<link>/<link inside>#LCS`` reaches into sub-assemblies."""
-        owner, _, name = path.partition("#")
-        if "/" in owner:
-            outer, _, rest = owner.partition("/")
-            return self.sub(self._link(outer, path)).resolve(f"{rest}#{name}")
-        link = next((o for o in self.links if o.name == owner), None)
-        if (
-            link is not None
-            and link.attached_by
-            and link.attached_to
-            and name == link.attached_by.split("#")[-1]
-            and self.missing_file(self.document, link) is not None
-        ):
-            # the link's own LCS is where its attachment puts it: no need for its file
-            offset = link.offset if link.offset is not None else np.eye(4)
-            return self.resolve(link.attached_to) @ offset
-        document, root, T_root = self.owner(owner, path)
-        if name not in document.objects:
-            raise ModelError(
-                [
-                    Problem(
-                        document.path.name,
-                        f"object {name}",
-                        f"no such LCS (named by {shown(path)} in {self.path.name})",
-                    )
-                ]
-            )
-        return T_root @ document.local(name, root)
-
-    def owner(self, owner: str, path: str) -> tuple[FcDocument, str | None, Array]:
-        """What ``owner`` in a frame path names: ``Parent Assembly`` (or empty) -> the assembly's
-        document; a link -> the document and root object it places, and where (mm)."""
-        if owner == PARENT_ASSEMBLY or owner == "":
-            return self.document, self.root, self.pose
-        if "/" in owner:  # a link inside a sub-assembly
-            outer, _, rest = owner.partition("/")
-            return self.sub(self._link(outer, path)).owner(rest, path)
-        link = self._link(owner, path)
-        document, root = self.linked(link)
-        return document, root, self.stored(link)
-
-    def _link(self, name: str, path: str) -> FcObject:
-        link = next((o for o in self.links if o.name == name), None)
-        if link is None:
-            raise self.document.error(name, f"is not a link of the assembly (in {shown(path)})")
-        return link
-
-    def nested_links(self, depth: int = 8) -> list[tuple[str, FcAssembly, FcObject]]:
-        """Every link inside the sub-assemblies this assembly's links place, as
-        (``outer/inner`` path, the sub-assembly, the link), ``depth`` levels down at most (so
-        documents that place each other end)."""
-        out: list[tuple[str, FcAssembly, FcObject]] = []
-        if depth <= 0:
-            return out
-        for link in self.links:
-            if not self.is_assembly(link):
-                continue
-            sub = self.sub(link)
-            for inner in sub.links:
-                out.append((f"{link.name}/{inner.name}", sub, inner))
-            out += [(f"{link.name}/{p}", s, o) for p, s, o in sub.nested_links(depth - 1)]
-        return out
-
-    def frames(self) -> dict[str, Array]:
-        """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm)."""
-        out = {
-            f"{PARENT_ASSEMBLY}#{name}": self.pose @ self.document.local(name, self.root)
-            for name in self.document.lcs(self.root)
-        }
-        for link in self.links:
-            if self.missing_file(self.document, link) is not None:
-                continue  # its coordinate systems are in the missing file
-            document, root = self.linked(link)
-            for name in document.lcs(root):
-                out[f"{link.name}#{name}"] = self.stored(link) @ document.local(name, root)
-        return out
-
-
 def _check_containers(label: str, container: dict[str, str]) -> None:
     """Groups must nest: a group that contains itself, directly or through others, is refused
     (every walk up the containers would never end)."""
@@ -434,6 +219,12 @@ def _check_containers(label: str, container: dict[str, str]) -> None:
             chain.append(name)
             name = container.get(name)
         done.update(chain)
+
+
+def boolean(node: ET.Element | None, default: bool | None) -> bool | None:
+    """A PropertyBool's value, or ``default`` where it is not stored."""
+    value = node.find("Bool") if node is not None else None
+    return default if value is None else value.get("value") == "true"
 
 
 def _string(node: ET.Element | None) -> str | None:

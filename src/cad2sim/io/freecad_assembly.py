@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import MAX_DOCUMENT, FcAssembly, FcDocument, FcObject, read_member
+from cad2sim.io.freecad import MAX_DOCUMENT, FcDocument, FcObject, boolean, read_member
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array, from_rt, quat_to_matrix
 
@@ -138,7 +139,7 @@ class FcBuiltinAssembly:
             connectors[0],
             connectors[1],
             # FreeCAD 1.1 replaced Activated with the Suppressed extension
-            _boolean(p.get("Activated"), True) and not _boolean(p.get("Suppressed"), False),
+            bool(boolean(p.get("Activated"), True)) and not boolean(p.get("Suppressed"), False),
             angle,
             length,
             _float(p.get("Distance")) or 0.0,
@@ -245,7 +246,7 @@ def raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:
 
 def _limits(p: dict[str, ET.Element], kind: str) -> tuple[float | None, float | None]:
     return tuple(  # type: ignore[return-value]
-        _float(p.get(f"{kind}{end}")) if _boolean(p.get(f"Enable{kind}{end}"), False) else None
+        _float(p.get(f"{kind}{end}")) if boolean(p.get(f"Enable{kind}{end}"), False) else None
         for end in ("Min", "Max")
     )
 
@@ -270,11 +271,6 @@ def _float(node: ET.Element | None) -> float | None:
     except ValueError:
         return None
     return number if number is not None and np.isfinite(number) else None
-
-
-def _boolean(node: ET.Element | None, default: bool) -> bool:
-    value = node.find("Bool") if node is not None else None
-    return default if value is None else value.get("value") == "true"
 
 
 def _placement(node: ET.Element | None) -> Array | None:

@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import PARENT_ASSEMBLY, FcAssembly, FcObject
+from cad2sim.io.freecad import PARENT_ASSEMBLY, FcObject
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import link_shapes
 from cad2sim.io.occ import axes_through, ocp_available
 from cad2sim.text import shown

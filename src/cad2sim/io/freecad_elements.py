@@ -19,7 +19,8 @@ import numpy as np
 
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io import shape_cache
-from cad2sim.io.freecad import FcAssembly, FcDocument
+from cad2sim.io.freecad import FcDocument
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import read_brep
 from cad2sim.io.occ import element_geometry, ocp_available, sub_shape
 from cad2sim.text import shown

@@ -15,14 +15,8 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import (
-    LINK_TYPE,
-    MAX_SHAPE,
-    FcAssembly,
-    FcDocument,
-    FcObject,
-    read_member,
-)
+from cad2sim.io.freecad import LINK_TYPE, MAX_SHAPE, FcDocument, FcObject, read_member
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.occ import moved, ocp_available, tessellate
 from cad2sim.io.shape_cache import file_digest
 from cad2sim.transforms import Array
