@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError, LimitWarning, SlowPathWarning
+from cad2sim.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
 from cad2sim.kinematics.assembly import ON_FAILURE, Assembly, OnFailure
 from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.loops.closure import LoopClosure
@@ -20,6 +20,7 @@ from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.tree import TreeKinematics, as_batch
 from cad2sim.model.model import Model
 from cad2sim.model.placement import PairDeviation, pair_deviation
+from cad2sim.text import shown
 from cad2sim.transforms import Array
 from cad2sim.validation import load_model
 
@@ -52,9 +53,11 @@ class Mechanism:
         ``$CAD2SIM_KERNEL``) uses the compiled kernel when it is cached and compiles it once
         this Mechanism has spent :data:`COMPILE_AFTER` seconds in numpy (see :meth:`compile`).
         """
-        choice = kernel or os.environ.get("CAD2SIM_KERNEL") or "auto"
+        variable = os.environ.get("CAD2SIM_KERNEL")
+        choice = kernel or variable or "auto"
         if choice not in ("auto", "numpy"):
-            raise ValueError(f"kernel must be 'auto' or 'numpy', found {choice!r}")
+            given = "kernel" if kernel else "the environment variable CAD2SIM_KERNEL"
+            raise InputError(f"{given} must be 'auto' or 'numpy', found {shown(choice)}")
         self.model = model
         self._tree = TreeKinematics(model)
         self._assembly = Assembly(model)

@@ -19,17 +19,18 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from cad2sim.errors import AssemblyError, Cad2SimError, InputError, ModelError
+from cad2sim.errors import AssemblyError, InputError, ModelError
+from cad2sim.io import files
 from cad2sim.model.graph import body_pose, entering_frame
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.model.placement import pair_deviation
+from cad2sim.serving import serve
 from cad2sim.text import inert
 from cad2sim.transforms import Array, invert, matrix_to_quat
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
 
-INSTALL = "pip install 'cad2sim[view]'"
 FREE_RANGE = {"angle": np.pi, "length": 1.0}  # ± slider range where a coordinate has no limits
 PALETTE = [  # one colour per link, as in `cad2sim show` (matplotlib's tab10)
     (31, 119, 180, 255),
@@ -63,18 +64,26 @@ class Viewer:
         host: str = "127.0.0.1",
         port: int = 8080,
         q: Array | None = None,
-        server: Any = None,
+        served: tuple[Any, str] | None = None,
     ):
-        self.server = server if server is not None else _server(host, port)
-        self.url = f"http://{host}:{self.server.get_port()}"
+        self.server, self.url = served if served is not None else serve(host, port)
         self.last_update = 0.0  # seconds the last change took on the server
         self._closed = threading.Event()
+        # held while the scene is rebuilt: from outside, a reloaded mechanism appears only
+        # once its scene is built and posed (slider callbacks wait for it too)
+        self._rebuilding = threading.RLock()
         self._build(mech)
         self.set_q(self.q if q is None else np.asarray(q, float))
 
+    @property
+    def mech(self) -> Mechanism:
+        """The mechanism shown (after a reload, once its scene is posed)."""
+        with self._rebuilding:
+            return self._mech
+
     def _build(self, mech: Mechanism) -> None:
         """The scene and the controls of ``mech``, at its zero configuration."""
-        self.mech = mech
+        self._mech = mech
         model = mech.model
         scale = _size(mech)
         _aim(self.server, np.array([f.pose[:3, 3] for f in model.frames]), scale)
@@ -194,12 +203,13 @@ class Viewer:
                 inert(str(p)) for p in error.problems
             )
             return
-        kept = dict(zip(self.mech.coordinates, self.q, strict=True))
-        self.server.scene.reset()
-        self.server.gui.reset()
-        self._build(mech)
-        if not self.set_q(np.array([kept.get(name, 0.0) for name in mech.coordinates])):
-            self.set_q(np.zeros(mech.dof))
+        with self._rebuilding:
+            kept = dict(zip(self._mech.coordinates, self.q, strict=True))
+            self.server.scene.reset()
+            self.server.gui.reset()
+            self._build(mech)
+            if not self.set_q(np.array([kept.get(name, 0.0) for name in mech.coordinates])):
+                self.set_q(np.zeros(mech.dof))
 
     def set_q(self, q: Array) -> bool:
         """Move to coordinates ``q`` (SI); False, with a banner, when it cannot be assembled
@@ -320,9 +330,11 @@ def read_path(file: Path, mech: Mechanism) -> Array:
     """
     units = mech.model.units
     try:
-        lines = [line.strip() for line in file.read_text(encoding="utf-8").splitlines()]
+        lines = [line.strip() for line in files.read_text(file).splitlines()]
+    except files.UnreadableFileError as error:
+        raise InputError(f"{inert(str(file))}: {error}") from None
     except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"{file}: cannot be read ({error})") from None
+        raise InputError(f"{inert(str(file))}: cannot be read ({error})") from None
     lines = [line for line in lines if line and not line.startswith("#")]
     order = list(range(mech.dof))
     if lines and not _numeric(lines[0].split(",")[0]):
@@ -397,14 +409,6 @@ def _follow(
     threading.Thread(target=run, daemon=True).start()
 
 
-def _server(host: str, port: int) -> Any:
-    try:
-        import viser
-    except ImportError:
-        raise Cad2SimError(f"the viewer needs viser: {INSTALL}") from None
-    return viser.ViserServer(host=host, port=port, verbose=False)
-
-
 def _aim(server: Any, origins: Array, scale: float) -> None:
     """The initial camera: the whole mechanism (its frames' origins) in view, z up."""
     centre = origins.mean(axis=0)
@@ -427,8 +431,7 @@ class ProblemView:
     folder changes and turns the page into the live :class:`Viewer` once the model loads."""
 
     def __init__(self, folder: Path, error: ModelError, host: str = "127.0.0.1", port: int = 8080):
-        self.server = _server(host, port)
-        self.url = f"http://{host}:{self.server.get_port()}"
+        self.server, self.url = serve(host, port)
         self.viewer: Viewer | None = None  # the live viewer, once the model loads
         self._closed = threading.Event()
         self._show(folder, error)
@@ -459,7 +462,7 @@ class ProblemView:
                 return False
             self.server.scene.reset()
             self.server.gui.reset()
-            self.viewer = Viewer(mech, server=self.server)
+            self.viewer = Viewer(mech, served=(self.server, self.url))
             self.viewer.play(np.zeros((1, mech.dof)))
             self.viewer.watch(folder, trust, interval)
             return True  # the live viewer watches from now on

@@ -15,12 +15,15 @@ implementation of the same traversal.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
 import platform
+import secrets
 import shlex
 import shutil
+import stat
 import subprocess
 import tempfile
 import threading
@@ -38,6 +41,7 @@ from cad2sim.codegen.c_writer import number
 from cad2sim.errors import Cad2SimError, ExportError
 from cad2sim.io.shape_cache import cache_folder
 from cad2sim.kinematics.loops.registry import BUILTIN
+from cad2sim.text import inert
 from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
@@ -311,8 +315,9 @@ def build(
     except ExportError as error:
         raise KernelUnavailableError(str(error)) from None
     frames = mech.frames
-    library = cache_folder() / "kernels" / f"{_fingerprint(mech, bounds)[:32]}.so"
-    if not (library.is_file() and not library.is_symlink()):
+    folder = _trusted_folder(cache_folder() / "kernels")
+    library = folder / f"{_fingerprint(mech, bounds)[:32]}.so"
+    if not _intact(library):
         if not compile_missing:
             return None
         limits = {"lower": _c_array(bounds[0]), "upper": _c_array(bounds[1])}
@@ -326,7 +331,66 @@ def build(
         sub.solver_class is not BUILTIN["auto"] or kinds[sub.name] == "newton"
         for sub in model.substructures
     )
-    return Kernel(library, frames, mech.dof, len(model.variables), solves)
+    try:
+        return Kernel(library, frames, mech.dof, len(model.variables), solves)
+    except (OSError, AttributeError) as error:  # not a library, or one without our functions
+        raise KernelUnavailableError(
+            f"the cached kernel {library} cannot be loaded: {error}"
+        ) from None
+
+
+def _trusted_folder(folder: Path) -> Path:
+    """The kernels folder, made when missing; only one that this user owns, that nobody else
+    can write and that is no symlink is used: a library planted there would run its code in
+    every process that loads a model.
+
+    Raises:
+        KernelUnavailableError: the folder cannot be made, or it fails those rules.
+    """
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        with contextlib.suppress(FileExistsError):
+            folder.mkdir(mode=0o700)
+        status = os.lstat(folder)
+    except OSError as error:
+        raise KernelUnavailableError(
+            f"cannot make the kernels folder {folder}: {error.strerror or error}"
+        ) from None
+    if stat.S_ISLNK(status.st_mode):
+        refusal = "is a symlink, which is not followed"
+    elif not stat.S_ISDIR(status.st_mode):
+        refusal = "is not a folder"
+    elif status.st_uid != os.getuid():
+        refusal = f"belongs to another user (uid {status.st_uid})"
+    elif status.st_mode & 0o022:
+        refusal = "is writable by other users"
+    else:
+        return folder
+    raise KernelUnavailableError(
+        f"the kernels folder {folder} {refusal}: no library is loaded from it (remove it, or "
+        f"set CAD2SIM_CACHE_DIR to a folder of your own)"
+    )
+
+
+def _intact(library: Path) -> bool:
+    """Whether ``library`` is a regular file of this user's, writable by nobody else, whose
+    SHA-256 is the one recorded when cad2sim built it (else it is built again)."""
+    try:
+        status = os.lstat(library)
+        if not stat.S_ISREG(status.st_mode) or status.st_uid != os.getuid():
+            return False
+        if status.st_mode & 0o022:
+            return False
+        recorded = _digest_file(library).read_text().strip()
+        with open(library, "rb") as handle:
+            actual = hashlib.file_digest(handle, "sha256").hexdigest()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return secrets.compare_digest(recorded, actual)
+
+
+def _digest_file(library: Path) -> Path:
+    return library.with_suffix(".sha256")
 
 
 def _fingerprint(mech: Mechanism, bounds: tuple[Array, Array]) -> str:
@@ -365,7 +429,13 @@ def _generator_digest() -> str:
 def compiler() -> list[str] | None:
     """The C compiler command: ``$CC``, else cc, gcc or clang on the PATH."""
     if os.environ.get("CC"):
-        return shlex.split(os.environ["CC"])
+        try:
+            return shlex.split(os.environ["CC"])
+        except ValueError as error:
+            raise KernelUnavailableError(
+                f"the environment variable CC={inert(os.environ['CC'])} cannot be read as a "
+                f"command: {error}"
+            ) from None
     for name in ("cc", "gcc", "clang"):
         found = shutil.which(name)
         if found:
@@ -402,7 +472,12 @@ def _compile(header_text: str, text: str, library: Path) -> None:
         if run.returncode != 0:
             first = (run.stderr.strip().splitlines() or ["(no message)"])[0]
             raise KernelUnavailableError(f"the C compiler {command[0]} failed: {first}")
+        os.chmod(built, 0o700)
+        with open(built, "rb") as handle:
+            digest = hashlib.file_digest(handle, "sha256").hexdigest()
+        (work / "digest").write_text(digest + "\n")
         os.replace(built, library)  # atomic: another process sees the whole library or none
+        os.replace(work / "digest", _digest_file(library))  # then what it was built as
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

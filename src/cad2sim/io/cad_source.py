@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from cad2sim.errors import Cad2SimWarning, ModelError, Problem
-from cad2sim.io import shape_cache
+from cad2sim.io import files, shape_cache
 from cad2sim.io.frames_csv import FrameRow
 from cad2sim.io.freecad_assembly import builtin_components
 from cad2sim.io.freecad_elements import element_frame, is_element
@@ -163,18 +163,29 @@ def open_cad(path: Path) -> CadFile:
     return CadFile(path, freecad_frame, parts)
 
 
+def _inside(folder: Path, file: str) -> Path:
+    """``folder / file``, when it resolves into ``folder`` (ModelError otherwise)."""
+    path = folder / file
+    if files.is_present(path):
+        refused = files.problem(path, inside=folder)
+        if refused is not None:
+            raise ModelError([Problem(path.name, "", refused)])
+    return path
+
+
 def open_sources(folder: Path, source: CadSource) -> CadFile:
     """The spec's CAD file, or its several files as one: references ``<file name>#...`` go
     to that file, its frames and solids placed where the spec puts the file; a part path
     ``<file name>`` alone is all of that file's parts.  Every file that cannot be read is
-    reported at once (ModelError)."""
+    reported at once (ModelError).  The files must resolve inside the model folder (a symlink
+    out of it is refused); files they link to may lie beside them."""
     if not source.several:
-        return open_cad(folder / source.file)
+        return open_cad(_inside(folder, source.file))
     opened: dict[str, tuple[CadFile, Array]] = {}
     problems: list[Problem] = []
     for ref in source.files:
         try:
-            cad = open_cad(folder / ref.file)
+            cad = open_cad(_inside(folder, ref.file))
         except ModelError as error:
             problems += error.problems
             continue

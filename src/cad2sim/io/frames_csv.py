@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import Problem
+from cad2sim.io import files
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array, nearest_rotation, quat_to_matrix
 from cad2sim.units import Units
@@ -38,10 +39,13 @@ class FrameRow:
 
 
 def read_frames(path: Path, label: str, units: Units) -> tuple[list[FrameRow], list[Problem]]:
-    """Parse the frames table; positions are converted from ``units.length`` to meters."""
+    """Parse the frames table (it must resolve inside its folder); positions are converted
+    from ``units.length`` to meters."""
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        text = files.read_text(path, encoding="utf-8-sig", inside=path.parent)
         found = _header(text)
+    except files.UnreadableFileError as error:
+        return [], [Problem(label, "", str(error))]
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         return [], [Problem(label, "", f"cannot be read: {shown(str(error))}")]
     if found is None:

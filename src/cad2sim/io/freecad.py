@@ -10,16 +10,19 @@ visibility.  Poses here are 4x4 in mm, in the document's frame; links across doc
 
 from __future__ import annotations
 
+import contextlib
 import math
 import xml.etree.ElementTree as ET
 import zipfile
 import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
+from cad2sim.io import files
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array, from_rt, quat_to_matrix
 
@@ -121,22 +124,72 @@ def read_member(archive: zipfile.ZipFile, name: str, label: str, limit: int) -> 
     return archive.read(info)
 
 
-def read_document(path: Path) -> FcDocument:
-    """Parse an .FCStd file's Document.xml."""
+@contextlib.contextmanager
+def open_archive(path: Path) -> Iterator[zipfile.ZipFile]:
+    """An .FCStd opened as a zip: a regular file only (never a FIFO or a device), whose members
+    are named once each (a second ``Document.xml`` would be read by one tool and not another).
+
+    Raises:
+        ModelError: the file is missing, not a regular file, not a zip, or has duplicate members.
+    """
     label = path.name
-    if not path.is_file():
-        raise ModelError([Problem(label, "", "not found")])
     try:
-        with zipfile.ZipFile(path) as archive:
-            if "Document.xml" not in archive.namelist():
-                raise ModelError([Problem(label, "", "holds no Document.xml: not a FreeCAD file")])
-            root = ET.fromstring(read_member(archive, "Document.xml", label, MAX_DOCUMENT))
+        handle = files.open_regular(path)
+    except files.UnreadableFileError as error:
+        raise ModelError([Problem(label, "", str(error))]) from None
+    with handle:
+        try:
+            archive = zipfile.ZipFile(handle)
+        except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as error:
+            raise ModelError(
+                [
+                    Problem(
+                        label,
+                        "",
+                        f"is not a zip archive ({shown(str(error))}): not a FreeCAD file",
+                    )
+                ]
+            ) from None
+        with archive:
+            names = archive.namelist()
+            twice = (
+                sorted({n for n in names if names.count(n) > 1})
+                if len(set(names)) < len(names)
+                else []
+            )
+            if twice:
+                raise ModelError(
+                    [
+                        Problem(
+                            label,
+                            "",
+                            f"holds {', '.join(shown_name(n) for n in twice[:5])} more than once:"
+                            " refused, as tools would disagree on which one is the document",
+                        )
+                    ]
+                )
+            yield archive
+
+
+def document_root(archive: zipfile.ZipFile, label: str) -> ET.Element:
+    """The parsed ``Document.xml`` of an opened .FCStd."""
+    if "Document.xml" not in archive.namelist():
+        raise ModelError([Problem(label, "", "holds no Document.xml: not a FreeCAD file")])
+    try:
+        return ET.fromstring(read_member(archive, "Document.xml", label, MAX_DOCUMENT))
     except (zipfile.BadZipFile, zlib.error, EOFError) as error:
         raise ModelError(
             [Problem(label, "", f"is not a zip archive ({shown(str(error))}): not a FreeCAD file")]
         ) from None
     except ET.ParseError as error:
         raise ModelError([Problem(label, "Document.xml", f"malformed XML: {error}")]) from None
+
+
+def read_document(path: Path) -> FcDocument:
+    """Parse an .FCStd file's Document.xml."""
+    label = path.name
+    with open_archive(path) as archive:
+        root = document_root(archive, label)
     types = {o.get("name"): o.get("type") for o in root.iter("Object") if o.get("type")}
     objects: dict[str, FcObject] = {}
     container: dict[str, str] = {}

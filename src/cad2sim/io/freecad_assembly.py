@@ -16,14 +16,13 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import MAX_DOCUMENT, FcDocument, FcObject, boolean, read_member
+from cad2sim.io.freecad import FcDocument, FcObject, boolean, document_root, open_archive
 from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array, from_rt, quat_to_matrix
@@ -235,8 +234,8 @@ def members(document: FcDocument, names: list[str]) -> list[str]:
 
 def raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:
     """Each object's property elements by name (the joint fields FcDocument does not keep)."""
-    with zipfile.ZipFile(path) as archive:
-        root = ET.fromstring(read_member(archive, "Document.xml", path.name, MAX_DOCUMENT))
+    with open_archive(path) as archive:
+        root = document_root(archive, path.name)
     data = root.find("ObjectData")
     return {
         node.get("name", ""): {p.get("name", ""): p for p in node.iter("Property")}

@@ -7,7 +7,6 @@ the FreeCAD reader works and only shapes are skipped.
 from __future__ import annotations
 
 import tempfile
-import zipfile
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
@@ -15,7 +14,14 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import LINK_TYPE, MAX_SHAPE, FcDocument, FcObject, read_member
+from cad2sim.io.freecad import (
+    LINK_TYPE,
+    MAX_SHAPE,
+    FcDocument,
+    FcObject,
+    open_archive,
+    read_member,
+)
 from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.occ import moved, ocp_available, tessellate
 from cad2sim.io.shape_cache import file_digest
@@ -226,7 +232,7 @@ def read_brep(document: FcDocument, shape_file: str) -> object | None:
     from OCP.BRepTools import BRepTools
     from OCP.TopoDS import TopoDS_Shape
 
-    with zipfile.ZipFile(document.path) as archive, tempfile.TemporaryDirectory() as tmp:
+    with open_archive(document.path) as archive, tempfile.TemporaryDirectory() as tmp:
         if shape_file not in archive.namelist():
             return None
         path = Path(tmp) / "shape.brp"

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
 from cad2sim.errors import Problem
-from cad2sim.io import shape_cache
+from cad2sim.io import files, shape_cache
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, Link, frozen
 from cad2sim.transforms import Array
@@ -25,7 +25,8 @@ EXTENSIONS = (".stl", ".obj", ".ply")
 def find_meshes(
     folder: Path, label: str, links: tuple[Link, ...]
 ) -> tuple[dict[int, Path], list[Problem]]:
-    """Map link numbers to their mesh file; every file must belong to a link and be readable."""
+    """Map link numbers to their mesh file; every file must belong to a link and be a readable
+    regular file inside the model folder (``folder``'s parent)."""
     if not folder.is_dir():
         return {}, []
     by_name = {link.name: link.index for link in links}
@@ -35,6 +36,10 @@ def find_meshes(
         if path.name.startswith(".") or path.is_dir():
             continue
         where = f"{label}/{path.name}"
+        refused = files.problem(path, inside=folder.parent)
+        if refused is not None:
+            problems.append(Problem(where, "", refused))
+            continue
         if path.suffix.lower() not in EXTENSIONS:
             problems.append(
                 Problem(where, "", f"unsupported mesh type; expected {', '.join(EXTENSIONS)}")

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from cad2sim.io import files
+
 if TYPE_CHECKING:
     import trimesh
 
@@ -47,7 +49,7 @@ def file_digest(path: Path) -> str:
 def _digest(path: Path, mtime_ns: int, size: int) -> str:
     """Remembered per process while the file is unchanged: an assembly reads its parts often."""
     digest = hashlib.sha256()
-    with open(path, "rb") as handle:
+    with files.open_regular(path) as handle:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from cad2sim.errors import Problem
+from cad2sim.io import files
 from cad2sim.io.spec import SPEC_FIELDS
 from cad2sim.text import shown_name
 
@@ -51,6 +52,9 @@ class MechanismSpec:
 def read_python_spec(path: Path, label: str) -> tuple[dict[str, Any] | None, list[Problem]]:
     """Import ``path`` and return its one MechanismSpec subclass as a mapping."""
     module_name = f"cad2sim_user_spec_{abs(hash(path.resolve()))}"
+    refused = files.problem(path, files.TEXT_LIMIT, inside=path.parent)
+    if refused is not None:
+        return None, [Problem(label, "", refused)]
     try:
         loader_spec = importlib.util.spec_from_file_location(module_name, path)
         if loader_spec is None or loader_spec.loader is None:

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from cad2sim.errors import Problem
+from cad2sim.io import files
 from cad2sim.text import shown
 
 MAX_VALUES = 100_000  # values a YAML input may expand to: a spec has hundreds, an alias bomb 1e9
@@ -50,9 +51,12 @@ class _StrictLoader(yaml.SafeLoader):
 
 
 def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
-    """Parse a YAML file; on failure return ``None`` and a problem with the line number."""
+    """Parse a YAML file of a model folder (it must resolve inside its folder); on failure
+    return ``None`` and a problem with the line number."""
     try:
-        text = path.read_text(encoding="utf-8")
+        text = files.read_text(path, inside=path.parent)
+    except files.UnreadableFileError as error:
+        return None, [Problem(label, "", str(error))]
     except (OSError, UnicodeDecodeError) as error:
         return None, [Problem(label, "", f"cannot be read: {error}")]
     try:

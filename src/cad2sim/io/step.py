@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import Cad2SimWarning, ModelError, Problem
+from cad2sim.io import files
 from cad2sim.io.occ import moved, silenced
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array
@@ -41,8 +42,9 @@ def read_step(path: Path) -> list[StepPart]:
     from OCP.TDocStd import TDocStd_Document
     from OCP.XCAFDoc import XCAFDoc_DocumentTool
 
-    if not path.is_file():
-        raise ModelError([Problem(path.name, "", "not found")])
+    refused = files.problem(path)
+    if refused is not None:
+        raise ModelError([Problem(path.name, "", refused)])
     document = TDocStd_Document(TCollection_ExtendedString("cad2sim"))
     reader = STEPCAFControl_Reader()
     reader.SetNameMode(True)
@@ -78,20 +80,59 @@ def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> No
 
 PLACEHOLDERS = {"", "NONE"}  # names CAD tools give every unnamed placement (SolidWorks: NONE)
 # A length unit's size in mm: SI prefixes of METRE, and the conversion-based units CAD writes
-SI_PREFIX_MM = {"": 1000.0, "MILLI": 1.0, "CENTI": 10.0, "DECI": 100.0, "MICRO": 1e-3, "KILO": 1e6}
-CONVERTED_MM = {"INCH": 25.4, "FOOT": 304.8, "MILLIMETRE": 1.0, "METRE": 1000.0}
+# ISO 10303-41's si_prefix values, every one a file may give, as powers of ten of a metre
+SI_EXPONENT = {
+    "EXA": 18, "PETA": 15, "TERA": 12, "GIGA": 9, "MEGA": 6, "KILO": 3, "HECTO": 2, "DECA": 1,
+    "": 0, "DECI": -1, "CENTI": -2, "MILLI": -3, "MICRO": -6, "NANO": -9, "PICO": -12,
+    "FEMTO": -15, "ATTO": -18,
+}  # fmt: skip
+SI_PREFIX_MM = {prefix: 10.0 ** (exponent + 3) for prefix, exponent in SI_EXPONENT.items()}
+CONVERTED_MM = {
+    "INCH": 25.4,
+    "FOOT": 304.8,
+    "YARD": 914.4,
+    "MIL": 0.0254,
+    "MILLIMETRE": 1.0,
+    "CENTIMETRE": 10.0,
+    "METRE": 1000.0,
+    "KILOMETRE": 1e6,
+    "MICRON": 1e-3,
+    "MICROMETRE": 1e-3,
+}
 
 
-def length_unit_mm(text: str) -> float:
-    """The file's length unit in mm (its first LENGTH_UNIT; mm when it names none)."""
+def length_unit_mm(text: str, label: str = "") -> float:
+    """The file's length unit in mm (its first LENGTH_UNIT; mm when it names none).
+
+    Raises:
+        ModelError: a unit it does not know exactly (a wrong guess would scale every frame).
+    """
     for entity in re.finditer(r"=\s*\(([^;]*?\bLENGTH_UNIT\s*\([^;]*)\)\s*;", text):
         body = entity[1]
         si = re.search(r"SI_UNIT\s*\(\s*(?:\.(\w+)\.|\$)\s*,\s*\.METRE\.", body)
         if si:
-            return SI_PREFIX_MM.get(si[1] or "", 1.0)
-        converted = re.search(r"CONVERSION_BASED_UNIT\s*\(\s*'([^']*)'", body)
-        if converted:
-            return CONVERTED_MM.get(converted[1].strip().upper(), 1.0)
+            prefix = (si[1] or "").upper()
+            if prefix in SI_PREFIX_MM:
+                return SI_PREFIX_MM[prefix]
+            found = f"the SI prefix {shown_name(prefix)}"
+        else:
+            converted = re.search(r"CONVERSION_BASED_UNIT\s*\(\s*'([^']*)'", body)
+            if not converted:
+                continue
+            name = converted[1].strip().upper()
+            if name in CONVERTED_MM:
+                return CONVERTED_MM[name]
+            found = f"the unit {shown_name(converted[1])}"
+        raise ModelError(
+            [
+                Problem(
+                    label,
+                    "LENGTH_UNIT",
+                    f"has {found}, which cad2sim cannot convert exactly; expected an SI prefix "
+                    f"of METRE or one of {', '.join(u.lower() for u in CONVERTED_MM)}",
+                )
+            ]
+        )
     return 1.0
 
 
@@ -104,8 +145,11 @@ def named_placements(path: Path) -> dict[str, Array]:
         ModelError: every named placement that refers to a missing entity, has a point or a
             direction that is not three finite numbers, or a zero-length direction.
     """
-    text = path.read_text(errors="replace")
-    to_mm = length_unit_mm(text)
+    try:
+        text = files.read_bytes(path).decode(errors="replace")
+    except files.UnreadableFileError as error:
+        raise ModelError([Problem(path.name, "", str(error))]) from None
+    to_mm = length_unit_mm(text, path.name)
     entities = {int(m[1]): (m[2], m[3]) for m in _ENTITY.finditer(text)}
     problems: list[Problem] = []
     out = {}

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
+from cad2sim.io import files
 from cad2sim.io.cad_source import cad_inertials, read_cad
 from cad2sim.io.dynamics import read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
@@ -69,10 +70,10 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
     sources = [
         folder / name
         for name in (SPEC_YAML, SPEC_PYTHON, FRAMES, DYNAMICS)
-        if (folder / name).is_file()
+        if files.is_present(folder / name)
     ]
     rows: list[FrameRow] = []
-    if (folder / FRAMES).is_file():
+    if files.is_present(folder / FRAMES):
         rows, frame_problems = read_frames(folder / FRAMES, FRAMES, spec.units)
         problems += frame_problems
     elif spec.cad is None:
@@ -98,7 +99,7 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
         problems += cad_problems
     inertials: dict[int, Inertial] = {}
     densities: dict[int, float] = {}
-    if (folder / DYNAMICS).is_file():
+    if files.is_present(folder / DYNAMICS):
         inertials, densities, dynamics_problems = read_dynamics(
             folder / DYNAMICS, DYNAMICS, spec.units, spec.links
         )
@@ -133,7 +134,7 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
         spec,
         _spec_label(folder),
         rows,
-        FRAMES if (folder / FRAMES).is_file() else _spec_label(folder),
+        FRAMES if files.is_present(folder / FRAMES) else _spec_label(folder),
         problems,
         inertials=inertials,
         meshes=meshes,
@@ -242,7 +243,7 @@ def _density_inertial(
 
 
 def _spec_label(folder: Path) -> str:
-    return SPEC_PYTHON if (folder / SPEC_PYTHON).is_file() else SPEC_YAML
+    return SPEC_PYTHON if files.is_present(folder / SPEC_PYTHON) else SPEC_YAML
 
 
 def _joints_from_cad(raw: object) -> bool:
@@ -251,8 +252,8 @@ def _joints_from_cad(raw: object) -> bool:
 
 
 def _read_spec(folder: Path) -> tuple[Any, list[Problem]]:
-    has_yaml = (folder / SPEC_YAML).is_file()
-    has_python = (folder / SPEC_PYTHON).is_file()
+    has_yaml = files.is_present(folder / SPEC_YAML)
+    has_python = files.is_present(folder / SPEC_PYTHON)
     if has_yaml and has_python:
         return None, [
             Problem(
@@ -267,6 +268,6 @@ def _read_spec(folder: Path) -> tuple[Any, list[Problem]]:
 
 
 def _frames_file_problems(folder: Path) -> list[Problem]:
-    if (folder / FRAMES).is_file():
+    if files.is_present(folder / FRAMES):
         return []
     return [Problem(str(folder), "", f"has no {FRAMES} (the frames exported from CAD)")]

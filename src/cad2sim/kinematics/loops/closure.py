@@ -235,7 +235,11 @@ class LoopClosure:
             P_b = np.matmul(cut.offset_b_T, poses[cut.b])
             R_W, p_W = W[:, :3], W[:, 3]
             # E = W^-1 P_b: R_E = R_W^T R_b, t_E = R_W^T (p_b - p_W); R_W[k] is row k, (3, N)
-            R_E = sum(R_W[k][:, None] * P_b[k, :3][None] for k in range(3))
+            R_E: Array = (
+                R_W[0][:, None] * P_b[0, :3][None]
+                + R_W[1][:, None] * P_b[1, :3][None]
+                + R_W[2][:, None] * P_b[2, :3][None]
+            )
             d = P_b[:, 3] - p_W
             residual[6 * c : 6 * c + 3] = sum(R_W[k] * d[k] for k in range(3))
             residual[6 * c + 3 : 6 * c + 6] = rotation_vector(R_E)

@@ -190,7 +190,7 @@ class AutoSolver:
         ok = np.ones(len(inputs), dtype=bool)
         for k in range(1, steps + 1):
             x, closed = self.newton(inputs * (k / steps), x, iterations=8 if k < steps else 12)
-            ok &= closed | (k == steps)  # the last step's answer is checked by the caller
+            ok &= np.logical_or(closed, k == steps)  # the caller checks the last step's answer
         x[~ok] = np.nan
         return x, ok
 
