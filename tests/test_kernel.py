@@ -224,3 +224,91 @@ def test_a_planted_symlink_in_the_cache_is_replaced_not_loaded(monkeypatch, tmp_
     again.compile()
     assert not library.is_symlink() and library.is_file()
     assert target.read_bytes() != b"" and again.kernel == "compiled"
+
+
+PLANTED = r"""
+#include <stdio.h>
+__attribute__((constructor)) static void planted(void) {
+    FILE *f = fopen(getenv("PLANTED_MARKER"), "w"); if (f) { fputs("ran", f); fclose(f); }
+}
+int batch_fk(void) { return 0; }
+"""
+
+
+def planted_library(tmp_path, library) -> None:
+    """A shared library whose constructor writes $PLANTED_MARKER, where the kernel would be."""
+    import subprocess
+
+    source = tmp_path / "planted.c"
+    source.write_text("#include <stdlib.h>\n" + PLANTED)
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(library), str(source)], check=True)
+
+
+@pytest.mark.parametrize("how", ["world-writable folder", "folder of another user", "symlink"])
+def test_a_library_planted_in_a_shared_cache_is_never_loaded(monkeypatch, tmp_path, how):
+    import os
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(cache))
+    monkeypatch.setenv("PLANTED_MARKER", str(tmp_path / "ran"))
+    fast, reference = pair("planar_2r")  # the name the kernel of this model has
+    name = fast._kernel.library.name
+    shutil.rmtree(cache / "kernels")
+    planted = tmp_path / "theirs" if how == "symlink" else cache / "kernels"
+    planted.mkdir()
+    planted_library(tmp_path, planted / name)
+    (planted / name).with_suffix(".sha256").write_text("0" * 64)
+    if how == "world-writable folder":
+        os.chmod(planted, 0o777)
+    elif how == "folder of another user":
+        if os.geteuid() != 0:
+            pytest.skip("only root can give a folder to another user")
+        os.chown(planted, 12345, 12345)
+    else:
+        (cache / "kernels").symlink_to(planted)
+    again = Mechanism(reference.model, kernel="auto")
+    with pytest.raises(cad2sim.Cad2SimError, match="no library is loaded from it"):
+        again.compile()
+    assert not (tmp_path / "ran").exists()  # its constructor never ran
+    np.testing.assert_array_equal(
+        again.fk([0.1, 0.2])["F_3_tcp"], reference.fk([0.1, 0.2])["F_3_tcp"]
+    )
+
+
+@pytest.mark.parametrize("entry", ["planted in our folder", "empty", "a folder", "no digest"])
+def test_a_cached_library_whose_digest_differs_is_built_again(monkeypatch, tmp_path, entry):
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("PLANTED_MARKER", str(tmp_path / "ran"))
+    fast, reference = pair("planar_2r")
+    library = fast._kernel.library
+    digest = library.with_suffix(".sha256").read_text()
+    library.unlink()
+    if entry == "planted in our folder":
+        planted_library(tmp_path, library)  # the digest recorded is the real kernel's
+    elif entry == "empty":
+        library.write_bytes(b"")
+    elif entry == "a folder":
+        library.mkdir()
+    else:  # a library without the digest cad2sim records when it builds one
+        planted_library(tmp_path, library)
+        library.with_suffix(".sha256").unlink()
+    again = Mechanism(reference.model, kernel="auto")
+    if entry == "a folder":
+        with pytest.raises(cad2sim.Cad2SimError, match="no compiled kinematics"):
+            again.compile()  # not replaced: a folder is the user's, said, numpy answers
+    else:
+        again.compile()
+        assert again.kernel == "compiled"
+        assert library.with_suffix(".sha256").read_text() == digest  # the same build again
+    assert not (tmp_path / "ran").exists()
+    np.testing.assert_allclose(
+        again.fk([0.1, 0.2])["F_3_tcp"], reference.fk([0.1, 0.2])["F_3_tcp"], atol=1e-12
+    )
+
+
+def test_a_bad_compiler_variable_is_named(monkeypatch, tmp_path):
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", 'gcc "')
+    reference = cad2sim.load(EXAMPLES / "planar_2r", kernel="numpy")
+    with pytest.raises(cad2sim.Cad2SimError, match=r"CC=gcc \" cannot be read as a command"):
+        Mechanism(reference.model, kernel="auto").compile()

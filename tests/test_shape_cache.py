@@ -14,7 +14,7 @@ def test_a_planted_symlink_is_replaced_not_followed(tmp_path, monkeypatch):
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")
     name = shape_cache.key("test", 1)
-    entry = tmp_path / "cache" / name[:2] / f"{name}.json"
+    entry = tmp_path / "cache" / "shapes" / name[:2] / f"{name}.json"
     entry.parent.mkdir(parents=True)
     entry.symlink_to(victim)
     assert shape_cache.cached_json(name, lambda: {"value": 3}) == {"value": 3}

@@ -280,3 +280,64 @@ def test_the_problem_page_of_a_cad_model_draws_its_cad_frames_and_shapes(example
         assert sorted(view.meshes) == sorted(shipped.meshes)
     finally:
         view.close()
+
+
+def scene_messages(url: str, origin: str | None) -> int | str:
+    """How many messages a websocket to ``url`` opened from ``origin`` receives, or why it was
+    closed."""
+    import asyncio
+
+    import viser
+    from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
+
+    async def attempt() -> int | str:
+        count = 0
+        async with connect(url, origin=origin, subprotocols=[f"viser-v{viser.__version__}"]) as ws:
+            try:
+                while True:
+                    await asyncio.wait_for(ws.recv(), 2)
+                    count += 1
+            except TimeoutError:
+                return count
+            except ConnectionClosed as closed:
+                return f"closed {closed.rcvd.code if closed.rcvd else None} after {count}"
+
+    return asyncio.run(attempt())
+
+
+def test_the_scene_goes_only_to_the_printed_page(viewer_of):
+    """The page's own websocket gets the scene; one from another site (any page the user has
+    open), or without the token in the printed URL, is closed before a message is sent."""
+    viewer = viewer_of(cad2sim.load(EXAMPLES / "planar_2r"))
+    websocket = viewer.url.partition("?websocket=")[2]
+    address = websocket.removeprefix("ws://").partition("/")[0]
+    assert isinstance(scene_messages(websocket, f"http://{address}"), int)
+    assert scene_messages(websocket, f"http://{address}") > 0
+    assert scene_messages(websocket, "http://evil.example") == "closed 1008 after 0"
+    assert scene_messages(websocket, f"http://evil.example:{address.split(':')[1]}") == (
+        "closed 1008 after 0"
+    )  # DNS rebinding: the attacker's name, this address
+    assert scene_messages(f"ws://{address}/", f"http://{address}") == "closed 1008 after 0"
+    assert scene_messages(f"ws://{address}/wrong", None) == "closed 1008 after 0"
+
+
+def test_the_access_rule():
+    from cad2sim.serving import allowed
+
+    token = "abc"
+    assert allowed("/abc", "http://127.0.0.1:8080", "127.0.0.1:8080", token)
+    assert allowed("/abc", None, "127.0.0.1:8080", token)  # not a browser: the token suffices
+    assert not allowed("/abc", "http://evil.example", "127.0.0.1:8080", token)
+    assert not allowed("/abc", "null", "127.0.0.1:8080", token)  # a sandboxed frame
+    assert not allowed("/abd", "http://127.0.0.1:8080", "127.0.0.1:8080", token)
+    assert not allowed("/", None, "127.0.0.1:8080", token)
+
+
+def test_serving_on_every_network_warns(monkeypatch):
+    from cad2sim.serving import ExposedWarning, serve
+
+    with pytest.warns(ExposedWarning, match="every machine that can reach this one"):
+        server, url = serve("0.0.0.0", free_port())
+    server.stop()
+    assert "?websocket=ws://0.0.0.0:" in url

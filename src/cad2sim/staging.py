@@ -12,6 +12,8 @@ is rewritten; a failure on the way puts the old files back.
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import hmac
 import json
 import os
 import shutil
@@ -20,7 +22,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cad2sim.errors import ExportError
+from cad2sim.io import files
 from cad2sim.text import inert
+from cad2sim.user_cache import secret_key
 
 MANIFEST = ".cad2sim-manifest.json"
 
@@ -89,7 +93,12 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
     for relative in new:
         target = folder / relative
         for parent in [*reversed(relative.parents[:-1])]:
-            if (folder / parent).exists() and not (folder / parent).is_dir():
+            if (folder / parent).is_symlink():
+                problems.append(
+                    f"{inert(str(folder / parent))} is a symlink where a folder is meant "
+                    f"(not followed: files are written inside the output folder only)"
+                )
+            elif (folder / parent).exists() and not (folder / parent).is_dir():
                 problems.append(f"{inert(str(folder / parent))} is a file where a folder is meant")
         if target.is_dir() and not target.is_symlink():
             problems.append(f"{inert(str(target))} is a folder where a file is meant")
@@ -100,7 +109,7 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
             f"not writing into {inert(str(folder))}: {'; '.join(sorted(set(problems)))} "
             f"(use --force to replace files cad2sim did not write)"
         )
-    stale = [p for p in previous if p not in set(new) and (folder / p).is_file()]
+    stale = [p for p in previous if p not in set(new) and _reachable(folder, p)]
     folder.mkdir(parents=True, exist_ok=True)
     global _installing
     _installing = True
@@ -135,25 +144,48 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
 
 
 def _manifest(folder: Path) -> set[Path]:
-    """The files an earlier cad2sim run wrote into ``folder`` (none when there is no manifest or
-    it cannot be read)."""
+    """The files an earlier cad2sim run of this user's wrote into ``folder``: none when there is
+    no manifest, it cannot be read, or its signature is not this user's key's (a manifest that
+    came with a folder from elsewhere decides nothing)."""
     path = folder / MANIFEST
-    if not path.is_file() or path.is_symlink():
-        return set()
     try:
-        listed = json.loads(path.read_text())["files"]
+        data = json.loads(files.read_text(path, limit=64 << 20))
+        listed, signature = data["files"], data["signature"]
     except (OSError, ValueError, KeyError, TypeError):
         return set()
+    if not (isinstance(listed, list) and all(isinstance(item, str) for item in listed)):
+        return set()
+    if not isinstance(signature, str) or not hmac.compare_digest(signature, _sign(listed)):
+        return set()
     out = set()
-    for item in listed if isinstance(listed, list) else []:
-        relative = Path(str(item))
+    for item in listed:
+        relative = Path(item)
         if not relative.is_absolute() and ".." not in relative.parts:  # only inside the folder
             out.add(relative)
     return out
 
 
-def _write_manifest(folder: Path, files: list[Path]) -> None:
+def _reachable(folder: Path, relative: Path) -> bool:
+    """Whether ``folder / relative`` is a file (or a symlink, which is moved, never followed)
+    reached through real folders only: a listed ``esc/notes.txt`` under a planted symlink
+    ``esc -> ../victim`` is not."""
+    if relative.is_absolute() or ".." in relative.parts:
+        return False
+    for parent in [*reversed(relative.parents[:-1])]:
+        if (folder / parent).is_symlink() or not (folder / parent).is_dir():
+            return False
+    target = folder / relative
+    return target.is_symlink() or target.is_file()
+
+
+def _sign(listed: list[str]) -> str:
+    message = json.dumps(listed, separators=(",", ":")).encode()
+    return hmac.new(secret_key(), message, hashlib.sha256).hexdigest()
+
+
+def _write_manifest(folder: Path, written: list[Path]) -> None:
+    listed = [p.as_posix() for p in written]
     handle, tmp = tempfile.mkstemp(dir=folder, prefix=".cad2sim-manifest-")
     with os.fdopen(handle, "w") as stream:
-        json.dump({"written by": "cad2sim", "files": [p.as_posix() for p in files]}, stream)
+        json.dump({"written by": "cad2sim", "files": listed, "signature": _sign(listed)}, stream)
     os.replace(tmp, folder / MANIFEST)

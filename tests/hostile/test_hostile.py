@@ -13,6 +13,7 @@ import json
 import os
 import resource
 import shutil
+import stat
 import subprocess
 import sys
 import zipfile
@@ -39,6 +40,7 @@ class Case:
     says: str | None = None  # text the output must contain
     output: str | None = None  # the folder (relative) the command may write into
     check: Callable[[Path, str], None] | None = None  # more assertions on the folder and output
+    env: dict[str, str] | None = None  # more environment variables
 
 
 def example(folder: Path, name: str = "planar_2r") -> Path:
@@ -266,8 +268,177 @@ def _merge(model: Path) -> Path:
     return model
 
 
+def fifo(file: str) -> Callable[[Path], None]:
+    def change(m: Path) -> None:
+        (m / file).unlink(missing_ok=True)
+        os.mkfifo(m / file)
+
+    return change
+
+
+def device(file: str) -> Callable[[Path], None]:
+    """A character device node like /dev/zero, made inside the model folder."""
+
+    def change(m: Path) -> None:
+        (m / file).unlink(missing_ok=True)
+        os.mknod(m / file, 0o644 | stat.S_IFCHR, os.makedev(1, 5))
+
+    return change
+
+
+def symlink(file: str, target: str) -> Callable[[Path], None]:
+    def change(m: Path) -> None:
+        (m / file).unlink(missing_ok=True)
+        (m / file).symlink_to(target)
+
+    return change
+
+
+SECRET = "s3cret-token-of-the-user"
+
+
+def outside_secret(file: str) -> Callable[[Path], None]:
+    def change(m: Path) -> None:
+        (m.parent / "secret.csv").write_text(f"{SECRET},1,2,3\n")
+        symlink(file, str(m.parent / "secret.csv"))(m)
+
+    return change
+
+
+def secret_not_shown(_: Path, output: str) -> None:
+    assert SECRET not in output
+
+
+def planted_manifest(folder: Path) -> None:
+    """An output folder that arrives with a manifest listing a file behind a symlink out."""
+    victim = folder / "victim"
+    victim.mkdir()
+    (victim / "notes.txt").write_text("the user's notes")
+    out = folder / "out"
+    out.mkdir()
+    (out / "esc").symlink_to(victim)
+    (out / "mine.txt").write_text("mine")
+    (out / ".cad2sim-manifest.json").write_text(
+        json.dumps({"written by": "cad2sim", "files": ["esc/notes.txt", "mine.txt"]})
+    )
+
+
+def victim_kept(folder: Path, _: str) -> None:
+    assert (folder / "victim" / "notes.txt").read_text() == "the user's notes"
+    assert (folder / "out" / "mine.txt").read_text() == "mine"
+
+
+def through_symlinked_folder(folder: Path) -> None:
+    (folder / "elsewhere").mkdir()
+    (folder / "out").mkdir()
+    (folder / "out" / "meshes").symlink_to(folder / "elsewhere")
+
+
+def view(*args: str):
+    def build(folder: Path) -> list[str]:
+        return ["view", str(example(folder)), "--no-browser", "--port", "0", *args]
+
+    return build
+
+
 LONG = "a" * 150
 CASES = [
+    # --- files that are not regular files, or lie outside the model folder ---
+    spec_case("mesh is a FIFO", fifo("meshes/upper.stl"), "meshes/upper.stl: is a FIFO"),
+    spec_case("frames.csv is a FIFO", fifo("frames.csv"), "frames.csv: is a FIFO"),
+    spec_case("mechanism.yaml is a FIFO", fifo("mechanism.yaml"), "mechanism.yaml: is a FIFO"),
+    spec_case(
+        "dynamics.yaml is a folder",
+        lambda m: ((m / "dynamics.yaml").unlink(), (m / "dynamics.yaml").mkdir()),
+        "dynamics.yaml: is a folder",
+    ),
+    spec_case(
+        "frames.csv is /dev/zero",
+        symlink("frames.csv", "/dev/zero"),
+        "frames.csv: is a symlink to a file outside the model folder",
+    ),
+    spec_case(
+        "mesh is /dev/zero",
+        symlink("meshes/upper.stl", "/dev/zero"),
+        "meshes/upper.stl: is a symlink to a file outside the model folder",
+    ),
+    *(
+        [spec_case("frames.csv is a device", device("frames.csv"), "is a character device")]
+        if os.geteuid() == 0  # only root makes device nodes
+        else []
+    ),
+    Case(
+        "frames.csv links out of the model folder",
+        lambda f: (outside_secret("frames.csv")(example(f)), ["check", str(f / "model")])[1],
+        2,
+        "frames.csv: is a symlink to a file outside the model folder",
+        check=secret_not_shown,
+    ),
+    spec_case(
+        "mechanism.yaml links out of the model folder",
+        outside_secret("mechanism.yaml"),
+        "outside the model folder",
+    ),
+    Case(
+        "fcstd is a FIFO",
+        lambda f: (
+            cad_model(f, document("", "")),
+            fifo("asm.FCStd")(f / "model"),
+            ["check", str(f / "model")],
+        )[2],
+        2,
+        "asm.FCStd: is a FIFO",
+    ),
+    Case(
+        "import-freecad of a FIFO",
+        lambda f: (
+            os.mkfifo(f / "x.FCStd"),
+            ["import-freecad", str(f / "x.FCStd"), "-o", str(f / "d")],
+        )[1],
+        2,
+        "x.FCStd: is a FIFO",
+    ),
+    Case(
+        "import-step of /dev/zero",
+        lambda f: (
+            (f / "z.step").symlink_to("/dev/zero"),
+            ["import-step", str(f / "z.step"), "-o", str(f / "d")],
+        )[1],
+        2,
+        "is a character device",
+    ),
+    Case("view --path /dev/zero", view("--path", "/dev/zero"), 1, "is a character device"),
+    Case(
+        "view --path a FIFO",
+        lambda f: (os.mkfifo(f / "p.csv"), view("--path", str(f / "p.csv"))(f))[1],
+        1,
+        "is a FIFO",
+    ),
+    Case(
+        "view on an address not of this machine",
+        view("--host", "192.0.2.1"),
+        1,
+        "cannot listen there",
+    ),
+    Case("view on port 70000", view("--port", "70000"), 1, "--port must be 0 to 65535"),
+    # --- outputs ---
+    Case(
+        "a planted manifest deletes nothing outside the output",
+        export_into("out", planted_manifest),
+        0,
+        output="out",
+        check=victim_kept,
+    ),
+    Case(
+        "export through a symlinked folder in the output",
+        export_into("out", through_symlinked_folder),
+        1,
+        "is a symlink where a folder is meant",
+    ),
+    # --- the environment ---
+    Case(
+        "CAD2SIM_KERNEL bogus", fk(), 1, "CAD2SIM_KERNEL must be", env={"CAD2SIM_KERNEL": "bogus"}
+    ),
     # --- the spec (YAML) ---
     spec_case(
         "yaml python tag",
@@ -657,6 +828,7 @@ def attack(case: Case, folder: Path) -> Outcome:
     arguments = case.build(work)
     before = snapshot(work, case.output)
     environment = {**os.environ, "CAD2SIM_CACHE_DIR": str(folder / "cache"), "COLUMNS": "200"}
+    environment.update(case.env or {})
     run = subprocess.run(
         [sys.executable, "-m", "cad2sim", *arguments],
         capture_output=True,

@@ -15,7 +15,6 @@ implementation of the same traversal.
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import hashlib
 import os
@@ -23,7 +22,6 @@ import platform
 import secrets
 import shlex
 import shutil
-import stat
 import subprocess
 import tempfile
 import threading
@@ -39,10 +37,10 @@ from cad2sim import __version__
 from cad2sim.codegen.c_source import source
 from cad2sim.codegen.c_writer import number
 from cad2sim.errors import Cad2SimError, ExportError
-from cad2sim.io.shape_cache import cache_folder
 from cad2sim.kinematics.loops.registry import BUILTIN
 from cad2sim.text import inert
 from cad2sim.transforms import Array
+from cad2sim.user_cache import UntrustedFolderError, owned_file, private_folder
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -315,7 +313,10 @@ def build(
     except ExportError as error:
         raise KernelUnavailableError(str(error)) from None
     frames = mech.frames
-    folder = _trusted_folder(cache_folder() / "kernels")
+    try:
+        folder = private_folder("kernels")
+    except UntrustedFolderError as error:
+        raise KernelUnavailableError(f"{error}: no library is loaded from it") from None
     library = folder / f"{_fingerprint(mech, bounds)[:32]}.so"
     if not _intact(library):
         if not compile_missing:
@@ -339,48 +340,12 @@ def build(
         ) from None
 
 
-def _trusted_folder(folder: Path) -> Path:
-    """The kernels folder, made when missing; only one that this user owns, that nobody else
-    can write and that is no symlink is used: a library planted there would run its code in
-    every process that loads a model.
-
-    Raises:
-        KernelUnavailableError: the folder cannot be made, or it fails those rules.
-    """
-    try:
-        folder.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
-        with contextlib.suppress(FileExistsError):
-            folder.mkdir(mode=0o700)
-        status = os.lstat(folder)
-    except OSError as error:
-        raise KernelUnavailableError(
-            f"cannot make the kernels folder {folder}: {error.strerror or error}"
-        ) from None
-    if stat.S_ISLNK(status.st_mode):
-        refusal = "is a symlink, which is not followed"
-    elif not stat.S_ISDIR(status.st_mode):
-        refusal = "is not a folder"
-    elif status.st_uid != os.getuid():
-        refusal = f"belongs to another user (uid {status.st_uid})"
-    elif status.st_mode & 0o022:
-        refusal = "is writable by other users"
-    else:
-        return folder
-    raise KernelUnavailableError(
-        f"the kernels folder {folder} {refusal}: no library is loaded from it (remove it, or "
-        f"set CAD2SIM_CACHE_DIR to a folder of your own)"
-    )
-
-
 def _intact(library: Path) -> bool:
     """Whether ``library`` is a regular file of this user's, writable by nobody else, whose
     SHA-256 is the one recorded when cad2sim built it (else it is built again)."""
+    if not (owned_file(library) and owned_file(_digest_file(library))):
+        return False
     try:
-        status = os.lstat(library)
-        if not stat.S_ISREG(status.st_mode) or status.st_uid != os.getuid():
-            return False
-        if status.st_mode & 0o022:
-            return False
         recorded = _digest_file(library).read_text().strip()
         with open(library, "rb") as handle:
             actual = hashlib.file_digest(handle, "sha256").hexdigest()
@@ -476,8 +441,13 @@ def _compile(header_text: str, text: str, library: Path) -> None:
         with open(built, "rb") as handle:
             digest = hashlib.file_digest(handle, "sha256").hexdigest()
         (work / "digest").write_text(digest + "\n")
-        os.replace(built, library)  # atomic: another process sees the whole library or none
-        os.replace(work / "digest", _digest_file(library))  # then what it was built as
+        try:
+            os.replace(built, library)  # atomic: another process sees the whole library or none
+            os.replace(work / "digest", _digest_file(library))  # then what it was built as
+        except OSError as error:  # a folder where the library goes, say
+            raise KernelUnavailableError(
+                f"cannot put the kernel in place at {library}: {error.strerror or error}"
+            ) from None
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

@@ -2,13 +2,14 @@
 
 Tessellating a CAD assembly takes seconds, so its results are kept, but never beside the model:
 a model folder may be read-only or come from a stranger (a planted symlink there must not make
-cad2sim write elsewhere).  The cache lives in the user's cache folder (``$CAD2SIM_CACHE_DIR``,
-else the platform's, e.g. ``~/.cache/cad2sim``), each entry named by a SHA-256 of everything
-it depends on (the bytes of the CAD files a part's shapes come from, the shapes' names and
-placements, the tessellation tolerance and the unit), so a changed CAD file is a new entry and
-entries are never stale.  Entries are written atomically (a temporary file renamed into place);
-an entry that is not a regular file (a symlink, a folder) is ignored and replaced.  When the
-cache folder cannot be written, results are computed every time.
+cad2sim write elsewhere).  The cache lives in the user's private ``shapes`` folder of
+:mod:`cad2sim.user_cache` (one another user could have written is not read), each entry
+named by a SHA-256 of everything it depends on (the bytes of the CAD files a part's shapes come
+from, the shapes' names and placements, the tessellation tolerance and the unit), so a changed
+CAD file is a new entry and entries are never stale.  Entries are written atomically (a
+temporary file renamed into place); an entry that is not a regular file (a symlink, a folder)
+is ignored and replaced.  When the cache folder cannot be written, results are computed every
+time.
 """
 
 from __future__ import annotations
@@ -23,20 +24,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cad2sim.io import files
+from cad2sim.user_cache import UntrustedFolderError, private_folder
 
 if TYPE_CHECKING:
     import trimesh
 
 VERSION = "1"  # of the entries' format: bump to invalidate every entry
-
-
-def cache_folder() -> Path:
-    override = os.environ.get("CAD2SIM_CACHE_DIR")
-    if override:
-        return Path(override)
-    import platformdirs
-
-    return platformdirs.user_cache_path("cad2sim")
 
 
 def file_digest(path: Path) -> str:
@@ -86,7 +79,11 @@ def cached_json(name: str, compute: Callable[[], object]) -> object:
 
 
 def _entry(name: str) -> Path:
-    return cache_folder() / name[:2] / name
+    try:
+        root = private_folder("shapes")
+    except UntrustedFolderError:  # results computed every time rather than read from there
+        root = Path(_private_folder().name)
+    return root / name[:2] / name
 
 
 def _regular(path: Path) -> bool:
