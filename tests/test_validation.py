@@ -419,3 +419,30 @@ def test_idle_must_be_a_variable_of_the_loop(example_copy):
     assert_reported(model.folder, "idle q_1_2 must be a variable of its joints and not an input")
     model.replace(SPEC, "idle: [q_1_2]", "idle: []")
     assert_reported(model.folder, "so 2 degree(s) of freedom, but 1 input(s) (q_1_2) and 0 idle")
+
+
+@pytest.mark.parametrize(
+    ("written", "value"),
+    [("2e-06", 2e-06), ("1E3", 1000.0), (".5", 0.5), ("-0.", -0.0), ("1_000", 1000),
+     ("1.5e+3", 1500.0), ("3", 3), ("-2.5E-2", -0.025)],
+)  # fmt: skip
+def test_numbers_in_every_form_programs_write_them(tmp_path, written, value):
+    from cad2sim.io.spec_yaml import read_yaml
+
+    (tmp_path / "x.yaml").write_text(f"mass: {written}\nname: '2e-06'\n")
+    data, problems = read_yaml(tmp_path / "x.yaml", "x.yaml")
+    assert not problems and data["mass"] == value and isinstance(data["mass"], int | float)
+    assert data["name"] == "2e-06"  # quoted: still a string
+
+
+def test_an_exponent_mass_is_read_as_the_number_it_is(tmp_path):
+    import shutil
+
+    from conftest import EXAMPLES
+
+    model = tmp_path / "m"
+    shutil.copytree(EXAMPLES / "planar_2r", model)
+    dynamics = model / "dynamics.yaml"
+    dynamics.write_text(dynamics.read_text().replace("mass: 4.8384", "mass: 48384E-4", 1))
+    mech = cad2sim.load(model)
+    assert mech.model.inertials[1].mass == pytest.approx(4.8384, rel=1e-15)

@@ -235,6 +235,15 @@ def draft(label_edit: Callable[[str], str], *, existing: bool = False):
     return build
 
 
+def assert_short_names(spec: Path) -> None:
+    import yaml
+
+    data = yaml.safe_load(spec.read_text())
+    names = [*data["links"].values(), data["name"]]
+    assert all(len(name) <= 100 for name in names), names
+    assert any(name.startswith("axisaaaa") for name in names), names
+
+
 def no_substructure_injected(folder: Path, _: str) -> None:
     spec = (folder / "draft" / "mechanism.yaml").read_text()
     assert "\nsubstructures" not in spec
@@ -453,6 +462,16 @@ CASES = [
         "yaml integer too large",
         replace("mechanism.yaml", "velocity: 180", "velocity: 1" + "0" * 400),
         "too large for a number",
+    ),
+    spec_case(
+        "yaml integer of 5000 digits",
+        replace("mechanism.yaml", "velocity: 180", "velocity: " + "9" * 5000),
+        "an integer of 5000 digits is too large for a number",
+    ),
+    spec_case(
+        "end effector based on true",
+        append("end_effectors: {F_3_tcp: {base: true}}\n"),
+        "base must be a link (number or name), found True",
     ),
     spec_case(
         "yaml nan limit",
@@ -731,6 +750,13 @@ CASES = [
         0,
         output="draft",
         check=no_substructure_injected,
+    ),
+    Case(
+        "draft of a part with a 150-character label",
+        draft(lambda d: d.replace('<String value="axis"/>', f'<String value="axis{LONG}"/>', 1)),
+        0,
+        output="draft",
+        check=lambda f, _: assert_short_names(f / "draft" / "mechanism.yaml"),
     ),
     Case(
         "draft of a document without parts",

@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from cad2sim.errors import Cad2SimError, ModelError
-from cad2sim.io.cad_names import identifier, unique
+from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.freecad import PARENT_ASSEMBLY
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_attachments import Attachment, motion, read_attachments
@@ -102,9 +102,7 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
             if source in used:
                 continue
             used.add(source)
-            label = identifier(lcs)
-            if not label[0].isalpha():
-                label = f"lcs_{label}"
+            label = frame_suffix(lcs)
             frame = f"F_{number.get(node, 1)}_{label}"
             while frame in frames:
                 frame += "_"

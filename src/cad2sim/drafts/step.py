@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cad2sim.drafts.freecad import fixed_draft
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.cad_names import identifier, unique
+from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.freecad_shapes import shapes_mesh
 from cad2sim.io.occ import ocp_available
 from cad2sim.io.step import StepPart, named_placements, read_step
@@ -59,7 +59,7 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
     interest: dict[str, Array] = {}
     used = {f"F_1_{k}_{j}" for k in range(2, len(names) + 1) for j in (1, k)}
     for name, pose in placed.items():
-        frame = f"F_1_{identifier(name)}"
+        frame = f"F_1_{frame_suffix(name, 'cs')}"
         while frame in used:
             frame += "_"
         used.add(frame)

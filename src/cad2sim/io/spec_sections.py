@@ -179,10 +179,8 @@ def parse_end_effectors(
             r.add(where, f"expected {{base, direction}}, found {shown(body)}")
             continue
         r.unknown_keys(dict(body), ("base", "direction"), where)
-        base = body.get("base", 1)
-        base = by_name.get(base, base)
-        if base not in by_name.values():
-            r.add(where, f"base must be a link (number or name), found {shown(body.get('base'))}")
+        base = r.link(body.get("base", 1), by_name, where, "base")
+        if base is None:
             continue
         direction = r.vector(body.get("direction", [0, 0, 1]), 3, where, "direction")
         if direction is None:
@@ -191,7 +189,7 @@ def parse_end_effectors(
         if norm == 0:
             r.add(where, "direction must not be zero")
             continue
-        out.append(EndEffector(str(frame), int(str(base)), frozen(np.array(direction) / norm)))
+        out.append(EndEffector(str(frame), base, frozen(np.array(direction) / norm)))
     return tuple(out)
 
 

@@ -3,11 +3,15 @@
 Only plain YAML is accepted: a tag that would construct a Python object or run code is reported
 as an error and never executed.  Duplicate keys, which PyYAML silently overwrites, and keys that
 are lists or mappings are errors too; merge keys (``<<: *defaults``) are standard and resolved.
+Numbers are YAML 1.1's plus exponent forms without a point or a signed exponent (``2e-06``,
+``1E3``): ``1_000``, ``.5``, ``-0.``, ``1.5e+3`` and ``.inf``/``.nan`` (refused where a finite
+number is meant) as YAML 1.1 reads them.
 Inputs are bounded: alias bombs and thousands of nesting levels are refused with a message.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +21,7 @@ from cad2sim.errors import Problem
 from cad2sim.io import files
 from cad2sim.text import shown
 
+MAX_DIGITS = 400  # of an integer: far beyond any float, far below Python's int() limit
 MAX_VALUES = 100_000  # values a YAML input may expand to: a spec has hundreds, an alias bomb 1e9
 
 
@@ -48,6 +53,27 @@ class _StrictLoader(yaml.SafeLoader):
             seen[key] = line
         self.flatten_mapping(node)  # merge keys (<<: *defaults) are standard YAML
         return super().construct_mapping(node, deep=deep)
+
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        """An integer; one of thousands of digits is refused before Python's int() is."""
+        digits = sum(c.isdigit() for c in str(node.value))
+        if digits > MAX_DIGITS:
+            raise yaml.constructor.ConstructorError(
+                None,
+                None,
+                f"an integer of {digits} digits is too large for a number",
+                node.start_mark,
+            )
+        return super().construct_yaml_int(node)  # type: ignore[no-untyped-call]
+
+
+# YAML 1.1 (PyYAML) reads a float only with a decimal point and a signed exponent: 2e-06 and 1E3,
+# as mass tools and other programs write them, would be strings.  They are numbers here too.
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789.")
+)
 
 
 def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:

@@ -7,6 +7,7 @@ over a file reports everything wrong with it.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 from cad2sim.errors import Problem
 from cad2sim.text import shown
@@ -36,6 +37,16 @@ class Reporter:
             self.add(where, f"{what} must be finite, found {shown(value)}")
             return None
         return number
+
+    def link(self, value: object, by_name: Mapping[str, int], where: str, what: str) -> int | None:
+        """A link given by number or name, as its number; ``true`` is no link (booleans are
+        ints in Python, so ``True == 1`` would silently mean the base)."""
+        if isinstance(value, str) and value in by_name:
+            return by_name[value]
+        if isinstance(value, int) and not isinstance(value, bool) and value in by_name.values():
+            return value
+        self.add(where, f"{what} must be a link (number or name), found {shown(value)}")
+        return None
 
     def vector(self, value: object, size: int, where: str, what: str) -> list[float] | None:
         """``value`` as a list of ``size`` finite floats."""
