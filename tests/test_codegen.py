@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import math
 import os
 import shutil
@@ -242,3 +243,41 @@ def test_a_loop_that_cannot_be_assembled_returns_1_and_nan(tmp_path):
         assert getattr(lib, f"{name}_fk_frame")(pointer(q), 0, pointer(T[0])) == code
         assert getattr(lib, f"{name}_jacobian")(pointer(q), 0, pointer(J)) == code
         assert np.isnan(T).all() == bool(code) and np.isnan(J).all() == bool(code)
+
+
+@pytest.mark.skipif(shutil.which("g++") is None, reason="no C++ compiler (g++)")
+@pytest.mark.parametrize("model_name", ["6dof", "int", "sin", "namespace", "Robot"])
+def test_any_model_name_gives_code_that_compiles(model_name, tmp_path, rng):
+    """A model named like a number, a keyword or a libm function still gives valid C and C++
+    (the prefix and namespace get ``m_``), which computes the same poses."""
+    from cad2sim.codegen import c_identifier
+
+    source = cad2sim.load(EXAMPLES / "scara")
+    mech = cad2sim.Mechanism(dataclasses.replace(source.model, name=model_name))
+    name = c_identifier(model_name)
+    assert name == (model_name.lower() if model_name == "Robot" else f"m_{model_name}")
+    lib, _ = built_from(mech, tmp_path / "c", name)
+    q = mech.sample(1, rng)[0]
+    T = np.zeros((len(mech.frames), 16))
+    status = lib[f"{name}_fk"](
+        np.ascontiguousarray(q).ctypes.data_as(ctypes.c_void_p), T.ctypes.data_as(ctypes.c_void_p)
+    )
+    assert status == 0
+    np.testing.assert_allclose(T[-1].reshape(4, 4), mech.fk(q)[mech.frames[-1]], atol=1e-12)
+    write_c(mech, tmp_path / "cpp", lang="cpp")
+    dof = f"{name}::{name.upper()}_DOF"
+    (tmp_path / "cpp" / "main.cpp").write_text(
+        f'#include "{name}_kinematics.hpp"\nint main() {{ return {dof} == 4 ? 0 : 1; }}\n'
+    )
+    run = subprocess.run(
+        ["g++", "-std=c++17", "-Wall", "-Wextra", "-pedantic", "-Werror", "-o",
+         str(tmp_path / "main"), str(tmp_path / "cpp" / "main.cpp")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert subprocess.run([str(tmp_path / "main")]).returncode == 0
+
+
+def built_from(mech, folder, name):
+    write_c(mech, folder)
+    return built(folder, name)

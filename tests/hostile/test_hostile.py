@@ -571,6 +571,42 @@ CASES = [
         "x='nan' is not finite",
     ),
     spec_case(
+        "frames at 1.7e308",
+        replace("frames.csv", "F_3_tcp,550.000000", "F_3_tcp,-1.7e308"),
+        "lies 1.7e+308 mm from the origin",
+    ),
+    Case(
+        "fk of frames at 1.7e308",
+        lambda f: (
+            replace("frames.csv", "F_3_tcp,550.000000", "F_3_tcp,1.7e308")(example(f)),
+            ["fk", str(f / "model")],
+        )[1],
+        2,
+        "from the origin",
+    ),
+    Case(
+        "codegen into the model folder",
+        lambda f: ["codegen", str(example(f)), "-o", str(f / "model" / "gen")],
+        1,
+        "inside the model folder",
+    ),
+    Case(
+        "doc into the model folder",
+        lambda f: ["doc", str(example(f)), "-o", str(f / "model" / "doc")],
+        1,
+        "inside the model folder",
+    ),
+    Case(
+        "codegen over a user's file with force",
+        lambda f: (
+            (f / "gen").mkdir(),
+            (f / "gen" / "planar_2r_kinematics.c").write_text("mine"),
+            ["codegen", str(example(f)), "-o", str(f / "gen"), "--force"],
+        )[2],
+        0,
+        output="gen",
+    ),
+    spec_case(
         "frames not a number",
         replace("frames.csv", "F_3_tcp,550.000000", "F_3_tcp,abc"),
         "x='abc' is not a number",

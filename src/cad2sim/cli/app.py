@@ -109,6 +109,9 @@ def _run(action: Callable[[], T]) -> T:
         raise typer.Exit(1) from None
 
 
+ForceOption = Annotated[
+    bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
+]
 TrustOption = Annotated[
     bool,
     typer.Option(

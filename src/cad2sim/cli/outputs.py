@@ -12,6 +12,7 @@ import typer
 from rich.markup import escape
 
 from cad2sim.cli.app import (
+    ForceOption,
     ModelArg,
     TrustOption,
     _factors,
@@ -45,9 +46,7 @@ def export(
     trust: TrustOption = False,
     to: Annotated[list[str] | None, _formats_option(list(FORMATS))] = None,
     output: OutputFolder = Path("out"),
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
-    ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Write the model for simulators (URDF, MJCF, ...) with its meshes, SI units."""
     formats = _run(lambda: parse_formats(to or ["all"]))
@@ -133,13 +132,14 @@ def doc(
     trust: TrustOption = False,
     output: OutputFolder = Path("doc"),
     pdf: Annotated[bool, typer.Option("--pdf", help="Also compile it with pdflatex.")] = False,
+    force: ForceOption = False,
 ) -> None:
     """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures)."""
     from cad2sim.report.latex import write_report
 
     mech = load_model(model, trust)
     with err.status(f"writing the report of {mech.name}" + (" and compiling it" if pdf else "")):
-        report = _run(lambda: write_report(mech, output, pdf=pdf))
+        report = _run(lambda: write_report(mech, output, pdf=pdf, force=force))
     out.print(f"tex: {escape(inert(str(report.tex)))}")
     out.print(f"figures: {len(report.figures)} in {escape(inert(str(report.tex.parent)))}")
     if report.pdf is not None:
@@ -243,6 +243,7 @@ def codegen(
     lang: Annotated[
         str, typer.Option("--lang", metavar="c|cpp", help="C99 (.h + .c) or header-only C++17.")
     ] = "c",
+    force: ForceOption = False,
 ) -> None:
     """Write the model's forward kinematics and Jacobians as dependency-free C or C++ source."""
     from cad2sim.codegen import write_c
@@ -250,7 +251,7 @@ def codegen(
     mech = load_model(model, trust)
     wanted = [f.strip() for f in frames.split(",") if f.strip()] or None
     with err.status(f"generating the kinematics of {mech.name}"):
-        written = _run(lambda: write_c(mech, output, wanted, lang))
+        written = _run(lambda: write_c(mech, output, wanted, lang, force))
     for path in written:
         out.print(f"{path.suffix[1:]}: {escape(inert(str(path)))}")
 
@@ -266,9 +267,7 @@ def import_step_command(
         ),
     ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
-    ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Draft a model folder (frames.csv, mechanism.yaml, meshes) from STEP files."""
     from cad2sim.drafts.step import import_step
@@ -287,9 +286,7 @@ def import_freecad_command(
         ),
     ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace files in the folder cad2sim did not write.")
-    ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Draft a model folder (frames.csv, mechanism.yaml, meshes) from a FreeCAD assembly."""
     from cad2sim.drafts.freecad import import_freecad

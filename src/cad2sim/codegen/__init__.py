@@ -38,30 +38,69 @@ from cad2sim.errors import ExportError
 from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
-from cad2sim.staging import install, staged
+from cad2sim.staging import check_output, install, staged
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
     from cad2sim.model.model import Substructure
 
 CLOSED_FORMS = (Parallelogram, FourBar, SliderCrank)  # exact, tried in this order
+# Names a generated prefix or namespace must not take: C and C++ keywords, and what <math.h>,
+# <stdlib.h>, <string.h> and <stddef.h> declare at file scope (a namespace `sin` clashes)
+RESERVED = frozenset(
+    {
+        "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
+        "case", "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept",
+        "const", "consteval", "constexpr", "constinit", "const_cast", "continue", "co_await",
+        "co_return", "co_yield", "decltype", "default", "delete", "do", "double", "dynamic_cast",
+        "else", "enum", "explicit", "export", "extern", "false", "float", "for", "friend", "goto",
+        "if", "inline", "int", "long", "mutable", "namespace", "new", "noexcept", "not", "not_eq",
+        "nullptr", "operator", "or", "or_eq", "private", "protected", "public", "register",
+        "reinterpret_cast", "requires", "restrict", "return", "short", "signed", "sizeof",
+        "static", "static_assert", "static_cast", "struct", "switch", "template", "this",
+        "thread_local", "throw", "true", "try", "typedef", "typeid", "typename", "union",
+        "unsigned", "using", "virtual", "void", "volatile", "wchar_t", "while", "xor", "xor_eq",
+        "std", "main", "errno", "assert", "abs", "acos", "asin", "atan", "atan2", "cbrt", "ceil",
+        "cos", "cosh", "exp", "exp2", "fabs", "floor", "fma", "fmax", "fmin", "fmod", "frexp",
+        "hypot", "ldexp", "log", "log10", "log2", "modf", "nan", "pow", "round", "sin", "sinh",
+        "sqrt", "tan", "tanh", "trunc", "abort", "atexit", "atof", "atoi", "calloc", "div",
+        "exit", "free", "getenv", "malloc", "qsort", "rand", "realloc", "system", "memcpy",
+        "memmove", "memset", "strcmp", "strcpy", "strlen", "offsetof", "size_t", "ptrdiff_t",
+        "NULL",
+    }
+)  # fmt: skip
+
+
+def c_identifier(name: str) -> str:
+    """The model's name as the generated code's prefix and namespace: lower case, and a valid
+    C and C++ identifier that clashes with no keyword or library name (``6dof`` -> ``m_6dof``,
+    ``int`` -> ``m_int``)."""
+    symbol = name.lower()
+    return symbol if symbol[0].isalpha() and symbol not in RESERVED else f"m_{symbol}"
 
 
 def write_c(
-    mech: Mechanism, folder: str | Path, frames: list[str] | None = None, lang: str = "c"
+    mech: Mechanism,
+    folder: str | Path,
+    frames: list[str] | None = None,
+    lang: str = "c",
+    force: bool = False,
 ) -> list[Path]:
     """Write ``mech``'s forward kinematics into ``folder``: the C99 header and source, or with
     ``lang="cpp"`` one header-only C++17 file (``namespace <name>``, std::array overloads).
+    Whole or not at all; files cad2sim did not write are replaced only with ``force``.
 
     Raises:
-        ExportError: the model has closed loops, or a frame is unknown.
+        ExportError: a loop cannot be generated, a frame is unknown, the output is inside the
+            model folder, or files are in the way.
     """
+    check_output(Path(folder), mech.model.folder)
     model = mech.model
     wanted = frames or mech.frames
     unknown = [f for f in wanted if f not in model.frame]
     if unknown:
         raise ExportError(f"unknown frame(s) {', '.join(unknown)}")
-    name = model.name.lower()
+    name = c_identifier(model.name)
     loop_kinds(mech)  # every loop can be generated, or ExportError says which cannot
     loops = loop_plans(mech)
     if lang not in ("c", "cpp"):
@@ -73,7 +112,7 @@ def write_c(
             (staging / f"{name}_kinematics.c").write_text(source(mech, wanted, name, loops))
         else:
             (staging / f"{name}_kinematics.hpp").write_text(_cpp(mech, wanted, name, loops))
-        return install(staging, folder)
+        return install(staging, folder, force)
 
 
 def loop_plans(mech: Mechanism) -> dict[str, dict[str, Expr] | NumericLoop]:

@@ -18,7 +18,7 @@ from cad2sim.mechanism import Mechanism
 from cad2sim.render import configuration_text, picture
 from cad2sim.report.content import build_content
 from cad2sim.report.tex import UNITS, escape, num
-from cad2sim.staging import install, staged
+from cad2sim.staging import check_output, install, staged
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -34,7 +34,9 @@ class Report:
     pdf: Path | None
 
 
-def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0) -> Report:
+def write_report(
+    mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0, force: bool = False
+) -> Report:
     """Write the report into ``folder`` (atomically, like an export); compile it when asked.
 
     Raises:
@@ -42,6 +44,7 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
             are then in ``folder`` all the same, and the message says where.
     """
     folder = Path(folder)
+    check_output(folder, mech.model.folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-doc-") as staging:
         figures = _figures(mech, staging, seed)
@@ -51,14 +54,14 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
             if pdf:
                 compile_pdf(tex)
         except LatexError as error:
-            _install(staging, folder, (".tex", ".png", ".log"))
+            _install(staging, folder, (".tex", ".png", ".log"), force)
             kept = f"{folder / tex.name}" + (
                 f", log {folder / tex.with_suffix('.log').name}"
                 if (folder / tex.with_suffix(".log").name).is_file()
                 else ""
             )
             raise LatexError(f"{error}; kept the report's source: {kept}") from None
-        _install(staging, folder, (".tex", ".pdf", ".png"))
+        _install(staging, folder, (".tex", ".pdf", ".png"), force)
     return Report(
         folder / tex.name,
         [folder / f["file"] for f in figures],
@@ -66,12 +69,12 @@ def write_report(mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0
     )
 
 
-def _install(staging: Path, folder: Path, suffixes: tuple[str, ...]) -> None:
+def _install(staging: Path, folder: Path, suffixes: tuple[str, ...], force: bool) -> None:
     """Put the report's files in place as one step (pdflatex's other files stay behind)."""
     for path in staging.iterdir():
         if path.suffix not in suffixes:
             path.unlink()
-    install(staging, folder)
+    install(staging, folder, force)
 
 
 def compile_pdf(tex: Path) -> Path:

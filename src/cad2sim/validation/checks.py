@@ -26,6 +26,8 @@ from cad2sim.model.placement import pair_deviation
 from cad2sim.text import shown_name
 from cad2sim.units import Units
 
+MAX_EXTENT = 1e6  # m from the CAD origin: a frame farther away is a unit error, not a mechanism
+
 
 def check_frames(
     rows: Sequence[FrameRow], spec: Spec, label: str
@@ -86,6 +88,22 @@ def check_frames(
                     file, where, f"refers to unknown link {parsed.link}; links are {sorted(links)}"
                 )
             )
+    extents = np.array([np.abs(row.pose[:3, 3]).max() for row, _ in accepted])
+    far = [(accepted[k][0], float(extents[k])) for k in np.flatnonzero(~(extents <= MAX_EXTENT))]
+    for row, extent in far[:20]:
+        problems.append(
+            Problem(
+                row.file or label,
+                row.where or f"line {row.line} ({shown_name(row.name)})",
+                f"lies {extent / spec.units.to_m:.3g} {spec.units.length} from the origin, "
+                f"more than the {MAX_EXTENT / spec.units.to_m:.3g} {spec.units.length} cad2sim "
+                f"computes with (a unit mix-up?): its products would overflow",
+            )
+        )
+    if far:
+        accepted = [
+            pair for pair, extent in zip(accepted, extents, strict=True) if extent <= MAX_EXTENT
+        ]
     poses = frozen(np.array([row.pose for row, _ in accepted]).reshape(-1, 4, 4))  # one block
     frames = [Frame(row.name, link, poses[k]) for k, (row, link) in enumerate(accepted)]
     by_name = {f.name: f for f in frames}
