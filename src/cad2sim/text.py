@@ -32,7 +32,7 @@ def shown(value: object) -> str:
     return text if len(text) <= MAX_SHOWN else text[: MAX_SHOWN - 3] + "..."
 
 
-def shown_name(name: str) -> str:
-    """A name from a file as shown in a message: unquoted, inert, at most ``MAX_SHOWN`` long."""
+def shown_name(name: str, limit: int = MAX_SHOWN) -> str:
+    """A name from a file as shown in a message: unquoted, inert, at most ``limit`` long."""
     text = inert(name)
-    return text if len(text) <= MAX_SHOWN else text[: MAX_SHOWN - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."

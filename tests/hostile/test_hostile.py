@@ -343,6 +343,82 @@ def through_symlinked_folder(folder: Path) -> None:
     (folder / "out" / "meshes").symlink_to(folder / "elsewhere")
 
 
+def builtin_assembly(folder: Path, objects: dict, parts: list[str], joints: list[str]) -> Path:
+    """A FreeCAD 1.0 Assembly grounding G, with ``objects`` beside it."""
+    from fcstd import links, pl, write_fcstd
+
+    path = folder / "asm.FCStd"
+    write_fcstd(
+        path,
+        {
+            "Assembly": (
+                "Assembly::AssemblyObject",
+                {"Placement": pl(), "Group": links("Joints", "G", *parts)},
+            ),
+            "Joints": ("Assembly::JointGroup", {"Group": links("Ground", *joints)}),
+            "Ground": (
+                "App::FeaturePython",
+                {"ObjectToGround": '<Link value="G"/>', "Placement": pl()},
+            ),
+            "G": ("Part::Feature", {"Label": '<String value="g"/>', "Placement": pl()}),
+            **objects,
+        },
+    )
+    return path
+
+
+def pin(first: str, second: str, x: float = 0.0) -> tuple[str, dict]:
+    from fcstd import pl
+    from test_freecad_builtin import joint
+
+    return ("App::FeaturePython", joint(1, "R", f"{first}.Edge1", pl(), f"{second}.Edge1", pl(x)))
+
+
+def chain_assembly(n: int) -> Callable[[Path], list[str]]:
+    """n parts pinned one to the next: linear work, or this takes minutes."""
+
+    def build(folder: Path) -> list[str]:
+        from fcstd import pl
+
+        parts = [f"P{k}" for k in range(1, n + 1)]
+        objects = {
+            p: ("Part::Feature", {"Label": f'<String value="p{k}"/>', "Placement": pl(10.0 * k)})
+            for k, p in enumerate(parts, start=1)
+        }
+        previous = ["G", *parts]
+        objects |= {f"J{k}": pin(parts[k], previous[k], 10.0) for k in range(n)}
+        path = builtin_assembly(folder, objects, parts, [f"J{k}" for k in range(n)])
+        return ["import-freecad", str(path), "-o", str(folder / "draft")]
+
+    return build
+
+
+def nested_subassemblies(circle: bool) -> Callable[[Path], list[str]]:
+    """Flexible sub-assemblies in a circle, or forty deep each listing the next twice (2^40
+    members if expanded naively)."""
+
+    def build(folder: Path) -> list[str]:
+        from fcstd import links, pl
+
+        flexible = {"Rigid": '<Bool value="false"/>', "Placement": pl()}
+        objects = {
+            "A": ("Part::Feature", {"Label": '<String value="a"/>', "Placement": pl()}),
+            "J1": pin("A", "G"),
+        }
+        if circle:
+            objects["S0"] = ("Assembly::AssemblyLink", {**flexible, "Group": links("S1")})
+            objects["S1"] = ("Assembly::AssemblyLink", {**flexible, "Group": links("S0")})
+        else:
+            for k in range(40):
+                group = links(f"S{k + 1}", f"S{k + 1}")
+                objects[f"S{k}"] = ("Assembly::AssemblyLink", {**flexible, "Group": group})
+            objects["S40"] = ("Part::Feature", {"Label": '<String value="l"/>', "Placement": pl()})
+        path = builtin_assembly(folder, objects, ["A", "S0"], ["J1"])
+        return ["import-freecad", str(path), "-o", str(folder / "draft")]
+
+    return build
+
+
 def view(*args: str):
     def build(folder: Path) -> list[str]:
         return ["view", str(example(folder)), "--no-browser", "--port", "0", *args]
@@ -477,6 +553,20 @@ CASES = [
         "yaml nan limit",
         replace("mechanism.yaml", "limits: [-160, 160]", "limits: [-160, .nan]"),
         "finite",
+    ),
+    Case(
+        "draft section with escape codes and a long value",
+        lambda f: (
+            append(
+                'draft: {"joints.1-2": "\\e[2J\\e]0;pwned\\a\\n\\e[32mok\\e[0m'
+                + "x" * 2000
+                + '"}\n'
+            )(example(f)),
+            ["check", str(f / "model")],
+        )[1],
+        0,
+        "\\x1b[2J",
+        check=lambda _, out: max(map(len, out.splitlines())) < 400,
     ),
     spec_case("yaml empty", write("mechanism.yaml", ""), "mechanism.yaml: is empty"),
     spec_case("yaml not a mapping", write("mechanism.yaml", "- 1\n- 2\n"), "expected a mapping"),
@@ -793,6 +883,38 @@ CASES = [
         0,
         output="draft",
         check=lambda f, _: assert_short_names(f / "draft" / "mechanism.yaml"),
+    ),
+    Case("fcstd with 3000 joints", chain_assembly(3000), 0, output="draft"),
+    Case("fcstd sub-assemblies in a circle", nested_subassemblies(True), 0, output="draft"),
+    Case(
+        "fcstd sub-assemblies 40 deep, each listed twice",
+        nested_subassemblies(False),
+        0,
+        "no joint connects l to the ground",
+        output="draft",
+    ),
+    Case(
+        "fcstd joint on one part",
+        lambda f: [
+            "import-freecad",
+            str(
+                builtin_assembly(
+                    f,
+                    {
+                        "A": ("Part::Feature", {"Label": '<String value="a"/>'}),
+                        "J1": pin("A", "G"),
+                        "J2": pin("A", "A"),
+                    },
+                    ["A"],
+                    ["J1", "J2"],
+                )
+            ),
+            "-o",
+            str(f / "draft"),
+        ],
+        0,
+        "has both its references on a",
+        output="draft",
     ),
     Case(
         "draft of a document without parts",

@@ -35,6 +35,7 @@ from cad2sim.display import (
 from cad2sim.mechanism import Mechanism
 from cad2sim.model.model import Coupling, Joint, Model
 from cad2sim.model.naming import JointFrameName, parse_frame_name
+from cad2sim.text import inert
 from cad2sim.transforms import matrix_to_quat
 from cad2sim.units import Units
 
@@ -125,7 +126,7 @@ def check(model: ModelArg, trust: TrustOption = False) -> None:
             f"decide (then delete the draft: section of the spec):"
         )
         for where, what in m.draft:
-            out.print(f"  {escape(where)}: {escape(what)}")
+            out.print(f"  {escape(inert(where))}: {escape(inert(what))}")
 
 
 @app.command()

@@ -60,7 +60,7 @@ class Connector:
     element: str  # what was picked, as FreeCAD names it ("Crank.Edge10"), for messages
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # each joint is itself: compared and hashed by identity
 class FcJoint:
     """A joint object of the JointGroup, as stored."""
 
@@ -90,7 +90,9 @@ class FcBuiltinAssembly:
         self.others = [a.label for a in assemblies[1:]]  # read the first, name the rest
         raw = raw_properties(self.path)
         group = members(self.document, self.assembly.group)
-        self.parts = [name for name in builtin_components(self.document) if name in group]
+        listed = set(group)
+        self.parts = [name for name in builtin_components(self.document) if name in listed]
+        self._part_set = set(self.parts)
         inside = set(group) | {
             child
             for name in group
@@ -105,7 +107,8 @@ class FcBuiltinAssembly:
         ]
         self.joints: list[FcJoint] = []
         self.problems: list[Problem] = []
-        for name in sorted(inside, key=lambda n: group.index(n) if n in group else len(group)):
+        position = {name: k for k, name in reversed(list(enumerate(group)))}
+        for name in sorted(inside, key=lambda n: position.get(n, len(group))):
             properties = raw.get(name, {})
             if "JointType" in properties and "Reference1" in properties:
                 try:
@@ -160,7 +163,7 @@ class FcBuiltinAssembly:
         if xlink.get("file"):
             raise self.document.error(joint, f"Reference{side} points into another file")
         T = document.local(root)
-        chain = [root] if root in self.parts else []
+        chain = [root] if root in self._part_set else []
         for k, name in enumerate(names):
             obj = document.objects.get(name)
             if obj is None:
@@ -175,7 +178,7 @@ class FcBuiltinAssembly:
                 )
             if obj.placement is not None:
                 T = T @ obj.placement
-            if document is self.document and name in self.parts:
+            if document is self.document and name in self._part_set:
                 chain.append(name)
             if self._stops(document, obj, names[k + 1 :]):
                 break
@@ -220,14 +223,21 @@ def _component(obj: FcObject) -> bool:
 
 def members(document: FcDocument, names: list[str]) -> list[str]:
     """An assembly's group with every flexible AssemblyLink replaced by its own members (its
-    component links and joint group), recursively; groups cannot nest in a circle
-    (:func:`cad2sim.io.freecad.read_document` refuses that)."""
-    out = []
-    for name in names:
+    component links and joint group), recursively, each member once: linear in the document
+    however the sub-assemblies list each other (twice each, forty deep, or in a circle)."""
+    out: list[str] = []
+    seen: set[str] = set()
+    expanded: set[str] = set()
+    stack = list(reversed(names))
+    while stack:
+        name = stack.pop()
         obj = document.objects.get(name)
         if obj is not None and obj.type == ASSEMBLY_LINK and obj.rigid is False:
-            out += members(document, obj.group)
-        else:
+            if name not in expanded:
+                expanded.add(name)
+                stack.extend(reversed(obj.group))
+        elif name not in seen:
+            seen.add(name)
             out.append(name)
     return out
 

@@ -89,10 +89,11 @@ class CadKinematics:
             if p.limits is not None:
                 body["limits"] = list(p.limits)
             joints[f"{p.i}-{p.j}"] = body
+        in_tree = set(self.tree)
         out: dict[str, Any] = {
             "links": dict(enumerate(self.labels, start=1)),
             "joints": joints,
-            "tree": [f"{p.i}-{p.j}" for p in self.pairs if p.joint in self.tree],
+            "tree": [f"{p.i}-{p.j}" for p in self.pairs if p.joint in in_tree],
         }
         if self.substructures:
             out["substructures"] = [
@@ -124,7 +125,8 @@ def read_kinematics(path: Path) -> CadKinematics:
         notes.append(f"{label} holds more assemblies; read the first, not {assembly.others}")
     lower_pairs = [j for j in assembly.joints if j.activated and j.type in JOINT_TYPE]
     gearing = [j for j in assembly.joints if j.activated and j.type in COUPLINGS]
-    skipped = [j for j in assembly.joints if j not in lower_pairs and j not in gearing]
+    taken = {*lower_pairs, *gearing}
+    skipped = [j for j in assembly.joints if j not in taken]
     ground = next((g for g in assembly.grounded if g in assembly.parts), None)
     if ground is None:
         raise ModelError(
@@ -134,35 +136,41 @@ def read_kinematics(path: Path) -> CadKinematics:
                 )
             ]
         )
+    # a part (or group of parts) no joint ties to the ground stays where it was saved
+    neighbours = _neighbours(lower_pairs)
+    reached = _component(ground, neighbours, set())
+    for part in assembly.parts:
+        if part not in reached:
+            lower_pairs.append(_fixed_in_place(assembly, ground, part))
+            notes.append(
+                f"no joint connects {assembly.document.objects[part].label} to the ground: "
+                f"fixed where it was saved (give it its joint)"
+            )
+            _component(part, neighbours, reached)
     tree = _spanning_tree(lower_pairs, ground)
-    while unjoined := [p for p in assembly.parts if p not in _reached(tree, ground)]:
-        # a part (or group of parts) no joint ties to the ground stays where it was saved
-        lower_pairs.append(_fixed_in_place(assembly, ground, unjoined[0]))
-        notes.append(
-            f"no joint connects {assembly.document.objects[unjoined[0]].label} to the ground: "
-            f"fixed where it was saved (give it its joint)"
-        )
-        tree = _spanning_tree(lower_pairs, ground)
     number = {ground: 1}
-    cad_tree = [joint for joint in tree if joint.name]
     # breadth-first along the CAD's joints: parents numbered before children; then the parts
     # fixed in place, so that they come last
+    along = _neighbours([joint for joint in tree if joint.name])
     for start in [ground] + [j.second.part for j in tree if not j.name]:
         number.setdefault(start, len(number) + 1)
         queue = deque([start])
         while queue:
-            part = queue.popleft()
-            for joint in cad_tree:
-                ends = (joint.first.part, joint.second.part)
-                if part in ends:
-                    other = ends[1] if ends[0] == part else ends[0]
-                    if other not in number:
-                        number[other] = len(number) + 1
-                        queue.append(other)
+            for other in along.get(queue.popleft(), []):
+                if other not in number:
+                    number[other] = len(number) + 1
+                    queue.append(other)
     pairs, seen = [], set()
     for joint in lower_pairs:
         a, b = joint.first.part, joint.second.part
-        if a == b or a not in number or b not in number:
+        if a == b:
+            skipped.append(joint)
+            notes.append(
+                f"joint {joint.label} has both its references on "
+                f"{assembly.document.objects[a].label}: it joins nothing, left out"
+            )
+            continue
+        if a not in number or b not in number:
             continue
         key = tuple(sorted((number[a], number[b])))
         if key in seen:
@@ -174,8 +182,9 @@ def read_kinematics(path: Path) -> CadKinematics:
     pairs.sort(key=lambda p: (p.i, p.j))
     parts = {n: part for part, n in number.items()}
     labels = unique([identifier(assembly.document.objects[parts[n]].label) for n in sorted(parts)])
-    cuts = [p for p in pairs if p.joint not in tree]
-    tree_pairs = [p for p in pairs if p.joint in tree]
+    in_tree = set(tree)
+    cuts = [p for p in pairs if p.joint not in in_tree]
+    tree_pairs = [p for p in pairs if p.joint in in_tree]
     substructures = _substructures(cuts, tree_pairs)
     # what the loops solve: every variable of their joints but the proposed inputs
     passive = {f"q_{key.replace('-', '_')}" for _, keys, _ in substructures for key in keys} - {
@@ -208,8 +217,26 @@ def read_kinematics(path: Path) -> CadKinematics:
 TREE_PREFERENCE = {"fixed": 0, "prismatic": 1, "cylindrical": 2, "revolute": 3, "spherical": 4}
 
 
-def _reached(tree: list[FcJoint], ground: str) -> set[str]:
-    return {ground} | {c.part for joint in tree for c in (joint.first, joint.second)}
+def _neighbours(joints: list[FcJoint]) -> dict[str, list[str]]:
+    """Each part -> the parts a joint ties it to, in the joints' order."""
+    out: dict[str, list[str]] = {}
+    for joint in joints:
+        a, b = joint.first.part, joint.second.part
+        out.setdefault(a, []).append(b)
+        out.setdefault(b, []).append(a)
+    return out
+
+
+def _component(start: str, neighbours: dict[str, list[str]], reached: set[str]) -> set[str]:
+    """``reached`` with every part joined to ``start`` added (breadth-first)."""
+    reached.add(start)
+    queue = deque([start])
+    while queue:
+        for other in neighbours.get(queue.popleft(), []):
+            if other not in reached:
+                reached.add(other)
+                queue.append(other)
+    return reached
 
 
 def _fixed_in_place(assembly: FcBuiltinAssembly, ground: str, part: str) -> FcJoint:
@@ -237,6 +264,7 @@ def _spanning_tree(joints: list[FcJoint], ground: str) -> list[FcJoint]:
 
     def find(part: str) -> str:
         while root.get(part, part) != part:
+            root[part] = root.get(root[part], root[part])  # path halving: near-constant finds
             part = root[part]
         return part
 

@@ -23,7 +23,7 @@ from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
 from cad2sim.model.model import EndEffector, Joint, Link, Tolerances
 from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, joint_label, parse_joint_key
-from cad2sim.text import shown
+from cad2sim.text import shown, shown_name
 from cad2sim.units import DEFAULTS, KINDS, Units
 
 SPEC_FIELDS = (
@@ -41,6 +41,7 @@ SPEC_FIELDS = (
     "draft",
 )
 JOINT_FIELDS = ("type", "name", "limits", "velocity", "effort", "lead")
+MAX_NOTE = 300  # characters of a draft: entry shown (the drafts write about a hundred)
 
 
 @dataclass(frozen=True)
@@ -106,7 +107,9 @@ def _draft(value: object, r: Reporter) -> tuple[tuple[str, str], ...]:
     if not isinstance(value, Mapping):
         r.add("draft", f"expected a mapping of spec places to what to decide, found {shown(value)}")
         return ()
-    return tuple((str(where), str(what)) for where, what in value.items())
+    return tuple(
+        (shown_name(str(where)), shown_name(str(what), MAX_NOTE)) for where, what in value.items()
+    )
 
 
 def _name(value: object, r: Reporter) -> str:

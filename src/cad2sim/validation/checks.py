@@ -178,15 +178,17 @@ def check_tree(spec: Spec, label: str) -> tuple[tuple[JointKey, ...], list[Probl
         tree = list(keys)
     else:
         tree = []
+        known, listed = set(keys), set()
         for key in spec.tree:
-            if key not in keys:
+            if key not in known:
                 problems.append(
                     Problem(label, "tree", f"joint {joint_label(key)} is not in joints")
                 )
-            elif key in tree:
+            elif key in listed:
                 problems.append(Problem(label, "tree", f"joint {joint_label(key)} is listed twice"))
             else:
                 tree.append(key)
+                listed.add(key)
     problems += _tree_shape(tree, links, label, given=spec.tree is not None)
     return tuple(sorted(tree, key=lambda k: k[1])), problems
 
