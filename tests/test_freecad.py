@@ -259,7 +259,7 @@ def _turned(source: Path, target: Path, objects: dict[str, tuple[str, np.ndarray
 
     from scipy.spatial.transform import Rotation
 
-    from cad2sim.io.freecad import _placement
+    from cad2sim.io.freecad import read_placement
 
     def edit(text: str) -> str:
         root = ET.fromstring(text)
@@ -269,7 +269,7 @@ def _turned(source: Path, target: Path, objects: dict[str, tuple[str, np.ndarray
             prop, R = objects[node.get("name")]
             for p in node.iter("Property"):
                 if p.get("name") == prop:
-                    T = _placement(p, "", "")
+                    T = read_placement(p, "", "")
                     x, y, z, w = Rotation.from_matrix(T[:3, :3] @ R).as_quat()
                     p.find("PropertyPlacement").attrib.update(
                         {

@@ -39,6 +39,8 @@ def invert(T: ArrayLike) -> Array:
 def quat_to_matrix(q: ArrayLike) -> Array:
     """Rotation matrices from quaternions ``(..., 4)`` ordered (w, x, y, z); normalises first."""
     q = np.asarray(q, dtype=float)
+    scale = np.abs(q).max(axis=-1, keepdims=True)  # scaled first: (1e300, 0, 0, 0) is fine
+    q = q / np.where(scale > 0, scale, 1.0)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     w, x, y, z = np.moveaxis(q, -1, 0)
     return np.stack(

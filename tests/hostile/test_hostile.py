@@ -419,6 +419,25 @@ def nested_subassemblies(circle: bool) -> Callable[[Path], list[str]]:
     return build
 
 
+def placed_part(folder: Path, x: float = 0.0, q=(0.0, 0.0, 0.0, 1.0)) -> list[str]:
+    from fcstd import pl
+
+    objects = {
+        "A": ("Part::Feature", {"Label": '<String value="a"/>', "Placement": pl(x, q=q)}),
+        "J1": pin("A", "G"),
+    }
+    path = builtin_assembly(folder, objects, ["A"], ["J1"])
+    return ["import-freecad", str(path), "-o", str(folder / "draft")]
+
+
+def assert_turned_90(frames: Path) -> None:
+    """The part turned 90 deg about z (quaternion (0, 0, 1, 1) scaled by 1e300): its joint
+    frame F_1_2_2 has x along the world's y."""
+    rows = {r.split(",")[0]: r.split(",")[1:] for r in frames.read_text().splitlines()[1:]}
+    qw, _, _, qz = map(float, rows["F_1_2_2"][3:7])
+    assert abs(abs(qw) - 0.5**0.5) < 1e-9 and abs(abs(qz) - 0.5**0.5) < 1e-9, rows
+
+
 def view(*args: str):
     def build(folder: Path) -> list[str]:
         return ["view", str(example(folder)), "--no-browser", "--port", "0", *args]
@@ -883,6 +902,19 @@ CASES = [
         0,
         output="draft",
         check=lambda f, _: assert_short_names(f / "draft" / "mechanism.yaml"),
+    ),
+    Case(
+        "fcstd quaternion of 1e300",
+        lambda f: placed_part(f, q=(0.0, 0.0, 1e300, 1e300)),
+        0,
+        output="draft",
+        check=lambda f, _: assert_turned_90(f / "draft" / "frames.csv"),
+    ),
+    Case(
+        "fcstd placement at 1e300 mm",
+        lambda f: placed_part(f, x=1e300),
+        2,
+        "object A Placement: Px=1e+300 mm is farther than",
     ),
     Case("fcstd with 3000 joints", chain_assembly(3000), 0, output="draft"),
     Case("fcstd sub-assemblies in a circle", nested_subassemblies(True), 0, output="draft"),

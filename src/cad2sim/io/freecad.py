@@ -99,6 +99,7 @@ class FcDocument:
         return ModelError([Problem(self.path.name, f"object {name}", message)])
 
 
+MAX_MM = 1e9  # of a placement's offset: farther is a broken file (products would overflow)
 MAX_DOCUMENT = 64 << 20  # bytes of Document.xml (the largest real ones are a few MB)
 MAX_SHAPE = 512 << 20  # bytes of one stored BRep shape
 MAX_RATIO = 200  # inflated / compressed size: XML and BRep text compress 5-20x, bombs 1000x
@@ -202,7 +203,7 @@ def read_document(path: Path) -> FcDocument:
             name,
             types.get(name) or "",
             _string(properties.get("Label")) or name,
-            _placement(properties.get("Placement"), label, name),
+            read_placement(properties.get("Placement"), label, name),
         )
         group = properties.get("Group")
         if group is not None:
@@ -224,7 +225,7 @@ def read_document(path: Path) -> FcDocument:
             obj.attached_to = f"{obj.attached_to or PARENT_ASSEMBLY}#{lcs.lstrip('#')}"
             obj.attached_by = _string(properties.get("AttachedByLCS"))
             constraints.append((_string(properties.get("LinkName")) or "", obj))
-        obj.offset = _placement(properties.get("AttachmentOffset"), label, name)
+        obj.offset = read_placement(properties.get("AttachmentOffset"), label, name)
         obj.offset_axis = _rotation_axis(properties.get("AttachmentOffset"))
         engine = properties.get("ExpressionEngine")
         for expression in engine.iter("Expression") if engine is not None else []:
@@ -304,7 +305,7 @@ def _rotation_axis(node: ET.Element | None) -> Array | None:
     return axis / norm if math.isfinite(norm) and norm > 0 else None
 
 
-def _placement(node: ET.Element | None, label: str, name: str) -> Array | None:
+def read_placement(node: ET.Element | None, label: str, name: str) -> Array | None:
     """A PropertyPlacement as a pose (mm); a missing, non-numeric or non-finite field, or a zero
     quaternion, is a ModelError naming the object and the field."""
     if node is None:
@@ -323,9 +324,21 @@ def _placement(node: ET.Element | None, label: str, name: str) -> Array | None:
             bad.append(f"{key}={shown(text)}" if text is not None else f"{key} missing")
         values.append(value)
     x, y, z, w = values[3:]
-    if not bad and x * x + y * y + z * z + w * w == 0:
+    where = f"object {shown_name(name)} Placement"
+    if not bad and not any(values[3:]):
         bad.append("Q0..Q3 are all 0 (no rotation)")
     if bad:
-        where = f"object {shown_name(name)} Placement"
         raise ModelError([Problem(label, where, f"expected finite numbers: {', '.join(bad)}")])
+    far = [f"P{k}={v:g}" for k, v in zip("xyz", values[:3], strict=True) if abs(v) > MAX_MM]
+    if far:
+        raise ModelError(
+            [
+                Problem(
+                    label,
+                    where,
+                    f"{', '.join(far)} mm is farther than the {MAX_MM:g} mm (1000 km) a "
+                    f"mechanism spans",
+                )
+            ]
+        )
     return from_rt(quat_to_matrix([w, x, y, z]), values[:3])

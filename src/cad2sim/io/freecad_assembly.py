@@ -22,10 +22,17 @@ from pathlib import Path
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import FcDocument, FcObject, boolean, document_root, open_archive
+from cad2sim.io.freecad import (
+    FcDocument,
+    FcObject,
+    boolean,
+    document_root,
+    open_archive,
+    read_placement,
+)
 from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array, from_rt, quat_to_matrix
+from cad2sim.transforms import Array
 
 ASSEMBLY_TYPE = "Assembly::AssemblyObject"
 # JointType's enumeration (AssemblyObject.h), by index: FreeCAD casts the stored integer
@@ -127,7 +134,7 @@ class FcBuiltinAssembly:
             raise self.document.error(name, f"JointType {index} is not one of FreeCAD's 13")
         connectors = []
         for side in ("1", "2"):
-            placement = _placement(p.get(f"Placement{side}"))
+            placement = read_placement(p.get(f"Placement{side}"), self.path.name, name)
             if placement is None:
                 raise self.document.error(name, f"has no Placement{side}")
             part, frame, element = self._reference(name, p.get(f"Reference{side}"), side)
@@ -280,17 +287,3 @@ def _float(node: ET.Element | None) -> float | None:
     except ValueError:
         return None
     return number if number is not None and np.isfinite(number) else None
-
-
-def _placement(node: ET.Element | None) -> Array | None:
-    p = node.find("PropertyPlacement") if node is not None else None
-    if p is None:
-        return None
-    try:
-        values = [float(p.get(k, "nan")) for k in ("Px", "Py", "Pz", "Q0", "Q1", "Q2", "Q3")]
-    except ValueError:
-        return None
-    if not np.isfinite(values).all() or not any(values[3:]):
-        return None
-    x, y, z, w = values[3:]
-    return from_rt(quat_to_matrix([w, x, y, z]), values[:3])
