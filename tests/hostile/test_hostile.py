@@ -991,6 +991,25 @@ CASES = [
         0,
         output="out",
     ),
+    Case(
+        "codegen of a 2500-link chain",
+        lambda f: ["codegen", str(chain_model(f, 2500)), "-o", str(f / "gen")],
+        1,
+        "unrolled steps of generated code, more than the 20000",
+    ),
+    Case(
+        "codegen of one frame of a 2500-link chain",
+        lambda f: [
+            "codegen",
+            str(chain_model(f, 2500)),
+            "-o",
+            str(f / "gen"),
+            "--frames",
+            "F_2499_2500_2500",
+        ],
+        0,
+        output="gen",
+    ),
     # --- command-line arguments ---
     Case("verify negative n", lambda f: ["verify", str(example(f)), "--n", "-5"], 2, "--n"),
     Case(

@@ -38,6 +38,7 @@ from cad2sim.errors import ExportError
 from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
+from cad2sim.model.graph import BASE
 from cad2sim.staging import check_output, install, staged
 
 if TYPE_CHECKING:
@@ -45,6 +46,7 @@ if TYPE_CHECKING:
     from cad2sim.model.model import Substructure
 
 CLOSED_FORMS = (Parallelogram, FourBar, SliderCrank)  # exact, tried in this order
+MAX_STEPS = 20_000  # joint steps unrolled in one generation (about 30 lines of C each)
 # Names a generated prefix or namespace must not take: C and C++ keywords, and what <math.h>,
 # <stdlib.h>, <string.h> and <stddef.h> declare at file scope (a namespace `sin` clashes)
 RESERVED = frozenset(
@@ -101,6 +103,7 @@ def write_c(
     if unknown:
         raise ExportError(f"unknown frame(s) {', '.join(unknown)}")
     name = c_identifier(model.name)
+    check_size(mech, wanted)
     loop_kinds(mech)  # every loop can be generated, or ExportError says which cannot
     loops = loop_plans(mech)
     if lang not in ("c", "cpp"):
@@ -133,6 +136,28 @@ def loop_plans(mech: Mechanism) -> dict[str, dict[str, Expr] | NumericLoop]:
             raise _refused(sub, numeric)
         out[sub.name] = numeric
     return out
+
+
+def check_size(mech: Mechanism, frames: list[str]) -> None:
+    """Refuse a generation whose code would grow past :data:`MAX_STEPS`: each frame's function
+    is its own unrolled walk from the base (what makes one frame's pose a few dozen
+    instructions), so the code grows with the frames times their depth, quadratically in a
+    long chain.
+
+    Raises:
+        ExportError: saying how many steps it would be and what to do.
+    """
+    model = mech.model
+    depth: dict[int, int] = {BASE: 0}
+    for i, j in model.tree:  # sorted by child: a parent's depth is known first
+        depth[j] = depth[i] + 1
+    total = sum(depth[model.frame[f].link] for f in frames) + len(model.links)  # + all_frames
+    if total > MAX_STEPS:
+        raise ExportError(
+            f"{len(frames)} frames at depths up to {max(depth.values())} make {total} unrolled "
+            f"steps of generated code, more than the {MAX_STEPS} cad2sim generates; choose the "
+            f"frames you need (--frames F,...)"
+        )
 
 
 def loop_kinds(mech: Mechanism) -> dict[str, str]:

@@ -300,7 +300,12 @@ def build(
         raise KernelUnavailableError(
             f"{len(model.frames)} frames, more than the {MAX_FRAMES} the compiled path generates"
         )
-    from cad2sim.codegen import header, loop_kinds, loop_plans  # the package imports this
+    from cad2sim.codegen import check_size, header, loop_kinds, loop_plans  # imports this
+
+    try:
+        check_size(mech, mech.frames)
+    except ExportError as error:
+        raise KernelUnavailableError(str(error)) from None
 
     for sub in model.substructures:
         if sub.solver_class not in BUILTIN.values():
