@@ -369,3 +369,65 @@ def test_import_step_drafts_several_files_in_one_coordinate_system(tmp_path):
     assert [where for where, _ in mech.model.draft] == ["joints.1-2", "joints.1-3"]
     missing = CliRunner().invoke(app, ["import-step", files[0], "nope.step", "-o", "x"])
     assert missing.exit_code == 2 and "nope.step: not found" in missing.output
+
+
+def write_instances(path, n: int) -> None:
+    """A STEP assembly of ``n`` instances of one box, 2 mm apart."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Trsf, gp_Vec
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_AsIs
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    from cad2sim.io.occ import silenced
+
+    document = TDocStd_Document(TCollection_ExtendedString("boxes"))
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
+    assembly = tool.NewShape()
+    part = tool.AddShape(BRepPrimAPI_MakeBox(1, 1, 1).Shape(), False)
+    TDataStd_Name.Set_s(part, TCollection_ExtendedString("box"))
+    for k in range(n):
+        move = gp_Trsf()
+        move.SetTranslation(gp_Vec(2.0 * k, 0, 0))
+        tool.AddComponent(assembly, part, TopLoc_Location(move))
+    tool.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()
+    writer.SetNameMode(True)
+    with silenced():
+        writer.Transfer(document, STEPControl_AsIs)
+        writer.Write(str(path))
+
+
+def test_a_huge_step_file_stops_at_once_on_sigterm_and_a_larger_one_is_refused(
+    tmp_path, monkeypatch
+):
+    """OpenCASCADE reads a big file inside one C call, where Python's SIGTERM handler cannot
+    run: the read must end when asked, not minutes later; past the bound the file is refused."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from cad2sim.io import step
+
+    path = tmp_path / "boxes.step"
+    write_instances(path, 19_000)
+    command = [sys.executable, "-m", "cad2sim", "import-step", str(path), "-o", str(tmp_path / "d")]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(4)  # importing, then reading for about 20 s
+    if process.poll() is not None:
+        pytest.fail("the import of 19 000 instances finished within 4 s")
+    process.send_signal(signal.SIGTERM)
+    process.wait(timeout=30)  # without the default action restored: minutes more
+    assert process.returncode in (143, -signal.SIGTERM)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["boxes.step"]
+    text = path.read_text()
+    count = text.count("NEXT_ASSEMBLY_USAGE_OCCURRENCE")
+    assert count == 19_000
+    monkeypatch.setattr(step, "MAX_INSTANCES", 1000)
+    with pytest.raises(cad2sim.ModelError, match="has 19000 part instances, more than the 1000"):
+        step.read_step(path)

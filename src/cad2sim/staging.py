@@ -51,6 +51,11 @@ def staged(parent: Path, prefix: str) -> Iterator[Path]:
         _staging.discard(path)
 
 
+def busy() -> bool:
+    """Whether this process has staging folders (so a stop must clean them up)."""
+    return bool(_staging)
+
+
 def terminate(signum: int, frame: object) -> None:
     """SIGTERM: remove every staging folder and exit at once — unless files are being moved into
     place, then right after that step finishes (or is rolled back)."""

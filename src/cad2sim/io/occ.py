@@ -6,7 +6,9 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import os
+import signal
 import sys
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -34,6 +36,24 @@ def silenced() -> Iterator[None]:
             os.dup2(saved[1], 2)
             for fd in saved:
                 os.close(fd)
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """A long OpenCASCADE call (reading a STEP file of 100 000 parts takes minutes inside one C
+    function, where no Python signal handler can run) ends at once on SIGTERM: the default
+    action is restored for the block, in the main thread, while cad2sim has no staging folder
+    to clean up (else the handler waits for the call and cleans up)."""
+    from cad2sim import staging
+
+    if threading.current_thread() is not threading.main_thread() or staging.busy():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def ocp_available() -> bool:

@@ -17,10 +17,11 @@ import numpy as np
 
 from cad2sim.errors import Cad2SimWarning, ModelError, Problem
 from cad2sim.io import files
-from cad2sim.io.occ import moved, silenced
+from cad2sim.io.occ import interruptible, moved, silenced
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array
 
+MAX_INSTANCES = 20_000  # part instances of one file: minutes of OpenCASCADE's work beyond
 _ENTITY = re.compile(r"#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*?)\)\s*;", re.S)
 
 
@@ -42,13 +43,26 @@ def read_step(path: Path) -> list[StepPart]:
     from OCP.TDocStd import TDocStd_Document
     from OCP.XCAFDoc import XCAFDoc_DocumentTool
 
-    refused = files.problem(path)
-    if refused is not None:
-        raise ModelError([Problem(path.name, "", refused)])
+    try:
+        instances = files.read_bytes(path).count(b"NEXT_ASSEMBLY_USAGE_OCCURRENCE")
+    except files.UnreadableFileError as error:
+        raise ModelError([Problem(path.name, "", str(error))]) from None
+    if instances > MAX_INSTANCES:
+        raise ModelError(
+            [
+                Problem(
+                    path.name,
+                    "",
+                    f"has {instances} part instances, more than the {MAX_INSTANCES} cad2sim "
+                    f"reads (each is meshed and placed); export the mechanism's parts without "
+                    f"the fasteners, or as one file per link",
+                )
+            ]
+        )
     document = TDocStd_Document(TCollection_ExtendedString("cad2sim"))
     reader = STEPCAFControl_Reader()
     reader.SetNameMode(True)
-    with silenced():
+    with silenced(), interruptible():
         read = reader.ReadFile(str(path)) == IFSelect_RetDone and reader.Transfer(document)
     if not read:
         raise ModelError([Problem(path.name, "", "cannot be read as STEP")])
