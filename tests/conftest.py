@@ -1,7 +1,10 @@
-"""Shared test helpers: example folders, editable copies of them, one tolerance helper."""
+"""Shared test helpers: example folders, editable copies of them, tolerance helpers, golden
+files."""
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
 from pathlib import Path
 
@@ -25,6 +28,26 @@ def assert_poses_close(
     np.testing.assert_array_equal(
         actual[..., 3, :], np.broadcast_to([0, 0, 0, 1], actual[..., 3, :].shape)
     )
+
+
+NUMBER = re.compile(r"(?<![A-Za-z_\d.])-?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![A-Za-z_\d])")
+
+
+def assert_matches_golden(text: str, golden: Path | str) -> None:
+    """``text`` is the golden file's, but for numbers, which agree to 1e-14 relative (some 50
+    ULP: the last bits of sin, cos and fused multiply-adds differ between CPUs and libm
+    builds, and a constant printed to 17 digits shows them).  After an intended change, write the goldens
+    anew: CAD2SIM_UPDATE_GOLDEN=1 pytest -k golden."""
+    golden = Path(golden)
+    if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
+        golden.write_text(text)
+    expected = golden.read_text()
+    if text == expected:
+        return
+    assert NUMBER.sub("#", text) == NUMBER.sub("#", expected), "the text differs, not a number"
+    actual_numbers = [float(n) for n in NUMBER.findall(text)]
+    golden_numbers = [float(n) for n in NUMBER.findall(expected)]
+    np.testing.assert_allclose(actual_numbers, golden_numbers, rtol=1e-14, atol=1e-15)
 
 
 @pytest.fixture

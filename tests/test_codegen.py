@@ -5,7 +5,6 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import math
-import os
 import shutil
 import subprocess
 
@@ -15,7 +14,7 @@ import pytest
 import cad2sim
 from cad2sim.codegen import write_c
 from cad2sim.errors import ExportError
-from conftest import EXAMPLE_NAMES, EXAMPLES
+from conftest import EXAMPLE_NAMES, EXAMPLES, assert_matches_golden
 
 GOLDEN = EXAMPLES.parent / "tests" / "golden"
 
@@ -98,10 +97,9 @@ def test_the_header_names_coordinates_frames_and_limits(tmp_path):
     np.testing.assert_allclose(limits.reshape(-1, 2), mech.limits)
 
 
-def test_generation_is_deterministic(tmp_path):
-    """The generated scara files, against golden copies (the version in the comments masked),
-    so that unintended changes show up in review.  After an intended change:
-    CAD2SIM_UPDATE_GOLDEN=1 pytest tests/test_codegen.py -k deterministic."""
+def test_generation_is_deterministic_and_golden(tmp_path):
+    """The generated scara files: the same twice, and the golden copies (the version in the
+    comments masked), so that unintended changes show up in review."""
     mech = cad2sim.load(EXAMPLES / "scara")
     write_c(mech, tmp_path / "a")
     write_c(mech, tmp_path / "b")
@@ -109,10 +107,7 @@ def test_generation_is_deterministic(tmp_path):
         text = (tmp_path / "a" / file).read_text()
         assert text == (tmp_path / "b" / file).read_text()
         text = text.replace(f"cad2sim {cad2sim.__version__}", "cad2sim VERSION")
-        golden = GOLDEN / file
-        if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
-            golden.write_text(text)
-        assert text == golden.read_text()
+        assert_matches_golden(text, GOLDEN / file)
 
 
 def test_loops_the_generator_cannot_solve_are_refused_by_name(tmp_path):
@@ -281,3 +276,18 @@ def test_any_model_name_gives_code_that_compiles(model_name, tmp_path, rng):
 def built_from(mech, folder, name):
     write_c(mech, folder)
     return built(folder, name)
+
+
+def test_golden_comparison_takes_last_bit_differences_and_nothing_else(tmp_path):
+    """A constant whose last bit differs (sin(15 deg) on another libm) passes; a changed
+    statement or a number off by more than round-off does not."""
+    golden = GOLDEN / "scara_kinematics.c"
+    text = golden.read_text()
+    copy = tmp_path / "golden.c"
+    copy.write_text(text)
+    assert "0.25881895959357537" in text
+    assert_matches_golden(text.replace("0.25881895959357537", "0.2588189595935754"), copy)
+    with pytest.raises(AssertionError):
+        assert_matches_golden(text.replace("0.25881895959357537", "0.2588189595936"), copy)
+    with pytest.raises(AssertionError):
+        assert_matches_golden(text.replace("double", "float", 1), copy)

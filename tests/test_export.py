@@ -16,7 +16,7 @@ from cad2sim.export.assets import TINY_MASS
 from cad2sim.io.meshes import mass_from_mesh
 from cad2sim.model.mass import combine
 from cad2sim.verify import verify
-from conftest import EXAMPLE_NAMES, EXAMPLES
+from conftest import EXAMPLE_NAMES, EXAMPLES, assert_matches_golden
 
 GOLDEN = os.path.join(os.path.dirname(__file__), "golden")
 FORMATS = ["urdf", "mjcf", "sdf"]
@@ -44,16 +44,9 @@ def test_every_example_reproduces_cad2sim_in_every_engine(example):
     ],
 )
 def test_golden_files(example, fmt, suffix, tmp_path):
-    """The written text, so unintended changes show up in review.  After an intended change:
-    CAD2SIM_UPDATE_GOLDEN=1 pytest tests/test_export.py -k golden."""
+    """The written text, so unintended changes show up in review."""
     result = cad2sim.load(EXAMPLES / example).export(fmt, tmp_path)
-    text = result.main[fmt].read_text()
-    golden = os.path.join(GOLDEN, f"{example}{suffix}")
-    if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
-        with open(golden, "w") as handle:
-            handle.write(text)
-    with open(golden) as handle:
-        assert text == handle.read()
+    assert_matches_golden(result.main[fmt].read_text(), os.path.join(GOLDEN, f"{example}{suffix}"))
 
 
 def test_mujoco_compiles_and_steps_without_warnings(tmp_path):

@@ -14,7 +14,7 @@ from cad2sim.export.structure import build_structure
 from cad2sim.verify import verify
 from cad2sim.verify.engines import Pinocchio, engine_values
 from cad2sim.verify.openrave import OpenRaveFormatError, read_openrave
-from conftest import EXAMPLE_NAMES, EXAMPLES
+from conftest import EXAMPLE_NAMES, EXAMPLES, assert_matches_golden
 
 GOLDEN = os.path.join(os.path.dirname(__file__), "golden")
 EXPRESSIBLE = [e for e in EXAMPLE_NAMES if e != "platform_3rrr"]
@@ -139,12 +139,7 @@ def test_golden_file(tmp_path):
     text = (
         cad2sim.load(EXAMPLES / "scara").export("openrave", tmp_path).main["openrave"].read_text()
     )
-    golden = os.path.join(GOLDEN, "scara.robot.xml")
-    if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
-        with open(golden, "w") as handle:
-            handle.write(text)
-    with open(golden) as handle:
-        assert text == handle.read()
+    assert_matches_golden(text, os.path.join(GOLDEN, "scara.robot.xml"))
 
 
 @pytest.mark.parametrize("example", ["arm_7dof", "camera_rig", "screw_jack", "palletizer"])
