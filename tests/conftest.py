@@ -36,8 +36,8 @@ NUMBER = re.compile(r"(?<![A-Za-z_\d.])-?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?
 def assert_matches_golden(text: str, golden: Path | str) -> None:
     """``text`` is the golden file's, but for numbers, which agree to 1e-14 relative (some 50
     ULP: the last bits of sin, cos and fused multiply-adds differ between CPUs and libm
-    builds, and a constant printed to 17 digits shows them).  After an intended change, write the goldens
-    anew: CAD2SIM_UPDATE_GOLDEN=1 pytest -k golden."""
+    builds, and a constant printed to 17 digits shows them).  After an intended change, write
+    the goldens anew: CAD2SIM_UPDATE_GOLDEN=1 pytest -k golden."""
     golden = Path(golden)
     if os.environ.get("CAD2SIM_UPDATE_GOLDEN"):
         golden.write_text(text)
