@@ -206,3 +206,28 @@ def test_the_strict_reader_refuses_what_openrave_would_misread(case, tmp_path):
     path.write_text(text.replace(old, new, 1))
     with pytest.raises(OpenRaveFormatError, match=message.replace("(", r"\(").replace(")", r"\)")):
         read_openrave(path)
+
+
+@pytest.mark.parametrize("example", ["fourbar", "slider_crank", "wiper", "palletizer"])
+def test_passive_joints_take_the_values_cad2sim_solves_not_another_turn(example, tmp_path, rng):
+    """OpenRAVE evaluates each passive joint from its mimic equation: the value must be the
+    one mech.solve gives (continuous along the branch), not the same pose a turn away, or a
+    controller reading the joint values sees a jump of 2π."""
+    from cad2sim.verify.openrave import _evaluate, read_openrave
+
+    mech = cad2sim.load(EXAMPLES / example)
+    robot = read_openrave(mech.export("openrave", tmp_path).main["openrave"])
+    names = {f"q_{i}_{j}": f"J_{i}_{j}" for i, j in (j.key for j in mech.model.joints)}
+    Q = mech.sample(200, rng)
+    full = mech.solve(Q)
+    values = {names[c]: Q[:, k] for k, c in enumerate(mech.coordinates)}
+    checked = 0
+    for joint in robot.joints:
+        if joint.mimic is None or joint.name in values:
+            continue
+        variable = next(v for v, n in names.items() if n == joint.name)
+        engine = np.asarray(_evaluate(joint.mimic, values), dtype=float)
+        expected = full[:, mech.variables.index(variable)]
+        np.testing.assert_allclose(engine, expected, rtol=0, atol=1e-9, err_msg=joint.name)
+        checked += 1
+    assert checked

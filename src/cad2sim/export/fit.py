@@ -19,7 +19,7 @@ import numpy as np
 from cad2sim.export.xml import number
 from cad2sim.kinematics.loops.closed_form import FourBar, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
-from cad2sim.kinematics.loops.symbolic import Expr
+from cad2sim.kinematics.loops.symbolic import Expr, atan2, cos, sin
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -94,13 +94,24 @@ def _closed_form(mech: Mechanism, substructure: str) -> dict[str, Expr]:
 
 
 def _exact(variable: str, name: str, expression: Expr, u: np.ndarray, x: np.ndarray) -> Follower:
+    """The closed form, giving the joint value cad2sim's solution gives, not the same pose a
+    turn away: where the two differ by a constant number of turns over the range, those turns
+    are added; where the solution itself wraps into (-π, π] (a joint that turns fully), the
+    expression is wrapped the same way, atan2(sin e, cos e), whose derivative is e's."""
+    derivative = expression.derivative()
     values = np.broadcast_to(expression(u), u.shape)
-    error = float(np.abs((values - x + np.pi) % (2 * np.pi) - np.pi).max())  # angles mod 2π
+    turns = np.round((x - values) / (2 * np.pi))
+    if turns.size and np.ptp(turns) == 0 and turns[0] != 0:
+        expression = expression + float(turns[0] * 2 * np.pi)
+    elif turns.size and np.ptp(turns) != 0:
+        expression = atan2(sin(expression), cos(expression))
+    values = np.broadcast_to(expression(u), u.shape)
+    error = float(np.abs(values - x).max())
     return Follower(
         variable,
         name,
         expression.text("{u}"),
-        expression.derivative().text("{u}"),
+        derivative.text("{u}"),
         error,
         True,
         (float(u[0]), float(u[-1])),
