@@ -17,10 +17,13 @@ from cad2sim.drafts.freecad import (
     draft_section,
     finish_draft,
 )
+from cad2sim.drafts.loop_inputs import propose_inputs
+from cad2sim.errors import ModelError
 from cad2sim.io.cad_names import identifier
 from cad2sim.io.freecad_assembly import COUPLINGS
 from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, read_kinematics
 from cad2sim.io.freecad_shapes import component_mesh
+from cad2sim.kinematics.loops.mobility import Choice
 from cad2sim.staging import staged
 from cad2sim.text import inert
 
@@ -35,10 +38,11 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
     kinematics = read_kinematics(path)
     label = Path(path).name
     notes = list(kinematics.notes)
+    choices = _loop_inputs(kinematics)
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-import-") as staging:
         _write_frames(staging / "frames.csv", kinematics.frames)
-        (staging / "mechanism.yaml").write_text(_spec(label, kinematics))
+        (staging / "mechanism.yaml").write_text(_spec(label, kinematics, choices))
         meshes = {
             kinematics.labels[n - 1]: partial(component_mesh, kinematics.assembly.files, part)
             for n, part in kinematics.parts.items()
@@ -50,16 +54,33 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
             f"tolerances widened to {position:.3g} mm and {angle:.3g} deg: the CAD's joint "
             f"frames disagree that much (was the assembly saved unsolved?)"
         )
-    for sub in kinematics.substructures:
-        notes.append(f"substructure {sub[0]}: input {sub[2]} is proposed, choose the actuated one")
+    for name, _, _ in kinematics.substructures:
+        choice = choices[name]
+        inputs = ", ".join(choice.inputs)
+        idle = f" (idle, held at 0: {', '.join(choice.idle)})" if choice.idle else ""
+        notes.append(
+            f"substructure {name}: {choice.mobility} degree{'s' * (choice.mobility != 1)} of "
+            f"freedom, input{'s' * (len(choice.inputs) != 1)} {inputs}{idle} proposed: "
+            f"choose the actuated {'ones' if len(choice.inputs) != 1 else 'one'}"
+        )
     return notes
+
+
+def _loop_inputs(kinematics: CadKinematics) -> dict[str, Choice]:
+    """Each loop's inputs, as many as its mobility (else the single proposal of the reader,
+    which the draft's own check then explains)."""
+    spec = {"name": "draft", "units": {"length": "mm", "angle": "deg"}, **kinematics.spec()}
+    try:
+        return propose_inputs(spec, kinematics.frames)
+    except ModelError:
+        return {name: Choice([proposed], [], 1) for name, _, proposed in kinematics.substructures}
 
 
 def _yaml_flow(value: object) -> str:
     return yaml.safe_dump(value, default_flow_style=True, sort_keys=False, width=1000).strip()
 
 
-def _spec(label: str, kinematics: CadKinematics) -> str:
+def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> str:
     """The draft mechanism.yaml: the entries the CAD gives, each with what it came from in a
     comment; values from the YAML emitter, CAD names only in comments."""
     k = kinematics
@@ -96,13 +117,30 @@ def _spec(label: str, kinematics: CadKinematics) -> str:
     lines.append(_yaml("tree", entries["tree"]))
     if k.substructures:
         lines.append("substructures:")
-        for n, (name, keys, proposed) in enumerate(k.substructures):
-            decide[f"substructures[{n}].inputs"] = f"PROPOSED {proposed}: the actuated joint?"
+        for n, (name, keys, _) in enumerate(k.substructures):
+            choice = choices[name]
+            listed = ", ".join(choice.inputs)
+            decide[f"substructures[{n}].inputs"] = (
+                f"PROPOSED {listed}: the actuated joint{'s' * (len(choice.inputs) != 1)}?"
+            )
             lines.append(f"  - {_yaml('name', name)}")
             lines.append(f"    {_yaml('joints', keys)}")
             lines.append(
-                f"    {_yaml('inputs', [proposed])}" + _comment("PROPOSED: the actuated joint")
+                f"    {_yaml('inputs', choice.inputs)}"
+                + _comment(
+                    f"PROPOSED: the actuated joint{'s' * (len(choice.inputs) != 1)} "
+                    f"({choice.mobility} degree{'s' * (choice.mobility != 1)} of freedom)"
+                )
             )
+            if choice.idle:
+                decide[f"substructures[{n}].idle"] = (
+                    f"PROPOSED {', '.join(choice.idle)}: motions that move nothing (a rod's "
+                    f"spin about itself), held at zero"
+                )
+                lines.append(
+                    f"    {_yaml('idle', choice.idle)}"
+                    + _comment("PROPOSED: spins that move nothing, held at zero")
+                )
             lines.append(f"    {_yaml('solver', 'auto')}")
     if k.couplings:
         lines.append("couplings:")

@@ -117,7 +117,7 @@ class FcBuiltinAssembly:
         position = {name: k for k, name in reversed(list(enumerate(group)))}
         for name in sorted(inside, key=lambda n: position.get(n, len(group))):
             properties = raw.get(name, {})
-            if "JointType" in properties and "Reference1" in properties:
+            if "JointType" in properties and ("Reference1" in properties or "Part1" in properties):
                 try:
                     self.joints.append(self._joint(name, properties))
                 except ModelError as error:
@@ -137,7 +137,10 @@ class FcBuiltinAssembly:
             placement = read_placement(p.get(f"Placement{side}"), self.path.name, name)
             if placement is None:
                 raise self.document.error(name, f"has no Placement{side}")
-            part, frame, element = self._reference(name, p.get(f"Reference{side}"), side)
+            reference = p.get(f"Reference{side}")
+            if reference is None:  # before 1.0: Part, Object and Element, migrated as FreeCAD does
+                reference = self._legacy_reference(p, side)
+            part, frame, element = self._reference(name, reference, side)
             connectors.append(Connector(part, frame @ placement, element))
         angle = _limits(p, "Angle")
         length = _limits(p, "Length")
@@ -154,6 +157,24 @@ class FcBuiltinAssembly:
             _float(p.get("Distance")) or 0.0,
             _float(p.get("Distance2")) or 0.0,
         )
+
+    def _legacy_reference(self, p: dict[str, ET.Element], side: str) -> ET.Element:
+        """A joint saved before FreeCAD 1.0 (Ondsel ES 2024) names its component
+        (``Part1``), the object inside it (``Object1``) and the element (``Element1``); FreeCAD
+        1.0 turns them into ``Reference1``, rooted at the assembly, with the JCS in the same
+        frame (JointObject.py's migration, format notes §12): the same reference built here."""
+        part = _link(p.get(f"Part{side}"))
+        names = [
+            part,
+            _string(p.get(f"Object{side}")),
+            _string(p.get(f"Element{side}")),
+        ]
+        if names[1] == part:  # the component itself was picked
+            names.pop(1)
+        property_ = ET.Element("Property")
+        xlink = ET.SubElement(property_, "XLink", name=self.assembly.name)
+        ET.SubElement(xlink, "Sub", value=".".join(n for n in names if n))
+        return property_
 
     def _reference(self, joint: str, node: ET.Element | None, side: str) -> tuple[str, Array, str]:
         """The moving part, the world pose of the referenced object, and the element picked."""
@@ -270,6 +291,11 @@ def _limits(p: dict[str, ET.Element], kind: str) -> tuple[float | None, float | 
 def _link(node: ET.Element | None) -> str:
     link = node.find("Link") if node is not None else None
     return "" if link is None else link.get("value", "")
+
+
+def _string(node: ET.Element | None) -> str:
+    value = node.find("String") if node is not None else None
+    return "" if value is None else value.get("value", "")
 
 
 def _integer(node: ET.Element | None) -> int | None:

@@ -145,12 +145,16 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
     )
 
 
-def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
+def build_model(
+    spec: Mapping[str, Any], frames: Mapping[str, Any], resolve_loops: bool = True
+) -> Model:
     """Build a Model from memory: a spec mapping as in ``mechanism.yaml`` and frame poses.
 
     Args:
         spec: The same fields as ``mechanism.yaml``.
         frames: Frame name -> (4, 4) pose at the zero configuration, lengths in the spec's units.
+        resolve_loops: Check each substructure's inputs and make its solver; off only for a
+            model whose inputs are still to be chosen (drafts), which no Mechanism may use.
     """
     parsed, problems = parse_spec(spec, "spec")
     if parsed is None:
@@ -165,7 +169,7 @@ def build_model(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Model:
             continue
         T[:3, 3] *= parsed.units.to_m
         rows.append(FrameRow(name, T, n + 1))
-    return _assemble(parsed, "spec", rows, "frames", problems, trust=True)
+    return _assemble(parsed, "spec", rows, "frames", problems, trust=True, resolve=resolve_loops)
 
 
 def _assemble(
@@ -175,6 +179,7 @@ def _assemble(
     frames_label: str,
     problems: list[Problem],
     trust: bool,
+    resolve: bool = True,
     **files: Any,
 ) -> Model:
     """Run the cross-file checks, raise every problem found, or build the Model.
@@ -221,6 +226,8 @@ def _assemble(
         draft=spec.draft,
         **files,
     )
+    if not resolve:
+        return model
     model, loop_problems = resolve_loops(model, spec_label, trust)
     if loop_problems:
         raise ModelError(loop_problems)

@@ -59,7 +59,10 @@ class LoopClosure:
         length: A characteristic length of the loop (m), to weigh lengths against angles.
     """
 
-    def __init__(self, model: Model, substructure: Substructure):
+    def __init__(self, model: Model, substructure: Substructure, check: bool = True):
+        """``check``: refuse (LoopSetupError) inputs that do not match the loop's mobility or
+        that leave it singular at the CAD pose; off only to choose inputs
+        (:func:`cad2sim.kinematics.loops.mobility.choose_inputs`)."""
         self.name = substructure.name
         self.root = substructure.root
         self.tolerances = model.tolerances
@@ -116,9 +119,14 @@ class LoopClosure:
                 ]
             )
         )
-        self.constraints = self._independent_constraints(model.tolerances.angle)
+        self.constraints = self._independent_constraints(model.tolerances.angle, check)
 
-    def _independent_constraints(self, relative_tolerance: float) -> Array:
+    def zero_pose_jacobian(self) -> Array:
+        """The weighted closure Jacobian (rows, variables) at the zero configuration."""
+        _, J = self.residual_and_jacobian(np.zeros((1, len(self.variables))))
+        return self.weigh(J)[0]
+
+    def _independent_constraints(self, relative_tolerance: float, check: bool) -> Array:
         """Orthonormal basis U (6·cuts, r) of the closure equations that constrain the loop.
 
         A planar loop written in space has 6 equations per cut joint but only 3 that constrain
@@ -127,11 +135,12 @@ class LoopClosure:
         angle tolerance, relative to the largest, are redundant.  The substructure's mobility is
         then ``variables - r``, and its inputs must fix it.
         """
-        _, J = self.residual_and_jacobian(np.zeros((1, len(self.variables))))
-        Jw = self.weigh(J)[0]
+        Jw = self.zero_pose_jacobian()
         U, s, _ = np.linalg.svd(Jw)
         rank = int((s > relative_tolerance * s[0]).sum()) if s.size and s[0] > 0 else 0
         mobility = len(self.variables) - rank
+        if not check:
+            return frozen(U[:, :rank])
         if len(self.inputs) + len(self.idle) != mobility:
             raise LoopSetupError(
                 f"its loops have {rank} independent closure equations for "
