@@ -58,6 +58,12 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
         choice = choices[name]
         inputs = ", ".join(choice.inputs)
         idle = f" (idle, held at 0: {', '.join(choice.idle)})" if choice.idle else ""
+        if choice.mobility == 0:
+            notes.append(
+                f"substructure {name}: no degree of freedom, the CAD's joints lock it (a part "
+                f"grounded twice, or a joint too many?)"
+            )
+            continue
         notes.append(
             f"substructure {name}: {choice.mobility} degree{'s' * (choice.mobility != 1)} of "
             f"freedom, input{'s' * (len(choice.inputs) != 1)} {inputs}{idle} proposed: "
@@ -105,7 +111,9 @@ def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> 
     assert isinstance(joints, dict)
     decide: dict[str, str] = {}
     for p in k.pairs:
-        if not p.joint.name:  # not in the CAD
+        if not p.joint.name and p.joint.label.startswith("grounded_"):
+            remark = "READ: FreeCAD grounds this part too; fixed where it was saved"
+        elif not p.joint.name:  # not in the CAD
             remark = "GUESSED: no joint in the CAD ties this part; fixed where it was saved"
             decide[f"joints.{p.i}-{p.j}"] = "GUESSED fixed (no joint in the CAD): give it one"
         else:

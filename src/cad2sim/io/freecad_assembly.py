@@ -190,8 +190,16 @@ class FcBuiltinAssembly:
         root = xlink.get("name", "")
         if xlink.get("file"):
             raise self.document.error(joint, f"Reference{side} points into another file")
-        T = document.local(root)
-        chain = [root] if root in self._part_set else []
+        root_object = document.objects.get(root)
+        if root_object is not None and root_object.type != ASSEMBLY_TYPE:
+            # FreeCAD 1.1 roots a reference at the component itself: it is the path's start
+            names = [root, *names]
+            container = document.container.get(root)
+            T = document.local(container) if container is not None else np.eye(4)
+            chain = []
+        else:
+            T = document.local(root)
+            chain = [root] if root in self._part_set else []
         for k, name in enumerate(names):
             obj = document.objects.get(name)
             if obj is None:

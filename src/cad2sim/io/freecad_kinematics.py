@@ -136,6 +136,13 @@ def read_kinematics(path: Path) -> CadKinematics:
                 )
             ]
         )
+    # every other grounded part is held to the ground where it was saved (FreeCAD grounds each)
+    for part in dict.fromkeys(g for g in assembly.grounded if g in assembly.parts and g != ground):
+        lower_pairs.append(_fixed_in_place(assembly, ground, part, "grounded"))
+        notes.append(
+            f"{assembly.document.objects[part].label} is grounded in FreeCAD too: fixed to "
+            f"{assembly.document.objects[ground].label} where it was saved"
+        )
     # a part (or group of parts) no joint ties to the ground stays where it was saved
     neighbours = _neighbours(lower_pairs)
     reached = _component(ground, neighbours, set())
@@ -239,10 +246,13 @@ def _component(start: str, neighbours: dict[str, list[str]], reached: set[str]) 
     return reached
 
 
-def _fixed_in_place(assembly: FcBuiltinAssembly, ground: str, part: str) -> FcJoint:
-    """A fixed joint holding ``part`` to the ground at its saved pose (not in the CAD)."""
+def _fixed_in_place(
+    assembly: FcBuiltinAssembly, ground: str, part: str, why: str = "unjoined"
+) -> FcJoint:
+    """A fixed joint holding ``part`` to the ground at its saved pose (not a joint of the CAD:
+    the part is ``unjoined`` or ``grounded`` too)."""
     pose = assembly.pose(part)
-    label = f"unjoined_{assembly.document.objects[part].label}"
+    label = f"{why}_{assembly.document.objects[part].label}"
     return FcJoint(
         "",
         label,

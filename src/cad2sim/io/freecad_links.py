@@ -125,7 +125,23 @@ class FcAssembly:
 
     def linked_from(self, document: FcDocument, link: FcObject) -> tuple[FcDocument, str]:
         """The document and root object a link inside ``document`` places (paths are relative
-        to the document holding the link)."""
+        to the document holding the link): through links to links, as FreeCAD shows them (a
+        sub-assembly's copy of a link to a part in a third file), up to one whose file is
+        missing."""
+        document, name = self._linked_once(document, link)
+        seen = {(document.path, name)}
+        while True:
+            obj = document.objects.get(name)
+            if obj is None or obj.type != LINK_TYPE or obj.linked is None:
+                return document, name
+            if self.missing_file(document, obj) is not None:
+                return document, name
+            document, name = self._linked_once(document, obj)
+            if (document.path, name) in seen:
+                raise document.error(name, "links to itself through other links")
+            seen.add((document.path, name))
+
+    def _linked_once(self, document: FcDocument, link: FcObject) -> tuple[FcDocument, str]:
         if link.linked is None:
             raise document.error(link.name, "is an App::Link without LinkedObject")
         file, name = link.linked
