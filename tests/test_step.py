@@ -262,7 +262,7 @@ def test_import_step_drafts_a_model_that_checks(fixture_step, tmp_path):
 
     result = CliRunner().invoke(app, ["import-step", str(fixture_step), "-o", str(tmp_path / "m")])
     assert result.exit_code == 0, result.output
-    assert "2 parts drafted as fixed links and 1 named" in result.output
+    assert "2 components drafted as fixed links and 1 named" in result.output
     mech = cad2sim.load(tmp_path / "m")
     assert [link.name for link in mech.model.links] == ["fixture", "plate", "block"]
     assert sorted(mech.model.meshes) == [2, 3]
@@ -431,3 +431,90 @@ def test_a_huge_step_file_stops_at_once_on_sigterm_and_a_larger_one_is_refused(
     monkeypatch.setattr(step, "MAX_INSTANCES", 1000)
     with pytest.raises(cad2sim.ModelError, match="has 19000 part instances, more than the 1000"):
         step.read_step(path)
+
+
+def write_servo_arm(path) -> None:
+    """A base part and two instances of a sub-assembly 'servo' (case + horn), the instances
+    left unnamed as CAD exporters leave them (SolidWorks NAUO1, XCAF =>[0:1:1:2])."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Trsf, gp_Vec
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_AsIs
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    from cad2sim.io.occ import silenced
+
+    def moved(x):
+        move = gp_Trsf()
+        move.SetTranslation(gp_Vec(x, 0, 0))
+        return TopLoc_Location(move)
+
+    def named(label, name):
+        TDataStd_Name.Set_s(label, TCollection_ExtendedString(name))
+        return label
+
+    document = TDocStd_Document(TCollection_ExtendedString("arm"))
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
+    arm = named(tool.NewShape(), "arm")
+    servo = named(tool.NewShape(), "servo")
+    case = named(tool.AddShape(BRepPrimAPI_MakeBox(10, 10, 10).Shape(), False), "case")
+    horn = named(tool.AddShape(BRepPrimAPI_MakeBox(2, 2, 2).Shape(), False), "horn")
+    tool.AddComponent(servo, case, moved(0))
+    tool.AddComponent(servo, horn, moved(10))
+    base = named(tool.AddShape(BRepPrimAPI_MakeBox(50, 50, 5).Shape(), False), "base")
+    tool.AddComponent(arm, base, moved(0))
+    tool.AddComponent(arm, servo, moved(0))
+    tool.AddComponent(arm, servo, moved(30))
+    tool.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()
+    writer.SetNameMode(True)
+    with silenced():
+        writer.Transfer(document, STEPControl_AsIs)
+        writer.Write(str(path))
+
+
+def test_import_step_makes_a_link_of_each_top_level_component_named_by_its_product(tmp_path):
+    """Each instance of a sub-assembly is one moving unit (its case and horn together), the
+    two servos are two links, not one spanning the arm, and generated instance names give
+    way to the product's."""
+    import yaml
+
+    from cad2sim.drafts.step import import_step
+
+    path = tmp_path / "arm.step"
+    write_servo_arm(path)
+    text = path.read_text()
+    assert "NEXT_ASSEMBLY_USAGE_OCCURRENCE" in text and "servo" in text
+    import_step(path, tmp_path / "draft")
+    spec = yaml.safe_load((tmp_path / "draft" / "mechanism.yaml").read_text())
+    assert list(spec["links"].values()) == ["arm", "base", "servo", "servo_1"]
+    mech = cad2sim.load(tmp_path / "draft")
+    import trimesh
+
+    servo = trimesh.load(mech.model.meshes[3])
+    assert servo.volume == pytest.approx(10**3 + 2**3, rel=1e-9)  # case and horn together
+    second = trimesh.load(mech.model.meshes[4])
+    np.testing.assert_allclose(second.bounds[0] - servo.bounds[0], [30, 0, 0], atol=1e-9)
+
+
+def test_overlapping_part_selections_are_refused(fixture_step, tmp_path):
+    """Choosing a part twice, or a part and all its instances, would count its mass twice."""
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "fixture.step").write_bytes(fixture_step.read_bytes())
+    (model / "frames.csv").write_text(
+        "frame,x,y,z,qw,qx,qy,qz\nF_1_2_1,0,0,0,1,0,0,0\nF_1_2_2,0,0,0,1,0,0,0\n"
+    )
+    (model / "mechanism.yaml").write_text(
+        "name: m\nlinks: {1: plate, 2: block}\njoints: {1-2: {type: fixed}}\n"
+        "cad: {file: fixture.step, parts: {plate: [plate, plate], block: [block, plate]}}\n"
+    )
+    with pytest.raises(cad2sim.ModelError) as error:
+        cad2sim.load(model)
+    text = str(error.value)
+    assert "'plate' is chosen twice (also for link plate)" in text
+    assert "cad.parts.block: 'plate' is chosen twice" in text

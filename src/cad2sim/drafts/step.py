@@ -1,8 +1,9 @@
 """``cad2sim import-step``: a STEP assembly, or several STEP files, as a draft model folder.
 
-STEP holds parts and their placements, not joints: every part name becomes a link (all
-instances of one name together, as the model's ``cad.parts`` reads them), fixed to link 1 at
-the saved placement of its first instance, with its solids as the link's mesh; every named
+STEP holds parts and their placements, not joints: every component of the assembly's top level
+becomes a link (a part, or a sub-assembly with all its parts: one moving unit), named after the
+instance, or its product where the CAD generated the instance's name, fixed to link 1 at its
+saved placement, with its solids as the link's mesh; every named
 coordinate system (AXIS2_PLACEMENT_3D) becomes a frame of interest on link 1 for the user to
 move to its link or to turn into a joint pair.  Several files are taken in one coordinate
 system (as a CAD exports an assembly's parts one per file); the draft says so, and how to
@@ -37,8 +38,9 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
     label = ", ".join(p.name for p in paths)
     if not ocp_available():
         raise ModelError([Problem(label, "", f"reading STEP needs OpenCASCADE: {INSTALL}")])
-    instances: dict[str, list[StepPart]] = {}
+    instances: dict[tuple[int, int], list[StepPart]] = {}  # (file, top-level component)
     placed: dict[str, Array] = {}
+    titles: list[str] = []  # each file's prefix of names
     problems: list[Problem] = []
     for path in paths:
         try:
@@ -48,14 +50,19 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
             problems += error.problems
             continue
         prefix = f"{path.stem}_" if len(paths) > 1 else ""
-        for part in parts:  # one name's instances together; files kept apart
-            instances.setdefault(prefix + (part.name or "part"), []).append(part)
+        for part in parts:  # a top-level component's parts together; files kept apart
+            instances.setdefault((len(titles), part.top), []).append(part)
+        titles.append(prefix)
         placed.update({prefix + name: pose for name, pose in named.items()})
     if problems:
         raise ModelError(problems)
     if not instances:
         raise ModelError([Problem(label, "", "holds no parts: nothing to draft")])
-    names = unique([identifier(paths[0].stem)] + [identifier(name) for name in instances])
+    component = {
+        key: titles[key[0]] + (same[0].top_name or same[0].name or "part")
+        for key, same in instances.items()
+    }
+    names = unique([identifier(paths[0].stem)] + [identifier(component[key]) for key in instances])
     interest: dict[str, Array] = {}
     used = {f"F_1_{k}_{j}" for k in range(2, len(names) + 1) for j in (1, k)}
     for name, pose in placed.items():
@@ -66,9 +73,10 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
         interest[frame] = pose
     comments = [
         f"Draft written by cad2sim import-step from {inert(label)}: complete it.",
-        "STEP holds parts, not joints: every part name is a link fixed at its saved",
-        "placement (all its instances together), every named coordinate system a frame of",
-        "interest on link 1. Give each moving part its joint: its type here and its two",
+        "STEP holds parts, not joints: every component of the assembly's top level (a part,",
+        "or a sub-assembly with all its parts) is a link fixed at its saved placement, every",
+        "named coordinate system a frame of interest on link 1. Give each moving link its",
+        "joint: its type here and its two",
         "frames F_i_j_i, F_i_j_j in frames.csv (at the joint's anchor, z along its axis);",
         "move frames of interest to the link they belong to (F_<link>_<name>).",
     ]
@@ -79,7 +87,7 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
             "  cad: {files: [a.step, {file: b.step, placement: {xyz: [...], rpy: [...]}}]}",
         ]
     notes = [
-        f"{label}: {len(instances)} part{'s' * (len(instances) != 1)} drafted as "
+        f"{label}: {len(instances)} component{'s' * (len(instances) != 1)} drafted as "
         f"{'fixed links' if len(instances) != 1 else 'a fixed link'} and {len(placed)} named "
         f"coordinate system{'s' * (len(placed) != 1)} as frames of interest: give each "
         f"moving part its joint"
@@ -89,10 +97,10 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
     parts_of = [
         (
             same[0].pose,
-            f"STEP part {inert(name)} ({len(same)} instance{'s' * (len(same) > 1)})",
+            f"STEP component {inert(component[key])} ({len(same)} part{'s' * (len(same) > 1)})",
             partial(shapes_mesh, [p.shape for p in same]),
         )
-        for name, same in instances.items()
+        for key, same in instances.items()
     ]
     fixed_draft(folder, force, label, comments, names, parts_of, interest, notes)
     return notes

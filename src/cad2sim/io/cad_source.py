@@ -18,7 +18,7 @@ OpenCASCADE; frames never need it.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -284,6 +284,7 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
     no_mesh: dict[int, str] = {}
     links = {link.name: link.index for link in spec.links}
     scale = MM / spec.units.to_m  # into the model's length unit, like meshes/
+    problems += _overlaps(spec.cad.parts, label)
     for link, names in spec.cad.parts.items():
         unknown = [n for n in names if n not in cad.parts]
         if unknown:
@@ -305,6 +306,49 @@ def read_cad(folder: Path, spec: Spec, label: str) -> tuple[CadShapes, list[Prob
         else:
             no_mesh[links[link]] = f"{', '.join(names)}: {mesh}"
     return CadShapes(rows, meshes, no_mesh, list(cad.sources or [cad.path])), problems
+
+
+def _overlaps(selection: Mapping[str, Sequence[str]], label: str) -> list[Problem]:
+    """Parts chosen twice, or a part and what contains it (``Ball`` and ``Ball[3]``, ``Arm``
+    and ``Arm/Wrist``, ``base`` and ``base#link``): their mass would count twice."""
+    owner: dict[str, str] = {}
+    for link, names in selection.items():
+        for name in names:
+            owner.setdefault(name, link)
+    out = []
+    twice = "its solids and mass would count twice; choose each part once"
+    for link, names in selection.items():
+        for k, name in enumerate(names):
+            where = f"cad.parts.{link}"
+            if name in names[:k] or owner[name] != link:
+                out.append(
+                    Problem(
+                        label,
+                        where,
+                        f"{shown(name)} is chosen twice (also for link {owner[name]}): {twice}",
+                    )
+                )
+            for container in (n for n in _containers(name) if n in owner):
+                out.append(
+                    Problem(
+                        label,
+                        where,
+                        f"{shown(name)} is inside {shown(container)} "
+                        f"(link {owner[container]}): {twice}",
+                    )
+                )
+    return out
+
+
+def _containers(name: str) -> list[str]:
+    """The selections that hold part ``name``: its file, sub-assembly or all instances."""
+    out = []
+    for separator in ("[", "/", "#"):
+        at = name.rfind(separator)
+        while at > 0:
+            out.append(name[:at])
+            at = name.rfind(separator, 0, at)
+    return out
 
 
 def _located(problem: Problem) -> str:

@@ -27,12 +27,16 @@ _ENTITY = re.compile(r"#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*?)\)\s*;", re.S)
 
 @dataclass(frozen=True)
 class StepPart:
-    """One part instance of the assembly: its name, pose (mm) and shape (an OCP TopoDS_Shape,
-    already moved to its pose)."""
+    """One part instance of the assembly: its name (the instance's, else its product's), pose
+    (mm), shape (an OCP TopoDS_Shape, already moved to its pose), and the top-level component
+    of the assembly it belongs to (its number and name: one moving unit, a servo with its
+    horn, a sub-assembly)."""
 
     name: str
     pose: Array
     shape: object
+    top: int = 0
+    top_name: str = ""
 
 
 def read_step(path: Path) -> list[StepPart]:
@@ -41,7 +45,7 @@ def read_step(path: Path) -> list[StepPart]:
     from OCP.STEPCAFControl import STEPCAFControl_Reader
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDocStd import TDocStd_Document
-    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
 
     try:
         instances = files.read_bytes(path).count(b"NEXT_ASSEMBLY_USAGE_OCCURRENCE")
@@ -68,12 +72,21 @@ def read_step(path: Path) -> list[StepPart]:
         raise ModelError([Problem(path.name, "", "cannot be read as STEP")])
     tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
     parts: list[StepPart] = []
+    loose: tuple[int, str] | None = None  # free bodies outside any assembly: one unit, the file's
     for label in _sequence(tool.GetFreeShapes):
-        _collect(tool, label, np.eye(4), parts)
+        if XCAFDoc_ShapeTool.IsAssembly_s(label):
+            _collect(tool, label, np.eye(4), parts, None)
+        else:
+            loose = loose or (_next_top(parts), _name(label) or path.stem)
+            _collect(tool, label, np.eye(4), parts, loose)
     return parts
 
 
-def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> None:
+def _collect(
+    tool: object, label: object, T: Array, parts: list[StepPart], top: tuple[int, str] | None
+) -> None:
+    """The part instances below ``label``; ``top``: the top-level component they are in
+    (None at the root, whose components are the top-level ones)."""
     from OCP.TDF import TDF_Label
     from OCP.XCAFDoc import XCAFDoc_ShapeTool
 
@@ -82,14 +95,32 @@ def _collect(tool: object, label: object, T: Array, parts: list[StepPart]) -> No
             referred = TDF_Label()
             XCAFDoc_ShapeTool.GetReferredShape_s(component, referred)
             location = _matrix(XCAFDoc_ShapeTool.GetLocation_s(component).Transformation())
-            name = _name(component) or _name(referred)
+            name = instance_name(_name(component), _name(referred))
+            unit = top if top is not None else (_next_top(parts), name)
             if XCAFDoc_ShapeTool.IsAssembly_s(referred):
-                _collect(tool, referred, T @ location, parts)
+                _collect(tool, referred, T @ location, parts, unit)
             else:
                 shape = XCAFDoc_ShapeTool.GetShape_s(referred)
-                parts.append(StepPart(name, T @ location, moved(shape, T @ location)))
+                parts.append(StepPart(name, T @ location, moved(shape, T @ location), *unit))
         return
-    parts.append(StepPart(_name(label), T, moved(XCAFDoc_ShapeTool.GetShape_s(label), T)))
+    name = _name(label)
+    unit = top if top is not None else (_next_top(parts), name)
+    parts.append(StepPart(name, T, moved(XCAFDoc_ShapeTool.GetShape_s(label), T), *unit))
+
+
+def _next_top(parts: list[StepPart]) -> int:
+    return max((p.top for p in parts), default=-1) + 1
+
+
+_GENERATED = re.compile(r"(NAUO\d*|[\d:_.\-\s]*|=>\[.*\])", re.I)
+
+
+def instance_name(instance: str, product: str) -> str:
+    """What to call a part instance: its own name, unless a CAD generated it (SolidWorks'
+    ``NAUO12``, XCAF's ``0:1:1:12``), then its product's (``Robotis_XL330``)."""
+    if instance and not _GENERATED.fullmatch(instance.strip()):
+        return instance
+    return product or instance
 
 
 PLACEHOLDERS = {"", "NONE"}  # names CAD tools give every unnamed placement (SolidWorks: NONE)
