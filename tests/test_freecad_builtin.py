@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 import yaml
+from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.drafts.freecad import import_freecad
@@ -643,3 +644,82 @@ def test_a_real_assembly_with_a_missing_file_and_no_joints_is_drafted(tmp_path):
     mesh = trimesh.load(mech.model.meshes[names.index("Carriage") + 1])
     assert mesh.volume == pytest.approx(volume, rel=1e-3)  # mm^3: the draft is in mm
     assert FcAssembly(CNC).missing  # and the reader says so without raising
+
+
+def legacy_pin(label: str, part1: str, element1: str, p1: str, part2: str, element2: str, p2: str):
+    """A Revolute joint as Ondsel ES 2024 saved it: Part/Object/Element strings, no
+    Reference, no Activated."""
+    return (
+        "App::FeaturePython",
+        {
+            "Label": f'<String value="{label}"/>',
+            "JointType": '<Integer value="1" CustomEnum="true"/>',
+            "Part1": f'<Link value="{part1}"/>',
+            "Object1": f'<String value="{part1}"/>',
+            "Element1": f'<String value="{element1}"/>',
+            "Part2": f'<Link value="{part2}"/>',
+            "Object2": f'<String value="{part2}"/>',
+            "Element2": f'<String value="{element2}"/>',
+            "Placement1": p1,
+            "Placement2": p2,
+        },
+    )
+
+
+def five_bar(tmp_path: Path, legacy: bool) -> Path:
+    """A planar five-bar (two degrees of freedom): cranks A and B pinned to the ground G at
+    x = 0 and 100 mm, links C and D pinned to them at y = 50 and to each other at (50, 80)."""
+    pins = [  # label, first part, second part, where (mm)
+        ("GA", "A", "G", (0.0, 0.0)),
+        ("GB", "B", "G", (100.0, 0.0)),
+        ("AC", "C", "A", (0.0, 50.0)),
+        ("BD", "D", "B", (100.0, 50.0)),
+        ("CD", "D", "C", (50.0, 80.0)),
+    ]
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Group": links("Joints", "G", "A", "B", "C", "D")},
+        ),
+        "Joints": ("Assembly::JointGroup", {"Group": links("Ground", *(p[0] for p in pins))}),
+        "Ground": ("App::FeaturePython", {"ObjectToGround": '<Link value="G"/>'}),
+        **{
+            p: ("Part::Feature", {"Label": f'<String value="{p}"/>', "Placement": pl()})
+            for p in "GABCD"
+        },
+    }
+    for label, first, second, (x, y) in pins:
+        if legacy:
+            objects[label] = legacy_pin(label, first, "Edge1", pl(x, y), second, "Edge2", pl(x, y))
+        else:
+            objects[label] = (
+                "App::FeaturePython",
+                joint(1, label, f"{first}.Edge1", pl(x, y), f"{second}.Edge2", pl(x, y)),
+            )
+    path = tmp_path / "five_bar.FCStd"
+    write_fcstd(path, objects)
+    return path
+
+
+@pytest.mark.parametrize("legacy", [False, True], ids=["1.0 joints", "Ondsel ES joints"])
+def test_a_loop_of_two_degrees_of_freedom_gets_two_inputs_and_moves(tmp_path, legacy, rng):
+    """Both joint formats are read alike; the loop's mobility (two) gives two proposed inputs,
+    the ground pins, and the draft moves as a five-bar: the pin C-D stays where both sides put
+    it, at the distances the CAD fixes."""
+    from cad2sim.cli import app
+
+    result = CliRunner().invoke(
+        app, ["import-freecad", str(five_bar(tmp_path, legacy)), "-o", str(tmp_path / "d")]
+    )
+    assert result.exit_code == 0, result.output
+    assert "2 degrees of freedom, inputs q_1_2, q_1_3 proposed" in result.output
+    mech = cad2sim.load(tmp_path / "d")
+    assert mech.coordinates == ["q_1_2", "q_1_3"]
+    Q = mech.sample(20, rng)
+    poses = mech.fk(Q)
+    for name, centre, length in (("F_2_4_2", (0, 0), 50.0), ("F_3_5_3", (100, 0), 50.0)):
+        offsets = poses[name][:, :2, 3] * 1000 - centre  # the crank pins stay on their circles
+        np.testing.assert_allclose(np.linalg.norm(offsets, axis=1), length, atol=1e-6)
+    coupler = {k: poses[k][:, :3, 3] for k in poses if k.startswith("F_4_5")}
+    a, b = coupler.values()
+    np.testing.assert_allclose(a, b, atol=1e-9)  # the loop closes at every sample

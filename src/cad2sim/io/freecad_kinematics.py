@@ -269,7 +269,9 @@ def _fixed_in_place(
 
 def _spanning_tree(joints: list[FcJoint], ground: str) -> list[FcJoint]:
     """The tree joints: slides and cylinders before pins (so loops are cut at pins or balls),
-    each joining a part not yet joined to the ground's component (Kruskal's rule)."""
+    of each kind those on the ground first (a loop's inputs are tree joints, and the driven
+    ones usually sit on the ground: a five-bar keeps both its cranks), each joining a part not
+    yet joined to the ground's component (Kruskal's rule)."""
     root: dict[str, str] = {}
 
     def find(part: str) -> str:
@@ -279,7 +281,13 @@ def _spanning_tree(joints: list[FcJoint], ground: str) -> list[FcJoint]:
         return part
 
     tree = []
-    order = sorted(joints, key=lambda j: TREE_PREFERENCE[JOINT_TYPE[j.type]])
+    order = sorted(
+        joints,
+        key=lambda j: (
+            TREE_PREFERENCE[JOINT_TYPE[j.type]],
+            ground not in (j.first.part, j.second.part),
+        ),
+    )
     for joint in order:
         a, b = find(joint.first.part), find(joint.second.part)
         if a != b:
