@@ -266,26 +266,27 @@ def test_synthetic_joints_types_limits_and_what_is_not_imported(tmp_path):
     notes = import_freecad(path, tmp_path / "model")
     text = (tmp_path / "model" / "mechanism.yaml").read_text()
     spec = yaml.safe_load(text)
-    assert (
-        spec["joints"]["1-2"]["type"] == "revolute" and spec["joints"]["1-2"]["name"] == "Shoulder"
-    )
-    assert spec["joints"]["2-3"]["type"] == "prismatic"
+    key = {body["name"]: k for k, body in spec["joints"].items()}
+    assert key["Shoulder"] == "1-2" and spec["joints"]["1-2"]["type"] == "revolute"
+    rail = spec["joints"][key["Rail"]]
+    assert rail["type"] == "prismatic"
     assert "# not imported: FreeCAD Distance Gap (no lower pair)" in text
     assert "# not imported: FreeCAD Gears Gearing (a coupling of joints cad2sim could" in text
     assert any("Gears Gearing not imported: gears and belts tie two pins" in n for n in notes)
-    assert "# not imported: FreeCAD Revolute Spare (deactivated)" in text
-    # only the deactivated joint reaches B: it stays where it was saved
-    assert "1-4: {type: fixed, name: unjoined_p}   # GUESSED: no joint in the CAD" in text
+    # the deactivated joint (FreeCAD users deactivate joints to drag parts) is kept, and said
+    assert spec["joints"][key["Spare"]] == {"type": "revolute", "name": "Spare"}
+    assert spec["draft"][f"joints.{key['Spare']}"] == "deactivated in FreeCAD: kept as revolute"
+    assert any("1 joint deactivated in FreeCAD (to drag parts?) kept" in n for n in notes)
     mech = cad2sim.load(tmp_path / "model")
     # FreeCAD's slide length is J's origin along z of I: 150 mm at the saved pose... relative
     # to I at 100 mm: 50 mm; its limits 20..80 mm become q in -30..30 mm
-    np.testing.assert_allclose(spec["joints"]["2-3"]["limits"], [-30.0, 30.0])
+    np.testing.assert_allclose(rail["limits"], [-30.0, 30.0])
     # FreeCAD's angle is J's x relative to I's about I's z, I on the arm drawn upside down: the
     # arm turning by +q about the ground's z turns the ground by +q about the arm's reversed z,
     # so -30..60 deg stays -30..60
     np.testing.assert_allclose(spec["joints"]["1-2"]["limits"], [-30.0, 60.0])
     for q in (-30.0, 60.0):
-        T = mech.fk(np.radians([q, 0.0]))["F_1_2_2"]
+        T = mech.fk(np.radians([q] + [0.0] * (mech.dof - 1)))["F_1_2_2"]
         x_arm = T[:3, 0]
         assert math.degrees(math.atan2(x_arm[1], x_arm[0])) == pytest.approx(q, abs=1e-9)
 

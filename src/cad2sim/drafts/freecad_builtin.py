@@ -121,6 +121,10 @@ def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> 
             remark += f"{p.joint.first.element} / {p.joint.second.element}"
         if p.note:
             remark += f"; {p.note}"
+        if not p.joint.activated:
+            decide[f"joints.{p.i}-{p.j}"] = (
+                f"deactivated in FreeCAD: kept as {joints[f'{p.i}-{p.j}']['type']}"
+            )
         lines.append(_entry(f"{p.i}-{p.j}", joints[f"{p.i}-{p.j}"]) + _comment(remark))
     lines.append(_yaml("tree", entries["tree"]))
     if k.substructures:

@@ -100,13 +100,22 @@ class FcBuiltinAssembly:
         listed = set(group)
         self.parts = [name for name in builtin_components(self.document) if name in listed]
         self._part_set = set(self.parts)
-        inside = set(group) | {
-            child
-            for name in group
-            if self.document.objects.get(name) is not None
-            and self.document.objects[name].type == "Assembly::JointGroup"
-            for child in self.document.objects[name].group
-        }
+        # the assembly's members, then its joint groups' members: in the order FreeCAD lists
+        # them, so the draft (its link numbers) is the same at every run
+        inside = list(
+            dict.fromkeys(
+                [
+                    *group,
+                    *(
+                        child
+                        for name in group
+                        if self.document.objects.get(name) is not None
+                        and self.document.objects[name].type == "Assembly::JointGroup"
+                        for child in self.document.objects[name].group
+                    ),
+                ]
+            )
+        )
         self.grounded = [
             _link(raw[name].get("ObjectToGround"))
             for name in sorted(inside)
@@ -114,8 +123,7 @@ class FcBuiltinAssembly:
         ]
         self.joints: list[FcJoint] = []
         self.problems: list[Problem] = []
-        position = {name: k for k, name in reversed(list(enumerate(group)))}
-        for name in sorted(inside, key=lambda n: position.get(n, len(group))):
+        for name in inside:
             properties = raw.get(name, {})
             if "JointType" in properties and ("Reference1" in properties or "Part1" in properties):
                 try:

@@ -123,7 +123,14 @@ def read_kinematics(path: Path) -> CadKinematics:
     notes: list[str] = list(assembly.files.warnings)
     if assembly.others:
         notes.append(f"{label} holds more assemblies; read the first, not {assembly.others}")
-    lower_pairs = [j for j in assembly.joints if j.activated and j.type in JOINT_TYPE]
+    # deactivated joints are kept: FreeCAD users deactivate joints to drag parts around
+    lower_pairs = [j for j in assembly.joints if j.type in JOINT_TYPE]
+    deactivated = [j.label for j in lower_pairs if not j.activated]
+    if deactivated:
+        notes.append(
+            f"{len(deactivated)} joint{'s' * (len(deactivated) > 1)} deactivated in FreeCAD "
+            f"(to drag parts?) kept as their type: {', '.join(deactivated)}"
+        )
     gearing = [j for j in assembly.joints if j.activated and j.type in COUPLINGS]
     taken = {*lower_pairs, *gearing}
     skipped = [j for j in assembly.joints if j not in taken]
@@ -322,6 +329,8 @@ def _pair(joint: FcJoint, number: dict[str, int]) -> Pair:
     elif kind == "prismatic":
         zero = float((J[:3, 3] - I[:3, 3]) @ I[:3, 2])
         limits, note = _shifted(joint.length_limits, zero, sign, "mm")
+    if not joint.activated:
+        note = "; ".join(n for n in (note, f"deactivated in FreeCAD: kept as {kind}") if n)
     return Pair(joint, i, j, F_i, F_j, limits, note)
 
 
