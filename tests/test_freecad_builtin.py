@@ -724,3 +724,62 @@ def test_a_loop_of_two_degrees_of_freedom_gets_two_inputs_and_moves(tmp_path, le
     coupler = {k: poses[k][:, :3, 3] for k in poses if k.startswith("F_4_5")}
     a, b = coupler.values()
     np.testing.assert_allclose(a, b, atol=1e-9)  # the loop closes at every sample
+
+
+def steering(tmp_path: Path) -> Path:
+    """A rack R sliding along x on the ground G drives two pinions P1, P2 (pitch radius 20 mm),
+    each fixed to a shaft S1, S2 that turns on G about z at x = 0 and 100 mm: the gears hang
+    from their shafts through Fixed joints, and the rack is the first part of one RackPinion
+    and the second of the other."""
+    half = math.sqrt(0.5)
+    along_x = (0.0, half, 0.0, half)
+    part = lambda x=0.0: ("Part::Feature", {"Label": '<String value="p"/>', "Placement": pl(x)})  # noqa: E731
+    teeth = {"Distance": '<Float value="20"/>'}
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Group": links("Joints", "G", "R", "S1", "S2", "P1", "P2")},
+        ),
+        "Joints": (
+            "Assembly::JointGroup",
+            {"Group": links("Ground", *(f"J{k}" for k in range(1, 8)))},
+        ),
+        **{name: part() for name in ("G", "R", "S1", "P1")},
+        **{name: part(100.0) for name in ("S2", "P2")},
+        "Ground": ("App::FeaturePython", {"ObjectToGround": '<Link value="G"/>'}),
+        "J1": (
+            "App::FeaturePython",
+            joint(3, "Rail", "G.Face1", pl(0, -20, q=along_x), "R.Face1", pl(0, -20, q=along_x)),
+        ),
+        "J2": ("App::FeaturePython", joint(1, "Shaft1", "S1.Edge1", pl(), "G.Edge1", pl())),
+        "J3": ("App::FeaturePython", joint(1, "Shaft2", "S2.Edge1", pl(), "G.Edge2", pl(100.0))),
+        "J4": ("App::FeaturePython", joint(0, "Key1", "P1.Face1", pl(), "S1.Face2", pl())),
+        "J5": ("App::FeaturePython", joint(0, "Key2", "P2.Face1", pl(), "S2.Face2", pl())),
+        "J6": (
+            "App::FeaturePython",
+            joint(9, "Teeth1", "R.Face2", pl(0, -20, q=along_x), "P1.Edge3", pl(), **teeth),
+        ),
+        "J7": (
+            "App::FeaturePython",
+            joint(9, "Teeth2", "P2.Edge3", pl(), "R.Face2", pl(100, -20, q=along_x), **teeth),
+        ),
+    }
+    path = tmp_path / "steering.FCStd"
+    write_fcstd(path, objects)
+    return path
+
+
+def test_one_rack_drives_pinions_carried_through_fixed_joints(tmp_path):
+    """Gears fixed to their shafts turn with the shafts' pins; the rack leads both pinions
+    directly (no follower follows another), and moving it turns each shaft by travel / r."""
+    import_freecad(steering(tmp_path), tmp_path / "model")
+    spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
+    names = {v["name"]: "q_" + k.replace("-", "_") for k, v in spec["joints"].items()}
+    rail, shaft1, shaft2 = names["Rail"], names["Shaft1"], names["Shaft2"]
+    followers = {c["follower"]: c["leader"] for c in spec["couplings"]}
+    assert followers == {shaft1: rail, shaft2: rail}
+    mech = cad2sim.load(tmp_path / "model")
+    assert mech.coordinates == [rail]
+    full = mech.solve([0.030])  # the rack 30 mm along
+    for shaft in (shaft1, shaft2):
+        assert abs(full[mech.variables.index(shaft)]) == pytest.approx(0.030 / 0.020, rel=1e-12)

@@ -23,7 +23,7 @@ from cad2sim.io.freecad import (
     read_member,
 )
 from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.occ import moved, ocp_available, tessellate
+from cad2sim.io.occ import moved, ocp_available, silenced, tessellate
 from cad2sim.io.shape_cache import file_digest
 from cad2sim.transforms import Array
 
@@ -238,5 +238,6 @@ def read_brep(document: FcDocument, shape_file: str) -> object | None:
         path = Path(tmp) / "shape.brp"
         path.write_bytes(read_member(archive, shape_file, document.path.name, MAX_SHAPE))
         shape = TopoDS_Shape()
-        BRepTools.Read_s(shape, str(path), BRep_Builder())
+        with silenced():  # "File was not written with this version of the topology", coloured
+            BRepTools.Read_s(shape, str(path), BRep_Builder())
     return None if shape.IsNull() else shape
