@@ -783,3 +783,44 @@ def test_one_rack_drives_pinions_carried_through_fixed_joints(tmp_path):
     full = mech.solve([0.030])  # the rack 30 mm along
     for shaft in (shaft1, shaft2):
         assert abs(full[mech.variables.index(shaft)]) == pytest.approx(0.030 / 0.020, rel=1e-12)
+
+
+def test_joints_on_parts_in_a_missing_file_are_said_and_the_rest_imports(tmp_path):
+    """L1 and L2 link into a file that is missing.  A joint whose reference goes inside the
+    missing file (L1.Body.Edge1) cannot be placed: it is left out, said, and L1 stays where
+    the assembly put it; one that stops at the link itself (L2.Edge1) is placed exactly, as
+    its JCS is relative to the link."""
+    link = lambda x: (  # noqa: E731
+        "App::Link",
+        {
+            "Label": '<String value="l"/>',
+            "Placement": pl(x),
+            "LinkedObject": '<XLink file="gone.FCStd" name="Body"/>',
+        },
+    )
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Group": links("Joints", "G", "L1", "L2")},
+        ),
+        "Joints": ("Assembly::JointGroup", {"Group": links("Ground", "J1", "J2")}),
+        "Ground": ("App::FeaturePython", {"ObjectToGround": '<Link value="G"/>'}),
+        "G": ("Part::Feature", {"Label": '<String value="g"/>', "Placement": pl()}),
+        "L1": link(0.0),
+        "L2": link(50.0),
+        "J1": ("App::FeaturePython", joint(1, "Deep", "L1.Body.Edge1", pl(), "G.Edge1", pl())),
+        "J2": ("App::FeaturePython", joint(1, "Shallow", "L2.Edge1", pl(), "G.Edge2", pl(50.0))),
+    }
+    path = tmp_path / "missing.FCStd"
+    write_fcstd(path, objects)
+    notes = import_freecad(path, tmp_path / "model")
+    assert any("joint Deep is on a part inside a missing file" in n for n in notes), notes
+    assert any("gone.FCStd" in n for n in notes)
+    spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
+    kinds = {body["name"]: body["type"] for body in spec["joints"].values()}
+    assert kinds == {"Shallow": "revolute", "unjoined_l": "fixed"}
+    mech = cad2sim.load(tmp_path / "model")
+    (shallow,) = (
+        f"F_{k.replace('-', '_')}" for k, b in spec["joints"].items() if b["name"] == "Shallow"
+    )
+    np.testing.assert_allclose(mech.fk([0.3])[shallow + "_1"][:3, 3], [0.050, 0, 0], atol=1e-12)

@@ -30,7 +30,7 @@ from cad2sim.io.freecad import (
     open_archive,
     read_placement,
 )
-from cad2sim.io.freecad_links import FcAssembly
+from cad2sim.io.freecad_links import FcAssembly, MissingFileError
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array
 
@@ -123,11 +123,19 @@ class FcBuiltinAssembly:
         ]
         self.joints: list[FcJoint] = []
         self.problems: list[Problem] = []
+        self.unplaced: list[str] = []  # joints on parts inside missing files, said why
         for name in inside:
             properties = raw.get(name, {})
             if "JointType" in properties and ("Reference1" in properties or "Part1" in properties):
                 try:
                     self.joints.append(self._joint(name, properties))
+                except MissingFileError as error:
+                    label = self.document.objects[name].label
+                    self.unplaced.append(
+                        f"joint {label} is on a part inside a missing file ("
+                        f"{'; '.join(p.message for p in error.problems)}): left out, its part "
+                        f"stays where the assembly placed it"
+                    )
                 except ModelError as error:
                     self.problems += error.problems
 

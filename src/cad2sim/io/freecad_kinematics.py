@@ -120,7 +120,7 @@ def read_kinematics(path: Path) -> CadKinematics:
     label = Path(path).name
     if assembly.problems:
         raise ModelError(assembly.problems)
-    notes: list[str] = list(assembly.files.warnings)
+    notes: list[str] = list(assembly.files.warnings) + assembly.unplaced
     if assembly.others:
         notes.append(f"{label} holds more assemblies; read the first, not {assembly.others}")
     # deactivated joints are kept: FreeCAD users deactivate joints to drag parts around

@@ -28,6 +28,9 @@ from cad2sim.text import shown
 from cad2sim.transforms import Array, invert
 
 
+class MissingFileError(ModelError):
+    """What was asked for is inside a linked document that is missing."""
+
 class FcAssembly:
     """An Assembly4 assembly: its document, the documents its links bring in, and poses."""
 
@@ -149,7 +152,7 @@ class FcAssembly:
             return document, name
         problem = self.missing_file(document, link)
         if problem is not None:
-            raise ModelError([problem])
+            raise MissingFileError([problem])
         target = self._files_of[document.path.resolve()][file].resolve()
         if target not in self._documents:
             self._documents[target] = read_document(target)
