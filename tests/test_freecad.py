@@ -153,7 +153,7 @@ def test_missing_and_miscased_files_leave_a_draft_without_their_shapes(tmp_path)
     spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
     assert spec["joints"] == {
         "1-2": {"type": "fixed"},  # on the assembly's own LCS
-        "2-3": {"type": "revolute"},
+        "2-3": {"type": "fixed"},  # no geometry to show a pin without axis.FCStd: no evidence
         "2-4": {"type": "fixed"},
         "3-5": {"type": "revolute"},
     }

@@ -69,7 +69,11 @@ def test_a_sub_assembly_nothing_drives_is_one_rigid_link(tmp_path):
     spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())
     assert spec["links"] == {1: "arm", 2: "Base", 3: "Upper"}
     assert set(spec["draft"]) == {"joints.1-2", "joints.2-3"}
-    assert cad2sim.load(tmp_path / "model").dof == 1  # the base on the assembly's LCS is fixed
+    # the base on the assembly's LCS is fixed, and so is the upper arm: nothing drives it and
+    # no pin shows (a moving joint needs evidence), which the draft says
+    assert cad2sim.load(tmp_path / "model").dof == 0
+    text = (tmp_path / "model" / "mechanism.yaml").read_text()
+    assert "if it turns, make it revolute about the LCS z axis" in text
 
 
 def test_a_slide_is_read_from_a_driven_offset_base(tmp_path):

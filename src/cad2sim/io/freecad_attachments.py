@@ -188,10 +188,17 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
     if parent is None:  # on the assembly's own LCS, and nothing moves it
         said = "GUESSED fixed: on an LCS of the assembly itself that nothing drives"
         return Motion("fixed", np.eye(3), said, True)
-    why = "" if ocp_available() else " (no OpenCASCADE to look at the geometry)"
-    if len(shared) > 1:
-        why = f" (the parts share {len(shared)} axes there)"
-    return Motion("revolute", np.eye(3), f"GUESSED revolute about the LCS z axis{why}", True)
+    # no evidence of motion: a moving joint needs some (bolts, weights and covers sit on LCSs
+    # too), so it is fixed, with the axis it would have in the comment
+    why = (
+        f"the parts share {len(shared)} axes there (a bolt pattern?)"
+        if len(shared) > 1
+        else "no expression drives it and no pin shows in the geometry"
+        if ocp_available()
+        else "no expression drives it (no OpenCASCADE to look at the geometry)"
+    )
+    said = f"GUESSED fixed: {why}; if it turns, make it revolute about the LCS z axis"
+    return Motion("fixed", np.eye(3), said, True)
 
 
 def _driven_offset(obj: FcObject, owner: str, into: Array) -> Motion | None:
