@@ -118,3 +118,36 @@ def test_a_live_model_reaches_into_sub_assemblies(tmp_path):
         np.testing.assert_allclose(pose[:3, 3], [0, 0, 0.14], atol=1e-12)
         np.testing.assert_allclose(pose[:3, 2], [0, 1, 0], atol=1e-12)
     assert "holds no solids" in mech.model.no_mesh[2]
+
+
+def test_an_offset_driven_on_several_fields_is_read_as_the_joint_they_make(tmp_path):
+    """A turn about the offset's y axis and a slide along y: cylindrical about y; slides along
+    x and z: planar in the xz plane; a turn about y and a slide along x make no one joint: the
+    turn is read, the slide said, and the joint left to decide."""
+    cases = {
+        "cylindrical": {
+            ".AttachmentOffset.Rotation.Angle": "Variables.a",
+            ".AttachmentOffset.Base.y": "Variables.b",
+        },
+        "planar": {
+            ".AttachmentOffset.Base.x": "Variables.a",
+            ".AttachmentOffset.Base.z": "Variables.b",
+        },
+        "revolute": {
+            ".AttachmentOffset.Rotation.Angle": "Variables.a",
+            ".AttachmentOffset.Base.x": "Variables.b",
+        },
+    }
+    for kind, expressions in cases.items():
+        import_freecad(arm(tmp_path / kind, wrist=expressions), tmp_path / f"{kind}-model")
+        text = (tmp_path / f"{kind}-model" / "mechanism.yaml").read_text()
+        spec = yaml.safe_load(text)
+        assert spec["joints"]["4-5"]["type"] == kind, text
+        mech = cad2sim.load(tmp_path / f"{kind}-model")
+        z = mech.model.frame["F_4_5_4"].pose[:3, 2]
+        np.testing.assert_allclose(abs(z), [0, 1, 0], atol=1e-12)  # the axis or plane normal
+        if kind == "revolute":
+            assert "Base.x also driven: no one joint moves so" in text
+            assert "joints.4-5" in spec["draft"]
+        else:
+            assert "joints.4-5" not in spec["draft"]  # read, nothing to decide

@@ -146,16 +146,17 @@ def _frames(
 
 def _driven(scope: FcAssembly) -> bool:
     """Whether an expression of Variables moves an attachment of the assembly."""
-    return any(drive(link) is not None for link in scope.links)
+    return any(drives(link) for link in scope.links)
 
 
-def drive(link: FcObject) -> tuple[str, str] | None:
-    """The offset field an expression of Variables drives, and the expression."""
+def drives(link: FcObject) -> list[tuple[str, str]]:
+    """The offset fields expressions of Variables drive, and the expressions."""
+    out = []
     for path, expression in link.expressions.items():
         match = DRIVE.fullmatch(path)
         if match and "Variables." in expression:
-            return match.group(1), expression
-    return None
+            out.append((match.group(1), expression))
+    return out
 
 
 def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
@@ -202,21 +203,41 @@ def motion(attachment: Attachment, parent: Attachment | None) -> Motion:
 
 
 def _driven_offset(obj: FcObject, owner: str, into: Array) -> Motion | None:
-    """The motion an expression of Variables on ``obj``'s AttachmentOffset makes, in the axes
-    of the frame ``obj``'s placement gives, turned by ``into`` (3x3) into the joint frame's."""
-    driven = drive(obj)
-    if driven is None:
+    """The motion expressions of Variables on ``obj``'s AttachmentOffset make, in the axes of
+    the frame ``obj``'s placement gives, turned by ``into`` (3x3) into the joint frame's: one
+    field a revolute or prismatic joint, a turn and a slide along its axis a cylindrical one,
+    two slides (and a turn about their plane's normal) a planar one; fields that make no one
+    joint with the others are said, and the joint left to decide."""
+    driven = drives(obj)
+    if not driven:
         return None
-    field, expression = driven
-    said = f"read: {owner}AttachmentOffset.{field} = {expression}"
+    said = "read: " + "; ".join(f"{owner}AttachmentOffset.{f} = {e}" for f, e in driven)
     rotation = obj.offset[:3, :3] if obj.offset is not None else np.eye(3)
-    if field == "Rotation.Angle":  # about the offset's own axis, which it leaves in place
-        axis = obj.offset_axis if obj.offset_axis is not None else AXES["z"]
-        return Motion("revolute", z_onto(into @ axis), said, False)
-    if field == "Rotation.Yaw":  # about the z axis of the frame it is attached to
-        return Motion("revolute", z_onto(into @ rotation.T @ AXES["z"]), said, False)
-    along = into @ rotation.T @ AXES[field[-1]]  # Base.x: along that frame's x
-    return Motion("prismatic", z_onto(along), said, False)
+
+    def direction(field: str) -> Array:
+        if field == "Rotation.Angle":  # about the offset's own axis, which it leaves in place
+            return into @ (obj.offset_axis if obj.offset_axis is not None else AXES["z"])
+        if field == "Rotation.Yaw":  # about the z axis of the frame it is attached to
+            return into @ rotation.T @ AXES["z"]
+        return into @ rotation.T @ AXES[field[-1]]  # Base.x: along that frame's x
+
+    turns = [f for f, _ in driven if f.startswith("Rotation")]
+    slides = [f for f, _ in driven if f.startswith("Base")]
+    parallel = lambda a, b: abs(direction(a) @ direction(b)) > 1 - 1e-9  # noqa: E731
+    if len(turns) <= 1 and len(slides) == 1 and (not turns or parallel(turns[0], slides[0])):
+        kind = "cylindrical" if turns else "prismatic"
+        return Motion(kind, z_onto(direction(slides[0])), said, False)
+    if len(turns) == 1 and not slides:
+        return Motion("revolute", z_onto(direction(turns[0])), said, False)
+    if len(slides) == 2 and len(turns) <= 1:
+        normal = np.cross(direction(slides[0]), direction(slides[1]))
+        if not turns or abs(direction(turns[0]) @ normal) > 1 - 1e-9:
+            return Motion("planar", z_onto(normal), said, False)
+    first = (turns or slides)[0]
+    rest = ", ".join(f for f, _ in driven if f != first)
+    kind = "revolute" if first.startswith("Rotation") else "prismatic"
+    said += f" ({rest} also driven: no one joint moves so; a chain of joints? decide)"
+    return Motion(kind, z_onto(direction(first)), said, True)
 
 
 def _parent_lcs(attachment: Attachment) -> FcObject | None:
