@@ -151,3 +151,29 @@ def test_an_offset_driven_on_several_fields_is_read_as_the_joint_they_make(tmp_p
             assert "joints.4-5" in spec["draft"]
         else:
             assert "joints.4-5" not in spec["draft"]  # read, nothing to decide
+
+
+def test_lcs_of_a_part_kept_in_the_assembly_document_are_where_the_link_puts_them(tmp_path):
+    """A part drawn in the assembly's own document (not a file of its own) and placed by a
+    link: its LCSs are frames of interest on the link's link, where the link puts them, not at
+    the source part's position."""
+    folder = tmp_path / "cad"
+    folder.mkdir()
+    write_fcstd(folder / "base.FCStd", {"Model": group("LCS_0"), "LCS_0": lcs()})
+    link = asm4_link("", "Parent Assembly#LCS_0", "LCS_0001", pl(x=100), pl(x=100))
+    link[1]["LinkedObject"] = '<XLink file="" stamp="" name="Source"/>'
+    top = {
+        "Model": group("LCS_0", "Base", "Placed"),
+        "LCS_0": lcs(),
+        "Base": asm4_link("base.FCStd", "Parent Assembly#LCS_0", "LCS_0", pl()),
+        "Placed": link,
+        "Source": group("LCS_0001", "LCS_tool"),
+        "LCS_0001": lcs(),
+        "LCS_tool": lcs(x=6.5, y=-0.75, z=3),
+    }
+    write_fcstd(folder / "asm.FCStd", top)
+    import_freecad(folder / "asm.FCStd", tmp_path / "model")
+    mech = cad2sim.load(tmp_path / "model")
+    tools = [f for f in mech.model.frames if f.name.endswith("LCS_tool")]
+    assert len(tools) == 1, [f.name for f in mech.model.frames]
+    np.testing.assert_allclose(tools[0].pose[:3, 3], [0.1065, -0.00075, 0.003], atol=1e-12)

@@ -12,8 +12,8 @@ What moves an attachment is, in this order: read from the expression driving its
 (``AttachmentOffset.Rotation.Angle`` turns about the offset's axis, ``.Base.x`` slides along
 x); proposed from the master sketch its parent LCS sits on (a vertex: a pin about the sketch's
 normal) or from the geometry (the one axis that pins or holes of both parts share through the
-attachment's origin); else guessed (fixed on the assembly's own LCS, revolute about the LCS z
-axis on a part's).  Each says which.
+attachment's origin); else guessed fixed (a moving joint needs evidence), the axis it would
+turn about in the comment.  Each says which.
 """
 
 from __future__ import annotations

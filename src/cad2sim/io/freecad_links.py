@@ -115,6 +115,14 @@ class FcAssembly:
             if o.type == LINK_TYPE and (self.root is None or self._inside(o.name, self.root))
         ]
 
+    def _containers(self, name: str) -> list[str]:
+        """The objects holding ``name``, innermost first."""
+        out = []
+        while name in self.document.container:
+            name = self.document.container[name]
+            out.append(name)
+        return out
+
     def _inside(self, name: str, root: str) -> bool:
         while name in self.document.container:
             name = self.document.container[name]
@@ -240,10 +248,16 @@ class FcAssembly:
         return out
 
     def frames(self) -> dict[str, Array]:
-        """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm)."""
+        """Every LCS of the assembly and of its links: ``owner#LCS`` -> pose (mm).  A part
+        kept in the assembly's own document that a link places is the link's: its LCSs are
+        where the link puts them, not where the source part sits."""
+        placed = {
+            link.linked[1] for link in self.links if link.linked is not None and not link.linked[0]
+        }
         out = {
             f"{PARENT_ASSEMBLY}#{name}": self.pose @ self.document.local(name, self.root)
             for name in self.document.lcs(self.root)
+            if not placed & set(self._containers(name))
         }
         for link in self.links:
             if self.missing_file(self.document, link) is not None:
