@@ -177,3 +177,16 @@ def test_lcs_of_a_part_kept_in_the_assembly_document_are_where_the_link_puts_the
     tools = [f for f in mech.model.frames if f.name.endswith("LCS_tool")]
     assert len(tools) == 1, [f.name for f in mech.model.frames]
     np.testing.assert_allclose(tools[0].pose[:3, 3], [0.1065, -0.00075, 0.003], atol=1e-12)
+
+
+def test_a_file_missing_two_documents_down_is_named(tmp_path):
+    """The rigid upper arm's parts are in part.FCStd, which is missing: the import says so
+    (naming the file and the document that links to it) instead of a mesh losing its parts
+    without a word, and the link whose mesh is incomplete still drafts."""
+    path = arm(tmp_path / "cad", wrist=None)
+    (tmp_path / "cad" / "part.FCStd").unlink()
+    notes = import_freecad(path, tmp_path / "model")
+    assert any(
+        "links to 'part.FCStd', which is missing (not beside upper.FCStd)" in n for n in notes
+    )
+    cad2sim.load(tmp_path / "model")

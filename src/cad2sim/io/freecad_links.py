@@ -27,6 +27,8 @@ from cad2sim.io.freecad import (
 from cad2sim.text import shown
 from cad2sim.transforms import Array, invert
 
+MAX_DOCUMENTS = 2000  # documents one assembly may bring in (real ones: tens)
+
 
 class MissingFileError(ModelError):
     """What was asked for is inside a linked document that is missing."""
@@ -44,6 +46,26 @@ class FcAssembly:
         # the assembly's scope: the whole document here; a sub-assembly's root and pose in sub()
         self.root: str | None = None
         self.pose = np.eye(4)
+        self._scan()
+
+    def _scan(self) -> None:
+        """Open every document the links reach, however deep, so that every missing file is
+        warned about now, wherever it is in the link tree (a rigid sub-assembly's part in a
+        file two documents down), not found silently later while meshing."""
+        queue = [self.path.resolve()]
+        while queue and len(self._documents) < MAX_DOCUMENTS:
+            key = queue.pop()
+            for target in self._files_of.get(key, {}).values():
+                target = target.resolve()
+                if target in self._documents:
+                    continue
+                try:
+                    self._documents[target] = read_document(target)
+                except ModelError as error:  # unreadable: said when something needs it
+                    self.warnings.append(f"{error.problems[0]}: going on without it")
+                    continue
+                self._files_of[target] = self._linked_files(self._documents[target])
+                queue.append(target)
 
     def sub(self, link: FcObject) -> FcAssembly:
         """The Assembly4 assembly a link places, as an assembly of its own, placed where the
