@@ -174,7 +174,11 @@ class Viewer:
             value / units.factor(v.quantity)
             for v, value in zip(self.mech.model.coordinates, self.q, strict=True)
         ]
-        new = not file.exists()
+        new = not files.is_present(file)
+        refused = None if new else files.problem(file, files.TEXT_LIMIT)
+        if refused is not None:  # a FIFO would block the viewer, a device take the poses
+            self.banner.content = f"**Not recording into {inert(str(file))}:** it {refused}"
+            return
         with open(file, "a", encoding="utf-8") as handle:
             if new:
                 handle.write(",".join(self.mech.coordinates) + "\n")

@@ -203,8 +203,8 @@ def finish_draft(
         load_model(staging)
     except ModelError as error:
         raise Cad2SimError(
-            f"the draft of {label} does not pass its own check (please report this with the "
-            f"file): {'; '.join(map(str, error.problems))}"
+            f"{label} holds something cad2sim cannot draft as a model yet, so nothing was "
+            f"written; its draft would fail check with: {'; '.join(map(str, error.problems))}"
         ) from None
     install(staging, folder, force)
 
