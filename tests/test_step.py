@@ -518,3 +518,22 @@ def test_overlapping_part_selections_are_refused(fixture_step, tmp_path):
     text = str(error.value)
     assert "'plate' is chosen twice (also for link plate)" in text
     assert "cad.parts.block: 'plate' is chosen twice" in text
+
+
+@pytest.mark.parametrize(
+    ("unit", "mm"),
+    [(".NANO.", 1e-6), (".MICRO.", 1e-3), (".CENTI.", 10.0), ("$", 1000.0), (".KILO.", 1e6)],
+)
+def test_every_si_prefix_of_a_metre_is_converted_exactly(unit, mm):
+    from cad2sim.io.step import length_unit_mm
+
+    text = f"#7=( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT({unit},.METRE.) );\n"
+    assert length_unit_mm(text) == mm
+
+
+def test_an_unknown_length_unit_is_refused_not_read_as_mm():
+    from cad2sim.io.step import length_unit_mm
+
+    for body in ("SI_UNIT(.QUECTO.,.METRE.)", "CONVERSION_BASED_UNIT('FURLONG',#9)"):
+        with pytest.raises(cad2sim.ModelError, match="cannot convert exactly"):
+            length_unit_mm(f"#7=( LENGTH_UNIT() NAMED_UNIT(*) {body} );\n", "x.step")

@@ -127,6 +127,15 @@ def lcs(name: str, px: str = "0", q0: str | None = "0") -> tuple[str, str]:
     )
 
 
+def two_documents(folder: Path) -> list[str]:
+    """An .FCStd with a second Document.xml: one tool would read the first, another the last."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # zipfile's "Duplicate name"
+        return cad_model(folder, document(*lcs("LCS_0")), {"Document.xml": b"<Document/>"})
+
+
 def step_model(folder: Path) -> list[str]:
     model = folder / "model"
     model.mkdir()
@@ -815,6 +824,12 @@ CASES = [
         lambda f: cad_model(f, document(*lcs("LCS_0", px="abc"))),
         2,
         "Px='abc'",
+    ),
+    Case(
+        "fcstd with two Document.xml",
+        lambda f: two_documents(f),
+        2,
+        "holds Document.xml more than once",
     ),
     Case(
         "fcstd group containing itself",
