@@ -371,19 +371,30 @@ def test_import_step_drafts_several_files_in_one_coordinate_system(tmp_path):
     assert missing.exit_code == 2 and "nope.step: not found" in missing.output
 
 
+def write_document(document, tool, path) -> None:
+    """An XCAF document written as STEP with its names, OpenCASCADE's messages silenced."""
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_AsIs
+
+    from cad2sim.io.occ import silenced
+
+    tool.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()
+    writer.SetNameMode(True)
+    with silenced():
+        writer.Transfer(document, STEPControl_AsIs)
+        writer.Write(str(path))
+
+
 def write_instances(path, n: int) -> None:
     """A STEP assembly of ``n`` instances of one box, 2 mm apart."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.gp import gp_Trsf, gp_Vec
-    from OCP.STEPCAFControl import STEPCAFControl_Writer
-    from OCP.STEPControl import STEPControl_AsIs
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDataStd import TDataStd_Name
     from OCP.TDocStd import TDocStd_Document
     from OCP.TopLoc import TopLoc_Location
     from OCP.XCAFDoc import XCAFDoc_DocumentTool
-
-    from cad2sim.io.occ import silenced
 
     document = TDocStd_Document(TCollection_ExtendedString("boxes"))
     tool = XCAFDoc_DocumentTool.ShapeTool_s(document.Main())
@@ -394,12 +405,7 @@ def write_instances(path, n: int) -> None:
         move = gp_Trsf()
         move.SetTranslation(gp_Vec(2.0 * k, 0, 0))
         tool.AddComponent(assembly, part, TopLoc_Location(move))
-    tool.UpdateAssemblies()
-    writer = STEPCAFControl_Writer()
-    writer.SetNameMode(True)
-    with silenced():
-        writer.Transfer(document, STEPControl_AsIs)
-        writer.Write(str(path))
+    write_document(document, tool, path)
 
 
 def test_a_huge_step_file_stops_at_once_on_sigterm_and_a_larger_one_is_refused(
@@ -438,15 +444,11 @@ def write_servo_arm(path) -> None:
     left unnamed as CAD exporters leave them (SolidWorks NAUO1, XCAF =>[0:1:1:2])."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.gp import gp_Trsf, gp_Vec
-    from OCP.STEPCAFControl import STEPCAFControl_Writer
-    from OCP.STEPControl import STEPControl_AsIs
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDataStd import TDataStd_Name
     from OCP.TDocStd import TDocStd_Document
     from OCP.TopLoc import TopLoc_Location
     from OCP.XCAFDoc import XCAFDoc_DocumentTool
-
-    from cad2sim.io.occ import silenced
 
     def moved(x):
         move = gp_Trsf()
@@ -469,12 +471,7 @@ def write_servo_arm(path) -> None:
     tool.AddComponent(arm, base, moved(0))
     tool.AddComponent(arm, servo, moved(0))
     tool.AddComponent(arm, servo, moved(30))
-    tool.UpdateAssemblies()
-    writer = STEPCAFControl_Writer()
-    writer.SetNameMode(True)
-    with silenced():
-        writer.Transfer(document, STEPControl_AsIs)
-        writer.Write(str(path))
+    write_document(document, tool, path)
 
 
 def test_import_step_makes_a_link_of_each_top_level_component_named_by_its_product(tmp_path):
