@@ -824,3 +824,43 @@ def test_joints_on_parts_in_a_missing_file_are_said_and_the_rest_imports(tmp_pat
         f"F_{k.replace('-', '_')}" for k, b in spec["joints"].items() if b["name"] == "Shallow"
     )
     np.testing.assert_allclose(mech.fk([0.3])[shallow + "_1"][:3, 3], [0.050, 0, 0], atol=1e-12)
+
+
+def test_a_reference_through_a_link_to_a_link_in_a_third_file(tmp_path):
+    """The component L links to M in mid.FCStd, itself a link to the Body in leaf.FCStd (as a
+    sub-assembly keeps a copy of a link to a part): the reference L.Pad.Edge1 is resolved as
+    FreeCAD shows it, through both links, the JCS relative to L."""
+    write_fcstd(
+        tmp_path / "leaf.FCStd",
+        {
+            "Body": ("PartDesign::Body", {"Placement": pl(), "Group": links("Pad")}),
+            "Pad": ("Part::Feature", {"Placement": pl()}),
+        },
+    )
+    write_fcstd(
+        tmp_path / "mid.FCStd",
+        {"M": ("App::Link", {"LinkedObject": '<XLink file="leaf.FCStd" name="Body"/>'})},
+    )
+    objects = {
+        "Assembly": (
+            "Assembly::AssemblyObject",
+            {"Placement": pl(), "Group": links("Joints", "G", "L")},
+        ),
+        "Joints": ("Assembly::JointGroup", {"Group": links("Ground", "J1")}),
+        "Ground": ("App::FeaturePython", {"ObjectToGround": '<Link value="G"/>'}),
+        "G": ("Part::Feature", {"Label": '<String value="g"/>', "Placement": pl()}),
+        "L": (
+            "App::Link",
+            {
+                "Label": '<String value="l"/>',
+                "Placement": pl(10.0),
+                "LinkedObject": '<XLink file="mid.FCStd" name="M"/>',
+            },
+        ),
+        "J1": ("App::FeaturePython", joint(1, "Pin", "L.Pad.Edge1", pl(), "G.Edge1", pl(10.0))),
+    }
+    write_fcstd(tmp_path / "top.FCStd", objects)
+    import_freecad(tmp_path / "top.FCStd", tmp_path / "model")
+    mech = cad2sim.load(tmp_path / "model")
+    assert mech.coordinates == ["q_1_2"]
+    np.testing.assert_allclose(mech.fk([0.5])["F_1_2_2"][:3, 3], [0.010, 0, 0], atol=1e-12)
