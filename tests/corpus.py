@@ -33,6 +33,7 @@ class Outcome:
     kind: str
     steps: dict[str, bool] = field(default_factory=dict)  # import, check, verify -> passed
     right: int = 0  # the CAD's joints drafted with their type
+    merged: int = 0  # drafted as one joint with others between the same parts (what all allow)
     wrong: int = 0  # drafted with another type
     missing: int = 0  # not drafted
     guesses: int = 0  # entries of the draft: section left to decide
@@ -95,6 +96,15 @@ def _compare(outcome: Outcome, facts: dict, spec: dict) -> None:
         for joint in facts["assemblies"][0].get("joints", [])
         if joint["type"] in LOWER_PAIRS and joint.get("activated") is not False
     )
+    known = {name for name, _ in wanted}
+    for name, kind in list(drafted):
+        members = None if name in known else _split(name, known)
+        if not members:
+            continue
+        del drafted[(name, kind)]  # "A_B": the CAD's joints A and B drafted as one
+        for member in members:
+            wanted[next(key for key in wanted if key[0] == member)] -= 1
+            outcome.merged += 1
     names = Counter(name for name, _ in drafted.elements())
     for (name, kind), count in wanted.items():
         found = min(count, drafted[(name, kind)])
@@ -102,6 +112,19 @@ def _compare(outcome: Outcome, facts: dict, spec: dict) -> None:
         other = min(count - found, names[name] - drafted[(name, kind)])
         outcome.wrong += max(other, 0)
         outcome.missing += count - found - max(other, 0)
+
+
+def _split(name: str, known: set[str]) -> list[str] | None:
+    """``name`` as two or more known joint names joined by ``_`` (a merged joint), or None."""
+    for k in range(1, len(name)):
+        head, rest = name[:k], name[k + 1 :]
+        if name[k] == "_" and head in known:
+            if rest in known:
+                return [head, rest]
+            tail = _split(rest, known)
+            if tail:
+                return [head, *tail]
+    return None
 
 
 def _identifier(label: str) -> str:
@@ -112,13 +135,17 @@ def _identifier(label: str) -> str:
 def table(outcomes: list[Outcome]) -> str:
     """The outcomes as the README shows them."""
     rows = [
-        "| assembly | kind | import | check | verify | joints right / wrong / missing | "
+        "| assembly | kind | import | check | verify | joints right / merged / wrong / missing | "
         "coordinates | guesses left | usable |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     mark = {True: "ok", False: "FAIL", None: "-"}
     for o in outcomes:
-        joints = f"{o.right} / {o.wrong} / {o.missing}" if o.kind == "a" else "(none in the file)"
+        joints = (
+            f"{o.right} / {o.merged} / {o.wrong} / {o.missing}"
+            if o.kind == "a"
+            else "(none in the file)"
+        )
         rows.append(
             f"| {o.name} | {o.kind} | {mark[o.steps.get('import')]} | "
             f"{mark[o.steps.get('check')]} | {mark[o.steps.get('verify')]} | {joints} | "

@@ -15,6 +15,7 @@ angles in deg, as FreeCAD stores them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ import numpy as np
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_names import identifier, unique
 from cad2sim.io.freecad_assembly import COUPLINGS, Connector, FcBuiltinAssembly, FcJoint
+from cad2sim.io.joint_intersection import common
 from cad2sim.transforms import Array
 
 # FreeCAD JointType -> cad2sim joint type; the others are not lower pairs
@@ -174,7 +176,8 @@ def read_kinematics(path: Path) -> CadKinematics:
                 if other not in number:
                     number[other] = len(number) + 1
                     queue.append(other)
-    pairs, seen = [], set()
+    pairs: list[Pair] = []
+    seen: set[tuple[int, ...]] = set()
     for joint in lower_pairs:
         a, b = joint.first.part, joint.second.part
         if a == b:
@@ -188,8 +191,22 @@ def read_kinematics(path: Path) -> CadKinematics:
             continue
         key = tuple(sorted((number[a], number[b])))
         if key in seen:
-            skipped.append(joint)
-            notes.append(f"joint {joint.label} joins the same two parts as another: left out")
+            k = next(n for n, p in enumerate(pairs) if (p.i, p.j) == key)
+            merged = _merged(pairs[k].joint, joint)
+            if merged is None:
+                skipped.append(joint)
+                notes.append(
+                    f"joint {joint.label} joins the same two parts as {pairs[k].joint.label}, "
+                    f"and what they allow together is no one joint: left out"
+                )
+                continue
+            notes.append(
+                f"joints {pairs[k].joint.label} and {joint.label} both join "
+                f"{assembly.document.objects[a].label} and {assembly.document.objects[b].label}: "
+                f"together they allow one {JOINT_TYPE[merged.type]} joint, drafted as such"
+            )
+            tree = [merged if t is pairs[k].joint else t for t in tree]
+            pairs[k] = _pair(merged, number)
             continue
         seen.add(key)
         pairs.append(_pair(joint, number))
@@ -230,6 +247,26 @@ def read_kinematics(path: Path) -> CadKinematics:
 # Which joints the spanning tree takes first: a loop is cut where a closing joint is easiest for
 # the solvers and every format (MJCF closes only revolute, spherical and fixed cut joints).
 TREE_PREFERENCE = {"fixed": 0, "prismatic": 1, "cylindrical": 2, "revolute": 3, "spherical": 4}
+
+
+def _merged(first: FcJoint, second: FcJoint) -> FcJoint | None:
+    """One joint for two between the same parts: what both allow (a PCB on two parallel pins
+    slides along them), its JCS on the axis of that motion; None when that is no joint."""
+    pose = second.first.pose if second.first.part == first.first.part else second.second.pose
+    found = common(JOINT_TYPE[first.type], first.first.pose, JOINT_TYPE[second.type], pose)
+    if found is None:
+        return None
+    kind, T = found
+    freecad = next(name for name, k in JOINT_TYPE.items() if k == kind)
+    return dataclasses.replace(
+        first,
+        label=f"{first.label}+{second.label}",
+        type=freecad,
+        first=dataclasses.replace(first.first, pose=T),
+        second=dataclasses.replace(first.second, pose=T),
+        angle_limits=(None, None),
+        length_limits=(None, None),
+    )
 
 
 def _neighbours(joints: list[FcJoint]) -> dict[str, list[str]]:

@@ -33,6 +33,7 @@ MAX_DOCUMENTS = 2000  # documents one assembly may bring in (real ones: tens)
 class MissingFileError(ModelError):
     """What was asked for is inside a linked document that is missing."""
 
+
 class FcAssembly:
     """An Assembly4 assembly: its document, the documents its links bring in, and poses."""
 
