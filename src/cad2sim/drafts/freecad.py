@@ -4,32 +4,40 @@ built-in Assembly goes to :mod:`cad2sim.drafts.freecad_builtin`).
 Every App::Link becomes a link, numbered breadth-first from the assembly (link 1) along the
 attachments, so the numbering is T-compatible.  An attachment (the child's ``AttachedBy`` LCS on
 the parent's ``AttachedTo`` LCS) is exactly a two-frame joint pair: ``F_i_j_i`` is the parent's
-LCS, ``F_i_j_j`` the child's.  Every other LCS becomes a frame of interest.  The draft spec guesses
-revolute joints and says so; meshes are tessellated from the stored BRep shapes when OpenCASCADE
-(the ``cad2sim[cad]`` extra) is installed.
+LCS, ``F_i_j_j`` the child's.  Every other LCS becomes a frame of interest.  Each joint's type is
+read, proposed or guessed (:mod:`cad2sim.io.freecad_attachments`) and the draft says which; meshes
+are tessellated from the stored BRep shapes when OpenCASCADE (the ``cad2sim[cad]`` extra) is
+installed.  Writing the folder is :mod:`cad2sim.drafts.writing`, shared by every import.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 from functools import cache, partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import yaml
 
-from cad2sim.errors import Cad2SimError, ModelError
+from cad2sim.drafts.freecad_builtin import import_builtin
+from cad2sim.drafts.freecad_parts import import_parts
+from cad2sim.drafts.writing import (
+    comment,
+    draft_section,
+    entry,
+    finish_draft,
+    write_frames,
+    yaml_line,
+)
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.freecad import PARENT_ASSEMBLY
 from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
 from cad2sim.io.freecad_attachments import Attachment, motion, read_attachments
 from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import link_shapes, loose_solids, ocp_available, shapes_mesh
-from cad2sim.staging import install, staged
+from cad2sim.io.freecad_shapes import link_shapes, loose_solids, shapes_mesh
+from cad2sim.staging import staged
 from cad2sim.text import inert
-from cad2sim.transforms import Array, from_rt, matrix_to_quat
-from cad2sim.validation import load_model
+from cad2sim.transforms import Array, from_rt
 
 if TYPE_CHECKING:
     import trimesh
@@ -47,13 +55,9 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
     """
     assembly = FcAssembly(path)
     if any(o.type == ASSEMBLY_TYPE for o in assembly.document.objects.values()):
-        from cad2sim.drafts.freecad_builtin import import_builtin  # imports this module
-
         return import_builtin(path, folder, force)
     notes = list(assembly.warnings)
     if not assembly.links:
-        from cad2sim.drafts.freecad_parts import import_parts  # imports this module
-
         return import_parts(assembly, folder, force)
     attachments = read_attachments(assembly)
     number = {"": 1} | {a.key: n for n, a in enumerate(attachments, start=2)}
@@ -71,8 +75,8 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
             T = a.scope.stored(a.link)
             frames[f"F_{i}_{j}_{i}"] = frames[f"F_{i}_{j}_{j}"] = T
             joint_lines.append(
-                _entry(f"{i}-{j}", {"type": "fixed"})
-                + _comment(f"GUESSED: fixed at its placement; {a.link.label} is {a.remark}")
+                entry(f"{i}-{j}", {"type": "fixed"})
+                + comment(f"GUESSED: fixed at its placement; {a.link.label} is {a.remark}")
             )
             decide[f"joints.{i}-{j}"] = f"{a.link.label} is {a.remark}: give it its joint"
             notes.append(f"{a.link.label}: {a.remark}; its joint is written as fixed")
@@ -83,8 +87,8 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
         frames[f"F_{i}_{j}_{j}"] = a.frames[1] @ turn
         used.update(a.sources)
         joint_lines.append(
-            _entry(f"{i}-{j}", {"type": move.type})
-            + _comment(f"{move.said}; {a.link.label} {a.remark}")
+            entry(f"{i}-{j}", {"type": move.type})
+            + comment(f"{move.said}; {a.link.label} {a.remark}")
         )
         if move.guessed:
             decide[f"joints.{i}-{j}"] = f"{move.said.split(':')[0]}: set its type and limits"
@@ -110,7 +114,7 @@ def import_freecad(path: Path, folder: Path, force: bool = False) -> list[str]:
     staging_parent = folder.parent
     staging_parent.mkdir(parents=True, exist_ok=True)
     with staged(staging_parent, ".cad2sim-import-") as staging:
-        _write_frames(staging / "frames.csv", frames)
+        write_frames(staging / "frames.csv", frames)
         (staging / "mechanism.yaml").write_text(
             _spec(path, names, attachments, joint_lines, number, decide)
         )
@@ -138,77 +142,6 @@ def _mesh(
     return shapes_mesh([s for part in parts for s in part()] + loose().get(owner, []))
 
 
-def fixed_draft(
-    folder: Path,
-    force: bool,
-    label: str,
-    comments: list[str],
-    names: list[str],
-    parts: Sequence[tuple[Array, str, Callable[[], trimesh.Trimesh | None]]],
-    interest: Mapping[str, Array],
-    notes: list[str],
-) -> None:
-    """A draft whose links 2.. are fixed to link 1 (``names[0]``) at their saved poses: for
-    CAD that places parts without joints.  ``parts``: (pose in mm, comment, mesh maker) of
-    links 2..; ``interest``: frames of interest (mm)."""
-    frames: dict[str, Array] = {}
-    joints = []
-    for k, (pose, remark, _) in enumerate(parts, start=2):
-        frames[f"F_1_{k}_1"] = frames[f"F_1_{k}_{k}"] = pose
-        joints.append(_entry(f"1-{k}", {"type": "fixed"}) + _comment(remark))
-    frames.update(interest)
-    decide = {
-        f"joints.1-{k}": f"GUESSED fixed ({remark}): give it its joint"
-        for k, (_, remark, _) in enumerate(parts, start=2)
-    }
-    spec = [
-        *(f"# {line}" for line in comments),
-        _yaml("name", names[0]),
-        _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
-        "links:",
-        _entry(1, names[0]),
-        *(_entry(k, names[k - 1]) for k in range(2, len(names) + 1)),
-        "joints:",
-        *joints,
-        _yaml("tree", [f"1-{k}" for k in range(2, len(names) + 1)]),
-        *draft_section(decide),
-    ]
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    with staged(folder.parent, ".cad2sim-import-") as staging:
-        _write_frames(staging / "frames.csv", frames)
-        (staging / "mechanism.yaml").write_text("\n".join(spec) + "\n")
-        meshes = {names[k - 1]: make for k, (_, _, make) in enumerate(parts, start=2)}
-        finish_draft(staging, folder, force, label, meshes, notes)
-
-
-def finish_draft(
-    staging: Path,
-    folder: Path,
-    force: bool,
-    label: str,
-    meshes: Mapping[str, Callable[[], trimesh.Trimesh | None]],
-    notes: list[str],
-) -> None:
-    """The end of every draft: a mesh per link (with OpenCASCADE, else a note), the draft's
-    own check (a draft that does not pass it is not written), and the install."""
-    if ocp_available():
-        (staging / "meshes").mkdir()
-        for link, make in meshes.items():
-            mesh = make()
-            if mesh is not None:
-                mesh.export(staging / "meshes" / f"{link}.stl")
-    else:
-        notes.append("OpenCASCADE is not installed: no meshes (pip install 'cad2sim[cad]')")
-    try:
-        load_model(staging)
-    except ModelError as error:
-        raise Cad2SimError(
-            f"{label} holds something cad2sim cannot draft as a model yet, so nothing was "
-            f"written; its draft would fail check with: {'; '.join(map(str, error.problems))}"
-        ) from None
-    install(staging, folder, force)
-
-
 def _spec(
     path: Path,
     names: list[str],
@@ -232,54 +165,21 @@ def _spec(
         "#   cad: {file: <this assembly>, parts: {<link>: [<App::Link>, ...]}}",
         "#   frames: {F_i_j_i: '<part>#<LCS>', F_i_j_j: '<part>#<object>#Edge12'}",
         "# `cad2sim check` lists what is left to decide (the draft: section) until it is gone.",
-        _yaml("name", names[0]),
-        _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
+        yaml_line("name", names[0]),
+        yaml_line("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
         "links:",
-        _entry(1, names[0]) + _comment(f"the assembly ({PARENT_ASSEMBLY})"),
+        entry(1, names[0]) + comment(f"the assembly ({PARENT_ASSEMBLY})"),
     ]
     for a in attachments:
         source = a.link.linked[0] if a.link.linked and a.link.linked[0] else "this document"
         kind = ", a moving sub-assembly (its parts follow)" if a.expanded is not None else ""
         lines.append(
-            _entry(number[a.key], names[number[a.key] - 1])
-            + _comment(f"App::Link {a.key} -> {source}{kind}")
+            entry(number[a.key], names[number[a.key] - 1])
+            + comment(f"App::Link {a.key} -> {source}{kind}")
         )
     lines.append("joints:")
     lines += joint_lines
     tree = [f"{number[a.parent]}-{number[a.key]}" for a in attachments]
-    lines.append(_yaml("tree", tree))
+    lines.append(yaml_line("tree", tree))
     lines += draft_section(decide)
     return "\n".join(lines) + "\n"
-
-
-def draft_section(decide: Mapping[str, str]) -> list[str]:
-    """The ``draft:`` section: each place of the spec that holds a guess, and what to decide
-    there (``check`` repeats it until the section is deleted)."""
-    if not decide:
-        return []
-    return ["draft:   # decide each, then delete its line (and this section when empty)"] + [
-        _entry(where, inert(what)) for where, what in decide.items()
-    ]
-
-
-def _yaml(key: object, value: object) -> str:
-    """``key: value`` as one line, emitted (a one-entry flow mapping without its braces)."""
-    text = yaml.safe_dump({key: value}, default_flow_style=True, sort_keys=False, width=1000)
-    return text.strip()[1:-1]
-
-
-def _entry(key: object, value: object) -> str:
-    """An entry of a block mapping: ``  key: value``."""
-    return "  " + _yaml(key, value)
-
-
-def _comment(text: str) -> str:
-    return "   # " + inert(text)
-
-
-def _write_frames(path: Path, frames: dict[str, Array]) -> None:
-    rows = ["frame,x,y,z,qw,qx,qy,qz"]
-    for name, T in frames.items():
-        values = [*T[:3, 3], *matrix_to_quat(T[:3, :3])]
-        rows.append(",".join([name, *(f"{0.0 if abs(v) < 1e-12 else v:.12f}" for v in values)]))
-    path.write_text("\n".join(rows) + "\n")

@@ -9,15 +9,15 @@ from pathlib import Path
 
 import yaml
 
-from cad2sim.drafts.freecad import (
-    _comment,
-    _entry,
-    _write_frames,
-    _yaml,
-    draft_section,
-    finish_draft,
-)
 from cad2sim.drafts.loop_inputs import propose_inputs
+from cad2sim.drafts.writing import (
+    comment,
+    draft_section,
+    entry,
+    finish_draft,
+    write_frames,
+    yaml_line,
+)
 from cad2sim.errors import ModelError
 from cad2sim.io.cad_names import identifier
 from cad2sim.io.freecad_assembly import COUPLINGS
@@ -41,7 +41,7 @@ def import_builtin(path: Path, folder: Path, force: bool = False) -> list[str]:
     choices = _loop_inputs(kinematics)
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-import-") as staging:
-        _write_frames(staging / "frames.csv", kinematics.frames)
+        write_frames(staging / "frames.csv", kinematics.frames)
         (staging / "mechanism.yaml").write_text(_spec(label, kinematics, choices))
         meshes = {
             kinematics.labels[n - 1]: partial(component_mesh, kinematics.assembly.files, part)
@@ -97,15 +97,15 @@ def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> 
         "# F_i_j_j its JCS on link j (turned 180 deg about x where FreeCAD's z points the other",
         "# way; for slides moved along z onto F_i_j_i). The saved pose is q = 0. To read the",
         "# CAD at every load instead, use cad: {file: <the .FCStd>, joints: from-cad}.",
-        _yaml("name", identifier(Path(label).stem)),
-        _yaml("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
+        yaml_line("name", identifier(Path(label).stem)),
+        yaml_line("units", {"length": "mm", "angle": "deg", "mass": "kg"}),
     ]
     if "tolerances" in entries:
-        lines.append(_yaml("tolerances", entries["tolerances"]))
-        lines[-1] += _comment("widened: the CAD's joint frames disagree this much")
+        lines.append(yaml_line("tolerances", entries["tolerances"]))
+        lines[-1] += comment("widened: the CAD's joint frames disagree this much")
     lines.append("links:")
     for n, name in enumerate(k.labels, start=1):
-        lines.append(_entry(n, name) + (_comment("grounded") if n == 1 else ""))
+        lines.append(entry(n, name) + (comment("grounded") if n == 1 else ""))
     lines.append("joints:")
     joints = entries["joints"]
     assert isinstance(joints, dict)
@@ -125,8 +125,8 @@ def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> 
             decide[f"joints.{p.i}-{p.j}"] = (
                 f"deactivated in FreeCAD: kept as {joints[f'{p.i}-{p.j}']['type']}"
             )
-        lines.append(_entry(f"{p.i}-{p.j}", joints[f"{p.i}-{p.j}"]) + _comment(remark))
-    lines.append(_yaml("tree", entries["tree"]))
+        lines.append(entry(f"{p.i}-{p.j}", joints[f"{p.i}-{p.j}"]) + comment(remark))
+    lines.append(yaml_line("tree", entries["tree"]))
     if k.substructures:
         lines.append("substructures:")
         for n, (name, keys, _) in enumerate(k.substructures):
@@ -135,11 +135,11 @@ def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> 
             decide[f"substructures[{n}].inputs"] = (
                 f"PROPOSED {listed}: the actuated joint{'s' * (len(choice.inputs) != 1)}?"
             )
-            lines.append(f"  - {_yaml('name', name)}")
-            lines.append(f"    {_yaml('joints', keys)}")
+            lines.append(f"  - {yaml_line('name', name)}")
+            lines.append(f"    {yaml_line('joints', keys)}")
             lines.append(
-                f"    {_yaml('inputs', choice.inputs)}"
-                + _comment(
+                f"    {yaml_line('inputs', choice.inputs)}"
+                + comment(
                     f"PROPOSED: the actuated joint{'s' * (len(choice.inputs) != 1)} "
                     f"({choice.mobility} degree{'s' * (choice.mobility != 1)} of freedom)"
                 )
@@ -150,14 +150,14 @@ def _spec(label: str, kinematics: CadKinematics, choices: dict[str, Choice]) -> 
                     f"spin about itself), held at zero"
                 )
                 lines.append(
-                    f"    {_yaml('idle', choice.idle)}"
-                    + _comment("PROPOSED: spins that move nothing, held at zero")
+                    f"    {yaml_line('idle', choice.idle)}"
+                    + comment("PROPOSED: spins that move nothing, held at zero")
                 )
-            lines.append(f"    {_yaml('solver', 'auto')}")
+            lines.append(f"    {yaml_line('solver', 'auto')}")
     if k.couplings:
         lines.append("couplings:")
         for n, (body, remark) in enumerate(k.couplings):
-            lines.append(f"  - {_yaml_flow(body)}" + _comment(remark))
+            lines.append(f"  - {_yaml_flow(body)}" + comment(remark))
             if "PROPOSED" in remark:
                 decide[f"couplings[{n}]"] = remark
     for joint in k.skipped:

@@ -10,7 +10,7 @@ from collections import Counter
 from functools import partial
 from pathlib import Path
 
-from cad2sim.drafts.freecad import fixed_draft
+from cad2sim.drafts.writing import fixed_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_names import identifier, unique
 from cad2sim.io.freecad_assembly import raw_properties

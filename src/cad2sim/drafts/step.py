@@ -15,7 +15,7 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from cad2sim.drafts.freecad import fixed_draft
+from cad2sim.drafts.writing import fixed_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.freecad_shapes import shapes_mesh
