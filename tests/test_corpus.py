@@ -37,3 +37,4 @@ def test_a_real_assembly_drafts_and_checks_with_the_joints_it_holds(folder, tmp_
     outcome = run(folder, tmp_path, verify=False)
     assert outcome.steps == {"import": True, "check": True}, outcome.messages
     assert outcome.wrong == outcome.missing == 0, outcome
+    assert outcome.jcs_gap < 1e-6  # mm: each joint frame on the CAD's JCS, computed apart
