@@ -341,3 +341,11 @@ def test_serving_on_every_network_warns(monkeypatch):
         server, url = serve("0.0.0.0", free_port())
     server.stop()
     assert "?websocket=ws://0.0.0.0:" in url
+
+
+def test_the_model_is_never_shared_through_visers_public_tunnel(viewer_of):
+    """viser can open a public URL on its relay at a click; the viewer hides the button and
+    ignores the request (a page could send it anyway)."""
+    viewer = viewer_of(cad2sim.load(EXAMPLES / "planar_2r"))
+    assert "request_share_url" in vars(viewer.server)  # the server's own is shadowed
+    assert viewer.server.request_share_url() is None

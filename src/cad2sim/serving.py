@@ -5,8 +5,9 @@ viewer runs could open one (browsers allow cross-origin websockets) and read the
 shared machine so could any other user.  So, as Jupyter does, the printed URL carries a secret
 token, and a websocket is closed before anything is sent unless it asks for that token and, when
 a browser opened it, comes from the page's own origin (``Origin`` matching ``Host``, which also
-defeats DNS rebinding).  The address is checked before viser starts: viser retries ports
-silently, forever, on an address that is not this machine's.
+defeats DNS rebinding).  viser's share button (a public tunnel) is removed.  The address is
+checked before viser starts: viser retries ports silently, forever, on an address that is not
+this machine's.
 """
 
 from __future__ import annotations
@@ -56,6 +57,10 @@ def serve(host: str, port: int) -> tuple[Any, str]:
     with contextlib.redirect_stdout(io.StringIO()):  # viser's own box shows URLs without token
         server = viser.ViserServer(host=host, port=port, verbose=False)
     _gate(server, token)
+    # viser's share button opens a public tunnel to its own relay: the model would leave the
+    # machine on one click, so the button is hidden and the request ignored
+    server.gui.configure_theme(show_share_button=False)
+    setattr(server, "request_share_url", lambda *args, **kwargs: None)  # noqa: B010
     shown = f"[{host}]" if ":" in host else host
     address = f"{shown}:{server.get_port()}"
     return server, f"http://{address}/?websocket=ws://{address}/{token}"
