@@ -26,7 +26,8 @@ def propose_inputs(spec: Mapping[str, Any], frames: Mapping[str, Array]) -> dict
     out = {}
     for sub in model.substructures:
         closure = LoopClosure(model, sub, check=False)
-        tree = [model.joint[k] for k in sub.joints if k not in set(sub.cut_joints)]
+        cut = set(sub.cut_joints)
+        tree = [model.joint[k] for k in sub.joints if k not in cut]
         ranked = sorted(
             (j for j in tree if j.type in PREFERENCE),
             key=lambda j: (PREFERENCE.index(j.type), j.key),
