@@ -332,6 +332,7 @@ def test_the_access_rule():
     assert not allowed("/abc", "null", "127.0.0.1:8080", token)  # a sandboxed frame
     assert not allowed("/abd", "http://127.0.0.1:8080", "127.0.0.1:8080", token)
     assert not allowed("/", None, "127.0.0.1:8080", token)
+    assert not allowed("/\u00e9", None, "127.0.0.1:8080", token)  # no TypeError on non-ASCII
 
 
 def test_serving_on_every_network_warns(monkeypatch):

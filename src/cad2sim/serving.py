@@ -69,7 +69,8 @@ def serve(host: str, port: int) -> tuple[Any, str]:
 def allowed(path: str, origin: str | None, host_header: str | None, token: str) -> bool:
     """Whether a websocket request may have the scene: it names the token, and a browser's
     request comes from the page of the same host and port it connects to."""
-    if not secrets.compare_digest(urlsplit(path).path.strip("/"), token):
+    asked = urlsplit(path).path.strip("/").encode("utf-8", "surrogateescape")
+    if not secrets.compare_digest(asked, token.encode()):
         return False
     if origin is None:  # not a browser (browsers always send Origin on websockets)
         return True
@@ -97,6 +98,7 @@ def _gate(server: Any, token: str) -> None:
             await socket_.close(1008, "cad2sim: open the URL the viewer printed")
 
     infra._client_connect_cb.insert(0, gate)
+    infra.disconnect_all_clients()  # any that connected before the gate: they come back to it
 
 
 def _is_loopback(host: str) -> bool:
