@@ -20,8 +20,8 @@ from cad2sim.drafts.writing import (
 )
 from cad2sim.errors import ModelError
 from cad2sim.io.cad_names import identifier
-from cad2sim.io.freecad_assembly import COUPLINGS
-from cad2sim.io.freecad_kinematics import JOINT_TYPE, CadKinematics, read_kinematics
+from cad2sim.io.freecad_assembly import COUPLINGS, JOINT_TYPE
+from cad2sim.io.freecad_kinematics import CadKinematics, read_kinematics
 from cad2sim.io.freecad_shapes import component_mesh
 from cad2sim.kinematics.loops.mobility import Choice
 from cad2sim.staging import staged

@@ -51,6 +51,14 @@ JOINT_TYPES = (
     "Gears",
     "Belt",
 )
+# FreeCAD JointType -> cad2sim joint type; the others are not lower pairs
+JOINT_TYPE = {
+    "Fixed": "fixed",
+    "Revolute": "revolute",
+    "Cylindrical": "cylindrical",
+    "Slider": "prismatic",
+    "Ball": "spherical",
+}
 COUPLINGS = ("RackPinion", "Screw", "Gears", "Belt")  # tie two joints' motions, no lower pair
 ASSEMBLY_LINK = "Assembly::AssemblyLink"
 COMPONENT_TYPES = ("App::Link", "PartDesign::Body", "App::Part", ASSEMBLY_LINK)
