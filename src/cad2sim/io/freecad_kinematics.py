@@ -1,18 +1,17 @@
 """A FreeCAD 1.0 built-in Assembly as a mechanism: links, two-frame joints, loops, couplings.
 
 FreeCAD's joints already are two-frame joints: each holds a joint coordinate system (JCS) on
-each of its two parts, z along the axis.  The grounded part is link 1; the other parts are
+each of its two parts, z along the axis. The grounded part is link 1; the other parts are
 numbered breadth-first along a spanning tree (T-compatible) that takes slides and cylinders
-first, so that loops are cut at pins; each group of loops becomes a substructure (its inputs
-are proposed by the draft, :mod:`cad2sim.drafts.loop_inputs`).  ``F_i_j_i`` is the JCS on
-link i; ``F_i_j_j`` the JCS on link j, turned 180° about x where its z axis points the other way (FreeCAD allows both) and, for slides, moved along z onto
-``F_i_j_i``'s origin, so that the saved pose is the zero configuration.  Gears, belts, racks and
-screws between two parts' joints become couplings (:mod:`cad2sim.io.freecad_couplings`); two
-joints between the same parts become the one joint both allow
-(:mod:`cad2sim.io.joint_intersection`).  ``import-freecad`` writes this as a draft
-model folder; ``cad: {file: ..., joints: from-cad}`` reads it at every load
-(:mod:`cad2sim.io.freecad_live`).  Lengths in mm,
-angles in deg, as FreeCAD stores them.
+first, so that loops are cut at pins; each group of loops becomes a substructure (its inputs are
+proposed by the draft, :mod:`cad2sim.drafts.loop_inputs`). ``F_i_j_i`` is the JCS on link i;
+``F_i_j_j`` the JCS on link j, turned 180° about x where its z axis points the other way
+(FreeCAD allows both) and, for slides, moved along z onto ``F_i_j_i``'s origin, so that the
+saved pose is the zero configuration. Gears, belts, racks and screws between two parts' joints
+become couplings (:mod:`cad2sim.io.freecad_couplings`); two joints between the same parts become
+the one joint both allow (:mod:`cad2sim.io.joint_intersection`). ``import-freecad`` writes this
+as a draft model folder; ``cad: {file: ..., joints: from-cad}`` reads it at every load
+(:mod:`cad2sim.io.freecad_live`). Lengths in mm, angles in deg, as FreeCAD stores them.
 """
 
 from __future__ import annotations
