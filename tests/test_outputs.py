@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -119,3 +120,17 @@ def test_import_freecad_never_overwrites_a_users_model(tmp_path):
     assert result.exit_code == 1 and "was not written by cad2sim" in result.output
     assert (out / "mechanism.yaml").read_text() == "# the user's own spec\n"
     assert files(out) == ["mechanism.yaml"]
+
+
+@pytest.mark.parametrize("signature", ["0" * 64, "\u00e9", 7, None])
+def test_a_manifest_cad2sim_did_not_sign_decides_nothing(tmp_path, signature):
+    """A manifest that came with the folder (any signature but this user's key's, a non-ASCII
+    one included) lists no file cad2sim may replace or remove."""
+    import json
+
+    (tmp_path / staging.MANIFEST).write_text(
+        json.dumps({"written by": "cad2sim", "files": ["a.urdf"], "signature": signature})
+    )
+    assert staging._manifest(tmp_path) == set()
+    staging._write_manifest(tmp_path, [Path("a.urdf")])
+    assert staging._manifest(tmp_path) == {Path("a.urdf")}  # what cad2sim signed itself

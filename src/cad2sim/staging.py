@@ -114,7 +114,8 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
             f"not writing into {inert(str(folder))}: {'; '.join(sorted(set(problems)))} "
             f"(use --force to replace files cad2sim did not write)"
         )
-    stale = [p for p in previous if p not in set(new) and _reachable(folder, p)]
+    written = set(new)
+    stale = [p for p in previous if p not in written and _reachable(folder, p)]
     folder.mkdir(parents=True, exist_ok=True)
     global _installing
     _installing = True
@@ -160,7 +161,9 @@ def _manifest(folder: Path) -> set[Path]:
         return set()
     if not (isinstance(listed, list) and all(isinstance(item, str) for item in listed)):
         return set()
-    if not isinstance(signature, str) or not hmac.compare_digest(signature, _sign(listed)):
+    if not isinstance(signature, str) or not hmac.compare_digest(
+        signature.encode("utf-8", "surrogateescape"), _sign(listed).encode()
+    ):
         return set()
     out = set()
     for item in listed:
