@@ -356,7 +356,7 @@ def _intact(library: Path) -> bool:
             actual = hashlib.file_digest(handle, "sha256").hexdigest()
     except (OSError, UnicodeDecodeError):
         return False
-    return secrets.compare_digest(recorded, actual)
+    return secrets.compare_digest(recorded.encode("utf-8", "surrogateescape"), actual.encode())
 
 
 def _digest_file(library: Path) -> Path:
