@@ -21,6 +21,7 @@ def test_public_names():
             "MechanismSpec",
             "ModelError",
             "Problem",
+            "Viewer",
             "__version__",
             "build",
             "load",

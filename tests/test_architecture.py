@@ -1,17 +1,21 @@
 """The layers depend one way (docs/architecture.md), and the validated model cannot be changed.
 
-Dependencies: cli -> report -> verify -> (export, render, drafts) -> mechanism -> validation ->
-(io, kinematics) -> model -> (errors, units, transforms).  Each layer is imported whole in a
-fresh interpreter and must not have loaded a layer above it or beside it.
+Dependencies: cli -> report -> verify -> (export, render, drafts, view) -> mechanism ->
+(validation, codegen) -> (io, kinematics) -> model, over the shared modules (errors, units,
+transforms, ...).  Two checks: every import statement in the source, function-level and
+type-checking ones included, read statically (no circle between modules, no arrow to a layer
+above or beside); and each layer imported whole in a fresh interpreter.
 """
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import json
 import subprocess
 import sys
 from collections.abc import Mapping
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -20,22 +24,106 @@ import pytest
 import cad2sim
 from conftest import EXAMPLE_NAMES, EXAMPLES
 
-# bottom to top; a layer loads only layers below it, never a sibling
+# bottom to top; a layer uses only layers below it, never a sibling
 LAYERS = [
     {"model"},
     {"io", "kinematics"},
-    {"validation"},
+    {"validation", "codegen"},
     {"mechanism"},
-    {"export", "render", "drafts", "codegen", "view"},
+    {"export", "render", "drafts", "view"},
     {"verify"},
     {"report"},
     {"cli"},
 ]
+LEVEL = {layer: level for level, group in enumerate(LAYERS) for layer in group}
 ABOVE = {
     layer: set().union(*LAYERS[level:]) - {layer}
     for level, group in enumerate(LAYERS)
     for layer in group
 }
+PACKAGE = Path(cad2sim.__file__).parent
+
+
+def module_imports() -> dict[str, set[str]]:
+    """Module -> the cad2sim modules it imports anywhere in its source (``cad2sim.a.b``)."""
+    modules = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+
+    def known(name: str) -> str:
+        while name not in modules:
+            name = name.rpartition(".")[0]
+        return name
+
+    graph = {}
+    for module, path in modules.items():
+        package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                found |= {known(a.name) for a in node.names if a.name.startswith("cad2sim")}
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join([*anchor, *([base] if base else [])])
+                if base.split(".")[0] == "cad2sim":
+                    for alias in node.names:
+                        full = f"{base}.{alias.name}"
+                        found.add(full if full in modules else known(base))
+        graph[module] = found - {module}
+    return graph
+
+
+def layer_of(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] in LEVEL else None
+
+
+def test_no_module_imports_a_layer_above_or_beside_it():
+    wrong = [
+        f"{module} imports {target}"
+        for module, targets in module_imports().items()
+        for target in targets
+        if layer_of(module) and layer_of(target) in ABOVE[layer_of(module)]
+    ]
+    assert not wrong, "\n".join(sorted(wrong))
+
+
+def test_the_shared_modules_import_no_layer_above_the_readers():
+    """errors, units, transforms, text, staging, ...: usable by every layer."""
+    wrong = [
+        f"{module} imports {target}"
+        for module, targets in module_imports().items()
+        for target in targets
+        if module.count(".") == 1
+        and layer_of(module) is None
+        and module not in ("cad2sim", "cad2sim.__main__", "cad2sim.serving")
+        and (LEVEL.get(layer_of(target) or "", 0) > LEVEL["io"])
+    ]
+    assert not wrong, "\n".join(sorted(wrong))
+
+
+def test_the_import_graph_has_no_circle():
+    graph = module_imports()
+    graph.pop("cad2sim")  # the package's front door names everything, on first use
+    state: dict[str, int] = {}  # 1 on the path being walked, 2 done
+
+    def visit(module: str, path: list[str]) -> None:
+        state[module] = 1
+        for target in sorted(graph.get(module, ())):
+            if state.get(target) == 1:
+                circle = path[path.index(target) :] + [target]
+                pytest.fail("import circle: " + " -> ".join(circle))
+            if target not in state:
+                visit(target, [*path, target])
+        state[module] = 2
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [module])
+
 
 PROBE = """
 import importlib, json, pkgutil, sys
@@ -48,7 +136,7 @@ print(json.dumps(sorted({m.split(".")[1] for m in sys.modules if m.startswith("c
 
 
 @pytest.mark.parametrize("layer", sorted(ABOVE))
-def test_a_layer_does_not_import_the_layers_above_it(layer):
+def test_a_layer_does_not_load_the_layers_above_it(layer):
     run = subprocess.run(
         [sys.executable, "-c", PROBE, layer], capture_output=True, text=True, check=True
     )

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 import cad2sim
+from cad2sim.export import export
 from conftest import EXAMPLES
 
 GEARS = EXAMPLES / "gear_rack"
@@ -51,7 +52,7 @@ def test_jacobians_follow_the_ratio(mech):
 
 def test_the_urdf_mimic_moves_the_followers_in_pinocchio(mech, tmp_path):
     pin = pytest.importorskip("pinocchio")
-    urdf = mech.export("urdf", tmp_path).main["urdf"]
+    urdf = export(mech, "urdf", tmp_path).main["urdf"]
     model = pin.buildModelFromUrdf(str(urdf), mimic=True)  # the followers as mimic joints
     assert model.nq == 1
     data = model.createData()
@@ -65,7 +66,7 @@ def test_the_urdf_mimic_moves_the_followers_in_pinocchio(mech, tmp_path):
 
 def test_the_mjcf_equalities_hold_where_cad2sim_puts_the_followers(mech, tmp_path):
     mujoco = pytest.importorskip("mujoco")
-    path = mech.export("mjcf", tmp_path).main["mjcf"]
+    path = export(mech, "mjcf", tmp_path).main["mjcf"]
     model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
     assert model.neq == 2
@@ -83,7 +84,7 @@ def test_the_mjcf_equalities_hold_where_cad2sim_puts_the_followers(mech, tmp_pat
 
 
 def test_openrave_and_sdf_write_the_relation(mech, tmp_path):
-    result = mech.export("openrave,sdf", tmp_path)
+    result = export(mech, "openrave,sdf", tmp_path)
     robot = result.main["openrave"].read_text()
     assert 'mimic_pos="-0.4*J_1_2"' in robot and 'mimic_pos="0.02*J_1_2"' in robot
     sdf = result.main["sdf"].read_text()

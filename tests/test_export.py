@@ -12,6 +12,7 @@ import pytest
 import trimesh
 
 import cad2sim
+from cad2sim.export import export
 from cad2sim.export.assets import TINY_MASS
 from cad2sim.io.meshes import mass_from_mesh
 from cad2sim.model.mass import combine
@@ -45,14 +46,14 @@ def test_every_example_reproduces_cad2sim_in_every_engine(example):
 )
 def test_golden_files(example, fmt, suffix, tmp_path):
     """The written text, so unintended changes show up in review."""
-    result = cad2sim.load(EXAMPLES / example).export(fmt, tmp_path)
+    result = export(cad2sim.load(EXAMPLES / example), fmt, tmp_path)
     assert_matches_golden(result.main[fmt].read_text(), os.path.join(GOLDEN, f"{example}{suffix}"))
 
 
 def test_mujoco_compiles_and_steps_without_warnings(tmp_path):
     mujoco = pytest.importorskip("mujoco")
     for example in EXAMPLE_NAMES:
-        path = cad2sim.load(EXAMPLES / example).export("mjcf", tmp_path / example).main["mjcf"]
+        path = export(cad2sim.load(EXAMPLES / example), "mjcf", tmp_path / example).main["mjcf"]
         model = mujoco.MjModel.from_xml_path(str(path))
         data = mujoco.MjData(model)
         for _ in range(200):
@@ -74,7 +75,7 @@ def test_mujoco_closes_the_loops_by_itself(example, inputs, tmp_path):
     loop closed, onto cad2sim's solution."""
     mujoco = pytest.importorskip("mujoco")
     mech = cad2sim.load(EXAMPLES / example)
-    path = mech.export("mjcf", tmp_path).main["mjcf"]
+    path = export(mech, "mjcf", tmp_path).main["mjcf"]
     model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
     model.opt.gravity[:] = 0
@@ -98,13 +99,13 @@ def test_mujoco_closes_the_loops_by_itself(example, inputs, tmp_path):
 
 
 def test_urdf_mimics_parallelogram_and_describes_open_loops(tmp_path):
-    palletizer = cad2sim.load(EXAMPLES / "palletizer").export("urdf", tmp_path / "p")
+    palletizer = export(cad2sim.load(EXAMPLES / "palletizer"), "urdf", tmp_path / "p")
     assert not [w for w in palletizer.warnings if "cannot close" in w]
     joints = {j.get("name"): j for j in ET.parse(palletizer.main["urdf"]).getroot().iter("joint")}
     mimic = joints["J_3_6"].find("mimic")
     assert mimic is not None and mimic.get("joint") == "J_3_4" and mimic.get("multiplier") == "1"
     assert joints["J_4_5"].find("mimic").get("multiplier") == "-1"
-    fourbar = cad2sim.load(EXAMPLES / "fourbar").export("urdf", tmp_path / "f")
+    fourbar = export(cad2sim.load(EXAMPLES / "fourbar"), "urdf", tmp_path / "f")
     assert any("a plain URDF consumer will not close them" in w for w in fourbar.warnings)
     sidecar = (tmp_path / "f" / "fourbar.loops.yaml").read_text()
     assert "joint: J_3_4" in sidecar and "inputs:\n  - J_1_2" in sidecar
@@ -123,7 +124,7 @@ def test_links_without_meshes_or_dynamics(tmp_path):
         },
         {"F_1_2_1": T, "F_1_2_2": T, "F_2_tip": tip},
     )
-    result = mech.export("all", tmp_path)
+    result = export(mech, "all", tmp_path)
     assert any("link carriage has no dynamics" in w for w in result.warnings)
     mass = ET.parse(result.main["urdf"]).getroot().find("link[@name='carriage']/inertial/mass")
     assert float(mass.get("value")) == TINY_MASS
@@ -133,7 +134,7 @@ def test_links_without_meshes_or_dynamics(tmp_path):
 def test_export_into_a_folder_with_spaces_and_ampersands(tmp_path):
     target = tmp_path / "my robots & co" / "out dir"
     mech = cad2sim.load(EXAMPLES / "scara")
-    result = mech.export("all", target)
+    result = export(mech, "all", target)
     assert (target / "meshes" / "arm1.stl").is_file()
     assert all(c.passed for c in verify(mech, FORMATS, n=10))
     assert result.main["urdf"].parent == target
@@ -200,7 +201,7 @@ def test_density_gives_the_mass_of_the_mesh(example_copy, tmp_path):
     start = text.index("upper:")
     end = text.index("fore:")
     model.write("dynamics.yaml", text[:start] + "upper: {density: 2700}\n" + text[end:])
-    result = cad2sim.load(model.folder).export("urdf", tmp_path)
+    result = export(cad2sim.load(model.folder), "urdf", tmp_path)
     mass = ET.parse(result.main["urdf"]).getroot().find("link[@name='upper']/inertial/mass")
     original = cad2sim.load(EXAMPLES / "planar_2r").model.inertials[2].mass  # from CAD, 2.7 g/cm^3
     assert float(mass.get("value")) == pytest.approx(original, rel=1e-5)

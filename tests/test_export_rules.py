@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.export import FORMATS
+from cad2sim.export import FORMATS, export
 from cad2sim.export.names import export_names
 from cad2sim.verify import verify
 from cad2sim.verify.engines import ENGINES
@@ -83,7 +83,7 @@ def test_awkward_names_load_and_agree_in_each_engine(fmt):
 
 
 def test_the_name_map_is_in_the_result_and_said_once(tmp_path):
-    result = awkward_names().export("all", tmp_path)
+    result = export(awkward_names(), "all", tmp_path)
     assert result.renamed["world"] == "world_link"
     assert sum("renamed" in w for w in result.warnings) == 1
     root = ET.parse(result.main["mjcf"]).getroot()
@@ -138,14 +138,14 @@ def test_rpy_round_trips_through_the_singularity():
 
 
 def test_placeholder_masses_are_warned_once_per_export_not_per_format(tmp_path):
-    result = near_pitch_singularity(0.0).export("all", tmp_path)
+    result = export(near_pitch_singularity(0.0), "all", tmp_path)
     placeholders = [w for w in result.warnings if "placeholder mass" in w]
     assert len(placeholders) == 3  # one per link, not one per link and format
     assert not any(w.startswith(("urdf:", "mjcf:")) for w in placeholders)
 
 
 def test_each_mesh_is_written_once_for_all_formats(tmp_path):
-    result = cad2sim.load(EXAMPLES / "scara").export("urdf,mjcf", tmp_path)
+    result = export(cad2sim.load(EXAMPLES / "scara"), "urdf,mjcf", tmp_path)
     meshes = [p for p in result.files if p.suffix == ".stl"]
     assert len(meshes) == len(set(meshes)) == 5
     assert set(result.main) == {"urdf", "mjcf"}
@@ -218,7 +218,7 @@ def test_all_formats_into_one_folder_transform_each_mesh_once(tmp_path, monkeypa
 
     monkeypatch.setattr(assets, "mesh_in_body", counted)
     mech = cad2sim.load(EXAMPLES / "palletizer")
-    mech.export("all", tmp_path / "out")
+    export(mech, "all", tmp_path / "out")
     assert sorted(calls) == sorted(mech.model.meshes)  # once per link, not once per format
     calls.clear()
     checks = verify(mech, "all", n=5)

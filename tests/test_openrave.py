@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import cad2sim
+from cad2sim.export import export
 from cad2sim.export.structure import build_structure
 from cad2sim.verify import verify
 from cad2sim.verify.engines import Pinocchio, engine_values
@@ -28,7 +29,7 @@ def test_every_example_reproduces_cad2sim(example):
 
 def test_a_multi_input_loop_is_reported_not_silently_dropped(tmp_path):
     mech = cad2sim.load(EXAMPLES / "platform_3rrr")
-    result = mech.export("openrave", tmp_path)
+    result = export(mech, "openrave", tmp_path)
     (reasons,) = result.inexpressible.values()
     assert any("platform has 3 inputs" in w for w in reasons)
     assert any("passive joints J_2_5, J_3_6" in w for w in reasons)
@@ -38,7 +39,7 @@ def test_a_multi_input_loop_is_reported_not_silently_dropped(tmp_path):
 
 
 def test_four_bar_and_slider_crank_get_exact_equations(tmp_path):
-    result = cad2sim.load(EXAMPLES / "fourbar").export("openrave", tmp_path)
+    result = export(cad2sim.load(EXAMPLES / "fourbar"), "openrave", tmp_path)
     assert not result.warnings  # exact: no fit to report
     root = ET.parse(result.main["openrave"]).getroot()
     joints = {j.get("name"): j for j in root.iter("Joint")}
@@ -51,7 +52,7 @@ def test_four_bar_and_slider_crank_get_exact_equations(tmp_path):
 
 @pytest.mark.parametrize("example", ["fourbar", "slider_crank", "wiper"])
 def test_exact_equations_are_short_enough_to_read(example, tmp_path):
-    path = cad2sim.load(EXAMPLES / example).export("openrave", tmp_path).main["openrave"]
+    path = export(cad2sim.load(EXAMPLES / example), "openrave", tmp_path).main["openrave"]
     equations = [
         j.get(a)
         for j in ET.parse(path).getroot().iter("Joint")
@@ -67,7 +68,7 @@ def test_exact_equations_are_short_enough_to_read(example, tmp_path):
 def test_mimic_velocity_is_the_derivative_of_the_position(example, tmp_path):
     from cad2sim.verify.openrave import _evaluate
 
-    path = cad2sim.load(EXAMPLES / example).export("openrave", tmp_path).main["openrave"]
+    path = export(cad2sim.load(EXAMPLES / example), "openrave", tmp_path).main["openrave"]
     u = np.linspace(-3, 3, 61)
     h = 1e-6
     for joint in ET.parse(path).getroot().iter("Joint"):
@@ -84,7 +85,7 @@ def test_other_single_input_loops_get_fitted_equations_with_their_error(example_
     model = example_copy("fourbar")  # driven at the coupler: no closed form for that
     model.replace("mechanism.yaml", "inputs: [q_1_2]", "inputs: [q_2_3]")
     mech = cad2sim.load(model.folder)
-    result = mech.export("openrave", tmp_path)
+    result = export(mech, "openrave", tmp_path)
     fitted = [w for w in result.warnings if "fitted expression" in w]
     assert fitted and all("largest error" in w for w in fitted)
     error = max(float(w.split("largest error ")[1].split()[0]) for w in fitted)
@@ -93,12 +94,12 @@ def test_other_single_input_loops_get_fitted_equations_with_their_error(example_
 
 
 def test_parallelogram_and_screw_are_exact_mimics(tmp_path):
-    pallet = cad2sim.load(EXAMPLES / "palletizer").export("openrave", tmp_path / "p")
+    pallet = export(cad2sim.load(EXAMPLES / "palletizer"), "openrave", tmp_path / "p")
     assert not pallet.warnings
     joints = {j.get("name"): j for j in ET.parse(pallet.main["openrave"]).getroot().iter("Joint")}
     assert joints["J_3_6"].get("mimic_pos") == "1*J_3_4"
     assert joints["J_4_5"].get("mimic_pos") == "-1*J_3_4"
-    jack = cad2sim.load(EXAMPLES / "screw_jack").export("openrave", tmp_path / "s")
+    jack = export(cad2sim.load(EXAMPLES / "screw_jack"), "openrave", tmp_path / "s")
     joints = {j.get("name"): j for j in ET.parse(jack.main["openrave"]).getroot().iter("Joint")}
     slide = joints["J_1_2_slide"]
     assert slide.get("type") == "slider" and slide.get("enable") == "false"
@@ -107,7 +108,7 @@ def test_parallelogram_and_screw_are_exact_mimics(tmp_path):
 
 def test_manipulator_for_the_end_effector(tmp_path):
     mech = cad2sim.load(EXAMPLES / "arm_6r")
-    root = ET.parse(mech.export("openrave", tmp_path).main["openrave"]).getroot()
+    root = ET.parse(export(mech, "openrave", tmp_path).main["openrave"]).getroot()
     manipulator = root.find("Manipulator")
     assert manipulator.get("name") == "F_7_tool"
     assert manipulator.find("base").text == "pedestal"
@@ -128,7 +129,7 @@ def test_fixed_joint_uses_the_static_idiom(tmp_path):
         },
         {"F_1_2_1": T, "F_1_2_2": T, "F_2_3_2": tip, "F_2_3_3": tip},
     )
-    root = ET.parse(mech.export("openrave", tmp_path).main["openrave"]).getroot()
+    root = ET.parse(export(mech, "openrave", tmp_path).main["openrave"]).getroot()
     fixed = next(j for j in root.iter("Joint") if j.get("name") == "J_2_3")
     assert fixed.get("enable") == "false" and fixed.find("limitsrad").text == "0 0"
     (check,) = verify(mech, ["openrave"], n=10)
@@ -137,7 +138,7 @@ def test_fixed_joint_uses_the_static_idiom(tmp_path):
 
 def test_golden_file(tmp_path):
     text = (
-        cad2sim.load(EXAMPLES / "scara").export("openrave", tmp_path).main["openrave"].read_text()
+        export(cad2sim.load(EXAMPLES / "scara"), "openrave", tmp_path).main["openrave"].read_text()
     )
     assert_matches_golden(text, os.path.join(GOLDEN, "scara.robot.xml"))
 
@@ -148,7 +149,7 @@ def test_the_readers_fk_agrees_with_pinocchio_on_the_urdf(example, tmp_path, rng
     cad2sim's own FK, on the same mechanism exported as URDF."""
     pytest.importorskip("pinocchio")
     mech = cad2sim.load(EXAMPLES / example)
-    result = mech.export("all", tmp_path)
+    result = export(mech, "all", tmp_path)
     structure = build_structure(mech)
     lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
     upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
@@ -200,7 +201,7 @@ BROKEN = {
 @pytest.mark.parametrize("case", sorted(BROKEN))
 def test_the_strict_reader_refuses_what_openrave_would_misread(case, tmp_path):
     old, new, message = BROKEN[case]
-    path = cad2sim.load(EXAMPLES / "arm_6r").export("openrave", tmp_path).main["openrave"]
+    path = export(cad2sim.load(EXAMPLES / "arm_6r"), "openrave", tmp_path).main["openrave"]
     text = path.read_text()
     assert old in text, old
     path.write_text(text.replace(old, new, 1))
@@ -216,7 +217,7 @@ def test_passive_joints_take_the_values_cad2sim_solves_not_another_turn(example,
     from cad2sim.verify.openrave import _evaluate, read_openrave
 
     mech = cad2sim.load(EXAMPLES / example)
-    robot = read_openrave(mech.export("openrave", tmp_path).main["openrave"])
+    robot = read_openrave(export(mech, "openrave", tmp_path).main["openrave"])
     names = {f"q_{i}_{j}": f"J_{i}_{j}" for i, j in (j.key for j in mech.model.joints)}
     Q = mech.sample(200, rng)
     full = mech.solve(Q)

@@ -13,6 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 import cad2sim
+from cad2sim.export import export
 import cad2sim.staging as staging
 from cad2sim.cli import app
 from cad2sim.errors import ExportError
@@ -25,10 +26,10 @@ def files(folder):
 
 def test_a_re_export_replaces_its_own_files_and_removes_stale_ones(tmp_path):
     out = tmp_path / "out"
-    cad2sim.load(EXAMPLES / "scara").export("all", out)
+    export(cad2sim.load(EXAMPLES / "scara"), "all", out)
     (out / "notes.txt").write_text("mine")  # the user's file beside the export
     (out / "meshes" / "old_link.stl").write_text("x")  # not in the manifest: the user's too
-    cad2sim.load(EXAMPLES / "scara").export("urdf", out)
+    export(cad2sim.load(EXAMPLES / "scara"), "urdf", out)
     written = files(out)
     assert "scara.urdf" in written and "scara.xml" not in written  # stale formats removed
     assert "notes.txt" in written and "meshes/old_link.stl" in written  # foreign files kept
@@ -40,11 +41,11 @@ def test_files_cad2sim_did_not_write_are_not_overwritten_without_force(tmp_path)
     out.mkdir()
     (out / "scara.urdf").write_text("the user's own URDF")
     with pytest.raises(ExportError, match=r"scara\.urdf exists and was not written by cad2sim"):
-        cad2sim.load(EXAMPLES / "scara").export("all", out)
+        export(cad2sim.load(EXAMPLES / "scara"), "all", out)
     assert (
         files(out) == ["scara.urdf"] and (out / "scara.urdf").read_text() == "the user's own URDF"
     )
-    cad2sim.load(EXAMPLES / "scara").export("all", out, force=True)
+    export(cad2sim.load(EXAMPLES / "scara"), "all", out, force=True)
     assert "<robot" in (out / "scara.urdf").read_text()
 
 
@@ -62,12 +63,12 @@ def test_a_folder_where_a_file_is_meant_is_an_error(tmp_path):
     out = tmp_path / "out"
     (out / "scara.urdf").mkdir(parents=True)
     with pytest.raises(ExportError, match=r"scara\.urdf is a folder where a file is meant"):
-        cad2sim.load(EXAMPLES / "scara").export("urdf", out)
+        export(cad2sim.load(EXAMPLES / "scara"), "urdf", out)
 
 
 def test_a_failure_while_installing_puts_the_old_export_back(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    cad2sim.load(EXAMPLES / "scara").export("all", out)
+    export(cad2sim.load(EXAMPLES / "scara"), "all", out)
     before = {p: (out / p).read_bytes() for p in files(out)}
     moves = []
     real = os.replace
@@ -80,7 +81,7 @@ def test_a_failure_while_installing_puts_the_old_export_back(tmp_path, monkeypat
 
     monkeypatch.setattr(staging.os, "replace", failing)
     with pytest.raises(OSError, match="disk full"):
-        cad2sim.load(EXAMPLES / "scara").export("urdf", out)
+        export(cad2sim.load(EXAMPLES / "scara"), "urdf", out)
     monkeypatch.undo()
     assert {p: (out / p).read_bytes() for p in files(out)} == before
     assert not [p for p in tmp_path.rglob(".cad2sim-*") if p.name != staging.MANIFEST]

@@ -88,9 +88,9 @@ def test_clicking_a_frame_shows_its_pose_in_model_units(viewer_of):
     assert f"**F_3_tcp** at ({x:.6g}, {y:.6g}, {z:.6g}) mm" in viewer.picked.content
 
 
-def test_mech_view_returns_a_handle_that_moves_and_closes():
+def test_the_viewer_from_python_is_a_handle_that_moves_and_closes():
     mech = cad2sim.load(EXAMPLES / "planar_2r")
-    viewer = mech.view(port=free_port())
+    viewer = cad2sim.Viewer(mech, port=free_port())
     try:
         assert viewer.url.startswith("http://127.0.0.1:")
         assert viewer.set_q([0.3, -0.4])

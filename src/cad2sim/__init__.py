@@ -24,17 +24,18 @@ from cad2sim.errors import (
     ModelError,
     Problem,
 )
+from cad2sim.version import __version__
 
 if TYPE_CHECKING:
     from cad2sim.io.spec_python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
-
-__version__ = "0.1.0"
+    from cad2sim.view import Viewer
 
 _LAZY = {
     "Mechanism": "cad2sim.mechanism",
     "load": "cad2sim.mechanism",
     "MechanismSpec": "cad2sim.io.spec_python",
+    "Viewer": "cad2sim.view",
 }
 
 
@@ -67,6 +68,7 @@ __all__ = [
     "MechanismSpec",
     "ModelError",
     "Problem",
+    "Viewer",
     "__version__",
     "build",
     "load",

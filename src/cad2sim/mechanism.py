@@ -8,26 +8,22 @@ import warnings
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import Literal, overload
 
 import numpy as np
 
 from cad2sim.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
-from cad2sim.kinematics.assembly import ON_FAILURE, Assembly, OnFailure
-from cad2sim.kinematics.jacobian import frame_jacobian
+from cad2sim.kinematics.assembly import ON_FAILURE, OnFailure
+from cad2sim.kinematics.backend import FAILED, OUTSIDE, Backend
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSolver
-from cad2sim.kinematics.tree import TreeKinematics, as_batch
+from cad2sim.kinematics.model_kinematics import Kinematics
+from cad2sim.kinematics.tree import as_batch
 from cad2sim.model.model import Model
 from cad2sim.model.placement import PairDeviation, pair_deviation
 from cad2sim.text import shown
 from cad2sim.transforms import Array
 from cad2sim.validation import load_model
-
-if TYPE_CHECKING:
-    from cad2sim.codegen.kernel import Kernel
-    from cad2sim.export import ExportResult
-    from cad2sim.view import Viewer
 
 WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent
 # Seconds of numpy kinematics after which a Mechanism compiles its kernel (the ski-rental rule:
@@ -59,10 +55,9 @@ class Mechanism:
             given = "kernel" if kernel else "the environment variable CAD2SIM_KERNEL"
             raise InputError(f"{given} must be 'auto' or 'numpy', found {shown(choice)}")
         self.model = model
-        self._tree = TreeKinematics(model)
-        self._assembly = Assembly(model)
+        self.kinematics = Kinematics(model)  # numpy: the reference and the fallback
         self._warned: set[str] = set()
-        self._kernel: Kernel | None = None
+        self._kernel: Backend | None = None  # the compiled backend, once there is one
         self._kernel_missing: str | None = "kept on numpy" if choice == "numpy" else None
         self._kernel_looked_up = False
         self._numpy_seconds = 0.0
@@ -77,33 +72,29 @@ class Mechanism:
     def name(self) -> str:
         return self.model.name
 
-    @cached_property
+    @property
     def coordinates(self) -> list[str]:
         """Independent coordinates, lexicographic by (i, j, k): the columns of ``q``."""
-        return [v.name for v in self.model.coordinates]
+        return self.kinematics.coordinates
 
-    @cached_property
+    @property
     def variables(self) -> list[str]:
         """Every joint variable, lexicographic: the columns of :meth:`solve`'s result."""
-        return [v.name for v in self.model.variables]
+        return self.kinematics.variables
 
     @property
     def dof(self) -> int:
-        return len(self.coordinates)
+        return self.kinematics.dof
 
     @property
     def frames(self) -> list[str]:
         """Every frame name, in the order of the CAD export."""
-        return [f.name for f in self.model.frames]
+        return list(self.kinematics.frames)
 
-    @cached_property
+    @property
     def limits(self) -> Array:
         """(dof, 2) lower/upper limit of each coordinate, SI; ±inf where the spec gives none."""
-        limit = {v.name: j.limits[v.k] for j in self.model.joints for v in j.variables}
-        out = np.array([limit[name] or (-np.inf, np.inf) for name in self.coordinates], float)
-        out = out.reshape(-1, 2)
-        out.setflags(write=False)
-        return out
+        return self.kinematics.limits
 
     def solve(self, q: Array | Iterable[float], on_failure: OnFailure = "raise") -> Array:
         """The full configuration vector for coordinates ``q`` (dof,) or (N, dof).
@@ -124,51 +115,128 @@ class Mechanism:
         Q, single = self._batch(q)
         start = time.perf_counter()
         self._warn_outside_limits(Q)
-        full = self._assembly.solve(Q, on_failure)
+        full = self.kinematics.solve(Q, on_failure)
         self._numpy_seconds += time.perf_counter() - start
         return full[0] if single else full
+
+    @overload
+    def fk(
+        self,
+        q: Array | Iterable[float],
+        frames: Iterable[str] | None = None,
+        on_failure: OnFailure = "raise",
+        *,
+        frame: None = None,
+        out: Array | None = None,
+    ) -> dict[str, Array]: ...
+
+    @overload
+    def fk(
+        self,
+        q: Array | Iterable[float],
+        frames: None = None,
+        on_failure: OnFailure = "raise",
+        *,
+        frame: str,
+        out: Array | None = None,
+    ) -> Array: ...
 
     def fk(
         self,
         q: Array | Iterable[float],
         frames: Iterable[str] | None = None,
         on_failure: OnFailure = "raise",
-    ) -> dict[str, Array]:
+        *,
+        frame: str | None = None,
+        out: Array | None = None,
+    ) -> dict[str, Array] | Array:
         """Frame poses ``T_world_frame`` for coordinates ``q`` (dof,) or (N, dof).
 
         Args:
             q: Coordinates in the order of :attr:`coordinates`, SI (m, rad).
             frames: Only these frames (computing only the links they need); all when None.
             on_failure: For closed loops: ``"raise"`` an AssemblyError, or ``"nan"`` poses.
+            frame: One frame, whose pose is returned as an array instead of a dict (the
+                leanest call: ``mech.fk(q, frame="F_7_tool")``).
+            out: An array to write the poses into instead of a new one, so that a loop over
+                batches reuses its memory: float64, C-contiguous, shaped (N, frames, 4, 4)
+                ((frames, 4, 4) for one configuration; without the frames axis with
+                ``frame``).  The returned poses are views of it.
 
         Returns:
-            Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters.  With
-            ``on_failure="nan"``, every pose of a configuration that cannot be assembled is NaN.
+            Frame name -> (4, 4) pose, or (N, 4, 4) for a batch, meters; with ``frame``, that
+            pose alone.  With ``on_failure="nan"``, every pose of a configuration that cannot
+            be assembled is NaN.
 
         Raises:
-            InputError: ``q`` has the wrong shape, or a frame is unknown.
+            InputError: ``q`` or ``out`` has the wrong shape, or a frame is unknown.
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
-        names = None if frames is None else list(frames)
+        if frame is not None:
+            if frames is not None:
+                raise InputError("give frames or frame, not both")
+            kernel = self._kernel or self._compiled()
+            if out is None and kernel is not None and on_failure in ON_FAILURE:
+                pose = kernel.pose(q, frame)  # the lean call: one configuration, one frame
+                if pose is not None and (
+                    not pose[0] or self._kernel_answered(pose[0], q, on_failure)
+                ):
+                    return pose[1]
+            names: list[str] | None = [frame]
+        else:
+            names = None if frames is None else list(frames)
         kernel = self._kernel or self._compiled()
-        answer = None if kernel is None or on_failure not in ON_FAILURE else kernel.fk(q, names)
+        target = None if out is None else self._poses_out(out, q, names, frame is not None)
+        answer = None
+        if kernel is not None and on_failure in ON_FAILURE:
+            answer = kernel.fk(q, names, target)
         if answer is not None:
             status, order, T, one = answer
             if self._kernel_answered(status, q, on_failure):
-                if len(order) == 1:  # the common call, made as cheap as it gets
+                if frame is not None:
+                    return T[0] if one else T[:, 0]
+                if len(order) == 1:
                     return {order[0]: T[0] if one else T[:, 0]}
                 return {name: T[k] if one else T[:, k] for k, name in enumerate(order)}
         Q, single = self._batch(q)
         start = time.perf_counter()
         self._warn_outside_limits(Q)
-        full = self._assembly.solve(Q, on_failure)
-        poses = self._tree.fk(full, names)
-        failed = np.isnan(full).any(axis=1)
-        if failed.any():
-            for T in poses.values():
-                T[failed] = np.nan
+        poses = self.kinematics.fk(Q, names, on_failure)
         self._numpy_seconds += time.perf_counter() - start
+        if target is not None:
+            for k, T in enumerate(poses.values()):
+                target[:, k] = T
+            poses = {name: target[:, k] for k, name in enumerate(poses)}
+        if frame is not None:
+            return poses[frame][0] if single else poses[frame]
         return {name: T[0] for name, T in poses.items()} if single else poses
+
+    def _poses_out(
+        self, out: Array, q: Array | Iterable[float], names: list[str] | None, one_frame: bool
+    ) -> Array:
+        """``out`` as the (N, frames, 4, 4) array the backends write, or InputError saying
+        what it should be."""
+        Q, single = self._batch(q)
+        count = len(self.frames if names is None else names)
+        shape = (*(() if single else (len(Q),)), *(() if one_frame else (count,)), 4, 4)
+        ok = (
+            isinstance(out, np.ndarray)
+            and out.shape == shape
+            and out.dtype == np.float64
+            and out.flags.c_contiguous
+            and out.flags.writeable
+        )
+        if not ok:
+            found = (
+                f"{out.dtype} {out.shape}{'' if out.flags.c_contiguous else ' not contiguous'}"
+                f"{'' if out.flags.writeable else ' read-only'}"
+                if isinstance(out, np.ndarray)
+                else type(out).__name__
+            )
+            raise InputError(
+                f"out must be a writable C-contiguous float64 array of shape {shape}, found {found}"
+            )
+        return out.reshape(len(Q), count, 4, 4)
 
     def jacobian(self, q: Array | Iterable[float], frame: str) -> Array:
         """Geometric Jacobian of ``frame``: (6, dof), or (N, 6, dof) for a batch.
@@ -188,8 +256,7 @@ class Mechanism:
         Q, single = self._batch(q)
         start = time.perf_counter()
         self._warn_outside_limits(Q)
-        full = self._assembly.solve(Q)
-        J = frame_jacobian(self._tree, self._assembly, full, frame)
+        J = self.kinematics.jacobian(Q, frame)
         self._numpy_seconds += time.perf_counter() - start
         return J[0] if single else J
 
@@ -205,7 +272,7 @@ class Mechanism:
         from cad2sim.codegen.kernel import KernelUnavailableError, build
 
         try:
-            self._kernel = build(self, self._bounds)
+            self._kernel = build(self.kinematics, self._bounds)
         except KernelUnavailableError as error:
             raise Cad2SimError(f"{self.name}: no compiled kinematics: {error}") from None
         self._kernel_missing = None
@@ -214,31 +281,6 @@ class Mechanism:
     def kernel(self) -> str:
         """Which kinematics answer: ``"compiled"`` or ``"numpy"``."""
         return "numpy" if self._kernel is None else "compiled"
-
-    def export(
-        self, formats: str | Iterable[str], folder: str | Path, force: bool = False
-    ) -> ExportResult:
-        """Write the mechanism as ``formats`` (``"urdf"``, ``"urdf,mjcf"``, a list, or
-        ``"all"``) into ``folder``; see :mod:`cad2sim.export`.  Whole or not at all; files
-        cad2sim did not write are replaced only with ``force``.
-
-        Raises:
-            ExportError: an unknown format, or a model a format cannot be written for.
-        """
-        from cad2sim.export import export  # exporters sit above the mechanism: imported on use
-
-        return export(self, formats, folder, force)
-
-    def view(self, host: str = "127.0.0.1", port: int = 8080) -> Viewer:
-        """Show the mechanism in the browser (:mod:`cad2sim.view`, the ``cad2sim[view]``
-        extra); the returned viewer's ``set_q(q)`` moves it, ``close()`` stops it.
-
-        Raises:
-            Cad2SimError: viser is not installed.
-        """
-        from cad2sim.view import Viewer  # the viewer sits above the mechanism: imported on use
-
-        return Viewer(self, host, port)
 
     def sample(self, n: int, rng: np.random.Generator | None = None) -> Array:
         """``n`` assemblable configurations (n, dof) within the limits (±π where a coordinate
@@ -262,17 +304,11 @@ class Mechanism:
 
     def loop(self, name: str) -> LoopClosure:
         """The closure equations and zero-configuration geometry of substructure ``name``."""
-        for loop in self._assembly.loops:
-            if loop.closure.name == name:
-                return loop.closure
-        raise KeyError(f"no substructure {name!r}")
+        return self.kinematics.loop(name)
 
     def loop_solver(self, name: str) -> LoopSolver:
-        """The solver of substructure ``name`` (the generated C reads the auto solver's table)."""
-        for loop in self._assembly.loops:
-            if loop.closure.name == name:
-                return loop.solver
-        raise KeyError(f"no substructure {name!r}")
+        """The solver of substructure ``name``."""
+        return self.kinematics.loop_solver(name)
 
     def frame_pairs(self) -> list[PairDeviation]:
         """Placement quality of every joint's two frames at the zero configuration (cut joints
@@ -332,7 +368,7 @@ class Mechanism:
         auto_loops = sum(sub.solver == "auto" for sub in self.model.substructures)
         return COMPILE_AFTER * (1 + COMPILE_AFTER_PER_AUTO_LOOP * auto_loops)
 
-    def _compiled(self) -> Kernel | None:
+    def _compiled(self) -> Backend | None:
         """The compiled kernel when it is there: looked up in the cache at the first call, and
         compiled once numpy has taken :data:`COMPILE_AFTER` seconds; None where there is none."""
         if self._kernel is not None or self._kernel_missing is not None:
@@ -344,7 +380,7 @@ class Mechanism:
 
         self._kernel_looked_up = True
         try:
-            self._kernel = build(self, self._bounds, compile_missing=rented_enough)
+            self._kernel = build(self.kinematics, self._bounds, compile_missing=rented_enough)
         except KernelUnavailableError as error:
             self._kernel_missing = str(error)
             if rented_enough and self._kernel_missing not in _said_slow:
@@ -365,8 +401,6 @@ class Mechanism:
         cannot be assembled goes to numpy to be explained when it must raise."""
         if not status:
             return True
-        from cad2sim.codegen.kernel import FAILED, OUTSIDE
-
         if status & OUTSIDE:
             self._warn_outside_limits(self._batch(q)[0], stacklevel=4)
         return not (status & FAILED and on_failure == "raise")

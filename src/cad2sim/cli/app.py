@@ -23,7 +23,6 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from cad2sim import __version__
 from cad2sim.display import value_text, zero_of
 from cad2sim.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
 from cad2sim.mechanism import Mechanism, load
@@ -31,6 +30,7 @@ from cad2sim.model.model import Variable
 from cad2sim.staging import terminate
 from cad2sim.text import inert
 from cad2sim.units import SI, Units
+from cad2sim.version import __version__
 
 app = typer.Typer(
     help="From CAD frames (two-frame convention) to validated forward kinematics.",

@@ -25,6 +25,7 @@ from cad2sim.cli.app import (
     table,
 )
 from cad2sim.export import FORMATS, parse_formats
+from cad2sim.export import export as export_model
 from cad2sim.text import inert
 from cad2sim.verify import verify as verify_formats
 
@@ -52,7 +53,7 @@ def export(
     formats = _run(lambda: parse_formats(to or ["all"]))
     mech = load_model(model, trust)
     with err.status(f"exporting {mech.name} as {', '.join(formats)}"):
-        result = _run(lambda: mech.export(formats, output, force))
+        result = _run(lambda: export_model(mech, formats, output, force))
     for warning in result.warnings:
         err.print(f"[yellow]warning:[/] {escape(inert(warning))}")
     for fmt, lines in result.inexpressible.items():

@@ -1,12 +1,12 @@
 """Generated kinematics in C: the paper's outlook, dependency-free source for a model's FK.
 
-``write_c(mech, folder)`` writes ``<name>_kinematics.h`` and ``<name>_kinematics.c`` (C99).  The
+``write_c(kin, folder)`` writes ``<name>_kinematics.h`` and ``<name>_kinematics.c`` (C99).  The
 generator does the initial traversal: every constant link and joint displacement is multiplied
 out and printed as a number (exact zeros and ones dropped), each joint's sine and cosine is
 computed once, and only the links the generated frames need are evaluated.  The interface (SI
 units, row-major 4x4, world axes)::
 
-    #define <NAME>_DOF <n>          independent coordinates, in mech.coordinates order
+    #define <NAME>_DOF <n>          independent coordinates, in kin.coordinates order
     #define <NAME>_NFRAMES <m>      the generated frames
     extern const char *const <name>_coordinate_names[<NAME>_DOF];
     extern const char *const <name>_frame_names[<NAME>_NFRAMES];
@@ -27,22 +27,22 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from cad2sim import __version__
 from cad2sim.codegen.c_newton import NumericLoop, numeric_loop, why_not_numeric
 from cad2sim.codegen.c_source import derivative_width, source
 from cad2sim.errors import ExportError
 from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
+from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.model.graph import BASE
 from cad2sim.staging import check_output, install, staged
+from cad2sim.version import __version__
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
     from cad2sim.model.model import Substructure
 
 CLOSED_FORMS = (Parallelogram, FourBar, SliderCrank)  # exact, tried in this order
@@ -81,44 +81,53 @@ def c_identifier(name: str) -> str:
     return symbol if symbol[0].isalpha() and symbol not in RESERVED else f"m_{symbol}"
 
 
+class HasKinematics(Protocol):
+    """A Mechanism, as the generator sees it: anything with the model's Kinematics."""
+
+    @property
+    def kinematics(self) -> Kinematics: ...
+
+
 def write_c(
-    mech: Mechanism,
+    mechanism: Kinematics | HasKinematics,
     folder: str | Path,
     frames: list[str] | None = None,
     lang: str = "c",
     force: bool = False,
 ) -> list[Path]:
-    """Write ``mech``'s forward kinematics into ``folder``: the C99 header and source, or with
-    ``lang="cpp"`` one header-only C++17 file (``namespace <name>``, std::array overloads).
+    """Write the forward kinematics of ``mechanism`` (a Mechanism, or its Kinematics) into
+    ``folder``: the C99 header and source, or with ``lang="cpp"`` one header-only C++17 file
+    (``namespace <name>``, std::array overloads).
     Whole or not at all; files cad2sim did not write are replaced only with ``force``.
 
     Raises:
         ExportError: a loop cannot be generated, a frame is unknown, the output is inside the
             model folder, or files are in the way.
     """
-    check_output(Path(folder), mech.model.folder)
-    model = mech.model
-    wanted = frames or mech.frames
+    kin = mechanism if isinstance(mechanism, Kinematics) else mechanism.kinematics
+    check_output(Path(folder), kin.model.folder)
+    model = kin.model
+    wanted = frames or kin.frames
     unknown = [f for f in wanted if f not in model.frame]
     if unknown:
         raise ExportError(f"unknown frame(s) {', '.join(unknown)}")
     name = c_identifier(model.name)
-    check_size(mech, wanted)
-    loop_kinds(mech)  # every loop can be generated, or ExportError says which cannot
-    loops = loop_plans(mech)
+    check_size(kin, wanted)
+    loop_kinds(kin)  # every loop can be generated, or ExportError says which cannot
+    loops = loop_plans(kin)
     if lang not in ("c", "cpp"):
         raise ExportError(f"unknown language {lang!r}; expected c or cpp")
     folder = Path(folder)
     with staged(folder.parent, ".cad2sim-codegen-") as staging:
         if lang == "c":
-            (staging / f"{name}_kinematics.h").write_text(header(mech, wanted, name))
-            (staging / f"{name}_kinematics.c").write_text(source(mech, wanted, name, loops))
+            (staging / f"{name}_kinematics.h").write_text(header(kin, wanted, name))
+            (staging / f"{name}_kinematics.c").write_text(source(kin, wanted, name, loops))
         else:
-            (staging / f"{name}_kinematics.hpp").write_text(_cpp(mech, wanted, name, loops))
+            (staging / f"{name}_kinematics.hpp").write_text(_cpp(kin, wanted, name, loops))
         return install(staging, folder, force)
 
 
-def loop_plans(mech: Mechanism) -> dict[str, dict[str, Expr] | NumericLoop]:
+def loop_plans(kin: Kinematics) -> dict[str, dict[str, Expr] | NumericLoop]:
     """How the C solves each substructure: its passive variables as exact expressions of its
     input where a closed form describes it, else Newton's method on the auto solver's branch.
 
@@ -126,19 +135,19 @@ def loop_plans(mech: Mechanism) -> dict[str, dict[str, Expr] | NumericLoop]:
         ExportError: a substructure has neither (a plugin solver of the user's).
     """
     out: dict[str, dict[str, Expr] | NumericLoop] = {}
-    for sub in mech.model.substructures:
-        closed = closed_form(mech, sub)
+    for sub in kin.model.substructures:
+        closed = closed_form(kin, sub)
         if closed is not None:
             out[sub.name] = closed
             continue
-        numeric = numeric_loop(mech, sub)
+        numeric = numeric_loop(kin, sub)
         if isinstance(numeric, str):
             raise _refused(sub, numeric)
         out[sub.name] = numeric
     return out
 
 
-def check_size(mech: Mechanism, frames: list[str]) -> None:
+def check_size(kin: Kinematics, frames: list[str]) -> None:
     """Refuse a generation whose code would grow past :data:`MAX_STEPS`: each frame's function
     is its own unrolled walk from the base (what makes one frame's pose a few dozen
     instructions), so the code grows with the frames times their depth, quadratically in a
@@ -147,7 +156,7 @@ def check_size(mech: Mechanism, frames: list[str]) -> None:
     Raises:
         ExportError: saying how many steps it would be and what to do.
     """
-    model = mech.model
+    model = kin.model
     depth: dict[int, int] = {BASE: 0}
     for i, j in model.tree:  # sorted by child: a parent's depth is known first
         depth[j] = depth[i] + 1
@@ -160,18 +169,18 @@ def check_size(mech: Mechanism, frames: list[str]) -> None:
         )
 
 
-def loop_kinds(mech: Mechanism) -> dict[str, str]:
+def loop_kinds(kin: Kinematics) -> dict[str, str]:
     """``"closed form"`` or ``"newton"`` per substructure, cheaply (no branch traced).
 
     Raises:
         ExportError: a substructure can be generated neither way, naming it and why.
     """
     out = {}
-    for sub in mech.model.substructures:
-        if closed_form(mech, sub) is not None:
+    for sub in kin.model.substructures:
+        if closed_form(kin, sub) is not None:
             out[sub.name] = "closed form"
             continue
-        why = why_not_numeric(mech, sub)
+        why = why_not_numeric(kin, sub)
         if why is not None:
             raise _refused(sub, why)
         out[sub.name] = "newton"
@@ -185,10 +194,10 @@ def _refused(sub: Substructure, why: str) -> ExportError:
     )
 
 
-def closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr] | None:
+def closed_form(kin: Kinematics, sub: Substructure) -> dict[str, Expr] | None:
     """The substructure's passive variables as exact expressions of its input, if a closed
     form describes it."""
-    view = mech.loop(sub.name).view
+    view = kin.loop(sub.name).view
     builtin = {cls.name: cls for cls in CLOSED_FORMS}
     candidates = [builtin[sub.solver]] if sub.solver in builtin else list(CLOSED_FORMS)
     for cls in candidates:
@@ -199,10 +208,10 @@ def closed_form(mech: Mechanism, sub: Substructure) -> dict[str, Expr] | None:
     return None
 
 
-def header(mech: Mechanism, frames: list[str], name: str) -> str:
+def header(kin: Kinematics, frames: list[str], name: str) -> str:
     """The C header: a comment with the coordinates, limits, frames and source checksums, then
     the interface."""
-    model = mech.model
+    model = kin.model
     upper = name.upper()
     u = model.units
     lines = [
@@ -211,7 +220,7 @@ def header(mech: Mechanism, frames: list[str], name: str) -> str:
         " * Coordinates (limits in the model's units):",
     ]
     for n, v in enumerate(model.coordinates):
-        low, high = mech.limits[n]
+        low, high = kin.limits[n]
         f = u.factor(v.quantity)
         text = (
             "free" if not np.isfinite(low) else f"{low / f:g}..{high / f:g} {u.symbol(v.quantity)}"
@@ -226,7 +235,7 @@ def header(mech: Mechanism, frames: list[str], name: str) -> str:
         f"#ifndef {upper}_KINEMATICS_H",
         f"#define {upper}_KINEMATICS_H",
         "",
-        f"#define {upper}_DOF {mech.dof}",
+        f"#define {upper}_DOF {kin.dof}",
         f"#define {upper}_NFRAMES {len(frames)}",
         "",
         "#ifdef __cplusplus",
@@ -251,13 +260,13 @@ def header(mech: Mechanism, frames: list[str], name: str) -> str:
 
 
 def _cpp(
-    mech: Mechanism, frames: list[str], name: str, loops: dict[str, dict[str, Expr] | NumericLoop]
+    kin: Kinematics, frames: list[str], name: str, loops: dict[str, dict[str, Expr] | NumericLoop]
 ) -> str:
     """The header-only C++17 file: the C code's statements in ``namespace <name>``, plus
     std::array overloads of fk, fk_frame and jacobian."""
     upper = name.upper()
-    comment = header(mech, frames, name).split(" */", 1)[0] + " */"
-    dof, count = mech.dof, len(frames)
+    comment = header(kin, frames, name).split(" */", 1)[0] + " */"
+    dof, count = kin.dof, len(frames)
     return "\n".join(
         [
             comment,
@@ -270,9 +279,9 @@ def _cpp(
             "",
             f"inline constexpr int {upper}_DOF = {dof};",
             f"inline constexpr int {upper}_NFRAMES = {count};",
-            f"inline constexpr int NV = {len(mech.model.variables)};",
-            f"inline constexpr int DV = {derivative_width(mech.model)};",
-            source(mech, frames, name, loops, cpp=True),
+            f"inline constexpr int NV = {len(kin.model.variables)};",
+            f"inline constexpr int DV = {derivative_width(kin.model)};",
+            source(kin, frames, name, loops, cpp=True),
             "using Pose = std::array<double, 16>;",
             f"using Configuration = std::array<double, {dof}>;",
             f"inline int fk(const Configuration &q, std::array<Pose, {count}> &T) {{",

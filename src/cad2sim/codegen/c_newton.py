@@ -32,7 +32,7 @@ from cad2sim.kinematics.loops.numeric import CONVERGED, JUMP, MULTI_STEP, AutoSo
 from cad2sim.transforms import Array, invert
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+    from cad2sim.kinematics.model_kinematics import Kinematics
     from cad2sim.model.model import Substructure
 
 ITERATIONS = 12  # Newton steps from the table's start (numpy's auto solver takes as many)
@@ -52,23 +52,23 @@ class NumericLoop:
     limit: tuple[float, float] | None  # the input's limits, None when unlimited
 
 
-def why_not_numeric(mech: Mechanism, sub: Substructure) -> str | None:
+def why_not_numeric(kin: Kinematics, sub: Substructure) -> str | None:
     """Why Newton's method in C cannot solve the substructure (None: it can), without tracing
     its branch."""
-    if not isinstance(mech.loop_solver(sub.name), AutoSolver):
+    if not isinstance(kin.loop_solver(sub.name), AutoSolver):
         return f"its solver ({sub.solver_label}) is not generated"
     return None
 
 
-def numeric_loop(mech: Mechanism, sub: Substructure) -> NumericLoop | str:
+def numeric_loop(kin: Kinematics, sub: Substructure) -> NumericLoop | str:
     """The substructure's Newton plan (its branch traced, if numpy has not yet), or why it
     cannot be generated."""
-    why = why_not_numeric(mech, sub)
+    why = why_not_numeric(kin, sub)
     if why is not None:
         return why
-    solver = mech.loop_solver(sub.name)
+    solver = kin.loop_solver(sub.name)
     assert isinstance(solver, AutoSolver)
-    closure = mech.loop(sub.name)
+    closure = kin.loop(sub.name)
     if len(sub.inputs) > 1:  # the homotopy needs no table
         empty = np.zeros((0, len(sub.passive)))
         return NumericLoop(closure, np.zeros(0), empty, empty, None, "", None)
@@ -77,11 +77,11 @@ def numeric_loop(mech: Mechanism, sub: Substructure) -> NumericLoop | str:
     return NumericLoop(closure, grid, values, slopes, per_turn, quantity, limit)
 
 
-def cut_frames(mech: Mechanism, plans: Mapping[str, object]) -> list[str]:
+def cut_frames(kin: Kinematics, plans: Mapping[str, object]) -> list[str]:
     """The frames the Newton code needs poses and Jacobians of: both frames of every cut joint
     of every numeric loop, in order."""
     out: list[str] = []
-    model = mech.model
+    model = kin.model
     for sub in model.substructures:
         if isinstance(plans.get(sub.name), NumericLoop):
             for key in sub.cut_joints:
@@ -91,21 +91,21 @@ def cut_frames(mech: Mechanism, plans: Mapping[str, object]) -> list[str]:
 
 
 def newton_source(
-    mech: Mechanism, plans: Mapping[str, object], column: dict[str, int], storage: str, fn: dict
+    kin: Kinematics, plans: Mapping[str, object], column: dict[str, int], storage: str, fn: dict
 ) -> list[str]:
     """The C of every numeric loop: ``loop_<n>_solve(v, dv)`` sets its passive variables in
     ``v`` (and their derivatives by its inputs in ``dv``), returns 1 where it cannot close.
     ``fn`` maps each cut frame to the name of its generated frame function."""
     numeric = [
         (n, sub, plan)
-        for n, sub in enumerate(mech.model.substructures)
+        for n, sub in enumerate(kin.model.substructures)
         if isinstance(plan := plans.get(sub.name), NumericLoop)
     ]
     if not numeric:
         return []
     out = _gauss(storage)
     for n, sub, plan in numeric:
-        out += _loop(mech, n, sub, plan, column, storage, fn)
+        out += _loop(kin, n, sub, plan, column, storage, fn)
     return out
 
 
@@ -156,7 +156,7 @@ def _array(values: Array | list[float]) -> str:
 
 
 def _loop(
-    mech: Mechanism,
+    kin: Kinematics,
     n: int,
     sub: Substructure,
     plan: NumericLoop,
@@ -164,7 +164,7 @@ def _loop(
     storage: str,
     fn: dict,
 ) -> list[str]:
-    model = mech.model
+    model = kin.model
     c = plan.closure
     m, k_in = len(c.passive), len(c.inputs)
     width = m + k_in  # the Jacobian's columns: passive variables, then inputs
@@ -192,7 +192,7 @@ def _loop(
     ]
     if k_in == 1:
         out += _table(name, plan, m, storage)
-    out += _closure(mech, name, c, cols, column, storage, fn)
+    out += _closure(kin, name, c, cols, column, storage, fn)
     tolerance = model.tolerances
     cuts = len(c.cut_joints)
     weighted = [
@@ -358,7 +358,7 @@ def _table(name: str, plan: NumericLoop, m: int, storage: str) -> list[str]:
 
 
 def _closure(
-    mech: Mechanism,
+    kin: Kinematics,
     name: str,
     c: LoopClosure,
     cols: list[int],
@@ -368,7 +368,7 @@ def _closure(
 ) -> list[str]:
     """``<name>_closure(v, e, J)``: every cut joint's residual (6 rows: m, rad) and its
     derivatives by the passive variables and the inputs (J: rows x width, row-major)."""
-    model = mech.model
+    model = kin.model
     width = len(cols)  # passive variables, then inputs
     nv = len(model.variables)
     w = Writer()

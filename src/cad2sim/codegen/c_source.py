@@ -12,21 +12,21 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim import __version__
 from cad2sim.codegen.c_newton import NumericLoop, cut_frames, newton_source
 from cad2sim.codegen.c_writer import Writer, number
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.tree import tree_steps
 from cad2sim.model.graph import BASE, body_pose
 from cad2sim.transforms import invert
+from cad2sim.version import __version__
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+    from cad2sim.kinematics.model_kinematics import Kinematics
     from cad2sim.model.model import Model
 
 
 def source(
-    mech: Mechanism,
+    kin: Kinematics,
     frames: list[str],
     name: str,
     loops: dict[str, dict[str, Expr] | NumericLoop],
@@ -34,13 +34,13 @@ def source(
 ) -> str:
     """The C99 source; with ``cpp``, the same code as the body of a header-only C++17
     namespace (inline functions, std::isnan, names without the model's prefix)."""
-    model = mech.model
+    model = kin.model
     upper = name.upper()
     prefix = "" if cpp else f"{name}_"
     column = {v.name: n for n, v in enumerate(model.variables)}
     steps = {s.child: s for s in tree_steps(model, model.tree, column)}
     body_inverse = {link.index: invert(body_pose(model, link.index)) for link in model.links}
-    nv, dof = len(model.variables), mech.dof
+    nv, dof = len(model.variables), kin.dof
     storage = "inline" if cpp else "static"
     constant = "inline constexpr const" if cpp else "const"
     lines = [
@@ -66,7 +66,7 @@ def source(
         + ", ".join(f'"{f}"' for f in frames)
         + "};",
         f"{'inline constexpr' if cpp else 'const'} double {prefix}limits[{upper}_DOF][2] = {{"
-        + ", ".join(f"{{{_limit(low, '-')}, {_limit(high, '')}}}" for low, high in mech.limits)
+        + ", ".join(f"{{{_limit(low, '-')}, {_limit(high, '')}}}" for low, high in kin.limits)
         + "};",
         "",
         f"{storage} void output(const double P[12], const double D[16], double T[16]) {{",
@@ -78,14 +78,14 @@ def source(
         "}",
         "",
     ]
-    cuts = {frame: f"cut_frame_{k}" for k, frame in enumerate(cut_frames(mech, loops))}
+    cuts = {frame: f"cut_frame_{k}" for k, frame in enumerate(cut_frames(kin, loops))}
     for frame, function in cuts.items():
-        lines.append(_frame_function(mech, frame, 0, steps, body_inverse, storage, name=function))
-    lines += newton_source(mech, loops, column, storage, cuts)
-    lines += _assemble(mech, loops, column, storage, "std::isnan" if cpp else "isnan")
+        lines.append(_frame_function(kin, frame, 0, steps, body_inverse, storage, name=function))
+    lines += newton_source(kin, loops, column, storage, cuts)
+    lines += _assemble(kin, loops, column, storage, "std::isnan" if cpp else "isnan")
     for k, frame in enumerate(frames):
-        lines.append(_frame_function(mech, frame, k, steps, body_inverse, storage))
-    lines.append(_all_frames(mech, frames, steps, body_inverse, storage))
+        lines.append(_frame_function(kin, frame, k, steps, body_inverse, storage))
+    lines.append(_all_frames(kin, frames, steps, body_inverse, storage))
     nan_pose = "for (int i = 0; i < 16; ++i) T[i] = NAN;"
     public = f"{'inline ' if cpp else ''}int {prefix}"
     lines += [
@@ -119,7 +119,7 @@ def source(
         *(f"    case {k}: frame_{k}(v, T, Jv); break;" for k in range(len(frames))),
         "    default: return -1;",
         "    }",
-        *_jacobian_map(mech, column, dof),
+        *_jacobian_map(kin, column, dof),
         f"    if (failed) for (int i = 0; i < {6 * dof}; ++i) J[i] = NAN;",
         "    return failed;",
         "}",
@@ -129,7 +129,7 @@ def source(
 
 
 def _assemble(
-    mech: Mechanism,
+    kin: Kinematics,
     loops: dict[str, dict[str, Expr] | NumericLoop],
     column: dict,
     storage: str,
@@ -137,7 +137,7 @@ def _assemble(
 ) -> list[str]:
     """``assemble(q, v, dv)``: every variable from the coordinates, each passive one's derivative
     by its loop's input in ``dv``; 1 (and NaN) where a loop cannot be assembled."""
-    model = mech.model
+    model = kin.model
     out = []
     passive = [
         column[p]
@@ -197,13 +197,13 @@ def derivative_width(model: Model) -> int:
     return max([len(sub.inputs) for sub in model.substructures] + [1])
 
 
-def _jacobian_map(mech: Mechanism, column: dict, dof: int) -> list[str]:
+def _jacobian_map(kin: Kinematics, column: dict, dof: int) -> list[str]:
     """J (6 x DOF) from Jv (6 x NV), by the chain rule: every variable moves with the
     coordinates as a sum of (coordinate, factor) terms — a coupling's follower as its leader
     times the ratio, a loop's passive variable as each of its inputs times its derivative by
     that input (``dv[p * DV + j]``) — so each coordinate's column sums its variables' columns
     times their factors."""
-    model = mech.model
+    model = kin.model
     terms: dict[str, list[tuple[str, str]]] = {c.name: [(c.name, "")] for c in model.coordinates}
     for coupling in model.couplings:  # leaders first
         terms[coupling.follower] = [
@@ -234,11 +234,11 @@ def _limit(value: float, sign: str) -> str:
 
 
 def _all_frames(
-    mech: Mechanism, frames: list[str], steps: dict, body_inverse: dict, storage: str
+    kin: Kinematics, frames: list[str], steps: dict, body_inverse: dict, storage: str
 ) -> str:
     """``all_frames(v, T)``: every generated frame from one walk down the tree, each link's pose
     computed once (only the links some frame needs)."""
-    model = mech.model
+    model = kin.model
     needed: set[int] = set()
     for frame in frames:
         link = model.frame[frame].link
@@ -274,7 +274,7 @@ def _all_frames(
 
 
 def _frame_function(
-    mech: Mechanism,
+    kin: Kinematics,
     frame: str,
     k: int,
     steps: dict,
@@ -284,7 +284,7 @@ def _frame_function(
 ) -> str:
     """``frame_k(v, T, Jv)``: the frame's pose at the variables ``v`` and, when Jv is given, its
     6 x NV Jacobian by every variable."""
-    model = mech.model
+    model = kin.model
     link = model.frame[frame].link
     path = []
     while link != BASE:

@@ -1,4 +1,4 @@
-"""The compiled fast path behind ``Mechanism.fk``, ``jacobian`` and ``solve``.
+"""The compiled kinematics backend: the fast path behind the Mechanism's fk, jacobian and solve.
 
 The model's generated C (:mod:`cad2sim.codegen.c_source`) plus a few batch loops is compiled with
 the system's C compiler into a shared library in the user cache folder, named by a SHA-256 of
@@ -25,7 +25,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
@@ -33,23 +33,24 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim import __version__
+from cad2sim.codegen import check_size, header, loop_kinds, loop_plans
 from cad2sim.codegen.c_source import source
 from cad2sim.codegen.c_writer import number
 from cad2sim.errors import Cad2SimError, ExportError
+from cad2sim.kinematics.backend import Q as Coordinates
 from cad2sim.kinematics.loops.registry import BUILTIN
 from cad2sim.text import inert
 from cad2sim.transforms import Array
 from cad2sim.user_cache import UntrustedFolderError, owned_file, private_folder
+from cad2sim.version import __version__
 
 if TYPE_CHECKING:
-    from cad2sim.mechanism import Mechanism
+    from cad2sim.kinematics.model_kinematics import Kinematics
 
 NAME = "cad2sim"  # the prefix of the generated functions inside a kernel
 MAX_FRAMES = 1000  # frames generated into a kernel; a larger model stays on numpy
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 CHUNK = 4096  # configurations per thread below which one thread does a whole batch
-OUTSIDE, FAILED = 1, 2  # the status bits the batch functions return
 EACH, SCRATCH, DIRECT = 0, 1, 2  # batch_fk: each frame's own walk, or one walk for all frames
 CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
@@ -177,11 +178,12 @@ class Kernel:
         self._local = threading.local()
 
     def fk(
-        self, q: Array | Iterable[float], frames: list[str] | None
+        self, q: Coordinates, frames: list[str] | None, out: Array | None = None
     ) -> tuple[int, tuple[str, ...], Array, bool] | None:
         """Status bits, the frame names and their poses for ``q`` (dof,) or (N, dof): (len,
         4, 4) for one configuration, (N, len, 4, 4) for a batch, and whether it was one; None
-        when the kernel cannot answer (an unknown frame, a wrong shape: numpy explains)."""
+        when the kernel cannot answer (an unknown frame, a wrong shape: numpy explains).
+        ``out`` (N, len, 4, 4), C-contiguous float64, is written instead of a new array."""
         Q = np.asarray(q, dtype=float)
         selection = self._selection(frames)
         if selection is None:
@@ -196,12 +198,16 @@ class Kernel:
                 w.header[0], w.header[1] = count, mode
                 w.sel[:count] = sel
                 w.selection, w.poses = sel, w.T[0, :count]
-            return self._single[0](w.address), names, w.poses.copy(), True
+            status = self._single[0](w.address)
+            if out is None:
+                return status, names, w.poses.copy(), True
+            out[0] = w.poses
+            return status, names, out[0], True
         if Q.ndim != 2 or Q.shape[1] != self.dof:
             return None
         Q = np.ascontiguousarray(Q)
         n = len(Q)
-        T = np.empty((n, count, 4, 4))
+        T = np.empty((n, count, 4, 4)) if out is None else out
         q_at, t = _address(Q), _address(T)
 
         def rows(begin: int, end: int) -> int:
@@ -210,7 +216,23 @@ class Kernel:
 
         return _run(rows, n), names, T, False
 
-    def jacobian(self, q: Array | Iterable[float], frame: str) -> tuple[int, Array, bool] | None:
+    def pose(self, q: Coordinates, frame: str) -> tuple[int, Array] | None:
+        """Status bits and the (4, 4) pose of ``frame`` for one configuration ``q``; None
+        when the kernel cannot answer."""
+        k = self.index.get(frame)
+        if k is None:
+            return None
+        Q = np.asarray(q, dtype=float)
+        if Q.shape != (self.dof,):
+            return None
+        w = self._workspace()
+        w.q[...] = Q
+        w.header[0], w.header[1], w.sel[0] = 1, EACH, k
+        w.selection = None
+        status = self._single[0](w.address)
+        return status, w.T[0, 0].copy()
+
+    def jacobian(self, q: Coordinates, frame: str) -> tuple[int, Array, bool] | None:
         """Status bits, the Jacobians of ``frame`` at ``q`` (6, dof) or (N, 6, dof), and
         whether it was one configuration; None when the kernel cannot answer."""
         Q = np.asarray(q, dtype=float)
@@ -229,7 +251,7 @@ class Kernel:
         q_at, j = _address(Q), _address(J)
         return _run(lambda begin, end: self._jacobian(begin, end, q_at, k, j), len(Q)), J, False
 
-    def solve(self, q: Array | Iterable[float]) -> tuple[int, Array, bool] | None:
+    def solve(self, q: Coordinates) -> tuple[int, Array, bool] | None:
         """Status bits, the full configuration vectors (variables,) or (N, variables), and
         whether it was one configuration; None when the kernel cannot answer."""
         Q = np.asarray(q, dtype=float)
@@ -286,24 +308,22 @@ class _Workspace:
 
 
 def build(
-    mech: Mechanism, bounds: tuple[Array, Array], compile_missing: bool = True
+    kin: Kinematics, bounds: tuple[Array, Array], compile_missing: bool = True
 ) -> Kernel | None:
-    """The compiled kernel of ``mech``: loaded from the cache, or compiled into it; None when it
+    """The compiled kernel of ``kin``: loaded from the cache, or compiled into it; None when it
     is not cached and ``compile_missing`` is false.  ``bounds`` are the lower and upper values
     of each coordinate that count as inside its limits.
 
     Raises:
         KernelUnavailableError: the model cannot be generated, or there is no working compiler.
     """
-    model = mech.model
+    model = kin.model
     if len(model.frames) > MAX_FRAMES:
         raise KernelUnavailableError(
             f"{len(model.frames)} frames, more than the {MAX_FRAMES} the compiled path generates"
         )
-    from cad2sim.codegen import check_size, header, loop_kinds, loop_plans  # imports this
-
     try:
-        check_size(mech, mech.frames)
+        check_size(kin, kin.frames)
     except ExportError as error:
         raise KernelUnavailableError(str(error)) from None
 
@@ -314,21 +334,21 @@ def build(
                 f"Python runs"
             )
     try:
-        kinds = loop_kinds(mech)
+        kinds = loop_kinds(kin)
     except ExportError as error:
         raise KernelUnavailableError(str(error)) from None
-    frames = mech.frames
+    frames = kin.frames
     try:
         folder = private_folder("kernels")
     except UntrustedFolderError as error:
         raise KernelUnavailableError(f"{error}: no library is loaded from it") from None
-    library = folder / f"{_fingerprint(mech, bounds)[:32]}.so"
+    library = folder / f"{_fingerprint(kin, bounds)[:32]}.so"
     if not _intact(library):
         if not compile_missing:
             return None
         limits = {"lower": _c_array(bounds[0]), "upper": _c_array(bounds[1])}
-        text = source(mech, frames, NAME, loop_plans(mech)) + GLUE % limits
-        _compile(header(mech, frames, NAME), text, library)
+        text = source(kin, frames, NAME, loop_plans(kin)) + GLUE % limits
+        _compile(header(kin, frames, NAME), text, library)
     # The auto solver gives passive angles continuous along the branch it traced from the CAD
     # pose, the closed forms give them in [-pi, pi): poses and Jacobians agree, the variables
     # may differ by turns, so solve() stays on numpy for an auto loop with a closed form
@@ -338,7 +358,7 @@ def build(
         for sub in model.substructures
     )
     try:
-        return Kernel(library, frames, mech.dof, len(model.variables), solves)
+        return Kernel(library, frames, kin.dof, len(model.variables), solves)
     except (OSError, AttributeError) as error:  # not a library, or one without our functions
         raise KernelUnavailableError(
             f"the cached kernel {library} cannot be loaded: {error}"
@@ -363,15 +383,15 @@ def _digest_file(library: Path) -> Path:
     return library.with_suffix(".sha256")
 
 
-def _fingerprint(mech: Mechanism, bounds: tuple[Array, Array]) -> str:
+def _fingerprint(kin: Kinematics, bounds: tuple[Array, Array]) -> str:
     """SHA-256 of everything the kernel is generated from: the model's frames, joints, tree,
     substructures and limits, the generator's own source, the flags and the platform.  Cheaper
     than generating the source (a cache hit costs a millisecond, not the generation)."""
-    model = mech.model
+    model = kin.model
     digest = hashlib.sha256()
     for part in (_generator_digest(), *FLAGS, platform.machine(), platform.system()):
         digest.update(part.encode() + b"\0")
-    digest.update(repr((model.tree, model.tolerances, mech.coordinates)).encode())
+    digest.update(repr((model.tree, model.tolerances, kin.coordinates)).encode())
     for joint in model.joints:
         digest.update(repr((joint.key, joint.type, sorted(joint.parameters.items()))).encode())
     for sub in model.substructures:

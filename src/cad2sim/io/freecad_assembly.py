@@ -91,6 +91,19 @@ class FcJoint:
     distance2: float  # radius 2 of gears and belts (mm)
 
 
+@dataclass(eq=False)  # compared and hashed by identity: one per joint
+class Pair:
+    """A FreeCAD joint as a cad2sim joint between links i < j."""
+
+    joint: FcJoint
+    i: int
+    j: int
+    F_i: Array  # mm
+    F_j: Array
+    limits: tuple[float, float] | None  # model units (deg or mm) of q
+    note: str
+
+
 class FcBuiltinAssembly:
     """A document with a FreeCAD 1.0 Assembly: its components, joints and grounded parts."""
 

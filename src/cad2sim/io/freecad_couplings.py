@@ -10,14 +10,10 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.io.freecad_assembly import JOINT_TYPE, FcJoint
-
-if TYPE_CHECKING:
-    from cad2sim.io.freecad_kinematics import Pair
+from cad2sim.io.freecad_assembly import JOINT_TYPE, FcJoint, Pair
 
 
 def couplings_of(

@@ -33,6 +33,7 @@ from cad2sim.io.freecad_assembly import (
     Connector,
     FcBuiltinAssembly,
     FcJoint,
+    Pair,
 )
 from cad2sim.io.freecad_couplings import couplings_of
 from cad2sim.io.joint_intersection import common
@@ -40,19 +41,6 @@ from cad2sim.transforms import Array
 
 FLIP = np.diag([1.0, -1.0, -1.0, 1.0])  # 180° about x: z (and y) reversed
 DEFAULT_POSITION, DEFAULT_ANGLE = 0.01, 0.01  # mm, deg: the spec's default tolerances
-
-
-@dataclass(eq=False)  # compared and hashed by identity: one per joint
-class Pair:
-    """A FreeCAD joint as a cad2sim joint between links i < j."""
-
-    joint: FcJoint
-    i: int
-    j: int
-    F_i: Array  # mm
-    F_j: Array
-    limits: tuple[float, float] | None  # model units (deg or mm) of q
-    note: str
 
 
 @dataclass

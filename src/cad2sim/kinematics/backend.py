@@ -1,0 +1,45 @@
+"""What the Mechanism asks a fast kinematics backend (the compiled kernel, :mod:`cad2sim.codegen`).
+
+A backend answers for configurations it can compute and returns None where it cannot (an
+unknown frame, an input of the wrong shape): the Mechanism then asks the numpy
+:class:`~cad2sim.kinematics.model_kinematics.Kinematics`, which is the reference and explains
+errors.  Every answer carries status bits: :data:`OUTSIDE` (a coordinate is beyond its limits:
+the Mechanism warns) and :data:`FAILED` (a loop cannot be assembled: its values are NaN, and
+numpy says why where the caller asked to raise).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Protocol
+
+from cad2sim.transforms import Array
+
+OUTSIDE, FAILED = 1, 2
+
+Q = Array | Iterable[float]
+
+
+class Backend(Protocol):
+    """A model's kinematics, answered fast or not at all."""
+
+    solves: bool  # whether solve() gives the joint variables as the model's own solvers do
+
+    def fk(
+        self, q: Q, frames: list[str] | None, out: Array | None = None
+    ) -> tuple[int, tuple[str, ...], Array, bool] | None:
+        """Status, frame names, poses (len, 4, 4) or (N, len, 4, 4), and whether ``q`` was one
+        configuration; ``out`` (N, len, 4, 4) is written instead of a new array."""
+        ...
+
+    def pose(self, q: Q, frame: str) -> tuple[int, Array] | None:
+        """Status and the (4, 4) pose of one frame for one configuration: the lean call."""
+        ...
+
+    def jacobian(self, q: Q, frame: str) -> tuple[int, Array, bool] | None:
+        """Status, the Jacobians (6, dof) or (N, 6, dof), and whether it was one configuration."""
+        ...
+
+    def solve(self, q: Q) -> tuple[int, Array, bool] | None:
+        """Status, the full configuration vectors, and whether it was one configuration."""
+        ...
