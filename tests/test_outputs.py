@@ -13,10 +13,10 @@ import pytest
 from typer.testing import CliRunner
 
 import cad2sim
-from cad2sim.export import export
 import cad2sim.staging as staging
 from cad2sim.cli import app
 from cad2sim.errors import ExportError
+from cad2sim.export import export
 from conftest import EXAMPLES
 
 
