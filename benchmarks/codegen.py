@@ -27,6 +27,7 @@ import numpy as np
 
 import cad2sim
 from cad2sim.codegen import write_c
+from cad2sim.export import export
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "arm_7dof"
 TOOL = "F_8_tcp"
@@ -211,7 +212,7 @@ def main() -> None:
         if isinstance(flags, str):
             print(f"  pinocchio C++ skipped: {flags}")
         else:
-            urdf = mech.export("urdf", folder / "urdf").main["urdf"]
+            urdf = export(mech, "urdf", folder / "urdf").main["urdf"]
             (folder / "pin.cpp").write_text(PINOCCHIO_HARNESS)
             print("  compiling the pinocchio harness (about 30 s) ...", file=sys.stderr)
             subprocess.run(

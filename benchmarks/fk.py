@@ -1,22 +1,26 @@
 """FK and Jacobians of a 7-DoF arm from Python: cad2sim's numpy and compiled paths beside
-pinocchio, in one process.
+pinocchio, in one process, with the targets of issue 23.
 
 Run: ``python benchmarks/fk.py``.  Prints, each as the best of interleaved repetitions,
 
-- single calls: ``mech.fk(q, frames=[tool])`` and ``mech.jacobian(q, tool)`` on the numpy path
-  and the compiled one, next to pinocchio's ``forwardKinematics`` + ``updateFramePlacement`` and
-  ``computeFrameJacobian`` from Python on an equivalent URDF this script writes;
-- batches of 1e2, 1e4 and 1e6 configurations, one frame, next to pinocchio's Python loop;
-- all frames of a batch next to the time numpy needs merely to write an output that size;
+- single calls: the lean ``mech.fk(q, frame=tool)`` (one (4, 4) array), the dict-returning
+  ``mech.fk(q, frames=[tool])`` and ``mech.jacobian(q, tool)``, next to pinocchio's
+  ``forwardKinematics`` + ``updateFramePlacement`` and ``computeFrameJacobian`` from Python on
+  an equivalent URDF this script writes;
+- batches of 1e2, 1e4 and 1e6 configurations, one frame, on ONE thread (the SIMD rate in
+  ns/config) and on every core, next to pinocchio's Python loop;
+- all frames of a batch next to the time numpy needs merely to write an output that size, into
+  a new array and (``out=``) into the same memory each time;
 - the four-bar and the palletizer (closed loops) single and batched, and the loops that only
-  Newton's method solves (rssr, v4_engine),
+  Newton's method solves (rssr, v4_engine).
 
-and the ratios the targets are stated in.
+The machine's load is printed first: the ratios mean little on a busy machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import tempfile
 import time
@@ -26,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 import cad2sim
+from cad2sim.codegen import kernel
 from cad2sim.transforms import invert
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "arm_7dof"
@@ -115,16 +120,22 @@ def main() -> None:
     limits = numpy_path.limits
     Q = rng.uniform(limits[:, 0], limits[:, 1], size=(1_000_000, numpy_path.dof))
     pinocchio = pinocchio_model(numpy_path)
+    lanes = compiled._kernel.lanes if compiled._kernel else 0
     print(
         f"cad2sim {cad2sim.__version__}, numpy {np.__version__}, arm_7dof "
         f"({numpy_path.dof} DoF, {len(numpy_path.frames)} frames), "
-        f"{platform.processor() or platform.machine()}, python {platform.python_version()}"
+        f"{platform.processor() or platform.machine()}, python {platform.python_version()}, "
+        f"{kernel.CORES} cores, SIMD {lanes} doubles, load {os.getloadavg()[0]:.2f}"
     )
 
     print("single configuration, us per call          numpy   compiled  pinocchio  target")
     q = Q[0]
     rows = {
-        f"fk(q, frames=[{TOOL}])": (
+        f"fk(q, frame={TOOL})": (
+            lambda: numpy_path.fk(q, frame=TOOL),
+            lambda: compiled.fk(q, frame=TOOL),
+        ),
+        f"fk(q, frames=[{TOOL}]) (a dict)": (
             lambda: numpy_path.fk(q, frames=[TOOL]),
             lambda: compiled.fk(q, frames=[TOOL]),
         ),
@@ -133,7 +144,7 @@ def main() -> None:
             lambda: compiled.jacobian(q, TOOL),
         ),
     }
-    peers: list[Callable[[], object] | None] = [None, None]
+    peers: list[Callable[[], object] | None] = [None, None, None]
     if pinocchio is not None:
         import pinocchio as pin
 
@@ -146,35 +157,43 @@ def main() -> None:
         def pin_jacobian() -> object:
             return pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
 
-        peers = [pin_fk, pin_jacobian]
-        agree = np.abs(pin_fk() - compiled.fk(q, frames=[TOOL])[TOOL]).max()
+        peers = [pin_fk, pin_fk, pin_jacobian]
+        agree = np.abs(pin_fk() - compiled.fk(q, frame=TOOL)).max()
         print(f"  (pinocchio and cad2sim agree to {agree:.1e} m)")
     for (label, (slow, fast)), peer in zip(rows.items(), peers, strict=True):
         times = [per_call(slow, 200), per_call(fast), per_call(peer) if peer else float("nan")]
         ratio = times[1] / times[2]
         print(
             f"  {label:<38} {times[0] * 1e6:8.2f} {times[1] * 1e6:9.2f} {times[2] * 1e6:10.2f}"
-            f"  compiled/pinocchio {ratio:.1f}x (target <= 2)"
+            f"  compiled/pinocchio {ratio:.2f}x (target <= 1.5)"
         )
 
-    print("batch, one frame, us per configuration     numpy   compiled  pinocchio  pin/compiled")
+    print(
+        "batch, one frame, us per configuration     numpy  1 thread  all cores  pinocchio  "
+        "pin/1 thread"
+    )
     for n in (100, 10_000, 1_000_000):
         batch_row(numpy_path, compiled, pinocchio, Q[:n], args.repeat if n < 1_000_000 else 2)
 
     n, count = 100_000, len(numpy_path.frames)
     batch = Q[:n]
+    poses = np.empty((n, count, 4, 4))
     best = best_times(
         {
             "numpy": lambda: numpy_path.fk(batch),
             "compiled": lambda: compiled.fk(batch),
-            "floor": lambda: np.full((count, n, 4, 4), 1.0),
+            "floor": lambda: np.full((n, count, 4, 4), 1.0),
+            "compiled out=": lambda: compiled.fk(batch, out=poses),
+            "floor out=": lambda: poses.fill(1.0),
         },
         args.repeat,
     )
+    us = {label: seconds / n * 1e6 for label, seconds in best.items()}
     print(
-        f"batch, all {count} frames, N = {n:,}: numpy {best['numpy'] / n * 1e6:.3f}, compiled "
-        f"{best['compiled'] / n * 1e6:.3f}, writing the output alone {best['floor'] / n * 1e6:.3f}"
-        f" us/config: compiled/floor {best['compiled'] / best['floor']:.2f}x (target <= 1.5)"
+        f"batch, all {count} frames, N = {n:,}, us/config: numpy {us['numpy']:.3f}; compiled "
+        f"{us['compiled']:.3f} vs writing a new output {us['floor']:.3f} "
+        f"({us['compiled'] / us['floor']:.2f}x); out= {us['compiled out=']:.3f} vs filling it "
+        f"{us['floor out=']:.3f} ({us['compiled out='] / us['floor out=']:.2f}x) (target <= 1.3)"
     )
 
     print("closed loops, compiled (numpy)              single us   batch of 1e5 us/config")
@@ -185,13 +204,28 @@ def main() -> None:
         loop_row(example, None, n // 10, rng, args.repeat, target="")
 
 
+def one_thread(action: Callable[[], object]) -> Callable[[], object]:
+    """``action`` with the kernel's batches kept on one core."""
+
+    def run() -> object:
+        cores, kernel.CORES = kernel.CORES, 1
+        try:
+            return action()
+        finally:
+            kernel.CORES = cores
+
+    return run
+
+
 def batch_row(numpy_path, compiled, pinocchio, batch: np.ndarray, repeat: int) -> None:
-    """One frame of a batch: numpy, compiled, and pinocchio's Python loop (on a slice)."""
+    """One frame of a batch: numpy, compiled on one thread and on all, and pinocchio's Python
+    loop (on a slice)."""
     n = len(batch)
     sample = batch[:20_000]  # the Python loop is slow: time a slice, scale to N
     actions: dict[str, Callable[[], object]] = {
         "numpy": lambda: numpy_path.fk(batch, frames=[TOOL]),
-        "compiled": lambda: compiled.fk(batch, frames=[TOOL]),
+        "one": one_thread(lambda: compiled.fk(batch, frames=[TOOL])),
+        "all": lambda: compiled.fk(batch, frames=[TOOL]),
     }
     if pinocchio is not None:
         import pinocchio as pin
@@ -209,8 +243,8 @@ def batch_row(numpy_path, compiled, pinocchio, batch: np.ndarray, repeat: int) -
     us = {label: seconds / n * 1e6 for label, seconds in best.items()}
     peer = us["pinocchio"] * n / len(sample) if "pinocchio" in us else float("nan")
     print(
-        f"  N = {n:<36,} {us['numpy']:8.3f} {us['compiled']:9.3f} {peer:10.3f}  "
-        f"{peer / us['compiled']:6.1f}x (target >= 10)"
+        f"  N = {n:<36,} {us['numpy']:8.3f} {us['one']:9.3f} {us['all']:10.3f} {peer:10.3f}  "
+        f"{peer / us['one']:6.1f}x (target >= 10); SIMD {us['one'] * 1e3:.0f} ns/config"
     )
 
 
@@ -220,25 +254,25 @@ def loop_row(
     n: int,
     rng,
     repeat: int,
-    target: str = "   target single < 5 us",
+    target: str = "   targets: single <= 3 us, batch <= 0.2 us/config",
 ) -> None:
     """A closed-loop example: single call and a batch, compiled and numpy."""
     slow = cad2sim.load(EXAMPLE.parent / example, kernel="numpy")
     fast = cad2sim.Mechanism(slow.model, kernel="auto")
     fast.compile()
-    frames = [frame or slow.frames[-1]]
+    tool = frame or slow.frames[-1]
     batch = slow.sample(n, rng)
     one = batch[0]
-    single = [per_call(lambda: fast.fk(one, frames=frames)), per_call(lambda: slow.fk(one), 100)]
+    single = [per_call(lambda: fast.fk(one, frame=tool)), per_call(lambda: slow.fk(one), 100)]
     best = best_times(
         {
-            "compiled": lambda: fast.fk(batch, frames=frames),
-            "numpy": lambda: slow.fk(batch, frames=frames),
+            "compiled": lambda: fast.fk(batch, frame=tool),
+            "numpy": lambda: slow.fk(batch, frame=tool),
         },
         repeat,
     )
     print(
-        f"  {example + ' ' + frames[0]:<38} {single[0] * 1e6:6.2f} ({single[1] * 1e6:.0f})"
+        f"  {example + ' ' + tool:<38} {single[0] * 1e6:6.2f} ({single[1] * 1e6:.0f})"
         f"   {best['compiled'] / n * 1e6:8.3f} ({best['numpy'] / n * 1e6:.3f}){target}"
     )
 

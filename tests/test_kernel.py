@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+import platform
 import shutil
+import sys
 import threading
 import warnings
 
@@ -12,7 +14,7 @@ import pytest
 
 import cad2sim
 import cad2sim.mechanism
-from cad2sim.codegen import kernel
+from cad2sim.codegen import compiler, kernel
 from cad2sim.errors import SlowPathWarning
 from cad2sim.mechanism import Mechanism
 from conftest import EXAMPLES
@@ -312,3 +314,111 @@ def test_a_bad_compiler_variable_is_named(monkeypatch, tmp_path):
     reference = cad2sim.load(EXAMPLES / "planar_2r", kernel="numpy")
     with pytest.raises(cad2sim.Cad2SimError, match=r"CC=gcc \" cannot be read as a command"):
         Mechanism(reference.model, kernel="auto").compile()
+
+
+SIMD_HERE = sys.platform == "linux" and platform.machine() == "x86_64"
+
+
+@pytest.mark.skipif(not SIMD_HERE, reason="SIMD batches and libmvec are checked on x86-64 Linux")
+@pytest.mark.parametrize("example", COMPILED)
+def test_every_compiled_example_gets_simd_batches_and_the_lean_call(example):
+    """A generator bug must not hide behind the fallback to scalar batches."""
+    fast, _ = pair(example)
+    assert fast._kernel.lanes >= 2 and fast._kernel._module is not None
+
+
+@pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "rssr", "gear_rack"])
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 7, 1003])
+def test_batches_of_any_length_fill_every_row_like_numpy(example, n, rng):
+    """Blocks of LANES configurations: the last one partly filled (its spare lanes unused)."""
+    fast, reference = pair(example)
+    Q = reference.sample(n, rng)
+    frames = reference.frames
+    expected = reference.fk(Q)
+    for selection in (None, frames[-1:], frames[:2], frames[::2]):
+        got = fast.fk(Q, frames=selection)
+        for name, T in got.items():
+            np.testing.assert_allclose(T, expected[name], rtol=0, atol=1e-12)
+    atol = NEWTON_JACOBIAN if example in NEWTON else 1e-12
+    np.testing.assert_allclose(
+        fast.jacobian(Q, frames[-1]), reference.jacobian(Q, frames[-1]), rtol=0, atol=atol
+    )
+
+
+def test_unassemblable_rows_inside_a_block_are_nan_and_only_they():
+    reference = planar_fourbar(0.28, 0.35, 0.3, 0.4, math.radians(60))
+    fast = Mechanism(reference.model, kernel="auto")
+    fast.compile()
+    away = math.radians(120)
+    Q = np.array([[0.0], [away], [0.2], [0.1], [away], [-0.1], [0.05]])
+    bad = np.array([False, True, False, False, True, False, False])
+    got, expected = fast.fk(Q, on_failure="nan"), reference.fk(Q, on_failure="nan")
+    for name in expected:
+        assert np.isnan(got[name][bad]).all() and np.isfinite(got[name][~bad]).all()
+        np.testing.assert_allclose(got[name][~bad], expected[name][~bad], rtol=0, atol=1e-12)
+    with pytest.raises(cad2sim.AssemblyError):
+        fast.fk(Q, frame="F_3_4_4")
+
+
+def test_one_frame_comes_as_an_array_and_out_is_written_in_place(rng):
+    fast, reference = pair("arm_7dof")
+    Q = reference.sample(9, rng)
+    tool = "F_8_tcp"
+    expected = reference.fk(Q)[tool]
+    for mech in (fast, reference):  # the same answers on both paths
+        np.testing.assert_allclose(mech.fk(Q[0], frame=tool), expected[0], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(mech.fk(Q, frame=tool), expected, rtol=0, atol=1e-12)
+        out = np.full((9, 4, 4), np.nan)
+        got = mech.fk(Q, frame=tool, out=out)
+        assert np.shares_memory(got, out)
+        np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12)
+        every = np.full((9, len(mech.frames), 4, 4), np.nan)
+        poses = mech.fk(Q, out=every)
+        assert all(np.shares_memory(T, every) for T in poses.values())
+        for k, name in enumerate(mech.frames):
+            np.testing.assert_allclose(every[:, k], reference.fk(Q)[name], rtol=0, atol=1e-12)
+        with pytest.raises(cad2sim.InputError, match=r"out must be .* shape \(9, 4, 4\), found"):
+            mech.fk(Q, frame=tool, out=np.empty((9, 4, 4), dtype=np.float32))
+        with pytest.raises(cad2sim.InputError, match="not contiguous"):
+            mech.fk(Q, frame=tool, out=np.empty((9, 4, 8))[:, :, :4])
+        with pytest.raises(cad2sim.InputError, match="frames or frame"):
+            mech.fk(Q, frames=[tool], frame=tool)
+
+
+def test_the_lean_call_reads_any_form_of_q_and_refuses_what_numpy_refuses(rng):
+    fast, reference = pair("arm_7dof")
+    q = reference.sample(1, rng)[0]
+    tool = "F_8_tcp"
+    expected = reference.fk(q)[tool]
+    strided = np.repeat(q, 2)[::2]  # a view with a stride of two doubles
+    for form in (q, list(q), tuple(q), strided, [float(x) for x in q], np.float32(q)):
+        np.testing.assert_allclose(fast.fk(form, frame=tool), expected, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(
+            fast.jacobian(form, tool), reference.jacobian(q, tool), rtol=0, atol=1e-6
+        )
+    assert fast.fk(np.zeros(7, dtype=int), frame=tool).shape == (4, 4)
+    with pytest.raises(cad2sim.InputError, match=r"q must have shape \(7,\)"):
+        fast.fk(q[:6], frame=tool)
+    with pytest.raises(cad2sim.InputError):
+        fast.fk(["a"] * 7, frame=tool)
+    with pytest.raises(cad2sim.InputError, match="F_nope"):
+        fast.fk(q, frame="F_nope")
+    outside = q.copy()
+    outside[0] = fast.limits[0, 1] + 0.2
+    with pytest.warns(cad2sim.LimitWarning, match="outside the joint limits"):
+        fast.fk(outside, frame=tool)
+
+
+def test_a_compiler_that_builds_only_plain_c_still_answers(monkeypatch, tmp_path, rng):
+    """No -march=native, no vector types, no Python headers: scalar batches, ctypes calls."""
+    monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(compiler, "variants", lambda: [()])
+    fast, reference = pair("fourbar")
+    assert fast._kernel.lanes == 0 and fast._kernel._module is None
+    Q = reference.sample(11, rng)
+    np.testing.assert_allclose(
+        fast.fk(Q, frame="F_4_output"), reference.fk(Q)["F_4_output"], rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        fast.fk(Q[0], frame="F_4_output"), reference.fk(Q[0])["F_4_output"], rtol=0, atol=1e-12
+    )

@@ -24,6 +24,7 @@ from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Model, frozen
 from cad2sim.model.naming import JointKey
+from cad2sim.text import shown
 from cad2sim.transforms import Array, identity, invert
 
 
@@ -212,8 +213,13 @@ class TreeKinematics:
 
 def as_batch(q: Array | Iterable[float], names: Sequence[str], what: str) -> tuple[Array, bool]:
     """``q`` as (N, len(names)) and whether it was a single configuration; a clear error for any
-    other shape."""
-    Q = np.asarray(q, dtype=float)
+    other shape or what is not numbers."""
+    try:
+        Q = np.asarray(q, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise InputError(
+            f"q must be numbers, the {what} {', '.join(names)}, SI; found {shown(q)} ({error})"
+        ) from None
     given = Q.shape
     single = Q.ndim == 1
     if single:

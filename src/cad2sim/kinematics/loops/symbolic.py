@@ -9,7 +9,7 @@ shorter form a node's builder knows — so a format can carry the exact solution
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -123,8 +123,9 @@ class Expr:
             return cos(a[0]) * a[0].derivative()
         raise ValueError(op)
 
-    def text(self, name: str) -> str:
-        """The expression in fparser syntax with the input written as ``name``."""
+    def text(self, name: str, calls: Mapping[str, str] | None = None) -> str:
+        """The expression in fparser syntax (and C's) with the input written as ``name``;
+        ``calls`` renames functions (``{"sin": "SIN"}`` for the SIMD walks)."""
         op, a = self.op, self.args
         if op == "const":
             return f"({self.value:.{DIGITS}g})" if self.value < 0 else f"{self.value:.{DIGITS}g}"
@@ -132,12 +133,13 @@ class Expr:
             return name
         if op in ("+", "-") and a[1].op == "const" and a[1].value < 0:  # a+(-2) as a-2
             flipped = "-" if op == "+" else "+"
-            return f"({a[0].text(name)}{flipped}{-a[1].value:.{DIGITS}g})"
+            return f"({a[0].text(name, calls)}{flipped}{-a[1].value:.{DIGITS}g})"
         if op in ("+", "-", "*", "/"):
-            return f"({a[0].text(name)}{op}{a[1].text(name)})"
+            return f"({a[0].text(name, calls)}{op}{a[1].text(name, calls)})"
         if op == "neg":
-            return f"(-{a[0].text(name)})"
-        return f"{op}({', '.join(x.text(name) for x in a)})"
+            return f"(-{a[0].text(name, calls)})"
+        function = op if calls is None else calls.get(op, op)
+        return f"{function}({', '.join(x.text(name, calls) for x in a)})"
 
     def __call__(self, u: Any) -> Any:
         """The value at ``u`` (a number or a numpy array)."""
