@@ -1,8 +1,9 @@
 """Generated C kinematics of the 7-DoF arm beside pinocchio's C++, same compiler and flags.
 
 Run: ``python benchmarks/codegen.py [--n 1000000]``.  Generates ``arm_7dof``'s C and compiles
-two timing harnesses with ``-O2 -DNDEBUG`` (without NDEBUG pinocchio's checks more than double
-its time): one calling the generated ``arm_7dof_fk_frame`` / ``_fk`` / ``_jacobian``, one calling
+two timing harnesses with ``-O2 -DNDEBUG -fno-math-errno`` (without NDEBUG pinocchio's checks
+more than double its time; without -fno-math-errno neither may merge a sin and a cos into one
+call): one calling the generated ``arm_7dof_fk_frame`` / ``_fk`` / ``_jacobian``, one calling
 pinocchio's ``forwardKinematics`` + ``updateFramePlacement`` / ``updateFramePlacements`` /
 ``computeFrameJacobian`` on the URDF cadsim exports of the same model.  Both read the same 1024
 random configurations and loop over them ``--n`` times (best of 5 loops, of 3 interleaved runs);
@@ -31,7 +32,7 @@ from cad2sim.export import export
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "arm_7dof"
 TOOL = "F_8_tcp"
-FLAGS = ["-O2", "-DNDEBUG"]
+FLAGS = ["-O2", "-DNDEBUG", "-fno-math-errno"]  # errno after sin(): read by neither
 
 TIMING = r"""
 static double seconds(void) {
@@ -238,7 +239,10 @@ def main() -> None:
     if "pinocchio C++" in rows:
         ratio = [c / p for c, p in zip(rows["generated C"], rows["pinocchio C++"], strict=False)]
         print(f"  {'generated / pinocchio':<22}" + "".join(f"{r:>19.2f}x" for r in ratio[:3]))
-        print("  target: tool frame FK at most 0.5x; both agree with cad2sim's numpy FK")
+        print(
+            "  targets: tool frame FK and tool Jacobian at most 0.5x, all frames at most 0.7x; "
+            "both agree with cad2sim's numpy FK"
+        )
 
 
 if __name__ == "__main__":

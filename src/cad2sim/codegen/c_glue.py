@@ -3,7 +3,7 @@
 - :data:`BATCH`: the limits check and the scalar batch loops over rows begin..end of an
   (N, DOF) batch, plus the single-configuration entry points ctypes calls with one buffer.
 - :data:`LANES_MATH` and :data:`LANES`: the SIMD batches over the walks of
-  :mod:`cad2sim.codegen.c_lanes`; the vector width is the compiler's (``-march=native``: AVX-512
+  :mod:`cad2sim.codegen.c_walks`; the vector width is the compiler's (``-march=native``: AVX-512
   8 doubles, AVX/AVX2 4, else 2), sine and cosine from glibc's libmvec where it is linked
   (``CAD2SIM_LIBMVEC``), else a loop over the lanes.
 - :data:`PYTHON`: the lean single call, a CPython extension module in the same library.
@@ -173,7 +173,7 @@ static inline REAL lanes_atan2(REAL y, REAL x) {
 """
 
 LANES = """
-/* SIMD batches: LANES configurations per walk (the walks and gather are c_lanes.py's);
+/* SIMD batches: LANES configurations per walk (the walks and gather are c_walks.py's);
    unused lanes repeat the last configuration and are not written. */
 static void spoil(double *out, long stride, long width, int n, int bad) {
     for (int l = 0; l < n; ++l)

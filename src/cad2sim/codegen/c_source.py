@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.codegen.c_newton import NumericLoop, cut_frames, newton_source
+from cad2sim.codegen.c_walks import SCALAR, walks
 from cad2sim.codegen.c_writer import Writer, number
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.tree import tree_steps
@@ -69,23 +70,24 @@ def source(
         + ", ".join(f"{{{_limit(low, '-')}, {_limit(high, '')}}}" for low, high in kin.limits)
         + "};",
         "",
-        f"{storage} void output(const double P[12], const double D[16], double T[16]) {{",
-        "    for (int r = 0; r < 3; ++r)",
-        "        for (int c = 0; c < 4; ++c)",
-        "            T[4 * r + c] = P[4 * r] * D[c] + P[4 * r + 1] * D[4 + c]"
-        " + P[4 * r + 2] * D[8 + c] + P[4 * r + 3] * D[12 + c];",
-        "    T[12] = 0.0; T[13] = 0.0; T[14] = 0.0; T[15] = 1.0;",
-        "}",
-        "",
     ]
     cuts = {frame: f"cut_frame_{k}" for k, frame in enumerate(cut_frames(kin, loops))}
+    if cuts:  # Newton's method walks to the cut frames with the array writer (c_newton.py)
+        lines += [
+            f"{storage} void output(const double P[12], const double D[16], double T[16]) {{",
+            "    for (int r = 0; r < 3; ++r)",
+            "        for (int c = 0; c < 4; ++c)",
+            "            T[4 * r + c] = P[4 * r] * D[c] + P[4 * r + 1] * D[4 + c]"
+            " + P[4 * r + 2] * D[8 + c] + P[4 * r + 3] * D[12 + c];",
+            "    T[12] = 0.0; T[13] = 0.0; T[14] = 0.0; T[15] = 1.0;",
+            "}",
+            "",
+        ]
     for frame, function in cuts.items():
         lines.append(_frame_function(kin, frame, 0, steps, body_inverse, storage, name=function))
     lines += newton_source(kin, loops, column, storage, cuts)
     lines += _assemble(kin, loops, column, storage, "std::isnan" if cpp else "isnan")
-    for k, frame in enumerate(frames):
-        lines.append(_frame_function(kin, frame, k, steps, body_inverse, storage))
-    lines.append(_all_frames(kin, frames, steps, body_inverse, storage))
+    lines += walks(kin, frames, SCALAR, storage)
     nan_pose = "for (int i = 0; i < 16; ++i) T[i] = NAN;"
     public = f"{'inline ' if cpp else ''}int {prefix}"
     lines += [
@@ -94,7 +96,7 @@ def source(
         "    if (frame < 0 || frame >= " + f"{upper}_NFRAMES) return -1;",
         f"    if (assemble(q, v, dv)) {{ {nan_pose} return 1; }}",
         "    switch (frame) {",
-        *(f"    case {k}: return frame_{k}(v, T, 0);" for k in range(len(frames))),
+        *(f"    case {k}: pose_{k}(v, T); return 0;" for k in range(len(frames))),
         "    default: return -1;",
         "    }",
         "}",
@@ -112,14 +114,13 @@ def source(
         "}",
         "",
         f"{public}jacobian(const double q[], int frame, double J[]) {{",
-        "    double v[NV], dv[NV * DV], T[16], Jv[6 * NV];",
+        "    double v[NV], dv[NV * DV];",
         "    if (frame < 0 || frame >= " + f"{upper}_NFRAMES) return -1;",
         "    int failed = assemble(q, v, dv);",
         "    switch (frame) {",
-        *(f"    case {k}: frame_{k}(v, T, Jv); break;" for k in range(len(frames))),
+        *(f"    case {k}: jacobian_{k}(v, dv, J); break;" for k in range(len(frames))),
         "    default: return -1;",
         "    }",
-        *_jacobian_map(kin, column, dof),
         f"    if (failed) for (int i = 0; i < {6 * dof}; ++i) J[i] = NAN;",
         "    return failed;",
         "}",
@@ -197,80 +198,8 @@ def derivative_width(model: Model) -> int:
     return max([len(sub.inputs) for sub in model.substructures] + [1])
 
 
-def _jacobian_map(kin: Kinematics, column: dict, dof: int) -> list[str]:
-    """J (6 x DOF) from Jv (6 x NV), by the chain rule: every variable moves with the
-    coordinates as a sum of (coordinate, factor) terms — a coupling's follower as its leader
-    times the ratio, a loop's passive variable as each of its inputs times its derivative by
-    that input (``dv[p * DV + j]``) — so each coordinate's column sums its variables' columns
-    times their factors."""
-    model = kin.model
-    terms: dict[str, list[tuple[str, str]]] = {c.name: [(c.name, "")] for c in model.coordinates}
-    for coupling in model.couplings:  # leaders first
-        terms[coupling.follower] = [
-            (coordinate, f" * {number(coupling.ratio)}{factor}")
-            for coordinate, factor in terms[coupling.leader]
-        ]
-    for sub in model.substructures:
-        for p in sub.passive:
-            terms[p] = [
-                (coordinate, f" * dv[{column[p]} * DV + {j}]{factor}")
-                for j, u in enumerate(sub.inputs)
-                for coordinate, factor in terms[u]
-            ]
-    out = []
-    for n, coordinate in enumerate(model.coordinates):
-        sums = [
-            f"Jv[r * NV + {column[variable]}]{factor}"
-            for variable, contributions in terms.items()
-            for owner, factor in contributions
-            if owner == coordinate.name
-        ]
-        out.append(f"    for (int r = 0; r < 6; ++r) J[r * {dof} + {n}] = {' + '.join(sums)};")
-    return out
-
-
 def _limit(value: float, sign: str) -> str:
     return number(value) if np.isfinite(value) else f"{sign}INFINITY"
-
-
-def _all_frames(
-    kin: Kinematics, frames: list[str], steps: dict, body_inverse: dict, storage: str
-) -> str:
-    """``all_frames(v, T)``: every generated frame from one walk down the tree, each link's pose
-    computed once (only the links some frame needs)."""
-    model = kin.model
-    needed: set[int] = set()
-    for frame in frames:
-        link = model.frame[frame].link
-        while link != BASE and link not in needed:
-            needed.add(link)
-            link = steps[link].parent
-    w = Writer()
-    w.lines.append(f"{storage} void all_frames(const double v[], double T[][16]) {{")
-    w.lines.append("    (void)v;")
-    pose = {BASE: w.times_constant(None, np.eye(4))}
-    for link in sorted(needed):  # T-compatible numbering: parents first
-        step = steps[link]
-        P = w.times_constant(pose[step.parent], step.K_T.T)
-        for motion in step.motions:
-            value = f"v[{step.columns.start + motion.variable}]"
-            if motion.scale != 1.0:
-                value = f"{number(motion.scale)} * {value}"
-            if motion.kind == "rot":
-                w.rotate(P, motion.axis, value)
-            else:
-                w.translate(P, motion.axis, value)
-        pose[link] = P
-    for k, frame in enumerate(frames):
-        link = model.frame[frame].link
-        D = body_inverse[link] @ model.frame[frame].pose
-        w.lines.append(
-            f"    {{ static const double D[16] = {{{', '.join(number(x) for x in D.ravel())}}};"
-        )
-        w.lines.append(f"      output({pose[link]}, D, T[{k}]); }}")
-    w.lines.append("}")
-    w.lines.append("")
-    return "\n".join(w.lines)
 
 
 def _frame_function(

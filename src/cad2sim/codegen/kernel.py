@@ -1,7 +1,7 @@
 """The compiled kinematics backend: the fast path behind the Mechanism's fk, jacobian and solve.
 
 The model's generated C (:mod:`cad2sim.codegen.c_source`), its SIMD walks
-(:mod:`cad2sim.codegen.c_lanes`) and the glue around them (:mod:`cad2sim.codegen.c_glue`) are
+(:mod:`cad2sim.codegen.c_walks`) and the glue around them (:mod:`cad2sim.codegen.c_glue`) are
 compiled with the system's C compiler (:mod:`cad2sim.codegen.compiler`) into one shared library
 in the user cache folder, named by a SHA-256 of what it is generated from.  Batches call it
 through ctypes (which lets go of the GIL, so large batches run on every core), LANES
@@ -35,8 +35,8 @@ import numpy as np
 
 from cad2sim.codegen import check_size, header, loop_kinds, loop_plans
 from cad2sim.codegen.c_glue import PRELUDE, glue
-from cad2sim.codegen.c_lanes import lanes_source
 from cad2sim.codegen.c_source import source
+from cad2sim.codegen.c_walks import lanes_source
 from cad2sim.codegen.c_writer import number
 from cad2sim.codegen.compiler import KernelUnavailableError, build_library, intact, signature
 from cad2sim.errors import ExportError

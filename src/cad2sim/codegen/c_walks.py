@@ -1,16 +1,17 @@
-"""SIMD walks for the compiled kernel's batches: LANES configurations through every instruction.
+"""Every frame's walk down the tree in single-assignment form: for one configuration (the
+generated C's functions) and for LANES configurations at once (the compiled kernel's batches).
 
-Each frame's walk is written once more, in single-assignment form over ``REAL`` values: with
-``REAL`` a GCC/clang vector of doubles (the machine's width, chosen by the preprocessor in
-:mod:`cad2sim.codegen.kernel`), every statement computes the frame for LANES configurations at
-once, and sine and cosine come from glibc's vector math library (libmvec, at most 4 ulp) where
-the platform has it, else from a loop over the lanes.  Cells known while generating (zeros,
-ones, the constant displacements folded into each other) are numbers here, not operations, so
-each step costs only what its joint moves.
+Each walk is written over one value type: ``double``, or ``REAL``, a GCC/clang vector of doubles
+of the machine's width (chosen by the preprocessor, :mod:`cad2sim.codegen.c_glue`), whose every
+statement computes LANES configurations, with sine and cosine from glibc's vector math library
+(libmvec, at most 4 ulp) where the platform has it.  Cells known while generating (zeros, ones,
+the constant displacements folded into each other) are numbers here, not operations, so each
+step costs only what its joint moves, and the Jacobian's twist axes are values already named.
 
-A block's variables come from the scalar ``assemble`` (loops solved per configuration), laid out
-structure-of-arrays (``v[k]`` holds variable k of every lane); outputs are written per lane
-into the caller's (N, ..., 4, 4) and (N, 6, dof) arrays.
+A vector block's variables come from ``gather`` (closed-form loops evaluated in the lanes, a
+Newton loop by the scalar ``assemble`` one lane at a time), laid out structure-of-arrays
+(``v[k]`` holds variable k of every lane); outputs are written per lane into the caller's
+(N, ..., 4, 4) and (N, 6, dof) arrays.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from cad2sim.model.graph import BASE, body_pose
 from cad2sim.transforms import invert
 
 Cell = float | str  # a number known while generating, or the name of a REAL value
+NAME = re.compile(r"\bc\d+\b")  # a value's name
 LANE_VALUE = re.compile(r"\bc\d+\b|\bd?v\[")  # text naming REAL values
 
 
@@ -44,11 +46,27 @@ class Twist:
     origin: list[Cell]
 
 
-class LaneWriter:
+@dataclass(frozen=True)
+class Flavour:
+    """The value type a walk is written over, and its sine and cosine."""
+
+    real: str
+    sin: str
+    cos: str
+    lanes: bool
+
+
+SCALAR = Flavour("double", "sin", "cos", lanes=False)
+VECTOR = Flavour("REAL", "SIN", "COS", lanes=True)
+
+
+class WalkWriter:
     """Single-assignment statements of one walk; a pose is 12 cells, row-major 3x4."""
 
-    def __init__(self) -> None:
+    def __init__(self, flavour: Flavour) -> None:
+        self.flavour = flavour
         self.lines: list[str] = []
+        self.definitions: list[tuple[str, str]] = []  # (name, expression), in order
         self.count = 0
 
     def value(self, terms: list[tuple[float, str]], constant: float) -> Cell:
@@ -58,15 +76,15 @@ class LaneWriter:
             return constant
         if len(terms) == 1 and terms[0][0] == 1.0 and constant == 0.0:
             return terms[0][1]
-        parts = [name if f == 1.0 else f"{number(f)} * {name}" for f, name in terms]
+        parts = [(1, name if f == 1.0 else f"{number(f)} * {name}") for f, name in terms]
         if constant:
-            parts.append(number(constant))
-        return self.define(" + ".join(parts))
+            parts.append((1, number(constant)))
+        return self.define(signed_sum(parts))
 
     def define(self, expression: str) -> str:
         self.count += 1
         name = f"c{self.count}"
-        self.lines.append(f"    const REAL {name} = {expression};")
+        self.definitions.append((name, expression))
         return name
 
     def times_constant(self, P: list[Cell], K: np.ndarray) -> list[Cell]:
@@ -89,7 +107,8 @@ class LaneWriter:
     def rotate(self, P: list[Cell], axis: int, angle: str) -> list[Cell]:
         """P · Rot(axis, angle)."""
         a, b = PLANE[axis]
-        c, s = self.define(f"COS({angle})"), self.define(f"SIN({angle})")
+        c = self.define(f"{self.flavour.cos}({angle})")
+        s = self.define(f"{self.flavour.sin}({angle})")
         out = list(P)
         for r in range(3):
             ia, ib = 4 * r + a, 4 * r + b
@@ -100,7 +119,7 @@ class LaneWriter:
     def mix(self, c: str, x: Cell, s: str, y: Cell, minus: bool = False) -> Cell:
         """``c·x + s·y`` (``c·x − s·y`` with ``minus``), zero terms dropped."""
         terms = [
-            (sign, factor if cell == 1.0 else f"{factor} * {_text(cell)}")
+            (sign, factor if cell == 1.0 else f"{_text(cell)} * {factor}")
             for factor, cell, sign in ((c, x, 1), (s, y, -1 if minus else 1))
             if cell != 0.0
         ]
@@ -114,9 +133,22 @@ class LaneWriter:
             if cell == 0.0:
                 continue
             origin = P[4 * r + 3]
-            moved = amount if cell == 1.0 else f"{amount} * {_text(cell)}"
-            out[4 * r + 3] = self.define(moved if origin == 0.0 else f"{_text(origin)} + {moved}")
+            moved = amount if cell == 1.0 else f"{_text(cell)} * {amount}"
+            terms = [(1, moved)] if origin == 0.0 else [(1, _text(origin)), (1, moved)]
+            out[4 * r + 3] = self.define(signed_sum(terms))
         return out
+
+
+    def body(self) -> list[str]:
+        """The definitions the output statements (``lines``) need, then those statements:
+        a value nothing reads is never written (the C is compiled with -Wall -Werror)."""
+        live = set(NAME.findall(" ".join(self.lines)))
+        kept = []
+        for name, expression in reversed(self.definitions):
+            if name in live:
+                kept.append(f"    const {self.flavour.real} {name} = {expression};")
+                live |= set(NAME.findall(expression))
+        return [*reversed(kept), *self.lines]
 
 
 def _text(cell: Cell) -> str:
@@ -126,20 +158,12 @@ def _text(cell: Cell) -> str:
 def lanes_source(
     kin: Kinematics, frames: list[str], loops: Mapping[str, Mapping[str, Expr] | NumericLoop]
 ) -> str:
-    """The SIMD walks of ``frames`` (the kernel's frame indices): ``lanes_frame_k`` (pose),
-    ``lanes_jacobian_k`` (pose and Jacobian by the coordinates) and ``lanes_all`` (every frame,
-    one walk), each writing the first ``n`` lanes to outputs ``stride`` doubles apart; and
-    ``gather``, a block's variables from its configurations (:func:`_gather`)."""
-    model = kin.model
-    column = {v.name: n for n, v in enumerate(model.variables)}
-    lines = _gather(kin, loops, column)
-    steps = {s.child: s for s in tree_steps(model, model.tree, column)}
-    body_inverse = {link.index: invert(body_pose(model, link.index)) for link in model.links}
-    terms = chain_factors(kin, column)
-    for k, frame in enumerate(frames):
-        for jacobian in (False, True):
-            lines += _frame(kin, frame, k, steps, body_inverse, terms if jacobian else None)
-    lines += _all(kin, frames, steps, body_inverse)
+    """The kernel's vector walks of ``frames`` (its frame indices): ``lanes_frame_k`` (pose),
+    ``lanes_jacobian_k`` (Jacobian by the coordinates), ``lanes_all`` (every frame, one walk),
+    each writing the first ``n`` lanes to outputs ``stride`` doubles apart, their dispatchers
+    by frame index, and ``gather``, a block's variables from its configurations."""
+    column = {v.name: n for n, v in enumerate(kin.model.variables)}
+    lines = _gather(kin, loops, column) + walks(kin, frames, VECTOR, "static")
     cases = range(len(frames))
     lines += [
         "static void lanes_frame(int k, const REAL v[], double *out, long stride, int n) {",
@@ -157,6 +181,22 @@ def lanes_source(
         "",
     ]
     return "\n".join(lines)
+
+
+def walks(kin: Kinematics, frames: list[str], flavour: Flavour, storage: str) -> list[str]:
+    """Each frame's pose and Jacobian function and the all-frames walk, in ``flavour``:
+    scalar ``pose_k(v, T)``, ``jacobian_k(v, dv, J)`` and ``all_frames(v, T)``, or their vector
+    ``lanes_`` forms."""
+    model = kin.model
+    column = {v.name: n for n, v in enumerate(model.variables)}
+    steps = {s.child: s for s in tree_steps(model, model.tree, column)}
+    body_inverse = {link.index: invert(body_pose(model, link.index)) for link in model.links}
+    factors = chain_factors(kin, column)
+    lines = []
+    for k, frame in enumerate(frames):
+        lines += _frame(kin, frame, k, steps, body_inverse, None, flavour, storage)
+        lines += _frame(kin, frame, k, steps, body_inverse, factors, flavour, storage)
+    return lines + _all(kin, frames, steps, body_inverse, flavour, storage)
 
 
 VECTOR_CALLS = {"sin": "SIN", "cos": "COS", "sqrt": "SQRT", "acos": "ACOS", "atan2": "ATAN2"}
@@ -252,7 +292,7 @@ def chain_factors(kin: Kinematics, column: dict[str, int]) -> dict[str, list[tup
 
 
 def _walk(
-    w: LaneWriter, steps: dict[int, Step], link: int, twists: list[Twist] | None
+    w: WalkWriter, steps: dict[int, Step], link: int, twists: list[Twist] | None
 ) -> list[Cell]:
     """The pose cells of ``link``'s body frame, recording each motion's twist when asked."""
     path = []
@@ -266,7 +306,7 @@ def _walk(
     return P
 
 
-def _move(w: LaneWriter, P: list[Cell], step: Step, twists: list[Twist] | None) -> list[Cell]:
+def _move(w: WalkWriter, P: list[Cell], step: Step, twists: list[Twist] | None) -> list[Cell]:
     for motion in step.motions:
         index = step.columns.start + motion.variable
         amount = f"v[{index}]" if motion.scale == 1.0 else f"{number(motion.scale)} * v[{index}]"
@@ -280,10 +320,14 @@ def _move(w: LaneWriter, P: list[Cell], step: Step, twists: list[Twist] | None) 
     return P
 
 
-def _store(w: LaneWriter, cells: list[Cell], at: str) -> None:
-    """Write a pose's 16 numbers for every lane to ``at`` + lane · stride."""
-    values = [_text(c) + ("[l]" if isinstance(c, str) else "") for c in cells]
+def _store(w: WalkWriter, cells: list[Cell], at: str) -> None:
+    """Write a pose's 16 numbers to ``at`` (the first ``n`` lanes ``stride`` apart)."""
+    lanes = w.flavour.lanes
+    values = [_text(c) + ("[l]" if lanes and isinstance(c, str) else "") for c in cells]
     values += ["0.0", "0.0", "0.0", "1.0"]
+    if not lanes:
+        w.lines += [f"    {at}[{r}] = {value};" for r, value in enumerate(values)]
+        return
     stores = " ".join(f"o[{r}] = {value};" for r, value in enumerate(values))
     w.lines.append(f"    for (int l = 0; l < n; ++l) {{ double *o = {at} + l * stride; {stores} }}")
 
@@ -295,22 +339,29 @@ def _frame(
     steps: dict[int, Step],
     body_inverse: dict,
     factors: dict[str, list[tuple[str, str]]] | None,
+    flavour: Flavour,
+    storage: str,
 ) -> list[str]:
+    """The pose function of ``frame`` (``factors`` None) or its Jacobian's."""
     model = kin.model
     link = model.frame[frame].link
-    w = LaneWriter()
+    w = WalkWriter(flavour)
     twists: list[Twist] | None = [] if factors is not None else None
     T = w.times_constant(
         _walk(w, steps, link, twists), body_inverse[link] @ model.frame[frame].pose
     )
+    lanes = flavour.lanes
     if factors is None:
-        head = f"static void lanes_frame_{k}(const REAL v[], double *out, long stride, int n) {{"
-        _store(w, T, "out")
-        return [head, "    (void)v;", *w.lines, "}", ""]
-    head = (
-        f"static void lanes_jacobian_{k}(const REAL v[], const REAL dv[], double *out, "
-        "long stride, int n) {"
-    )
+        if lanes:
+            head = (
+                f"{storage} void lanes_frame_{k}(const REAL v[], double *out, long stride, "
+                "int n) {"
+            )
+            _store(w, T, "out")
+        else:
+            head = f"{storage} void pose_{k}(const double v[], double T[16]) {{"
+            _store(w, T, "T")
+        return [head, "    (void)v;", *w.body(), "}", ""]
     assert twists is not None
     by_variable: dict[int, list[list[str]]] = {}
     origin = [T[3], T[7], T[11]]
@@ -333,30 +384,31 @@ def _frame(
     variables = [v.name for v in model.variables]
     dof = len(model.coordinates)
     body = []
-    for n_, coordinate in enumerate(model.coordinates):
+    for n, coordinate in enumerate(model.coordinates):
         for r in range(6):
-            parts = []
-            for index, rows in by_variable.items():
-                for owner, factor in factors.get(variables[index], []):
-                    if owner == coordinate.name and rows[r]:
-                        parts.append(f"({' + '.join(rows[r])}){factor}")
-            value = " + ".join(parts) if parts else None
-            target = r * dof + n_
-            if value is None:
-                body.append((target, "0.0"))
-            elif LANE_VALUE.search(value):
-                body.append((target, w.define(value) + "[l]"))
-            else:  # the same number in every lane
-                body.append((target, value))
-    stores = " ".join(f"J[{target}] = {value};" for target, value in body)
-    return [
-        head,
-        "    (void)v; (void)dv;",
-        *w.lines,
-        f"    for (int l = 0; l < n; ++l) {{ double *J = out + l * stride; {stores} }}",
-        "}",
-        "",
-    ]
+            parts = [
+                f"({' + '.join(rows[r])}){factor}"
+                for index, rows in by_variable.items()
+                for owner, factor in factors.get(variables[index], [])
+                if owner == coordinate.name and rows[r]
+            ]
+            value = " + ".join(parts) if parts else "0.0"
+            if lanes and LANE_VALUE.search(value):
+                value = w.define(value) + "[l]"
+            body.append(f"J[{r * dof + n}] = {value};")
+    if lanes:
+        head = (
+            f"{storage} void lanes_jacobian_{k}(const REAL v[], const REAL dv[], double *out, "
+            "long stride, int n) {"
+        )
+        stores = [
+            f"    for (int l = 0; l < n; ++l) {{ double *J = out + l * stride; {' '.join(body)} }}"
+        ]
+    else:
+        head = f"{storage} void jacobian_{k}(const double v[], const double dv[], double J[]) {{"
+        stores = [f"    {line}" for line in body]
+    w.lines += stores
+    return [head, "    (void)v; (void)dv;", *w.body(), "}", ""]
 
 
 def _difference(x: Cell, y: Cell) -> Cell | str:
@@ -396,9 +448,15 @@ def signed_sum(terms: list[tuple[int, str]]) -> str:
 
 
 def _all(
-    kin: Kinematics, frames: list[str], steps: dict[int, Step], body_inverse: dict
+    kin: Kinematics,
+    frames: list[str],
+    steps: dict[int, Step],
+    body_inverse: dict,
+    flavour: Flavour,
+    storage: str,
 ) -> list[str]:
-    """``lanes_all``: every frame from one walk down the tree, each link's pose once."""
+    """``all_frames`` (``lanes_all``): every frame from one walk down the tree, each link's
+    pose once (only the links some frame needs)."""
     model = kin.model
     needed: set[int] = set()
     for frame in frames:
@@ -406,7 +464,7 @@ def _all(
         while link != BASE and link not in needed:
             needed.add(link)
             link = steps[link].parent
-    w = LaneWriter()
+    w = WalkWriter(flavour)
     pose: dict[int, list[Cell]] = {BASE: [float(x) for x in np.eye(4)[:3].ravel()]}
     for link in sorted(needed):  # T-compatible numbering: parents first
         step = steps[link]
@@ -414,6 +472,9 @@ def _all(
     for k, frame in enumerate(frames):
         link = model.frame[frame].link
         T = w.times_constant(pose[link], body_inverse[link] @ model.frame[frame].pose)
-        _store(w, T, f"out + {16 * k}")
-    head = "static void lanes_all(const REAL v[], double *out, long stride, int n) {"
-    return [head, "    (void)v;", *w.lines, "}", ""]
+        _store(w, T, f"out + {16 * k}" if flavour.lanes else f"T[{k}]")
+    if flavour.lanes:
+        head = f"{storage} void lanes_all(const REAL v[], double *out, long stride, int n) {{"
+    else:
+        head = f"{storage} void all_frames(const double v[], double T[][16]) {{"
+    return [head, "    (void)v;", *w.body(), "}", ""]
