@@ -138,7 +138,6 @@ class WalkWriter:
             out[4 * r + 3] = self.define(signed_sum(terms))
         return out
 
-
     def body(self) -> list[str]:
         """The definitions the output statements (``lines``) need, then those statements:
         a value nothing reads is never written (the C is compiled with -Wall -Werror)."""
