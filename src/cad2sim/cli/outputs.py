@@ -278,6 +278,33 @@ def import_step_command(
     _drafted(notes, output)
 
 
+@app.command("import-urdf")
+def import_urdf_command(
+    urdf: Annotated[
+        Path, typer.Argument(metavar="ROBOT.urdf", help="A URDF file (xacro expanded).")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
+    package_dir: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--package-dir",
+            help="A folder holding ROS packages (or a package itself) that package:// "
+            "mesh references name; the URDF's own ancestors are searched too.",
+        ),
+    ] = None,
+    meshes: Annotated[
+        bool, typer.Option("--meshes/--no-meshes", help="Copy the visual meshes (default).")
+    ] = True,
+    force: ForceOption = False,
+) -> None:
+    """Import a URDF robot as a model folder (frames.csv, mechanism.yaml, dynamics, meshes)."""
+    from cad2sim.drafts.urdf import import_urdf
+
+    with err.status(f"reading {urdf.name}"):
+        notes = _run(lambda: import_urdf(urdf, output, force, tuple(package_dir or ()), meshes))
+    _drafted(notes, output)
+
+
 @app.command("import-freecad")
 def import_freecad_command(
     assembly: Annotated[

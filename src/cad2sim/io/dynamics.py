@@ -14,6 +14,7 @@ from cad2sim.io.spec_yaml import read_yaml
 from cad2sim.io.values import Reporter
 from cad2sim.model.model import Inertial, Link, frozen
 from cad2sim.text import shown
+from cad2sim.transforms import Array
 from cad2sim.units import Units
 
 FIELDS = ("mass", "com", "inertia")
@@ -87,25 +88,31 @@ def _inertial(body: object, units: Units, r: Reporter, where: str) -> Inertial |
     mass_unit = f"{units.mass}*{units.length}^2"
     if mass <= 0:
         r.add(where, f"mass must be positive, found {mass:g} {units.mass}")
-    principal = np.linalg.eigvalsh(tensor)
-    scale = max(float(np.abs(principal).max()), 1e-300)
-    if principal.min() <= 1e-12 * scale:
-        r.add(
-            where,
-            f"inertia must be positive definite; principal moments are "
-            f"{', '.join(f'{p:.6g}' for p in principal)} {mass_unit}",
-        )
-    else:
-        a, b, c = principal
-        if a + b < c * (1 - 1e-9):
-            r.add(
-                where,
-                f"principal moments {a:.6g}, {b:.6g}, {c:.6g} {mass_unit} violate the "
-                f"triangle inequality ({a:.6g} + {b:.6g} < {c:.6g}); no rigid body has them",
-            )
+    problem = inertia_problem(tensor, mass_unit)
+    if problem:
+        r.add(where, problem)
     length = units.to_m
     return Inertial(
         mass=mass * units.to_kg,
         com=frozen(np.array(com) * length),
         inertia=frozen(tensor * units.to_kg * length**2),
     )
+
+
+def inertia_problem(tensor: Array, unit: str) -> str | None:
+    """Why a (3, 3) inertia about the COM is no rigid body's (not positive definite, or its
+    principal moments break the triangle inequality), or None."""
+    principal = np.linalg.eigvalsh(tensor)
+    scale = max(float(np.abs(principal).max()), 1e-300)
+    if principal.min() <= 1e-12 * scale:
+        return (
+            f"inertia must be positive definite; principal moments are "
+            f"{', '.join(f'{p:.6g}' for p in principal)} {unit}"
+        )
+    a, b, c = principal
+    if a + b < c * (1 - 1e-9):
+        return (
+            f"principal moments {a:.6g}, {b:.6g}, {c:.6g} {unit} violate the "
+            f"triangle inequality ({a:.6g} + {b:.6g} < {c:.6g}); no rigid body has them"
+        )
+    return None

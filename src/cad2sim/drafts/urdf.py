@@ -1,0 +1,367 @@
+"""``cad2sim import-urdf``: a URDF robot as a two-frame model folder that passes ``check``.
+
+Links are numbered along the tree from the root (parents first); each joint gets its frame pair
+F_i_j_i = F_i_j_j at the joint's origin, z turned onto its axis (a negative or skewed axis
+exactly: the least rotation taking z onto it), so that the joint variable is the URDF's, zero
+where the URDF's is.  Where that turn is not the identity the URDF link frame is kept as the
+frame of interest ``F_j_<link>``; a massless, shapeless leaf on a fixed joint (a tool or sensor
+frame) becomes a frame of interest on its parent instead of a link.  Inertials go to
+dynamics.yaml (COM and inertia about it in the model's axes at the zero pose), visual geometry
+to one mesh per link in meshes/, mimic joints to couplings.  What the file has that a model folder
+cannot hold (collision geometry, transmissions, gazebo and ros2_control blocks, ...) is listed in
+the spec's ``draft:`` section, never dropped silently.
+"""
+
+from __future__ import annotations
+
+import io
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import yaml
+
+from cad2sim.drafts.writing import comment, draft_section, entry, write_frames, yaml_line
+from cad2sim.errors import Cad2SimError, ModelError, Problem
+from cad2sim.io import files
+from cad2sim.io.cad_names import frame_suffix, identifier, unique
+from cad2sim.io.dynamics import inertia_problem
+from cad2sim.io.urdf import UrdfJoint, UrdfRobot, Visual, read_urdf
+from cad2sim.staging import install, staged
+from cad2sim.text import inert, shown_name
+from cad2sim.transforms import Array, from_rt, z_onto
+from cad2sim.validation import load_model
+
+if TYPE_CHECKING:
+    import trimesh
+
+MASSLESS = 1e-9  # kg: below this a link carries no mass (a frame's link)
+
+
+@dataclass
+class Draft:
+    """A URDF's model folder, before it is written (SI)."""
+
+    spec: list[str]
+    frames: dict[str, Array]
+    dynamics: dict[str, dict[str, object]]
+    meshes: dict[str, list[tuple[Visual, Array]]]  # link name -> visuals with their world pose
+    link_frames: dict[str, str]  # URDF link -> the model frame at its pose
+    joint_keys: dict[str, str]  # URDF joint -> the model's joint (``i-j``)
+    notes: list[str] = field(default_factory=list)
+
+
+def import_urdf(
+    path: Path,
+    folder: Path,
+    force: bool = False,
+    package_dirs: tuple[Path, ...] = (),
+    meshes: bool = True,
+) -> list[str]:
+    """Write the model folder of the URDF at ``path``; returns notes for the user.
+
+    Raises:
+        ModelError: the file cannot be read, or holds a joint a model folder cannot express.
+    """
+    path = Path(path)
+    draft = plan(read_urdf(path), path.name)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with staged(folder.parent, ".cad2sim-import-") as staging:
+        write_frames(staging / "frames.csv", draft.frames)  # in m, the spec's unit
+        (staging / "mechanism.yaml").write_text("\n".join(draft.spec) + "\n")
+        if draft.dynamics:
+            (staging / "dynamics.yaml").write_text(
+                "# Mass properties from the URDF's <inertial>: kg, m, kg*m^2; COM and inertia\n"
+                "# about it in the model's axes at the zero pose.\n"
+                + yaml.safe_dump(draft.dynamics, sort_keys=False, default_flow_style=None)
+            )
+        if meshes:
+            _write_meshes(staging / "meshes", draft, path, package_dirs)
+        try:
+            load_model(staging)
+        except ModelError as error:
+            raise Cad2SimError(
+                f"{path.name}: its model folder would fail check, so nothing was written: "
+                f"{'; '.join(map(str, error.problems))}"
+            ) from None
+        install(staging, folder, force)
+    return draft.notes
+
+
+def plan(robot: UrdfRobot, label: str) -> Draft:
+    """The model folder of ``robot``: spec lines, frames (m), dynamics, meshes to write."""
+    problems = [
+        Problem(
+            label,
+            f"joint {shown_name(j.name)}",
+            f"a {j.type} joint: cad2sim has no such "
+            "joint between two links (a floating base is the root link itself)",
+        )
+        for j in robot.joints
+        if j.type in ("floating", "planar")
+    ]
+    children: dict[str, list[UrdfJoint]] = {}
+    entering: dict[str, UrdfJoint] = {}
+    for joint in robot.joints:
+        children.setdefault(joint.parent, []).append(joint)
+        if joint.child in entering:
+            problems.append(Problem(label, f"link {shown_name(joint.child)}", "has two parents"))
+        entering[joint.child] = joint
+    if not robot.joints:
+        problems.append(
+            Problem(label, "", f"has {len(robot.links)} link(s) and no joint: no mechanism")
+        )
+    roots = [name for name in robot.links if name not in entering]
+    if len(roots) != 1:
+        problems.append(
+            Problem(
+                label,
+                "",
+                f"expected one root link, found {len(roots)}: "
+                f"{', '.join(shown_name(r) for r in roots[:5]) or 'none (a cycle)'}",
+            )
+        )
+    if problems:
+        raise ModelError(problems)
+    root = roots[0]
+    world = {root: np.eye(4)}
+    order = []  # links in tree order, root first
+    frame_links = []  # massless shapeless leaves on fixed joints: frames of interest
+    queue = deque([root])
+    while queue:
+        name = queue.popleft()
+        order.append(name)
+        for joint in children.get(name, []):
+            world[joint.child] = world[name] @ joint.origin
+            if _is_frame(robot, joint, children):
+                frame_links.append(joint.child)
+            else:
+                queue.append(joint.child)
+    if len(order) + len(frame_links) != len(robot.links):
+        raise ModelError([Problem(label, "", "its joints do not connect every link (a cycle)")])
+    names = unique([identifier(n) for n in order])
+    number = {link: k for k, link in enumerate(order, start=1)}
+    link_name = dict(zip(order, names, strict=True))
+    frames: dict[str, Array] = {}
+    link_frames = {root: "F_world"}  # the root's frame is the world: no model frame needed
+    joints, couplings, decide = [], [], {}
+    variable = {}
+    joint_names = dict(
+        zip(
+            [entering[n].name for n in order[1:]],
+            unique([identifier(entering[n].name) for n in order[1:]]),
+            strict=True,
+        )
+    )
+    joint_keys = {}
+    for name in order[1:]:
+        joint = entering[name]
+        i, j = number[joint.parent], number[name]
+        turn = from_rt(z_onto(joint.axis), np.zeros(3)) if joint.type != "fixed" else np.eye(4)
+        pose = world[name] @ turn
+        frames[f"F_{i}_{j}_{i}"] = frames[f"F_{i}_{j}_{j}"] = pose
+        link_frames[name] = f"F_{i}_{j}_{j}"
+        if not np.allclose(turn, np.eye(4), atol=0, rtol=0):
+            frame = f"F_{j}_{frame_suffix(name, 'link')}"
+            frames[frame] = world[name]
+            link_frames[name] = frame
+        body: dict[str, object] = {"type": "revolute" if joint.type == "continuous" else joint.type}
+        if joint.limits is not None and joint.type != "continuous":
+            body["limits"] = [float(x) for x in joint.limits]
+        if joint.type != "fixed":
+            if joint.velocity:
+                body["velocity"] = float(joint.velocity)
+            if joint.effort:
+                body["effort"] = float(joint.effort)
+            variable[joint.name] = f"q_{i}_{j}"
+        body["name"] = joint_names[joint.name]
+        joint_keys[joint.name] = f"{i}-{j}"
+        renamed = "" if joint_names[joint.name] == joint.name else f" {joint.name!r}"
+        joints.append(entry(f"{i}-{j}", body) + comment(f"URDF {joint.type} joint{renamed}"))
+    for name in frame_links:
+        joint = entering[name]
+        frames[f"F_{number[joint.parent]}_{frame_suffix(name, 'frame')}"] = world[name]
+        link_frames[name] = f"F_{number[joint.parent]}_{frame_suffix(name, 'frame')}"
+    for joint in robot.joints:
+        if joint.mimic is None or joint.name not in variable:
+            continue
+        leader, factor, offset = _mimic_root(robot, joint)
+        if leader not in variable:
+            decide[f"joints.{joint.name}"] = f"mimics {leader}, which is not a moving joint: free"
+            continue
+        couplings.append(
+            {"follower": variable[joint.name], "leader": variable[leader], "ratio": factor}
+            | ({"offset": offset} if offset else {})
+        )
+    dynamics = {}
+    meshes: dict[str, list[tuple[Visual, Array]]] = {}
+    collision_only = []
+    for name in order:
+        link = robot.links[name]
+        inertial = link.inertial
+        problem = None if inertial is None else inertia_problem(inertial.inertia, "kg*m^2")
+        if inertial is not None and inertial.mass > MASSLESS and problem:
+            decide[f"dynamics.{link_name[name]}"] = (
+                f"not imported: the URDF's inertia ({inertial.mass:g} kg) is no rigid body's: "
+                f"{problem}"
+            )
+        elif inertial is not None and inertial.mass > MASSLESS:
+            com = world[name] @ inertial.origin
+            R = com[:3, :3]
+            I = R @ inertial.inertia @ R.T
+            dynamics[link_name[name]] = {
+                "mass": float(inertial.mass),
+                "com": [float(x) for x in com[:3, 3]],
+                "inertia": [
+                    float(I[0, 0]),
+                    float(I[1, 1]),
+                    float(I[2, 2]),
+                    float(I[0, 1]),
+                    float(I[0, 2]),
+                    float(I[1, 2]),
+                ],
+            }
+        if link.visuals:
+            meshes[link_name[name]] = [(v, world[name] @ v.origin) for v in link.visuals]
+        elif link.collisions:
+            collision_only.append(name)
+    if collision_only:
+        decide["meshes"] = (
+            f"{len(collision_only)} links have collision geometry only "
+            f"({', '.join(collision_only[:4])}{', ...' if len(collision_only) > 4 else ''}): "
+            "not imported (exports derive collision from the visual mesh)"
+        )
+    kinds: dict[str, int] = {}
+    for item in robot.not_held:
+        kind = item.split(">")[0] + ">"
+        kinds[kind] = kinds.get(kind, 0) + 1
+    for kind, count in kinds.items():
+        decide[f"urdf {kind[1:-1]}"] = (
+            f"{count} {kind} element(s) not imported: no place in a model folder"
+        )
+    spec = [
+        f"# Imported by cad2sim import-urdf from {inert(label)} (robot {inert(robot.name)}).",
+        "# Links numbered along the tree; each joint's frame pair at its origin, z along its",
+        "# axis; SI units as the URDF writes them.",
+        yaml_line("name", identifier(robot.name)),
+        yaml_line("units", {"length": "m", "angle": "rad", "mass": "kg"}),
+        "links:",
+        *(entry(number[n], link_name[n]) for n in order),
+    ]
+    if joints:
+        spec += ["joints:", *joints]
+    if couplings:
+        spec += ["couplings:", *(f"  - {yaml_line('c', c)[3:]}" for c in couplings)]
+    spec += draft_section(decide)
+    notes = [
+        f"{label}: {len(order)} links, {len(order) - 1} joints, {len(frame_links)} frames of "
+        f"interest, {len(couplings)} mimic couplings"
+    ]
+    if decide:
+        notes.append(f"{len(decide)} things the file holds are listed in the spec's draft: section")
+    return Draft(spec, frames, dynamics, meshes, link_frames, joint_keys, notes)
+
+
+def _is_frame(robot: UrdfRobot, joint: UrdfJoint, children: dict[str, list[UrdfJoint]]) -> bool:
+    """A leaf on a fixed joint with no mass and no geometry: a frame, not a body."""
+    link = robot.links[joint.child]
+    massless = link.inertial is None or link.inertial.mass <= MASSLESS
+    return (
+        joint.type == "fixed"
+        and massless
+        and not link.visuals
+        and not link.collisions
+        and not children.get(joint.child)
+    )
+
+
+def _mimic_root(robot: UrdfRobot, joint: UrdfJoint) -> tuple[str, float, float]:
+    """The joint a mimic chain ends at, with the composed multiplier and offset."""
+    by_name = {j.name: j for j in robot.joints}
+    assert joint.mimic is not None
+    leader, factor, offset = joint.mimic
+    seen = {joint.name}
+    while leader in by_name and by_name[leader].mimic is not None and leader not in seen:
+        seen.add(leader)
+        next_leader, f, o = by_name[leader].mimic  # type: ignore[misc]
+        leader, factor, offset = next_leader, factor * f, factor * o + offset
+    return leader, factor, offset
+
+
+def _write_meshes(folder: Path, draft: Draft, urdf: Path, package_dirs: tuple[Path, ...]) -> None:
+    """One STL per link with visuals, in model coordinates; a mesh that cannot be found or read
+    is a note naming it (the link keeps its inertial, without a picture)."""
+    import trimesh
+
+    folder.mkdir()
+    for link, visuals in draft.meshes.items():
+        parts = []
+        for visual, pose in visuals:
+            shape = _shape(visual, urdf, package_dirs, draft.notes)
+            if shape is not None:
+                shape.apply_transform(pose)
+                parts.append(shape)
+        if parts:
+            trimesh.util.concatenate(parts).export(folder / f"{link}.stl")
+
+
+def _shape(
+    visual: Visual, urdf: Path, package_dirs: tuple[Path, ...], notes: list[str]
+) -> trimesh.Trimesh | None:
+    import trimesh
+
+    if visual.kind == "box":
+        return trimesh.creation.box(extents=visual.size)
+    if visual.kind == "cylinder":
+        radius, length = visual.size
+        return trimesh.creation.cylinder(radius=radius, height=length)
+    if visual.kind == "sphere":
+        return trimesh.creation.icosphere(radius=visual.size[0])
+    found = resolve(visual.filename, urdf, package_dirs)
+    if isinstance(found, str):
+        notes.append(f"mesh {shown_name(visual.filename)} not imported: {found}")
+        return None
+    try:
+        data = files.read_bytes(found)
+    except files.UnreadableFileError as error:
+        notes.append(f"mesh {shown_name(visual.filename)} not imported: {error}")
+        return None
+    try:
+        mesh = trimesh.load(io.BytesIO(data), file_type=found.suffix[1:].lower(), force="mesh")
+    except Exception as error:  # a stranger's mesh: any reader failure is a note, not a crash
+        why = inert(f"{type(error).__name__}: {error}")[:160]
+        notes.append(f"mesh {shown_name(visual.filename)} not imported: {why}")
+        return None
+    if not isinstance(mesh, trimesh.Trimesh) or mesh.is_empty:
+        notes.append(f"mesh {shown_name(visual.filename)} not imported: no triangles")
+        return None
+    mesh.apply_scale(visual.scale)
+    return mesh
+
+
+def resolve(filename: str, urdf: Path, package_dirs: tuple[Path, ...]) -> Path | str:
+    """The file a URDF mesh reference names: ``package://pkg/...`` in a ``--package-dir`` or
+    an ancestor folder named ``pkg`` (or holding it), ``file://`` or a path beside the URDF;
+    the resolved file must lie inside the package (or the URDF's folder).  A string says why
+    there is none."""
+    base = urdf.resolve().parent
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://") :].partition("/")
+        roots = [d / package for d in package_dirs] + [d for d in package_dirs if d.name == package]
+        for ancestor in (base, *base.parents):
+            roots += [ancestor] if ancestor.name == package else [ancestor / package]
+        for root in roots:
+            candidate = (root / rest).resolve()
+            if candidate.is_file() and candidate.is_relative_to(root.resolve()):
+                return candidate
+        return f"package {shown_name(package)} not found (give its folder with --package-dir)"
+    candidate = (
+        Path(filename[len("file://") :]) if filename.startswith("file://") else base / filename
+    )
+    candidate = candidate.resolve()
+    allowed = [base, *(d.resolve() for d in package_dirs)]
+    if not any(candidate.is_relative_to(root) for root in allowed):
+        return "outside the URDF's folder and the package folders: refused"
+    return candidate if candidate.is_file() else "no such file"

@@ -1,0 +1,283 @@
+"""Read a URDF robot: links (inertials, visual geometry), joints (origin, axis, limits, mimic),
+and what a model folder cannot hold, as plain records in SI.
+
+The file comes from strangers: it is read through :mod:`cad2sim.io.files` (a regular file of a
+bounded size), a document type declaration is refused before parsing (URDF needs none; entity
+expansion is how an XML bomb works), and every problem is reported at once, located by element
+and name.  A ``.xacro`` file is macro source, not a robot: the message says how to expand it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io import files
+from cad2sim.text import shown, shown_name
+from cad2sim.transforms import Array, from_rpy
+
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+GEOMETRY = ("mesh", "box", "cylinder", "sphere")
+HELD = {"link", "joint", "material"}  # top-level elements a model folder holds
+DOCTYPE = re.compile(rb"<!DOCTYPE|<!ENTITY", re.I)
+
+
+@dataclass(frozen=True)
+class Visual:
+    """One visual (or collision) geometry of a link, in the link frame (m)."""
+
+    kind: str  # mesh, box, cylinder, sphere
+    origin: Array
+    filename: str = ""
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    size: tuple[float, ...] = ()  # box (x, y, z); cylinder (radius, length); sphere (radius,)
+
+
+@dataclass(frozen=True)
+class UrdfInertial:
+    mass: float  # kg
+    origin: Array  # the COM frame in the link frame
+    inertia: Array  # (3, 3) about the COM, in the COM frame's axes, kg m^2
+
+
+@dataclass
+class UrdfLink:
+    name: str
+    inertial: UrdfInertial | None = None
+    visuals: list[Visual] = field(default_factory=list)
+    collisions: list[Visual] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: Array  # the joint (and child link) frame in the parent link frame
+    axis: Array  # unit, in the joint frame
+    limits: tuple[float, float] | None  # rad or m
+    velocity: float | None
+    effort: float | None
+    mimic: tuple[str, float, float] | None  # (leader joint, multiplier, offset)
+
+
+@dataclass
+class UrdfRobot:
+    name: str
+    links: dict[str, UrdfLink]
+    joints: list[UrdfJoint]
+    not_held: list[str]  # what the file has that a model folder cannot hold, said in words
+
+
+def read_urdf(path: Path) -> UrdfRobot:
+    """The robot of the URDF file at ``path``.
+
+    Raises:
+        ModelError: every problem of the file, located.
+    """
+    label = path.name
+    if path.suffix == ".xacro" or path.name.endswith(".urdf.xacro"):
+        raise ModelError(
+            [
+                Problem(
+                    label,
+                    "",
+                    "is a xacro macro file, not a URDF: expand it first "
+                    f"(xacro {shown_name(path.name)} > robot.urdf) and import the result",
+                )
+            ]
+        )
+    try:
+        data = files.read_bytes(path, files.TEXT_LIMIT)
+    except files.UnreadableFileError as error:
+        raise ModelError([Problem(label, "", str(error))]) from None
+    if DOCTYPE.search(data[:65536]) or DOCTYPE.search(data):
+        raise ModelError(
+            [Problem(label, "", "declares a document type or entities: refused (URDF needs none)")]
+        )
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as error:
+        raise ModelError([Problem(label, "", f"malformed XML: {error}")]) from None
+    if root.tag != "robot":
+        raise ModelError([Problem(label, "", f"expected a <robot> element, found <{root.tag}>")])
+    if root.find("xacro:include") is not None or any("xacro" in k for k in root.attrib):
+        raise ModelError(
+            [Problem(label, "", "uses xacro macros: expand it first (xacro file > robot.urdf)")]
+        )
+    reader = _Reader(label)
+    robot = UrdfRobot(root.get("name", path.stem), {}, [], [])
+    for node in root:
+        tag = node.tag if isinstance(node.tag, str) else ""
+        if tag == "link":
+            link = reader.link(node)
+            if link.name in robot.links:
+                reader.add(f"link {link.name}", "defined twice")
+            robot.links[link.name] = link
+        elif tag == "joint":
+            joint = reader.joint(node)
+            if joint is not None:
+                robot.joints.append(joint)
+        elif tag not in HELD:
+            robot.not_held.append(
+                f"<{shown_name(tag or 'comment')}> {shown_name(node.get('name', ''))}".strip()
+            )
+    for joint in robot.joints:
+        for end in (joint.parent, joint.child):
+            if end not in robot.links:
+                reader.add(
+                    f"joint {joint.name}", f"names the link {shown(end)}, which is not defined"
+                )
+    if reader.problems:
+        raise ModelError(reader.problems)
+    return robot
+
+
+class _Reader:
+    """Reads elements, collecting located problems."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.problems: list[Problem] = []
+
+    def add(self, where: str, what: str) -> None:
+        self.problems.append(Problem(self.label, where, what))
+
+    def numbers(self, text: str | None, count: int, where: str, default: tuple) -> tuple:
+        if text is None:
+            return default
+        try:
+            values = tuple(float(x) for x in text.split())
+        except ValueError:
+            values = ()
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            self.add(where, f"expected {count} finite numbers, found {shown(text)}")
+            return default
+        return values
+
+    def origin(self, node: ET.Element | None, where: str) -> Array:
+        if node is None:
+            return np.eye(4)
+        xyz = self.numbers(node.get("xyz"), 3, f"{where} origin xyz", (0.0, 0.0, 0.0))
+        rpy = self.numbers(node.get("rpy"), 3, f"{where} origin rpy", (0.0, 0.0, 0.0))
+        T = from_rpy(*rpy)
+        T[:3, 3] = xyz
+        return T
+
+    def link(self, node: ET.Element) -> UrdfLink:
+        name = node.get("name", "")
+        where = f"link {shown_name(name)}"
+        if not name:
+            self.add("link", "has no name")
+        link = UrdfLink(name)
+        inertial = node.find("inertial")
+        if inertial is not None:
+            mass_node = inertial.find("mass")
+            mass = self.numbers(
+                None if mass_node is None else mass_node.get("value"), 1, f"{where} mass", (0.0,)
+            )[0]
+            moments = inertial.find("inertia")
+            keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+            values = [
+                self.numbers(
+                    None if moments is None else moments.get(k, "0"), 1, f"{where} {k}", (0.0,)
+                )[0]
+                for k in keys
+            ]
+            ixx, iyy, izz, ixy, ixz, iyz = values
+            inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+            if mass < 0:
+                self.add(f"{where} mass", f"is negative ({mass:g} kg)")
+            link.inertial = UrdfInertial(mass, self.origin(inertial.find("origin"), where), inertia)
+        for kind, out in (("visual", link.visuals), ("collision", link.collisions)):
+            for shape in node.findall(kind):
+                visual = self.geometry(shape, f"{where} {kind}")
+                if visual is not None:
+                    out.append(visual)
+        return link
+
+    def geometry(self, node: ET.Element, where: str) -> Visual | None:
+        geometry = node.find("geometry")
+        child = None if geometry is None else next(iter(geometry), None)
+        if child is None or child.tag not in GEOMETRY:
+            self.add(where, f"expected a geometry of {', '.join(GEOMETRY)}")
+            return None
+        origin = self.origin(node.find("origin"), where)
+        if child.tag == "mesh":
+            scale = self.numbers(child.get("scale"), 3, f"{where} mesh scale", (1.0, 1.0, 1.0))
+            return Visual("mesh", origin, child.get("filename", ""), scale)
+        fields = {"box": ("size",), "cylinder": ("radius", "length"), "sphere": ("radius",)}
+        if child.tag == "box":
+            size = self.numbers(child.get("size"), 3, f"{where} box size", (0.0, 0.0, 0.0))
+        else:
+            size = tuple(
+                self.numbers(child.get(k), 1, f"{where} {child.tag} {k}", (0.0,))[0]
+                for k in fields[child.tag]
+            )
+        return Visual(child.tag, origin, size=size)
+
+    def joint(self, node: ET.Element) -> UrdfJoint | None:
+        name = node.get("name", "")
+        where = f"joint {shown_name(name)}"
+        kind = node.get("type", "")
+        if kind not in JOINT_TYPES:
+            self.add(where, f"type {shown(kind)}: expected one of {', '.join(JOINT_TYPES)}")
+            return None
+        parent, child = node.find("parent"), node.find("child")
+        if parent is None or child is None:
+            self.add(where, "needs a <parent link=...> and a <child link=...>")
+            return None
+        axis_node = node.find("axis")
+        axis = np.array(
+            self.numbers(
+                None if axis_node is None else axis_node.get("xyz"),
+                3,
+                f"{where} axis",
+                (1.0, 0.0, 0.0),
+            )
+        )
+        norm = float(np.linalg.norm(axis))
+        if norm < 1e-9:  # a fixed joint's axis means nothing; a moving one's must be given
+            if kind not in ("fixed", "floating"):
+                self.add(f"{where} axis", "is zero")
+            axis, norm = np.array([0.0, 0.0, 1.0]), 1.0
+        limit = node.find("limit")
+        limits = velocity = effort = None
+        if limit is not None:
+            lower = self.numbers(limit.get("lower"), 1, f"{where} limit lower", (0.0,))[0]
+            upper = self.numbers(limit.get("upper"), 1, f"{where} limit upper", (0.0,))[0]
+            if kind in ("revolute", "prismatic"):
+                limits = (lower, upper)
+                if lower > upper:
+                    self.add(f"{where} limit", f"lower {lower:g} is above upper {upper:g}")
+            if limit.get("velocity") is not None:
+                velocity = self.numbers(limit.get("velocity"), 1, f"{where} velocity", (0.0,))[0]
+            if limit.get("effort") is not None:
+                effort = self.numbers(limit.get("effort"), 1, f"{where} effort", (0.0,))[0]
+        elif kind in ("revolute", "prismatic"):
+            self.add(where, f"a {kind} joint needs <limit lower upper effort velocity>")
+        mimic_node = node.find("mimic")
+        mimic = None
+        if mimic_node is not None:
+            factor = self.numbers(mimic_node.get("multiplier"), 1, f"{where} mimic", (1.0,))[0]
+            offset = self.numbers(mimic_node.get("offset"), 1, f"{where} mimic", (0.0,))[0]
+            mimic = (mimic_node.get("joint", ""), factor, offset)
+        return UrdfJoint(
+            name,
+            kind,
+            parent.get("link", ""),
+            child.get("link", ""),
+            self.origin(node.find("origin"), where),
+            axis / norm,
+            limits,
+            velocity,
+            effort,
+            mimic,
+        )

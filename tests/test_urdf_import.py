@@ -1,0 +1,206 @@
+"""import-urdf on robots nobody here wrote (example-robot-data, BSD): every link's pose agrees with
+pinocchio on the original URDF, and again after the round trip through cad2sim's URDF export.
+
+The default run samples the collection (arms, a quadruped, a humanoid, a hand, mimic joints);
+``CAD2SIM_URDF=all`` imports every robot, as ``benchmarks/urdf_import.py`` does for the README.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import cad2sim
+from cad2sim.cli import app
+from cad2sim.drafts.urdf import import_urdf, plan
+from cad2sim.errors import ModelError
+from cad2sim.export import export
+from cad2sim.io.urdf import read_urdf
+
+pin = pytest.importorskip("pinocchio")
+
+
+def collection() -> list[Path]:
+    """Every URDF of example-robot-data."""
+    import site
+
+    for base in site.getsitepackages():
+        root = Path(base) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if root.is_dir():
+            return sorted(root.glob("*/*/*.urdf"))
+    return []
+
+
+SAMPLE = {
+    "ur5_robot.urdf",
+    "panda.urdf",
+    "solo12.urdf",
+    "talos_reduced.urdf",
+    "allegro_right_hand.urdf",
+    "double_pendulum_continuous.urdf",
+}
+ROBOTS = [p for p in collection() if os.environ.get("CAD2SIM_URDF") == "all" or p.name in SAMPLE]
+
+
+def link_poses_in_pinocchio(
+    urdf: Path, mech: cad2sim.Mechanism, full: np.ndarray, names: dict[str, str]
+) -> dict:
+    """Every body frame of ``urdf`` in pinocchio at the joint values of cad2sim's ``full``
+    configurations (a continuous joint as its cos and sin), by link name; ``names``: the
+    model's joint name -> the URDF's."""
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    value = {}
+    for joint in mech.model.joints:
+        for variable in joint.variables:
+            value[names.get(joint.name, joint.name)] = mech.variables.index(variable.name)
+    out: dict[str, list[np.ndarray]] = {}
+    bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
+    for row in full:
+        q = pin.neutral(model)
+        for k in range(1, model.njoints):
+            name, joint = model.names[k], model.joints[k]
+            if name not in value:
+                continue
+            x = row[value[name]]
+            if joint.nq == 2:
+                q[joint.idx_q : joint.idx_q + 2] = np.cos(x), np.sin(x)
+            else:
+                q[joint.idx_q] = x
+        pin.framesForwardKinematics(model, data, q)
+        for frame in bodies:
+            out.setdefault(frame.name, []).append(
+                data.oMf[model.getFrameId(frame.name)].homogeneous
+            )
+    return {name: np.array(T) for name, T in out.items()}
+
+
+def configurations(mech: cad2sim.Mechanism, n: int, rng: np.random.Generator) -> np.ndarray:
+    lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
+    upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
+    return rng.uniform(lower, upper, size=(n, mech.dof))
+
+
+@pytest.mark.parametrize("urdf", ROBOTS, ids=[p.name for p in ROBOTS])
+def test_every_link_agrees_with_pinocchio_before_and_after_the_round_trip(urdf, tmp_path):
+    folder = tmp_path / "model"
+    import_urdf(urdf, folder, meshes=False)
+    mech = cad2sim.load(folder, kernel="numpy")
+    draft = plan(read_urdf(urdf), urdf.name)
+    link_frames = draft.link_frames
+    key_of = {f"{j.key[0]}-{j.key[1]}": j.name for j in mech.model.joints}
+    original = {key_of[key]: name for name, key in draft.joint_keys.items()}
+    Q = configurations(mech, 200, np.random.default_rng(0))
+    full = mech.solve(Q)
+    expected = link_poses_in_pinocchio(urdf, mech, full, original)
+    poses = mech.fk(Q)
+    for link, frame in link_frames.items():
+        got = np.broadcast_to(np.eye(4), (len(Q), 4, 4)) if frame == "F_world" else poses[frame]
+        np.testing.assert_allclose(got, expected[link], rtol=0, atol=1e-10, err_msg=link)
+    # the round trip: cad2sim's own URDF of the model, in pinocchio, at the same configurations
+    exported = export(mech, "urdf", tmp_path / "out").main["urdf"]
+    again = link_poses_in_pinocchio(exported, mech, full, {})
+    names = {f.name: f for f in mech.model.frames}
+    for link, frame in link_frames.items():
+        if frame == "F_world" or frame not in again:
+            continue
+        assert frame in names
+        np.testing.assert_allclose(again[frame], expected[link], rtol=0, atol=1e-10, err_msg=link)
+
+
+def test_the_sample_is_in_the_collection():
+    assert {p.name for p in collection()} >= SAMPLE
+
+
+def test_mimic_joints_become_couplings_and_inertials_move_to_the_model_axes(tmp_path):
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(
+        """<robot name="r">
+  <link name="base"/>
+  <link name="a"><inertial><origin xyz="0.1 0 0" rpy="0 0 1.5707963267948966"/>
+    <mass value="2"/><inertia ixx="1" iyy="2" izz="3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="b"/>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <origin xyz="0 0 0.5" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 -1"/>
+    <limit lower="-1" upper="2" effort="3" velocity="4"/></joint>
+  <joint name="j2" type="prismatic"><parent link="a"/><child link="b"/>
+    <axis xyz="1 1 0"/><limit lower="0" upper="0.2" effort="3" velocity="4"/>
+    <mimic joint="j1" multiplier="0.5" offset="0.01"/></joint>
+  <joint name="t" type="fixed"><parent link="b"/><child link="tool"/>
+    <origin xyz="0 0 0.1"/></joint>
+  <transmission name="tr"/>
+</robot>"""
+    )
+    result = CliRunner().invoke(app, ["import-urdf", str(urdf), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    mech = cad2sim.load(tmp_path / "m", kernel="numpy")
+    assert mech.coordinates == ["q_1_2"] and "F_3_tool" in mech.frames
+    (coupling,) = mech.model.couplings
+    assert (coupling.follower, coupling.leader, coupling.ratio, coupling.offset) == (
+        "q_2_3",
+        "q_1_2",
+        0.5,
+        0.01,
+    )
+    # the axis -z about the joint frame turned by roll 90°: world +y, so q turns about -y
+    q = 0.3
+    T = mech.fk([q], frames=["F_1_2_2"])["F_1_2_2"]
+    np.testing.assert_allclose(T[:3, 2], [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(mech.limits, [[-1, 2]])
+    inertial = mech.model.inertials[2]
+    assert inertial.mass == 2
+    np.testing.assert_allclose(inertial.com, [0.1, 0, 0.5], atol=1e-12)
+    # the inertia frame: yaw 90° in the link frame, whose axes are the world's turned by roll 90°
+    R = np.array([[0, -1, 0], [0, 0, -1], [1, 0, 0]], dtype=float)
+    np.testing.assert_allclose(inertial.inertia, R @ np.diag([1, 2, 3]) @ R.T, atol=1e-12)
+    assert "transmission" in (tmp_path / "m" / "mechanism.yaml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('<!DOCTYPE r [<!ENTITY a "aaaa">]><robot name="r"><link name="&a;"/></robot>', "entities"),
+        ("<robot name='r'><link name='a'/><link name='b'/></robot>", "one root link"),
+        ("<robot name='r'><link name='a'/><joint name='j' type='weird'/></robot>", "weird"),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'>"
+            "<parent link='a'/><child link='b'/></joint></robot>",
+            "floating joint",
+        ),
+        ("<robot name='r'><link", "malformed XML"),
+        ("<robot name='r'><link name='a'/></robot>", "no joint"),
+    ],
+)
+def test_bad_urdfs_are_refused_with_the_place_and_nothing_is_written(tmp_path, text, message):
+    urdf = tmp_path / "bad.urdf"
+    urdf.write_text(text)
+    result = CliRunner().invoke(app, ["import-urdf", str(urdf), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2 and message in result.output, result.output
+    assert not (tmp_path / "m").exists()
+
+
+def test_xacro_is_named_with_the_command_that_expands_it(tmp_path):
+    source = tmp_path / "robot.urdf.xacro"
+    source.write_text("<robot/>")
+    with pytest.raises(ModelError, match=r"xacro robot.urdf.xacro > robot.urdf"):
+        read_urdf(source)
+
+
+def test_a_mesh_outside_the_urdf_folder_is_refused_by_name(tmp_path):
+    secret = tmp_path / "secret.stl"
+    secret.write_text("solid x\nendsolid x\n")
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    urdf = robot / "r.urdf"
+    urdf.write_text(
+        "<robot name='r'><link name='base'/><link name='a'><visual><geometry>"
+        "<mesh filename='../secret.stl'/></geometry></visual></link><joint name='j' "
+        "type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
+    )
+    notes = import_urdf(urdf, tmp_path / "m")
+    assert any("secret.stl" in n and "refused" in n for n in notes)
