@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.drafts.urdf import import_urdf, plan
+from cad2sim.drafts.urdf import plan, write_model
 from cad2sim.errors import ModelError
 from cad2sim.export import export
 from cad2sim.io.urdf import read_urdf
@@ -42,6 +42,11 @@ SAMPLE = {
     "talos_reduced.urdf",
     "allegro_right_hand.urdf",
     "double_pendulum_continuous.urdf",
+}
+# robots of the collection that are no mechanism, and what import-urdf says
+NO_MECHANISM = {
+    "quadrotor_base.urdf": "1 link.s. and no joint",  # a floating body alone
+    "ur3.urdf": "0 link.s. and no joint",  # an empty <robot> left by xacro
 }
 ROBOTS = [p for p in collection() if os.environ.get("CAD2SIM_URDF") == "all" or p.name in SAMPLE]
 
@@ -74,7 +79,7 @@ def link_poses_in_pinocchio(
         pin.framesForwardKinematics(model, data, q)
         for frame in bodies:
             out.setdefault(frame.name, []).append(
-                data.oMf[model.getFrameId(frame.name)].homogeneous
+                data.oMf[model.getFrameId(frame.name, pin.FrameType.BODY)].homogeneous
             )
     return {name: np.array(T) for name, T in out.items()}
 
@@ -88,7 +93,11 @@ def configurations(mech: cad2sim.Mechanism, n: int, rng: np.random.Generator) ->
 @pytest.mark.parametrize("urdf", ROBOTS, ids=[p.name for p in ROBOTS])
 def test_every_link_agrees_with_pinocchio_before_and_after_the_round_trip(urdf, tmp_path):
     folder = tmp_path / "model"
-    import_urdf(urdf, folder, meshes=False)
+    if urdf.name in NO_MECHANISM:
+        with pytest.raises(ModelError, match=NO_MECHANISM[urdf.name]):
+            write_model(urdf, folder, meshes=False)
+        return
+    write_model(urdf, folder, meshes=False)
     mech = cad2sim.load(folder, kernel="numpy")
     draft = plan(read_urdf(urdf), urdf.name)
     link_frames = draft.link_frames
@@ -202,5 +211,15 @@ def test_a_mesh_outside_the_urdf_folder_is_refused_by_name(tmp_path):
         "<mesh filename='../secret.stl'/></geometry></visual></link><joint name='j' "
         "type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
     )
-    notes = import_urdf(urdf, tmp_path / "m")
+    notes = write_model(urdf, tmp_path / "m")
     assert any("secret.stl" in n and "refused" in n for n in notes)
+
+
+def test_the_python_api_imports_in_memory_or_into_a_folder(tmp_path):
+    urdf = next(p for p in collection() if p.name == "panda.urdf")
+    in_memory = cad2sim.import_urdf(urdf)
+    written = cad2sim.import_urdf(urdf, tmp_path / "panda", meshes=False)
+    assert in_memory.coordinates == written.coordinates and written.model.inertials
+    q = configurations(written, 5, np.random.default_rng(1))
+    for name, T in written.fk(q).items():
+        np.testing.assert_allclose(in_memory.fk(q)[name], T, rtol=0, atol=1e-12)

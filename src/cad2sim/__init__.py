@@ -27,6 +27,7 @@ from cad2sim.errors import (
 from cad2sim.version import __version__
 
 if TYPE_CHECKING:
+    from cad2sim.drafts.urdf import import_urdf
     from cad2sim.io.spec_python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
     from cad2sim.view import Viewer
@@ -36,6 +37,7 @@ _LAZY = {
     "load": "cad2sim.mechanism",
     "MechanismSpec": "cad2sim.io.spec_python",
     "Viewer": "cad2sim.view",
+    "import_urdf": "cad2sim.drafts.urdf",
 }
 
 
@@ -71,5 +73,6 @@ __all__ = [
     "Viewer",
     "__version__",
     "build",
+    "import_urdf",
     "load",
 ]

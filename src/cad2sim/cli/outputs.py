@@ -298,10 +298,10 @@ def import_urdf_command(
     force: ForceOption = False,
 ) -> None:
     """Import a URDF robot as a model folder (frames.csv, mechanism.yaml, dynamics, meshes)."""
-    from cad2sim.drafts.urdf import import_urdf
+    from cad2sim.drafts.urdf import write_model
 
     with err.status(f"reading {urdf.name}"):
-        notes = _run(lambda: import_urdf(urdf, output, force, tuple(package_dir or ()), meshes))
+        notes = _run(lambda: write_model(urdf, output, force, tuple(package_dir or ()), meshes))
     _drafted(notes, output)
 
 

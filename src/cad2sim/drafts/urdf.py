@@ -29,10 +29,11 @@ from cad2sim.io import files
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.dynamics import inertia_problem
 from cad2sim.io.urdf import UrdfJoint, UrdfRobot, Visual, read_urdf
+from cad2sim.mechanism import Mechanism, load
 from cad2sim.staging import install, staged
 from cad2sim.text import inert, shown_name
 from cad2sim.transforms import Array, from_rt, z_onto
-from cad2sim.validation import load_model
+from cad2sim.validation import build_model, load_model
 
 if TYPE_CHECKING:
     import trimesh
@@ -54,6 +55,30 @@ class Draft:
 
 
 def import_urdf(
+    path: str | Path,
+    folder: str | Path | None = None,
+    *,
+    package_dirs: tuple[Path, ...] = (),
+    meshes: bool = True,
+    force: bool = False,
+) -> Mechanism:
+    """The Mechanism of the URDF robot at ``path``: with ``folder``, its model folder written
+    there (frames, spec, dynamics, meshes) and loaded; without, built in memory (kinematics,
+    limits and names; no inertials or meshes).
+
+    Raises:
+        ModelError: the file cannot be read, or holds a joint a model folder cannot express.
+    """
+    if folder is not None:
+        write_model(Path(path), Path(folder), force, package_dirs, meshes)
+        return load(folder)
+    draft = plan(read_urdf(Path(path)), Path(path).name)
+    spec = yaml.safe_load("\n".join(draft.spec))
+    spec.pop("draft", None)
+    return Mechanism(build_model(spec, draft.frames))
+
+
+def write_model(
     path: Path,
     folder: Path,
     force: bool = False,
