@@ -8,32 +8,19 @@ The default run samples the collection (arms, a quadruped, a humanoid, a hand, m
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+pytest.importorskip("pinocchio")
+
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.drafts.urdf import plan, write_model
+from cad2sim.drafts.urdf import write_model
 from cad2sim.errors import ModelError
-from cad2sim.export import export
 from cad2sim.io.urdf import read_urdf
-
-pin = pytest.importorskip("pinocchio")
-
-
-def collection() -> list[Path]:
-    """Every URDF of example-robot-data."""
-    import site
-
-    for base in site.getsitepackages():
-        root = Path(base) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if root.is_dir():
-            return sorted(root.glob("*/*/*.urdf"))
-    return []
-
+from robot_collection import NO_MECHANISM, collection, configurations, round_trip
 
 SAMPLE = {
     "ur5_robot.urdf",
@@ -42,52 +29,9 @@ SAMPLE = {
     "talos_reduced.urdf",
     "allegro_right_hand.urdf",
     "double_pendulum_continuous.urdf",
-}
-# robots of the collection that are no mechanism, and what import-urdf says
-NO_MECHANISM = {
-    "quadrotor_base.urdf": "1 link.s. and no joint",  # a floating body alone
-    "ur3.urdf": "0 link.s. and no joint",  # an empty <robot> left by xacro
+    "quadrotor_base.urdf",
 }
 ROBOTS = [p for p in collection() if os.environ.get("CAD2SIM_URDF") == "all" or p.name in SAMPLE]
-
-
-def link_poses_in_pinocchio(
-    urdf: Path, mech: cad2sim.Mechanism, full: np.ndarray, names: dict[str, str]
-) -> dict:
-    """Every body frame of ``urdf`` in pinocchio at the joint values of cad2sim's ``full``
-    configurations (a continuous joint as its cos and sin), by link name; ``names``: the
-    model's joint name -> the URDF's."""
-    model = pin.buildModelFromUrdf(str(urdf))
-    data = model.createData()
-    value = {}
-    for joint in mech.model.joints:
-        for variable in joint.variables:
-            value[names.get(joint.name, joint.name)] = mech.variables.index(variable.name)
-    out: dict[str, list[np.ndarray]] = {}
-    bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
-    for row in full:
-        q = pin.neutral(model)
-        for k in range(1, model.njoints):
-            name, joint = model.names[k], model.joints[k]
-            if name not in value:
-                continue
-            x = row[value[name]]
-            if joint.nq == 2:
-                q[joint.idx_q : joint.idx_q + 2] = np.cos(x), np.sin(x)
-            else:
-                q[joint.idx_q] = x
-        pin.framesForwardKinematics(model, data, q)
-        for frame in bodies:
-            out.setdefault(frame.name, []).append(
-                data.oMf[model.getFrameId(frame.name, pin.FrameType.BODY)].homogeneous
-            )
-    return {name: np.array(T) for name, T in out.items()}
-
-
-def configurations(mech: cad2sim.Mechanism, n: int, rng: np.random.Generator) -> np.ndarray:
-    lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
-    upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
-    return rng.uniform(lower, upper, size=(n, mech.dof))
 
 
 @pytest.mark.parametrize("urdf", ROBOTS, ids=[p.name for p in ROBOTS])
@@ -98,27 +42,8 @@ def test_every_link_agrees_with_pinocchio_before_and_after_the_round_trip(urdf, 
             write_model(urdf, folder, meshes=False)
         return
     write_model(urdf, folder, meshes=False)
-    mech = cad2sim.load(folder, kernel="numpy")
-    draft = plan(read_urdf(urdf), urdf.name)
-    link_frames = draft.link_frames
-    key_of = {f"{j.key[0]}-{j.key[1]}": j.name for j in mech.model.joints}
-    original = {key_of[key]: name for name, key in draft.joint_keys.items()}
-    Q = configurations(mech, 200, np.random.default_rng(0))
-    full = mech.solve(Q)
-    expected = link_poses_in_pinocchio(urdf, mech, full, original)
-    poses = mech.fk(Q)
-    for link, frame in link_frames.items():
-        got = np.broadcast_to(np.eye(4), (len(Q), 4, 4)) if frame == "F_world" else poses[frame]
-        np.testing.assert_allclose(got, expected[link], rtol=0, atol=1e-10, err_msg=link)
-    # the round trip: cad2sim's own URDF of the model, in pinocchio, at the same configurations
-    exported = export(mech, "urdf", tmp_path / "out").main["urdf"]
-    again = link_poses_in_pinocchio(exported, mech, full, {})
-    names = {f.name: f for f in mech.model.frames}
-    for link, frame in link_frames.items():
-        if frame == "F_world" or frame not in again:
-            continue
-        assert frame in names
-        np.testing.assert_allclose(again[frame], expected[link], rtol=0, atol=1e-10, err_msg=link)
+    direct, through_export = round_trip(urdf, folder)
+    assert direct < 1e-10 and through_export < 1e-10
 
 
 def test_the_sample_is_in_the_collection():

@@ -51,6 +51,7 @@ class Draft:
     meshes: dict[str, list[tuple[Visual, Array]]]  # link name -> visuals with their world pose
     link_frames: dict[str, str]  # URDF link -> the model frame at its pose
     joint_keys: dict[str, str]  # URDF joint -> the model's joint (``i-j``)
+    link_names: dict[str, str]  # URDF link -> the model's link name
     notes: list[str] = field(default_factory=list)
 
 
@@ -286,7 +287,7 @@ def plan(robot: UrdfRobot, label: str) -> Draft:
     ]
     if decide:
         notes.append(f"{len(decide)} things the file holds are listed in the spec's draft: section")
-    return Draft(spec, frames, dynamics, meshes, link_frames, joint_keys, notes)
+    return Draft(spec, frames, dynamics, meshes, link_frames, joint_keys, link_name, notes)
 
 
 def _is_frame(robot: UrdfRobot, joint: UrdfJoint, children: dict[str, list[UrdfJoint]]) -> bool:
