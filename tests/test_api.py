@@ -24,6 +24,7 @@ def test_public_names():
             "Viewer",
             "__version__",
             "build",
+            "import_mjcf",
             "import_urdf",
             "load",
         ]

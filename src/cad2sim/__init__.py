@@ -27,6 +27,7 @@ from cad2sim.errors import (
 from cad2sim.version import __version__
 
 if TYPE_CHECKING:
+    from cad2sim.drafts.mjcf import import_mjcf
     from cad2sim.drafts.urdf import import_urdf
     from cad2sim.io.spec_python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
@@ -38,6 +39,7 @@ _LAZY = {
     "MechanismSpec": "cad2sim.io.spec_python",
     "Viewer": "cad2sim.view",
     "import_urdf": "cad2sim.drafts.urdf",
+    "import_mjcf": "cad2sim.drafts.mjcf",
 }
 
 
@@ -73,6 +75,7 @@ __all__ = [
     "Viewer",
     "__version__",
     "build",
+    "import_mjcf",
     "import_urdf",
     "load",
 ]

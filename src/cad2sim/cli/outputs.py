@@ -305,6 +305,23 @@ def import_urdf_command(
     _drafted(notes, output)
 
 
+@app.command("import-mjcf")
+def import_mjcf_command(
+    mjcf: Annotated[Path, typer.Argument(metavar="MODEL.xml", help="A MuJoCo MJCF file.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
+    meshes: Annotated[
+        bool, typer.Option("--meshes/--no-meshes", help="Write the geoms as meshes (default).")
+    ] = True,
+    force: ForceOption = False,
+) -> None:
+    """Import a MuJoCo model as a model folder (frames.csv, mechanism.yaml, dynamics, meshes)."""
+    from cad2sim.drafts.mjcf import write_mjcf_model
+
+    with err.status(f"reading {mjcf.name}"):
+        notes = _run(lambda: write_mjcf_model(mjcf, output, force, meshes))
+    _drafted(notes, output)
+
+
 @app.command("import-freecad")
 def import_freecad_command(
     assembly: Annotated[

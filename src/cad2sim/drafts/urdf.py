@@ -16,43 +16,27 @@ from __future__ import annotations
 
 import io
 from collections import deque
-from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import yaml
 
-from cad2sim.drafts.writing import comment, draft_section, entry, write_frames, yaml_line
-from cad2sim.errors import Cad2SimError, ModelError, Problem
+from cad2sim.drafts.robot import Draft, MeshMaker, robot_spec, write_draft
+from cad2sim.errors import ModelError, Problem
 from cad2sim.io import files
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.dynamics import inertia_problem
 from cad2sim.io.urdf import UrdfJoint, UrdfRobot, Visual, read_urdf
 from cad2sim.mechanism import Mechanism, load
-from cad2sim.staging import install, staged
 from cad2sim.text import inert, shown_name
 from cad2sim.transforms import Array, from_rt, z_onto
-from cad2sim.validation import build_model, load_model
+from cad2sim.validation import build_model
 
 if TYPE_CHECKING:
     import trimesh
 
 MASSLESS = 1e-9  # kg: below this a link carries no mass (a frame's link)
-
-
-@dataclass
-class Draft:
-    """A URDF's model folder, before it is written (SI)."""
-
-    spec: list[str]
-    frames: dict[str, Array]
-    dynamics: dict[str, dict[str, object]]
-    meshes: dict[str, list[tuple[Visual, Array]]]  # link name -> visuals with their world pose
-    link_frames: dict[str, str]  # URDF link -> the model frame at its pose
-    joint_keys: dict[str, str]  # URDF joint -> the model's joint (``i-j``)
-    link_names: dict[str, str]  # URDF link -> the model's link name
-    notes: list[str] = field(default_factory=list)
 
 
 def import_urdf(
@@ -73,10 +57,8 @@ def import_urdf(
     if folder is not None:
         write_model(Path(path), Path(folder), force, package_dirs, meshes)
         return load(folder)
-    draft = plan(read_urdf(Path(path)), Path(path).name)
-    spec = yaml.safe_load("\n".join(draft.spec))
-    spec.pop("draft", None)
-    return Mechanism(build_model(spec, draft.frames))
+    spec, frames = plan(read_urdf(Path(path)), Path(path).name).in_memory()
+    return Mechanism(build_model(spec, frames))
 
 
 def write_model(
@@ -92,32 +74,16 @@ def write_model(
         ModelError: the file cannot be read, or holds a joint a model folder cannot express.
     """
     path = Path(path)
-    draft = plan(read_urdf(path), path.name)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    with staged(folder.parent, ".cad2sim-import-") as staging:
-        write_frames(staging / "frames.csv", draft.frames)  # in m, the spec's unit
-        (staging / "mechanism.yaml").write_text("\n".join(draft.spec) + "\n")
-        if draft.dynamics:
-            (staging / "dynamics.yaml").write_text(
-                "# Mass properties from the URDF's <inertial>: kg, m, kg*m^2; COM and inertia\n"
-                "# about it in the model's axes at the zero pose.\n"
-                + yaml.safe_dump(draft.dynamics, sort_keys=False, default_flow_style=None)
-            )
-        if meshes:
-            _write_meshes(staging / "meshes", draft, path, package_dirs)
-        try:
-            load_model(staging)
-        except ModelError as error:
-            raise Cad2SimError(
-                f"{path.name}: its model folder would fail check, so nothing was written: "
-                f"{'; '.join(map(str, error.problems))}"
-            ) from None
-        install(staging, folder, force)
+    draft = plan(read_urdf(path), path.name, path, package_dirs)
+    write_draft(draft, folder, force, path.name, meshes)
     return draft.notes
 
 
-def plan(robot: UrdfRobot, label: str) -> Draft:
-    """The model folder of ``robot``: spec lines, frames (m), dynamics, meshes to write."""
+def plan(
+    robot: UrdfRobot, label: str, urdf: Path | None = None, package_dirs: tuple[Path, ...] = ()
+) -> Draft:
+    """The model folder of ``robot``: spec lines, frames (m), dynamics, and (given the file
+    ``urdf`` its meshes are found from) the shapes to write."""
     problems = [
         Problem(
             label,
@@ -205,7 +171,7 @@ def plan(robot: UrdfRobot, label: str) -> Draft:
         body["name"] = joint_names[joint.name]
         joint_keys[joint.name] = f"{i}-{j}"
         renamed = "" if joint_names[joint.name] == joint.name else f" {joint.name!r}"
-        joints.append(entry(f"{i}-{j}", body) + comment(f"URDF {joint.type} joint{renamed}"))
+        joints.append((i, j, body, f"URDF {joint.type} joint{renamed}"))
     for name in frame_links:
         joint = entering[name]
         frames[f"F_{number[joint.parent]}_{frame_suffix(name, 'frame')}"] = world[name]
@@ -222,7 +188,8 @@ def plan(robot: UrdfRobot, label: str) -> Draft:
             | ({"offset": offset} if offset else {})
         )
     dynamics = {}
-    meshes: dict[str, list[tuple[Visual, Array]]] = {}
+    meshes: dict[str, list[MeshMaker]] = {}
+    notes: list[str] = []
     collision_only = []
     for name in order:
         link = robot.links[name]
@@ -249,8 +216,11 @@ def plan(robot: UrdfRobot, label: str) -> Draft:
                     float(I[1, 2]),
                 ],
             }
-        if link.visuals:
-            meshes[link_name[name]] = [(v, world[name] @ v.origin) for v in link.visuals]
+        if link.visuals and urdf is not None:
+            meshes[link_name[name]] = [
+                partial(_placed, v, world[name] @ v.origin, urdf, package_dirs, notes)
+                for v in link.visuals
+            ]
         elif link.collisions:
             collision_only.append(name)
     if collision_only:
@@ -267,21 +237,15 @@ def plan(robot: UrdfRobot, label: str) -> Draft:
         decide[f"urdf {kind[1:-1]}"] = (
             f"{count} {kind} element(s) not imported: no place in a model folder"
         )
-    spec = [
-        f"# Imported by cad2sim import-urdf from {inert(label)} (robot {inert(robot.name)}).",
-        "# Links numbered along the tree; each joint's frame pair at its origin, z along its",
-        "# axis; SI units as the URDF writes them.",
-        yaml_line("name", identifier(robot.name)),
-        yaml_line("units", {"length": "m", "angle": "rad", "mass": "kg"}),
-        "links:",
-        *(entry(number[n], link_name[n]) for n in order),
-    ]
-    if joints:
-        spec += ["joints:", *joints]
-    if couplings:
-        spec += ["couplings:", *(f"  - {yaml_line('c', c)[3:]}" for c in couplings)]
-    spec += draft_section(decide)
-    notes = [
+    spec = robot_spec(
+        f"Imported by cad2sim import-urdf from {label} (robot {robot.name}).",
+        identifier(robot.name),
+        [link_name[n] for n in order],
+        joints,
+        couplings,
+        decide,
+    )
+    notes[:0] = [
         f"{label}: {len(order)} links, {len(order) - 1} joints, {len(frame_links)} frames of "
         f"interest, {len(couplings)} mimic couplings"
     ]
@@ -316,21 +280,14 @@ def _mimic_root(robot: UrdfRobot, joint: UrdfJoint) -> tuple[str, float, float]:
     return leader, factor, offset
 
 
-def _write_meshes(folder: Path, draft: Draft, urdf: Path, package_dirs: tuple[Path, ...]) -> None:
-    """One STL per link with visuals, in model coordinates; a mesh that cannot be found or read
-    is a note naming it (the link keeps its inertial, without a picture)."""
-    import trimesh
-
-    folder.mkdir()
-    for link, visuals in draft.meshes.items():
-        parts = []
-        for visual, pose in visuals:
-            shape = _shape(visual, urdf, package_dirs, draft.notes)
-            if shape is not None:
-                shape.apply_transform(pose)
-                parts.append(shape)
-        if parts:
-            trimesh.util.concatenate(parts).export(folder / f"{link}.stl")
+def _placed(
+    visual: Visual, pose: Array, urdf: Path, package_dirs: tuple[Path, ...], notes: list[str]
+) -> trimesh.Trimesh | None:
+    """A visual's shape at ``pose`` (model coordinates), or None and a note saying why."""
+    shape = _shape(visual, urdf, package_dirs, notes)
+    if shape is not None:
+        shape.apply_transform(pose)
+    return shape
 
 
 def _shape(
@@ -347,21 +304,21 @@ def _shape(
         return trimesh.creation.icosphere(radius=visual.size[0])
     found = resolve(visual.filename, urdf, package_dirs)
     if isinstance(found, str):
-        notes.append(f"mesh {shown_name(visual.filename)} not imported: {found}")
+        notes.append(f"mesh {_label(visual.filename)} not imported: {found}")
         return None
     try:
         data = files.read_bytes(found)
     except files.UnreadableFileError as error:
-        notes.append(f"mesh {shown_name(visual.filename)} not imported: {error}")
+        notes.append(f"mesh {_label(visual.filename)} not imported: {error}")
         return None
     try:
         mesh = trimesh.load(io.BytesIO(data), file_type=found.suffix[1:].lower(), force="mesh")
     except Exception as error:  # a stranger's mesh: any reader failure is a note, not a crash
         why = inert(f"{type(error).__name__}: {error}")[:160]
-        notes.append(f"mesh {shown_name(visual.filename)} not imported: {why}")
+        notes.append(f"mesh {_label(visual.filename)} not imported: {why}")
         return None
     if not isinstance(mesh, trimesh.Trimesh) or mesh.is_empty:
-        notes.append(f"mesh {shown_name(visual.filename)} not imported: no triangles")
+        notes.append(f"mesh {_label(visual.filename)} not imported: no triangles")
         return None
     mesh.apply_scale(visual.scale)
     return mesh
@@ -391,3 +348,9 @@ def resolve(filename: str, urdf: Path, package_dirs: tuple[Path, ...]) -> Path |
     if not any(candidate.is_relative_to(root) for root in allowed):
         return "outside the URDF's folder and the package folders: refused"
     return candidate if candidate.is_file() else "no such file"
+
+
+def _label(filename: str) -> str:
+    """A mesh reference as a note shows it: its end, where the file's own name is."""
+    text = inert(filename)
+    return text if len(text) <= 100 else "..." + text[-97:]

@@ -1,0 +1,86 @@
+"""import-mjcf on MuJoCo models nobody here wrote (dm_control's suite, Apache-2.0, copied in
+tests/data/mjcf): every body's pose agrees with MuJoCo's own kinematics at random
+configurations, and the inertials are MuJoCo's compiled ones."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+mujoco = pytest.importorskip("mujoco")
+
+import cad2sim  # noqa: E402
+from cad2sim.cli import app  # noqa: E402
+from cad2sim.drafts.mjcf import plan_mjcf, write_mjcf_model  # noqa: E402
+
+SUITE = Path(__file__).parent / "data" / "mjcf" / "dm_control_suite"
+MODELS = sorted(p for p in SUITE.glob("*.xml"))
+
+
+def body_poses_in_mujoco(path: Path, mech: cad2sim.Mechanism, full: np.ndarray, keys) -> dict:
+    """Every body's world pose in MuJoCo with each imported joint at qpos0 + cad2sim's value."""
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    column = {}
+    for joint in mech.model.joints:
+        for variable in joint.variables:
+            column[f"{joint.key[0]}-{joint.key[1]}"] = mech.variables.index(variable.name)
+    out: dict[str, list[np.ndarray]] = {}
+    for row in full:
+        data.qpos[:] = model.qpos0
+        for name, key in keys.items():
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            data.qpos[model.jnt_qposadr[j]] += row[column[key]]
+        mujoco.mj_kinematics(model, data)
+        for b in range(model.nbody):
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = data.xmat[b].reshape(3, 3), data.xpos[b]
+            out.setdefault(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b), []).append(T)
+    return {name: np.array(T) for name, T in out.items()}
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
+def test_every_body_agrees_with_mujoco(path, tmp_path):
+    write_mjcf_model(path, tmp_path / "m", meshes=False)
+    mech = cad2sim.load(tmp_path / "m", kernel="numpy")
+    draft = plan_mjcf(path)
+    lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
+    upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
+    Q = np.random.default_rng(0).uniform(lower, upper, size=(100, mech.dof))
+    full = mech.solve(Q)
+    expected = body_poses_in_mujoco(path, mech, full, draft.joint_keys)
+    poses = mech.fk(Q)
+    for body, frame in draft.link_frames.items():
+        got = np.broadcast_to(np.eye(4), (len(Q), 4, 4)) if frame == "F_world" else poses[frame]
+        np.testing.assert_allclose(got, expected[body], rtol=0, atol=1e-9, err_msg=body)
+    model = mujoco.MjModel.from_xml_path(str(path))
+    total = sum(i.mass for i in mech.model.inertials.values())
+    assert total == pytest.approx(float(model.body_mass.sum()), rel=1e-12)
+
+
+def test_the_cli_writes_meshes_and_names_what_it_left(tmp_path):
+    result = CliRunner().invoke(
+        app, ["import-mjcf", str(SUITE / "cheetah.xml"), "-o", str(tmp_path / "c")]
+    )
+    assert result.exit_code == 0, result.output
+    assert len(list((tmp_path / "c" / "meshes").glob("*.stl"))) >= 7
+    spec = (tmp_path / "c" / "mechanism.yaml").read_text()
+    assert "6 actuator element(s) not imported" in spec
+    mech = cad2sim.import_mjcf(SUITE / "cheetah.xml")
+    assert mech.dof == 9  # rootx, rootz, rooty and six leg hinges: a body with three joints
+
+
+def test_a_free_joint_is_welded_and_said(tmp_path):
+    draft = plan_mjcf(SUITE / "humanoid.xml")
+    assert any("free joint" in line for line in draft.spec)
+
+
+def test_what_mujoco_cannot_read_is_a_located_error(tmp_path):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body><joint type='nope'/></body></worldbody></mujoco>")
+    result = CliRunner().invoke(app, ["import-mjcf", str(bad), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2 and "MuJoCo cannot read it" in result.output, result.output
+    assert not (tmp_path / "m").exists()
