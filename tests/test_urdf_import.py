@@ -148,3 +148,24 @@ def test_the_python_api_imports_in_memory_or_into_a_folder(tmp_path):
     q = configurations(written, 5, np.random.default_rng(1))
     for name, T in written.fk(q).items():
         np.testing.assert_allclose(in_memory.fk(q)[name], T, rtol=0, atol=1e-12)
+
+
+def test_deep_nesting_a_device_and_a_fifo_as_meshes_end_in_notes_not_hangs(tmp_path):
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    (robot / "zero.stl").symlink_to("/dev/zero")
+    os.mkfifo(robot / "pipe.stl")
+    deep = "<extra>" * 10_000 + "</extra>" * 10_000
+    urdf = robot / "r.urdf"
+    meshes = "".join(
+        f"<visual><geometry><mesh filename='{name}'/></geometry></visual>"
+        for name in ("zero.stl", "pipe.stl")
+    )
+    urdf.write_text(
+        f"<robot name='r'>{deep}<link name='base'/><link name='a'>{meshes}</link>"
+        "<joint name='j' type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
+    )
+    notes = write_model(urdf, tmp_path / "m")
+    assert any("zero.stl" in n and "refused" in n for n in notes)
+    assert any("pipe.stl" in n and "FIFO" in n for n in notes)
+    assert "extra" in (tmp_path / "m" / "mechanism.yaml").read_text()

@@ -347,7 +347,7 @@ def resolve(filename: str, urdf: Path, package_dirs: tuple[Path, ...]) -> Path |
     allowed = [base, *(d.resolve() for d in package_dirs)]
     if not any(candidate.is_relative_to(root) for root in allowed):
         return "outside the URDF's folder and the package folders: refused"
-    return candidate if candidate.is_file() else "no such file"
+    return candidate if candidate.exists() else "no such file"  # io.files says what else it is
 
 
 def _label(filename: str) -> str:
