@@ -84,3 +84,49 @@ def test_what_mujoco_cannot_read_is_a_located_error(tmp_path):
     result = CliRunner().invoke(app, ["import-mjcf", str(bad), "-o", str(tmp_path / "m")])
     assert result.exit_code == 2 and "MuJoCo cannot read it" in result.output, result.output
     assert not (tmp_path / "m").exists()
+
+
+LOOPED = ["fourbar", "slider_crank", "palletizer", "platform_3rrr", "rssr", "v4_engine"]
+
+
+@pytest.mark.parametrize("example", LOOPED)
+def test_connect_equalities_close_loops_that_mujoco_finds_closed(example, tmp_path):
+    """cad2sim's MJCF export of a looped example, imported back: its connects become cut
+    joints of substructures cad2sim solves; at every solution MuJoCo's own connect constraints
+    hold (anchor gaps) and every body is where MuJoCo's kinematics puts it."""
+    from cad2sim.export import export
+    from conftest import EXAMPLES
+
+    original = cad2sim.load(EXAMPLES / example, kernel="numpy")
+    xml = export(original, "mjcf", tmp_path / "x").main["mjcf"]
+    write_mjcf_model(xml, tmp_path / "m", meshes=False)
+    mech = cad2sim.load(tmp_path / "m", kernel="numpy")
+    assert mech.model.substructures, "the connects became loops"
+    Q = mech.sample(50, np.random.default_rng(0))
+    full = mech.solve(Q)
+    draft = plan_mjcf(xml)
+    expected = body_poses_in_mujoco(xml, mech, full, draft.joint_keys)
+    poses = mech.fk(Q)
+    for body, frame in draft.link_frames.items():
+        got = np.broadcast_to(np.eye(4), (len(Q), 4, 4)) if frame == "F_world" else poses[frame]
+        np.testing.assert_allclose(got, expected[body], rtol=0, atol=1e-9, err_msg=body)
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    data = mujoco.MjData(model)
+    column = {
+        f"{j.key[0]}-{j.key[1]}": mech.variables.index(v.name)
+        for j in mech.model.joints
+        for v in j.variables
+    }
+    worst = 0.0
+    for row in full:
+        data.qpos[:] = model.qpos0
+        for name, key in draft.joint_keys.items():
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            data.qpos[model.jnt_qposadr[j]] += row[column[key]]
+        mujoco.mj_kinematics(model, data)
+        for e in range(model.neq):
+            b1, b2 = model.eq_obj1id[e], model.eq_obj2id[e]
+            p1 = data.xpos[b1] + data.xmat[b1].reshape(3, 3) @ model.eq_data[e, :3]
+            p2 = data.xpos[b2] + data.xmat[b2].reshape(3, 3) @ model.eq_data[e, 3:6]
+            worst = max(worst, float(np.linalg.norm(p1 - p2)))
+    assert worst < 1e-9, f"MuJoCo's connect anchors {worst:.1e} m apart"

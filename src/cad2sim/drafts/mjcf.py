@@ -17,8 +17,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import yaml
 
+from cad2sim.drafts.loop_inputs import propose_inputs
 from cad2sim.drafts.robot import Draft, robot_spec, write_draft
+from cad2sim.drafts.writing import yaml_line
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io import files
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
@@ -201,23 +204,20 @@ def plan_mjcf(path: Path) -> Draft:
         geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b]
         if geoms:
             meshes[link] = [partial(_geom_mesh, model, data, g) for g in geoms]
+    tree, subs, cut_count = _connect_loops(model, data, number, joints, frames, decide)
     for what, count in (
-        ("equality", model.neq),
+        ("equality", model.neq - cut_count),
         ("tendon", model.ntendon),
         ("actuator", model.nu),
     ):
-        if count:
+        if count > 0:
             decide[f"mjcf {what}"] = (
                 f"{count} {what} element(s) not imported: no place in a model folder"
             )
-    spec = robot_spec(
-        f"Imported by cad2sim import-mjcf from {path.name}, at MuJoCo's reference pose.",
-        identifier(path.stem),
-        names,
-        joints,
-        [],
-        decide,
-    )
+    title = f"Imported by cad2sim import-mjcf from {path.name}, at MuJoCo's reference pose."
+    spec = robot_spec(title, identifier(path.stem), names, joints, [], {})
+    loops = _loop_lines(spec, frames, tree, subs, decide)
+    spec = robot_spec(title, identifier(path.stem), names, joints, [], decide, loops)
     notes = [
         f"{path.name}: {len(links)} links ({model.nbody - 1} bodies), {len(joint_keys)} joints, "
         f"{model.nsite} sites as frames of interest"
@@ -262,3 +262,124 @@ def _geom_mesh(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> trimesh.Tr
         return None
     shape.apply_transform(from_rt(data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]))
     return shape
+
+
+def _connect_loops(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    number: dict[int, int],
+    joints: list[tuple[int, int, dict[str, object], str]],
+    frames: dict[str, Array],
+    decide: dict[str, str],
+) -> tuple[list[str], list[dict], int]:
+    """``<equality><connect>`` between two bodies as cut joints closing loops, the inverse of
+    the MJCF exporter's rule: one connect a spherical joint at its anchor, two on the same pair
+    a revolute joint about the line through them.  Loops sharing tree joints are one
+    substructure, solved by ``auto``; its inputs are the actuated joints where MuJoCo actuates
+    as many as the loop's mobility, else proposed by the loop's rank.  Returns the spec lines
+    the tree's joints, the substructures, and how many equalities became joints."""
+    import mujoco
+
+    pairs: dict[tuple[int, int], list[tuple[str, np.ndarray]]] = {}
+    for e in range(model.neq):
+        if model.eq_type[e] != mujoco.mjtEq.mjEQ_CONNECT or not model.eq_active0[e]:
+            continue
+        if int(model.eq_objtype[e]) != mujoco.mjtObj.mjOBJ_BODY:
+            continue
+        b1, b2 = int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
+        anchor = data.xpos[b1] + data.xmat[b1].reshape(3, 3) @ model.eq_data[e, :3]
+        i, j = sorted((number[b1], number[b2]))
+        label = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_EQUALITY, e) or f"connect{e}"
+        pairs.setdefault((i, j), []).append((label, anchor))
+    tree = {(i, j) for i, j, _, _ in joints}
+    parent = {j: i for i, j in tree}
+    cuts = []
+    for (i, j), anchors in pairs.items():
+        if (i, j) in tree or i == j or len(anchors) > 2:
+            decide[f"mjcf equality {anchors[0][0]}"] = (
+                f"{len(anchors)} connect(s) between links {i} and {j}: not imported as a joint"
+            )
+            continue
+        if len(anchors) == 1:
+            frame, kind = from_rt(np.eye(3), anchors[0][1]), "spherical"
+        else:
+            axis = anchors[1][1] - anchors[0][1]
+            frame, kind = from_rt(z_onto(axis), anchors[0][1]), "revolute"
+        frames[f"F_{i}_{j}_{i}"] = frames[f"F_{i}_{j}_{j}"] = frame
+        joints.append(
+            (
+                i,
+                j,
+                {"type": kind, "name": identifier(anchors[0][0])},
+                f"MJCF connect x{len(anchors)}",
+            )
+        )
+        cuts.append(((i, j), len(anchors)))
+    if not cuts:
+        return [], [], 0
+
+    def path(link: int) -> list[tuple[int, int]]:
+        out = []
+        while link in parent:
+            out.append((parent[link], link))
+            link = parent[link]
+        return out
+
+    groups: list[tuple[set[tuple[int, int]], list[tuple[int, int]]]] = []
+    for (i, j), _ in cuts:
+        a, b = path(i), path(j)
+        shared = set(a) & set(b)
+        loop = (set(a) | set(b)) - shared
+        merged = [g for g in groups if g[0] & loop]
+        for g in merged:
+            groups.remove(g)
+            loop |= g[0]
+        groups.append((loop, [c for g in merged for c in g[1]] + [(i, j)]))
+    subs = []
+    actuated = {
+        int(model.actuator_trnid[a, 0])
+        for a in range(model.nu)
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+    }
+    for n, (loop, cut) in enumerate(groups):
+        keys = sorted(loop, key=lambda k: k[1]) + cut
+        inputs = [
+            f"q_{i}_{j}"
+            for i, j, body, _ in joints
+            if (i, j) in loop
+            and body.get("type") in ("revolute", "prismatic")
+            and _joint_id(model, body.get("name")) in actuated
+        ]
+        sub = {"name": f"loop{n + 1}", "joints": [f"{i}-{j}" for i, j in keys]}
+        subs.append(sub | {"inputs": inputs, "solver": "auto"})
+    order = [f"{i}-{j}" for i, j in sorted(tree, key=lambda k: k[1])]
+    return order, subs, sum(count for _, count in cuts)
+
+
+def _loop_lines(
+    spec: list[str], frames: dict[str, Array], tree: list[str], subs: list[dict], decide: dict
+) -> list[str]:
+    """``tree:`` and ``substructures:``, each loop's inputs MuJoCo's actuated joints where they
+    are as many as its mobility, else proposed by the loop's rank (said in ``draft:``)."""
+    if not subs:
+        return []
+    draft_spec = yaml.safe_load("\n".join(spec)) | {"tree": tree, "substructures": subs}
+    draft_spec.pop("draft", None)
+    choices = propose_inputs(draft_spec, frames)
+    lines = [yaml_line("tree", tree), "substructures:"]
+    for n, sub in enumerate(subs):
+        choice = choices[sub["name"]]
+        if len(sub["inputs"]) != choice.mobility:
+            decide[f"substructures[{n}].inputs"] = (
+                f"PROPOSED {', '.join(choice.inputs)} (MuJoCo actuates "
+                f"{len(sub['inputs'])} of the loop's joints, it needs {choice.mobility})"
+            )
+            sub = sub | {"inputs": choice.inputs} | ({"idle": choice.idle} if choice.idle else {})
+        lines.append(f"  - {yaml_line('s', sub)[3:]}")
+    return lines
+
+
+def _joint_id(model: mujoco.MjModel, name: object) -> int:
+    import mujoco
+
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name)) if name else -1

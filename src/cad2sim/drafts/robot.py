@@ -50,8 +50,10 @@ def robot_spec(
     joints: Sequence[tuple[int, int, Mapping[str, object], str]],
     couplings: list[dict[str, object]],
     decide: Mapping[str, str],
+    loops: Sequence[str] = (),
 ) -> list[str]:
-    """mechanism.yaml's lines: ``links`` by number from 1, ``joints`` as (i, j, body, remark)."""
+    """mechanism.yaml's lines: ``links`` by number from 1, ``joints`` as (i, j, body, remark),
+    and ``loops`` (the ``tree:`` and ``substructures:`` lines) as given."""
     spec = [
         f"# {inert(title)}",
         "# Links numbered along the tree; each joint's frame pair at its anchor, z along its",
@@ -66,7 +68,7 @@ def robot_spec(
         spec += [entry(f"{i}-{j}", dict(body)) + comment(remark) for i, j, body, remark in joints]
     if couplings:
         spec += ["couplings:", *(f"  - {yaml_line('c', c)[3:]}" for c in couplings)]
-    return spec + draft_section(decide)
+    return [*spec, *loops, *draft_section(decide)]
 
 
 def write_draft(draft: Draft, folder: Path, force: bool, label: str, meshes: bool) -> None:
