@@ -25,6 +25,7 @@ def test_public_names():
             "__version__",
             "build",
             "import_mjcf",
+            "import_sdf",
             "import_urdf",
             "load",
         ]

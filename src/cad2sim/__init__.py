@@ -28,6 +28,7 @@ from cad2sim.version import __version__
 
 if TYPE_CHECKING:
     from cad2sim.drafts.mjcf import import_mjcf
+    from cad2sim.drafts.sdf import import_sdf
     from cad2sim.drafts.urdf import import_urdf
     from cad2sim.io.spec_python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
@@ -40,6 +41,7 @@ _LAZY = {
     "Viewer": "cad2sim.view",
     "import_urdf": "cad2sim.drafts.urdf",
     "import_mjcf": "cad2sim.drafts.mjcf",
+    "import_sdf": "cad2sim.drafts.sdf",
 }
 
 
@@ -76,6 +78,7 @@ __all__ = [
     "__version__",
     "build",
     "import_mjcf",
+    "import_sdf",
     "import_urdf",
     "load",
 ]

@@ -322,6 +322,20 @@ def import_mjcf_command(
     _drafted(notes, output)
 
 
+@app.command("import-sdf")
+def import_sdf_command(
+    sdf: Annotated[Path, typer.Argument(metavar="MODEL.sdf", help="An SDFormat file.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model folder to write.")],
+    force: ForceOption = False,
+) -> None:
+    """Import an SDFormat model as a model folder (frames.csv, mechanism.yaml, dynamics)."""
+    from cad2sim.drafts.sdf import write_sdf_model
+
+    with err.status(f"reading {sdf.name}"):
+        notes = _run(lambda: write_sdf_model(sdf, output, force))
+    _drafted(notes, output)
+
+
 @app.command("import-freecad")
 def import_freecad_command(
     assembly: Annotated[

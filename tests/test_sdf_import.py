@@ -1,0 +1,66 @@
+"""import-sdf: the SDFormat export of every tree example read back by Drake into a model folder,
+every body where Drake's kinematics puts it at random configurations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+pytest.importorskip("pydrake")
+
+import cad2sim
+from cad2sim.cli import app
+from cad2sim.drafts.sdf import parsed, plan_sdf, write_sdf_model
+from cad2sim.export import export
+from conftest import EXAMPLES
+
+TREES = ["planar_2r", "scara", "arm_6r", "arm_7dof", "screw_jack", "gear_rack", "camera_rig"]
+
+
+@pytest.mark.parametrize("example", TREES)
+def test_every_body_agrees_with_drake(example, tmp_path):
+    from pydrake.multibody.tree import BodyIndex
+
+    original = cad2sim.load(EXAMPLES / example, kernel="numpy")
+    sdf = export(original, "sdf", tmp_path / "x").main["sdf"]
+    write_sdf_model(sdf, tmp_path / "m")
+    mech = cad2sim.load(tmp_path / "m", kernel="numpy")
+    draft = plan_sdf(sdf)
+    plant, context = parsed(sdf)
+    lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
+    upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
+    Q = np.random.default_rng(0).uniform(lower, upper, size=(30, mech.dof))
+    full = mech.solve(Q)
+    poses = mech.fk(Q)
+    column = {
+        f"{j.key[0]}-{j.key[1]}": mech.variables.index(v.name)
+        for j in mech.model.joints
+        for v in j.variables
+    }
+    by_name = {}
+    for b in range(1, plant.num_bodies()):
+        body = plant.get_body(BodyIndex(b))
+        by_name[body.name()] = body
+    for n, row in enumerate(full):
+        q = plant.GetPositions(context).copy()
+        for name, key in draft.joint_keys.items():
+            joint = plant.GetJointByName(name)
+            q[joint.position_start()] = row[column[key]]
+        plant.SetPositions(context, q)
+        for body_name, frame in draft.link_frames.items():
+            if frame == "F_world":
+                continue
+            expected = plant.EvalBodyPoseInWorld(context, by_name[body_name]).GetAsMatrix4()
+            np.testing.assert_allclose(poses[frame][n], expected, rtol=0, atol=1e-9)
+    # SDFormat holds no couplings and splits a screw into two joints: more coordinates, each
+    # one of Drake's
+    assert mech.dof == len(draft.joint_keys) >= original.dof
+
+
+def test_the_command_and_a_file_drake_cannot_read(tmp_path):
+    bad = tmp_path / "bad.sdf"
+    bad.write_text("<sdf version='1.9'><model name='m'><link name='a'><pose>x</pose></link>")
+    result = CliRunner().invoke(app, ["import-sdf", str(bad), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2 and "Drake cannot read it" in result.output, result.output
+    assert not (tmp_path / "m").exists()
