@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import yaml
 
 from cad2sim.drafts.writing import comment, draft_section, entry, write_frames, yaml_line
@@ -106,5 +107,8 @@ def _write_meshes(folder: Path, draft: Draft) -> None:
     folder.mkdir()
     for link, makers in draft.meshes.items():
         parts = [shape for make in makers if (shape := make()) is not None]
-        if parts:
-            trimesh.util.concatenate(parts).export(folder / f"{link}.stl")
+        if parts:  # stacked as they are: merging vertices costs seconds and changes nothing
+            offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+            vertices = np.vstack([p.vertices for p in parts])
+            faces = np.vstack([p.faces + offset for p, offset in zip(parts, offsets, strict=True)])
+            trimesh.Trimesh(vertices, faces, process=False).export(folder / f"{link}.stl")

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import io
 from collections import deque
-from functools import partial
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -306,21 +306,34 @@ def _shape(
     if isinstance(found, str):
         notes.append(f"mesh {_label(visual.filename)} not imported: {found}")
         return None
-    try:
-        data = files.read_bytes(found)
-    except files.UnreadableFileError as error:
-        notes.append(f"mesh {_label(visual.filename)} not imported: {error}")
+    status = found.stat()
+    loaded = _mesh_file(found, status.st_mtime_ns, status.st_size)
+    if isinstance(loaded, str):
+        notes.append(f"mesh {_label(visual.filename)} not imported: {loaded}")
         return None
-    try:
-        mesh = trimesh.load(io.BytesIO(data), file_type=found.suffix[1:].lower(), force="mesh")
-    except Exception as error:  # a stranger's mesh: any reader failure is a note, not a crash
-        why = inert(f"{type(error).__name__}: {error}")[:160]
-        notes.append(f"mesh {_label(visual.filename)} not imported: {why}")
-        return None
-    if not isinstance(mesh, trimesh.Trimesh) or mesh.is_empty:
-        notes.append(f"mesh {_label(visual.filename)} not imported: no triangles")
-        return None
+    mesh = loaded.copy()
     mesh.apply_scale(visual.scale)
+    return mesh
+
+
+@lru_cache(maxsize=256)
+def _mesh_file(path: Path, mtime: int, size: int) -> trimesh.Trimesh | str:
+    """The mesh in ``path``, read once however many links share it (a quadruped's four legs),
+    or why it cannot be read (a stranger's mesh: any reader failure is a reason, not a crash);
+    ``mtime`` and ``size`` key the cache, so a changed file is read again."""
+    import trimesh
+
+    try:
+        data = files.read_bytes(path)
+    except files.UnreadableFileError as error:
+        return str(error)
+    try:
+        kind = path.suffix[1:].lower()
+        mesh = trimesh.load(io.BytesIO(data), file_type=kind, force="mesh", process=False)
+    except Exception as error:
+        return inert(f"{type(error).__name__}: {error}")[:160]
+    if not isinstance(mesh, trimesh.Trimesh) or mesh.is_empty:
+        return "no triangles"
     return mesh
 
 
