@@ -24,22 +24,44 @@ def body_poses_in_mujoco(path: Path, mech: cad2sim.Mechanism, full: np.ndarray, 
     """Every body's world pose in MuJoCo with each imported joint at qpos0 + cad2sim's value."""
     model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
-    column = {}
-    for joint in mech.model.joints:
-        for variable in joint.variables:
-            column[f"{joint.key[0]}-{joint.key[1]}"] = mech.variables.index(variable.name)
+    columns = {
+        f"{joint.key[0]}-{joint.key[1]}": [mech.variables.index(v.name) for v in joint.variables]
+        for joint in mech.model.joints
+    }
     out: dict[str, list[np.ndarray]] = {}
     for row in full:
-        data.qpos[:] = model.qpos0
-        for name, key in keys.items():
-            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            data.qpos[model.jnt_qposadr[j]] += row[column[key]]
+        set_qpos(model, data, row, keys, columns)
         mujoco.mj_kinematics(model, data)
         for b in range(model.nbody):
             T = np.eye(4)
             T[:3, :3], T[:3, 3] = data.xmat[b].reshape(3, 3), data.xpos[b]
             out.setdefault(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b), []).append(T)
     return {name: np.array(T) for name, T in out.items()}
+
+
+def set_qpos(model, data, row, keys, columns) -> None:
+    """MuJoCo's qpos for cad2sim's full configuration ``row``: a hinge or slide at qpos0 plus
+    its variable, a ball's quaternion from its three (Rz·Ry·Rx in the body's axes)."""
+    data.qpos[:] = model.qpos0
+    for name, key in keys.items():
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        adr, values = model.jnt_qposadr[j], row[columns[key]]
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
+            a, b, c = values
+            R = axis(2, a) @ axis(1, b) @ axis(0, c)
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, R.ravel())
+            data.qpos[adr : adr + 4] = quat
+        else:
+            data.qpos[adr] += values[0]
+
+
+def axis(k: int, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][k]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
 
 
 @pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
@@ -112,17 +134,13 @@ def test_connect_equalities_close_loops_that_mujoco_finds_closed(example, tmp_pa
         np.testing.assert_allclose(got, expected[body], rtol=0, atol=1e-9, err_msg=body)
     model = mujoco.MjModel.from_xml_path(str(xml))
     data = mujoco.MjData(model)
-    column = {
-        f"{j.key[0]}-{j.key[1]}": mech.variables.index(v.name)
+    columns = {
+        f"{j.key[0]}-{j.key[1]}": [mech.variables.index(v.name) for v in j.variables]
         for j in mech.model.joints
-        for v in j.variables
     }
     worst = 0.0
     for row in full:
-        data.qpos[:] = model.qpos0
-        for name, key in draft.joint_keys.items():
-            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            data.qpos[model.jnt_qposadr[j]] += row[column[key]]
+        set_qpos(model, data, row, draft.joint_keys, columns)
         mujoco.mj_kinematics(model, data)
         for e in range(model.neq):
             b1, b2 = model.eq_obj1id[e], model.eq_obj2id[e]
@@ -130,3 +148,33 @@ def test_connect_equalities_close_loops_that_mujoco_finds_closed(example, tmp_pa
             p2 = data.xpos[b2] + data.xmat[b2].reshape(3, 3) @ model.eq_data[e, 3:6]
             worst = max(worst, float(np.linalg.norm(p1 - p2)))
     assert worst < 1e-9, f"MuJoCo's connect anchors {worst:.1e} m apart"
+
+
+BALLS = """<mujoco><worldbody><body name="upper" pos="0 0 1" euler="0 30 0">
+  <joint name="shoulder" type="ball" pos="0 0 0.1"/>
+  <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02"/>
+  <body name="lower" pos="0.3 0 0"><joint name="elbow" type="hinge" axis="0 1 1"/>
+    <joint name="wrist" type="ball" range="0 40"/>
+    <geom type="box" size="0.1 0.02 0.02"/><site name="tip" pos="0.1 0 0"/></body>
+</body></worldbody></mujoco>"""
+
+
+def test_ball_joints_are_spherical_joints_with_mujocos_rotation(tmp_path):
+    path = tmp_path / "balls.xml"
+    path.write_text(BALLS)
+    write_mjcf_model(path, tmp_path / "m", meshes=False)
+    mech = cad2sim.load(tmp_path / "m", kernel="numpy")
+    assert [j.type for j in mech.model.joints if j.variables] == [
+        "spherical",
+        "revolute",
+        "spherical",
+    ]
+    draft = plan_mjcf(path)
+    Q = np.random.default_rng(2).uniform(-2, 2, size=(40, mech.dof))
+    full = mech.solve(Q)
+    expected = body_poses_in_mujoco(path, mech, full, draft.joint_keys)
+    poses = mech.fk(Q)
+    for body, frame in draft.link_frames.items():
+        if frame != "F_world":
+            np.testing.assert_allclose(poses[frame], expected[body], rtol=0, atol=1e-9)
+    assert "cone limit (40 deg)" in (tmp_path / "m" / "mechanism.yaml").read_text()

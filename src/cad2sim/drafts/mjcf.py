@@ -6,8 +6,9 @@ the model MuJoCo simulates.  At its reference pose (``qpos0``) every body become
 with several joints becomes a chain of massless links, one per joint, as MuJoCo composes them;
 each hinge or slide gets its frame pair at its anchor, z along its axis, its variable MuJoCo's
 ``qpos - qpos0``; a body without joints is welded (a fixed joint); sites become frames of interest.
-What a model folder cannot hold (a free joint's six freedoms, ball joints' quaternions,
-equality constraints, tendons, actuators' gains) is listed in the spec's ``draft:`` section.
+A ball joint is a spherical joint (cad2sim's Rz·Ry·Rx in the body's axes: MuJoCo's quaternion
+is that rotation).  What a model folder cannot hold (a free joint's six freedoms, a ball's cone
+limit, weld equalities, tendons, actuators' gains) is listed in the spec's ``draft:`` section.
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ if TYPE_CHECKING:
     import trimesh
 
 FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3  # mjtJoint
-KIND = {SLIDE: "prismatic", HINGE: "revolute"}
+KIND = {SLIDE: "prismatic", HINGE: "revolute", BALL: "spherical"}
+TAG = {SLIDE: "slide", HINGE: "hinge", BALL: "ball"}
 INSTALL = "pip install mujoco (or 'cad2sim[verify]')"
 
 
@@ -121,12 +123,7 @@ def plan_mjcf(path: Path) -> Draft:
         moving = [j for j in own if model.jnt_type[j] in KIND]
         for j in own:
             if model.jnt_type[j] not in KIND:
-                what = (
-                    "free joint: welded at its pose"
-                    if model.jnt_type[j] == FREE
-                    else ("ball joint: welded (its quaternion has no place in a model folder)")
-                )
-                decide[f"joints.{shown_name(joint_name[j])}"] = what
+                decide[f"joints.{shown_name(joint_name[j])}"] = "free joint: welded at its pose"
         if not moving:
             k = len(links) + 1
             links.append((body_name[b], b))
@@ -141,22 +138,25 @@ def plan_mjcf(path: Path) -> Draft:
             links.append(
                 (body_name[b] if last else f"{body_name[b]}_{joint_name[j]}", b if last else None)
             )
-            axis_world = data.xaxis[j]
-            R = pose[b][:3, :3] @ z_onto(model.jnt_axis[j])
-            frame = from_rt(R, data.xanchor[j])
-            assert np.allclose(frame[:3, 2], axis_world, atol=1e-9)
+            kind = int(model.jnt_type[j])
+            # a ball turns the body about its anchor in the body's axes: Rz·Ry·Rx there
+            turn = np.eye(3) if kind == BALL else z_onto(model.jnt_axis[j])
+            frame = from_rt(pose[b][:3, :3] @ turn, data.xanchor[j])
             frames[f"F_{parent}_{k}_{parent}"] = frames[f"F_{parent}_{k}_{k}"] = frame
-            body: dict[str, object] = {"type": KIND[int(model.jnt_type[j])]}
-            if model.jnt_limited[j]:
+            body: dict[str, object] = {"type": KIND[kind]}
+            if model.jnt_limited[j] and kind == BALL:
+                decide[f"joints.{shown_name(joint_name[j])}"] = (
+                    f"a ball joint's cone limit ({np.degrees(model.jnt_range[j][1]):.6g} deg) "
+                    "has no place in a model folder: not imported"
+                )
+            elif model.jnt_limited[j]:
                 q0 = float(model.qpos0[model.jnt_qposadr[j]])
                 body["limits"] = [
                     float(model.jnt_range[j][0]) - q0,
                     float(model.jnt_range[j][1]) - q0,
                 ]
             body["name"] = joint_name[j]
-            joints.append(
-                (parent, k, body, f"MJCF {'hinge' if model.jnt_type[j] == HINGE else 'slide'}")
-            )
+            joints.append((parent, k, body, f"MJCF {TAG[kind]}"))
             joint_keys[joint_name[j]] = f"{parent}-{k}"
             parent = k
         number[b] = parent
