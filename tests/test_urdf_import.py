@@ -125,7 +125,7 @@ def test_xacro_is_named_with_the_command_that_expands_it(tmp_path):
         read_urdf(source)
 
 
-def test_a_mesh_outside_the_urdf_folder_is_refused_by_name(tmp_path):
+def test_a_mesh_outside_the_urdf_folder_is_refused_by_name_and_nothing_written(tmp_path):
     secret = tmp_path / "secret.stl"
     secret.write_text("solid x\nendsolid x\n")
     robot = tmp_path / "robot"
@@ -136,8 +136,9 @@ def test_a_mesh_outside_the_urdf_folder_is_refused_by_name(tmp_path):
         "<mesh filename='../secret.stl'/></geometry></visual></link><joint name='j' "
         "type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
     )
-    notes = write_model(urdf, tmp_path / "m")
-    assert any("secret.stl" in n and "refused" in n for n in notes)
+    with pytest.raises(ModelError, match=r"link a mesh \.\./secret\.stl: outside"):
+        write_model(urdf, tmp_path / "m")
+    assert not (tmp_path / "m").exists()
 
 
 def test_the_python_api_imports_in_memory_or_into_a_folder(tmp_path):
@@ -150,7 +151,7 @@ def test_the_python_api_imports_in_memory_or_into_a_folder(tmp_path):
         np.testing.assert_allclose(in_memory.fk(q)[name], T, rtol=0, atol=1e-12)
 
 
-def test_deep_nesting_a_device_and_a_fifo_as_meshes_end_in_notes_not_hangs(tmp_path):
+def test_a_device_and_a_fifo_as_meshes_are_refused_at_once_and_deep_nesting_is_read(tmp_path):
     robot = tmp_path / "robot"
     robot.mkdir()
     (robot / "zero.stl").symlink_to("/dev/zero")
@@ -165,7 +166,11 @@ def test_deep_nesting_a_device_and_a_fifo_as_meshes_end_in_notes_not_hangs(tmp_p
         f"<robot name='r'>{deep}<link name='base'/><link name='a'>{meshes}</link>"
         "<joint name='j' type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
     )
-    notes = write_model(urdf, tmp_path / "m")
-    assert any("zero.stl" in n and "refused" in n for n in notes)
-    assert any("pipe.stl" in n and "FIFO" in n for n in notes)
+    result = CliRunner().invoke(app, ["import-urdf", str(urdf), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2, result.output
+    assert "zero.stl: outside" in result.output and "pipe.stl: is a FIFO" in result.output
+    assert not (tmp_path / "m").exists()
+    box = "<visual><geometry><box size='0.1 0.1 0.1'/></geometry></visual>"
+    urdf.write_text(urdf.read_text().replace(meshes, box))  # the nesting alone: read, listed
+    write_model(urdf, tmp_path / "m")
     assert "extra" in (tmp_path / "m" / "mechanism.yaml").read_text()

@@ -133,6 +133,17 @@ def plan(
                 queue.append(joint.child)
     if len(order) + len(frame_links) != len(robot.links):
         raise ModelError([Problem(label, "", "its joints do not connect every link (a cycle)")])
+    if len(order) == 1:
+        raise ModelError(
+            [
+                Problem(
+                    label,
+                    "",
+                    "has no link beyond its root but frames (massless, shapeless "
+                    "leaves): no mechanism",
+                )
+            ]
+        )
     names = unique([identifier(n) for n in order])
     number = {link: k for k, link in enumerate(order, start=1)}
     link_name = dict(zip(order, names, strict=True))
@@ -188,6 +199,7 @@ def plan(
             | ({"offset": offset} if offset else {})
         )
     dynamics = {}
+    hostile: list[Problem] = []  # mesh references that leave the robot's folders, or devices
     meshes: dict[str, list[MeshMaker]] = {}
     notes: list[str] = []
     collision_only = []
@@ -217,12 +229,15 @@ def plan(
                 ],
             }
         if link.visuals and urdf is not None:
+            hostile += _hostile_meshes(link.visuals, urdf, package_dirs, label, name)
             meshes[link_name[name]] = [
                 partial(_placed, v, world[name] @ v.origin, urdf, package_dirs, notes)
                 for v in link.visuals
             ]
         elif link.collisions:
             collision_only.append(name)
+    if hostile:
+        raise ModelError(hostile)
     if collision_only:
         decide["meshes"] = (
             f"{len(collision_only)} links have collision geometry only "
@@ -278,6 +293,28 @@ def _mimic_root(robot: UrdfRobot, joint: UrdfJoint) -> tuple[str, float, float]:
         next_leader, f, o = by_name[leader].mimic  # type: ignore[misc]
         leader, factor, offset = next_leader, factor * f, factor * o + offset
     return leader, factor, offset
+
+
+def _hostile_meshes(
+    visuals: list[Visual], urdf: Path, package_dirs: tuple[Path, ...], label: str, link: str
+) -> list[Problem]:
+    """The mesh references of a link that a stranger's file must not make cad2sim read: out of
+    the URDF's and the packages' folders (``../``, symlinks, absolute paths), or not a regular
+    file (a FIFO, /dev/zero).  A reference that is merely missing is a note, not one of these."""
+    out = []
+    for visual in visuals:
+        if visual.kind != "mesh":
+            continue
+        where = f"link {shown_name(link)} mesh {_label(visual.filename)}"
+        found = resolve(visual.filename, urdf, package_dirs)
+        if isinstance(found, str):
+            if "refused" in found:
+                out.append(Problem(label, where, found))
+            continue
+        refusal = files.problem(found)
+        if refusal is not None and found.exists():
+            out.append(Problem(label, where, refusal))
+    return out
 
 
 def _placed(
@@ -339,28 +376,32 @@ def _mesh_file(path: Path, mtime: int, size: int) -> trimesh.Trimesh | str:
 
 def resolve(filename: str, urdf: Path, package_dirs: tuple[Path, ...]) -> Path | str:
     """The file a URDF mesh reference names: ``package://pkg/...`` in a ``--package-dir`` or
-    an ancestor folder named ``pkg`` (or holding it), ``file://`` or a path beside the URDF;
-    the resolved file must lie inside the package (or the URDF's folder).  A string says why
-    there is none."""
+    an ancestor folder named ``pkg`` (or holding it), ``file://`` or a path beside the URDF.
+    A string says why there is none: missing (a note), or — for a file that is there — one that
+    leaves the package (or the URDF's and the packages' folders) through ``../``, a symlink or
+    an absolute path: refused."""
     base = urdf.resolve().parent
+    refused = "outside the URDF's folder and the package folders: refused"
     if filename.startswith("package://"):
         package, _, rest = filename[len("package://") :].partition("/")
         roots = [d / package for d in package_dirs] + [d for d in package_dirs if d.name == package]
         for ancestor in (base, *base.parents):
             roots += [ancestor] if ancestor.name == package else [ancestor / package]
         for root in roots:
-            candidate = (root / rest).resolve()
-            if candidate.is_file() and candidate.is_relative_to(root.resolve()):
-                return candidate
+            raw = root / rest
+            if not raw.exists():
+                continue
+            candidate = raw.resolve()
+            return candidate if candidate.is_relative_to(root.resolve()) else refused
         return f"package {shown_name(package)} not found (give its folder with --package-dir)"
-    candidate = (
-        Path(filename[len("file://") :]) if filename.startswith("file://") else base / filename
-    )
-    candidate = candidate.resolve()
+    raw = Path(filename[len("file://") :]) if filename.startswith("file://") else base / filename
+    if not raw.exists():
+        return "no such file"
+    candidate = raw.resolve()
     allowed = [base, *(d.resolve() for d in package_dirs)]
     if not any(candidate.is_relative_to(root) for root in allowed):
-        return "outside the URDF's folder and the package folders: refused"
-    return candidate if candidate.exists() else "no such file"  # io.files says what else it is
+        return refused
+    return candidate  # io.files says whether it is a regular file
 
 
 def _label(filename: str) -> str:
