@@ -15,6 +15,7 @@ import numpy as np
 from cad2sim.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
 from cad2sim.kinematics.assembly import ON_FAILURE, OnFailure
 from cad2sim.kinematics.backend import FAILED, OUTSIDE, Backend
+from cad2sim.kinematics.dynamics import GRAVITY, Dynamics
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.model_kinematics import Kinematics
@@ -259,6 +260,95 @@ class Mechanism:
         J = self.kinematics.jacobian(Q, frame)
         self._numpy_seconds += time.perf_counter() - start
         return J[0] if single else J
+
+    def mass_matrix(self, q: Array | Iterable[float]) -> Array:
+        """Joint-space mass matrix (dof, dof), or (N, dof, dof), SI (kg, kg m, kg m²): the
+        kinetic energy is ½ q̇ᵀ M q̇ in the coordinates, couplings included.
+
+        Raises:
+            InputError: ``q`` has the wrong shape.
+            Cad2SimError: the model has closed loops (their dynamics are not built yet).
+        """
+        Q, single = self._batch(q)
+        M = self._dynamics.mass_matrix(Q)
+        return M[0] if single else M
+
+    def inverse_dynamics(
+        self,
+        q: Array | Iterable[float],
+        qd: Array | Iterable[float],
+        qdd: Array | Iterable[float],
+        g: Array | Iterable[float] = GRAVITY,
+    ) -> Array:
+        """Generalized forces (dof,) or (N, dof) — N m for revolute, N for prismatic
+        coordinates — that move the mechanism with velocities ``qd`` and accelerations ``qdd``
+        at ``q``, against gravity ``g`` (m/s², world axes; default 9.81 down the model's z).
+
+        Raises:
+            InputError: ``q``, ``qd``, ``qdd`` or ``g`` has the wrong shape.
+            Cad2SimError: the model has closed loops (their dynamics are not built yet).
+        """
+        Q, single = self._batch(q)
+        Qd, Qdd = self._same_shape(Q, qd, "qd"), self._same_shape(Q, qdd, "qdd")
+        tau = self._dynamics.inverse_dynamics(Q, Qd, Qdd, self._gravity(g))
+        return tau[0] if single else tau
+
+    def gravity(self, q: Array | Iterable[float], g: Array | Iterable[float] = GRAVITY) -> Array:
+        """The generalized forces that hold the mechanism still at ``q`` against ``g``."""
+        Q, single = self._batch(q)
+        zero = np.zeros_like(Q)
+        tau = self._dynamics.inverse_dynamics(Q, zero, zero, self._gravity(g))
+        return tau[0] if single else tau
+
+    def bias(
+        self,
+        q: Array | Iterable[float],
+        qd: Array | Iterable[float],
+        g: Array | Iterable[float] = GRAVITY,
+    ) -> Array:
+        """Coriolis, centrifugal and gravity forces at ``q``, ``qd``: τ with no acceleration."""
+        Q, single = self._batch(q)
+        Qd = self._same_shape(Q, qd, "qd")
+        tau = self._dynamics.inverse_dynamics(Q, Qd, np.zeros_like(Q), self._gravity(g))
+        return tau[0] if single else tau
+
+    def forward_dynamics(
+        self,
+        q: Array | Iterable[float],
+        qd: Array | Iterable[float],
+        tau: Array | Iterable[float],
+        g: Array | Iterable[float] = GRAVITY,
+    ) -> Array:
+        """Accelerations (dof,) or (N, dof) the generalized forces ``tau`` give at ``q``, ``qd``:
+        M⁻¹ (τ − bias)."""
+        Q, single = self._batch(q)
+        Qd, T = self._same_shape(Q, qd, "qd"), self._same_shape(Q, tau, "tau")
+        M = self._dynamics.mass_matrix(Q)
+        rhs = T - self._dynamics.inverse_dynamics(Q, Qd, np.zeros_like(Q), self._gravity(g))
+        qdd = np.asarray(np.linalg.solve(M, rhs[..., None])[..., 0], dtype=float)
+        return qdd[0] if single else qdd
+
+    def _same_shape(self, Q: Array, values: Array | Iterable[float], what: str) -> Array:
+        """``values`` as a batch shaped like the coordinates ``Q``, or InputError."""
+        try:
+            V = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{what} must be numbers, found {shown(values)}") from None
+        if (V[None] if V.ndim == 1 else V).shape != Q.shape:
+            expected = Q.shape[1:] if len(Q) == 1 else Q.shape
+            raise InputError(f"{what} must have the shape of q, {expected}, found {V.shape}")
+        return V[None] if V.ndim == 1 else V
+
+    @cached_property
+    def _dynamics(self) -> Dynamics:
+        return Dynamics(self.kinematics)
+
+    @staticmethod
+    def _gravity(g: Array | Iterable[float]) -> Array:
+        vector = np.asarray(g, dtype=float)
+        if vector.shape != (3,) or not np.isfinite(vector).all():
+            raise InputError(f"g must be a finite 3-vector in m/s^2, found {shown(g)}")
+        return vector
 
     def compile(self) -> None:
         """Use the compiled kernel from now on: loaded from the user cache, or generated and

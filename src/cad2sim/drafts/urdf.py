@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 from collections import deque
+from dataclasses import replace
 from functools import lru_cache, partial
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,6 +38,7 @@ if TYPE_CHECKING:
     import trimesh
 
 MASSLESS = 1e-9  # kg: below this a link carries no mass (a frame's link)
+POINT_RADIUS = 1e-6  # m: the ball a point mass is given the inertia of
 
 
 def import_urdf(
@@ -206,6 +208,15 @@ def plan(
     for name in order:
         link = robot.links[name]
         inertial = link.inertial
+        if inertial is not None and inertial.mass > MASSLESS and not inertial.inertia.any():
+            # a point mass (a sensor's 0.1 kg): kept, with the inertia of a 1 µm ball, which
+            # every engine accepts and no dynamics notices (2/5 m r² = 4e-14 kg m² for 0.1 kg)
+            tiny = 0.4 * inertial.mass * POINT_RADIUS**2 * np.eye(3)
+            inertial = replace(inertial, inertia=tiny)
+            decide[f"dynamics.{link_name[name]}"] = (
+                f"a point mass ({inertial.mass:g} kg, zero inertia): given the inertia of a "
+                f"{POINT_RADIUS * 1e6:g} µm ball"
+            )
         problem = None if inertial is None else inertia_problem(inertial.inertia, "kg*m^2")
         if inertial is not None and inertial.mass > MASSLESS and problem:
             decide[f"dynamics.{link_name[name]}"] = (

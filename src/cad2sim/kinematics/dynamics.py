@@ -1,0 +1,167 @@
+"""Rigid-body dynamics of a model's spanning tree, batched, in world coordinates (numpy).
+
+Every joint variable v has a spatial twist S_v = (v_O, ω) in world axes at the world origin
+(:func:`cad2sim.kinematics.tree.walk` records it), and every link b a spatial inertia M_b about
+the world origin (from its mass, COM and inertia about the COM, carried with the link).  With
+J_b the twists of the variables on b's path (zero for the others):
+
+- mass matrix (composite rigid body, as a sum):  M = Σ_b J_bᵀ M_b J_b;
+- inverse dynamics (recursive Newton–Euler):  V_b = J_b q̇,  A_b = a_0 + Σ_{v on b's path}
+  (Ṡ_v q̇_v + S_v q̈_v) with Ṡ_v = (the velocity of the frame carrying v's axis) ×ₘ S_v,
+  F_b = M_b A_b + V_b ×_f M_b V_b,  τ_v = S_vᵀ Σ_{b below v} F_b; gravity enters as the base
+  accelerating by −g (a_0 = (−g, 0)).
+
+All in world axes at the origin, so no frame changes between links: the backward pass is a sum
+over each subtree.  Couplings (gears, racks) map the full variables to the coordinates through
+the constant dependence matrix G: M_q = Gᵀ M G, τ_q = Gᵀ τ(G q̇, G q̈).  Closed loops need the
+derivative of their dependence matrix, not built yet: they are refused by name.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cad2sim.errors import Cad2SimError
+from cad2sim.kinematics.jacobian import dependence
+from cad2sim.kinematics.model_kinematics import Kinematics
+from cad2sim.kinematics.tree import tree_steps, walk
+from cad2sim.model.graph import BASE, body_pose
+from cad2sim.transforms import Array
+
+GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2 along the model's z unless given
+
+
+class Dynamics:
+    """Mass matrix, inverse and forward dynamics of a model without closed loops, SI."""
+
+    def __init__(self, kinematics: Kinematics):
+        model = kinematics.model
+        if model.substructures:
+            raise Cad2SimError(
+                f"{model.name}: dynamics through closed loops (substructure "
+                f"{model.substructures[0].name}) are not built yet; the spanning tree's are"
+            )
+        self.kinematics = kinematics
+        column = {v.name: n for n, v in enumerate(model.variables)}
+        self.steps = tree_steps(model, model.tree, column)
+        self.links = [step.child for step in self.steps]
+        nv, nl = len(model.variables), len(self.links)
+        slot = {link: k for k, link in enumerate(self.links)}
+        # path[b, v]: v moves link b; before[v, u]: u is earlier than v on v's path
+        self.path = np.zeros((nl, nv), dtype=bool)
+        self.before = np.zeros((nv, nv), dtype=bool)
+        order: dict[int, list[int]] = {BASE: []}
+        for step in self.steps:
+            own: list[int] = []
+            for motion in step.motions:
+                v = step.columns.start + motion.variable
+                if v not in own:
+                    own.append(v)
+            chain = order[step.parent]
+            for k, v in enumerate(own):
+                self.before[v, chain + own[:k]] = True
+            order[step.child] = chain + own
+            self.path[slot[step.child], order[step.child]] = True
+        zero = {link.index: body_pose(model, link.index) for link in model.links}
+        self.inertial = np.zeros((nl, 10))  # mass, COM (3) and inertia (6) in the body frame
+        for link, k in slot.items():
+            inertial = model.inertials.get(link)
+            if inertial is None:
+                continue
+            R, p = zero[link][:3, :3], zero[link][:3, 3]
+            com = R.T @ (np.asarray(inertial.com) - p)
+            I = R.T @ np.asarray(inertial.inertia) @ R
+            self.inertial[k] = [inertial.mass, *com, *I[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]]
+        self.base_mass = model.inertials.get(BASE)  # held by the world: no dynamics
+
+    def mass_matrix(self, Q: Array) -> Array:
+        """(N, dof, dof) mass matrix in the coordinates ``Q`` (N, dof): Gᵀ M G."""
+        full = self.kinematics.solve(Q)
+        G = dependence(self.kinematics.assembly, full)
+        return np.einsum("nvi,nvw,nwj->nij", G, self.mass_matrix_full(full), G)
+
+    def inverse_dynamics(self, Q: Array, Qd: Array, Qdd: Array, gravity: Array) -> Array:
+        """(N, dof) generalized forces of the coordinates: Gᵀ τ(q, G q̇, G q̈) (G constant:
+        couplings are linear)."""
+        full = self.kinematics.solve(Q)
+        G = dependence(self.kinematics.assembly, full)
+        velocity = np.einsum("nvi,ni->nv", G, Qd)
+        acceleration = np.einsum("nvi,ni->nv", G, Qdd)
+        tau = self.inverse_dynamics_full(full, velocity, acceleration, gravity)
+        return np.einsum("nvi,nv->ni", G, tau)
+
+    def mass_matrix_full(self, full: Array) -> Array:
+        """(N, variables, variables) mass matrix of the tree at full configurations."""
+        S, Mb = self._twists_and_inertias(full)
+        J = S[:, None] * self.path[None, :, :, None]  # (N, links, variables, 6)
+        return np.einsum("nbvi,nbij,nbwj->nvw", J, Mb, J)
+
+    def inverse_dynamics_full(
+        self, full: Array, velocity: Array, acceleration: Array, gravity: Array = GRAVITY
+    ) -> Array:
+        """(N, variables) generalized forces of the tree for full q, q̇, q̈ (N, variables)."""
+        S, Mb = self._twists_and_inertias(full)
+        V = np.einsum("bv,nvi,nv->nbi", self.path, S, velocity)
+        carrier = np.einsum("vu,nui,nu->nvi", self.before, S, velocity)
+        S_dot = motion_cross(carrier, S)
+        a0 = np.concatenate([-np.asarray(gravity, dtype=float), np.zeros(3)])
+        A = a0 + np.einsum(
+            "bv,nvi->nbi", self.path, S_dot * velocity[..., None] + S * acceleration[..., None]
+        )
+        momentum = np.einsum("nbij,nbj->nbi", Mb, V)
+        F = np.einsum("nbij,nbj->nbi", Mb, A) + force_cross(V, momentum)
+        return np.einsum("nvi,bv,nbi->nv", S, self.path, F)
+
+    def _twists_and_inertias(self, full: Array) -> tuple[Array, Array]:
+        """Every variable's twist (N, variables, 6) and every link's spatial inertia about the
+        world origin in world axes (N, links, 6, 6), rows (v, ω) as the twists."""
+        n, nv = full.shape[0], full.shape[1]
+        twists = np.zeros((nv, 6, n))
+        poses = walk(self.steps, full, BASE, twists)
+        S = twists.transpose(2, 0, 1)
+        P = np.stack([poses[link] for link in self.links])  # (links, 3, 4, N)
+        R = P[:, :, :3].transpose(3, 0, 1, 2)  # (N, links, 3, 3)
+        p = P[:, :, 3].transpose(2, 0, 1)  # (N, links, 3)
+        mass = self.inertial[:, 0]
+        com = np.einsum("nbij,bj->nbi", R, self.inertial[:, 1:4]) + p
+        i = self.inertial[:, 4:]
+        local = np.stack(
+            [
+                np.stack([i[:, 0], i[:, 3], i[:, 4]], -1),
+                np.stack([i[:, 3], i[:, 1], i[:, 5]], -1),
+                np.stack([i[:, 4], i[:, 5], i[:, 2]], -1),
+            ],
+            -2,
+        )
+        I = np.einsum("nbij,bjk,nblk->nbil", R, local, R)
+        C = skew(com)
+        m = mass[None, :, None, None]
+        Mb = np.zeros((n, len(self.links), 6, 6))
+        Mb[..., :3, :3] = m * np.eye(3)
+        Mb[..., :3, 3:] = -m * C
+        Mb[..., 3:, :3] = m * C
+        Mb[..., 3:, 3:] = I - m * (C @ C)
+        return S, Mb
+
+
+def skew(x: Array) -> Array:
+    """[x]× for x (..., 3)."""
+    out = np.zeros((*x.shape, 3))
+    out[..., 0, 1], out[..., 0, 2] = -x[..., 2], x[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = x[..., 2], -x[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -x[..., 1], x[..., 0]
+    return out
+
+
+def motion_cross(V: Array, S: Array) -> Array:
+    """V ×ₘ S for spatial motions (v, ω) (..., 6)."""
+    v, w = V[..., :3], V[..., 3:]
+    sv, sw = S[..., :3], S[..., 3:]
+    return np.concatenate([np.cross(w, sv) + np.cross(v, sw), np.cross(w, sw)], axis=-1)
+
+
+def force_cross(V: Array, F: Array) -> Array:
+    """V ×_f F for a spatial motion (v, ω) and a force (f, n) at the origin (..., 6)."""
+    v, w = V[..., :3], V[..., 3:]
+    f, moment = F[..., :3], F[..., 3:]
+    return np.concatenate([np.cross(w, f), np.cross(v, f) + np.cross(w, moment)], axis=-1)

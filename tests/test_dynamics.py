@@ -1,0 +1,150 @@
+"""Dynamics of trees against pinocchio (rnea, crba) on robots nobody here wrote and on the URDF
+exports of the shipped examples, couplings through their dependence matrix, and the identities
+forward(inverse) = identity and M symmetric positive definite."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio")
+
+import cad2sim  # noqa: E402
+from cad2sim.drafts.urdf import plan, write_model  # noqa: E402
+from cad2sim.export import export  # noqa: E402
+from cad2sim.export.names import export_names  # noqa: E402
+from cad2sim.io.urdf import read_urdf  # noqa: E402
+from cad2sim.kinematics.jacobian import dependence  # noqa: E402
+from conftest import EXAMPLES  # noqa: E402
+from robot_collection import collection, configurations  # noqa: E402
+
+ROBOTS = ["panda.urdf", "ur5_robot.urdf", "solo12.urdf", "talos_reduced.urdf", "z1.urdf"]
+
+
+def relative(got: np.ndarray, expected: np.ndarray) -> float:
+    return float(np.abs(got - expected).max() / max(np.abs(expected).max(), 1e-12))
+
+
+def pinocchio_dynamics(urdf, mech, names, full, velocity, acceleration):
+    """pinocchio's rnea and crba on ``urdf`` at cad2sim's full states (variables order);
+    ``names``: the model's variable index -> the URDF's joint name."""
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    taus, masses = [], []
+    for q_full, v_full, a_full in zip(full, velocity, acceleration, strict=True):
+        q, v, a = pin.neutral(model), np.zeros(model.nv), np.zeros(model.nv)
+        index = np.zeros(model.nv, dtype=int)
+        for column, name in names.items():
+            joint = model.joints[model.getJointId(name)]
+            if joint.nq == 2:
+                q[joint.idx_q : joint.idx_q + 2] = np.cos(q_full[column]), np.sin(q_full[column])
+            else:
+                q[joint.idx_q] = q_full[column]
+            v[joint.idx_v], a[joint.idx_v] = v_full[column], a_full[column]
+            index[joint.idx_v] = column
+        tau = np.zeros(len(mech.variables))
+        tau[index] = pin.rnea(model, data, q, v, a)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        full_M = np.zeros((len(mech.variables),) * 2)
+        full_M[np.ix_(index, index)] = M
+        taus.append(tau)
+        masses.append(full_M)
+    return np.array(taus), np.array(masses)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_real_robots_inverse_dynamics_and_mass_matrix_equal_pinocchios(name, tmp_path):
+    urdf = next(p for p in collection() if p.name == name)
+    write_model(urdf, tmp_path / "m", meshes=False)
+    mech = cad2sim.load(tmp_path / "m", kernel="numpy")
+    draft = plan(read_urdf(urdf), urdf.name)
+    key_of = {f"{j.key[0]}-{j.key[1]}": j for j in mech.model.joints}
+    names = {
+        mech.variables.index(key_of[key].variables[0].name): joint
+        for joint, key in draft.joint_keys.items()
+        if key_of[key].variables
+    }
+    rng = np.random.default_rng(0)
+    Q = configurations(mech, 50, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    full = mech.solve(Q)
+    G = dependence(mech.kinematics.assembly, full)
+    velocity, acceleration = np.einsum("nvi,ni->nv", G, Qd), np.einsum("nvi,ni->nv", G, Qdd)
+    tau, M = pinocchio_dynamics(urdf, mech, names, full, velocity, acceleration)
+    assert relative(mech.inverse_dynamics(Q, Qd, Qdd), np.einsum("nvi,nv->ni", G, tau)) < 1e-10
+    assert relative(mech.mass_matrix(Q), np.einsum("nvi,nvw,nwj->nij", G, M, G)) < 1e-10
+
+
+@pytest.mark.parametrize("example", ["planar_2r", "scara", "arm_6r", "arm_7dof", "gear_rack"])
+def test_the_urdf_export_of_each_example_has_cad2sims_dynamics_in_pinocchio(example, tmp_path):
+    """The inertials cad2sim writes (parallel-axis shifts, frames, couplings as mimic joints
+    that pinocchio leaves independent: compared through G)."""
+    mech = cad2sim.load(EXAMPLES / example, kernel="numpy")
+    urdf = export(mech, "urdf", tmp_path).main["urdf"]
+    exported = export_names(mech.model).joint
+    names = {
+        mech.variables.index(j.variables[0].name): exported[j.key]
+        for j in mech.model.joints
+        if j.variables
+    }
+    rng = np.random.default_rng(1)
+    Q = mech.sample(30, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    full = mech.solve(Q)
+    G = dependence(mech.kinematics.assembly, full)
+    velocity, acceleration = np.einsum("nvi,ni->nv", G, Qd), np.einsum("nvi,ni->nv", G, Qdd)
+    tau, M = pinocchio_dynamics(urdf, mech, names, full, velocity, acceleration)
+    # the URDF holds the inertials to 12 significant digits
+    assert relative(mech.inverse_dynamics(Q, Qd, Qdd), np.einsum("nvi,nv->ni", G, tau)) < 1e-9
+    assert relative(mech.mass_matrix(Q), np.einsum("nvi,nvw,nwj->nij", G, M, G)) < 1e-9
+
+
+@pytest.mark.parametrize("example", ["arm_7dof", "gear_rack", "camera_rig", "screw_jack"])
+def test_forward_dynamics_inverts_inverse_dynamics(example):
+    mech = cad2sim.load(EXAMPLES / example, kernel="numpy")
+    rng = np.random.default_rng(2)
+    Q = mech.sample(20, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    tau = mech.inverse_dynamics(Q, Qd, Qdd)
+    assert relative(mech.forward_dynamics(Q, Qd, tau), Qdd) < 1e-10
+    M = mech.mass_matrix(Q)
+    np.testing.assert_allclose(M, np.swapaxes(M, 1, 2), rtol=0, atol=1e-12 * np.abs(M).max())
+    assert (np.linalg.eigvalsh(M) > 0).all()
+    np.testing.assert_allclose(mech.gravity(Q[0]), mech.inverse_dynamics(Q[0], 0 * Q[0], 0 * Q[0]))
+
+
+def test_gravity_is_the_gradient_of_the_potential_energy():
+    """An independent check of g(q): central differences of Σ m g·c(q), the links' COMs from FK."""
+    mech = cad2sim.load(EXAMPLES / "arm_6r", kernel="numpy")
+    g = np.array([0.3, -1.0, -9.5])
+    model = mech.model
+    entering = {j.key[1]: j.frame(j.key[1]) for j in model.joints}
+
+    def potential(q):
+        poses = mech.fk(q)
+        energy = 0.0
+        for link, inertial in model.inertials.items():
+            if link == 1:
+                continue
+            from cad2sim.model.graph import body_pose
+
+            T = poses[entering[link]] @ np.linalg.inv(body_pose(model, link))
+            c = T[:3, :3] @ np.asarray(inertial.com) + T[:3, 3]
+            energy -= inertial.mass * g @ c
+        return energy
+
+    q = mech.sample(1, np.random.default_rng(3))[0]
+    h = 1e-6
+    numeric = [(potential(q + h * e) - potential(q - h * e)) / (2 * h) for e in np.eye(mech.dof)]
+    np.testing.assert_allclose(mech.gravity(q, g), numeric, rtol=1e-6, atol=1e-6)
+
+
+def test_closed_loops_and_bad_shapes_are_refused_by_name():
+    with pytest.raises(cad2sim.Cad2SimError, match=r"closed loops .*linkage.* not built yet"):
+        cad2sim.load(EXAMPLES / "fourbar").mass_matrix([0.1])
+    mech = cad2sim.load(EXAMPLES / "planar_2r")
+    with pytest.raises(cad2sim.InputError, match="qd must have the shape of q"):
+        mech.inverse_dynamics([0, 0], [0, 0, 0], [0, 0])
+    with pytest.raises(cad2sim.InputError, match="g must be a finite 3-vector"):
+        mech.gravity([0, 0], g=[0, 0])
