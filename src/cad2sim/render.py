@@ -23,6 +23,8 @@ from cad2sim.mechanism import Mechanism
 from cad2sim.model.graph import entering_frame
 from cad2sim.transforms import Array, invert
 
+TITLE_WIDTH = 100  # characters of a picture's title line
+
 MAX_FACES = 3000  # per link: enough to recognise a part, light enough for a PDF figure
 COLORS = plt.get_cmap("tab10")
 
@@ -103,8 +105,20 @@ def draw(mech: Mechanism, q: Array, ax: Axes3D, title: str | None = None) -> Non
         title="links",
         title_fontsize=8,
     )
-    if title:
-        ax.set_title(title, fontsize=9)
+    if title:  # a humanoid's 21 coordinates in lines, not one line wider than the figure
+        ax.set_title(_wrapped(title), fontsize=9)
+
+
+def _wrapped(title: str) -> str:
+    """A title of ``a = 1 deg, b = 2 mm, ...`` in lines of at most TITLE_WIDTH characters,
+    broken between the values, never inside one."""
+    lines: list[str] = []
+    for item in title.split(", "):
+        if lines and len(lines[-1]) + 2 + len(item) <= TITLE_WIDTH:
+            lines[-1] += ", " + item
+        else:
+            lines.append(item)
+    return ",\n".join(lines)
 
 
 def _mesh_triangles(mech: Mechanism, link: int, M: Array) -> Array | None:

@@ -24,10 +24,9 @@ from cad2sim.drafts.loop_inputs import propose_inputs
 from cad2sim.drafts.robot import Draft, robot_spec, write_draft
 from cad2sim.drafts.writing import yaml_line
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io import files
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.dynamics import inertia_problem
-from cad2sim.io.urdf import DOCTYPE
+from cad2sim.io.urdf import read_markup
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.text import shown_name
 from cad2sim.transforms import Array, from_rt, z_onto
@@ -80,12 +79,7 @@ def compiled(path: Path) -> mujoco.MjModel:
         import mujoco
     except ImportError:
         raise ModelError([Problem(label, "", f"reading MJCF needs MuJoCo: {INSTALL}")]) from None
-    try:
-        data = files.read_bytes(path, files.TEXT_LIMIT)
-    except files.UnreadableFileError as error:
-        raise ModelError([Problem(label, "", str(error))]) from None
-    if DOCTYPE.search(data):
-        raise ModelError([Problem(label, "", "declares a document type or entities: refused")])
+    read_markup(path)  # a regular file, bounded, no entities: then the engine reads it
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as error:

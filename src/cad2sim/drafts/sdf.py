@@ -19,10 +19,9 @@ import numpy as np
 
 from cad2sim.drafts.robot import Draft, robot_spec, write_draft
 from cad2sim.errors import ModelError, Problem
-from cad2sim.io import files
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.dynamics import inertia_problem
-from cad2sim.io.urdf import DOCTYPE
+from cad2sim.io.urdf import read_markup
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.text import inert
 from cad2sim.transforms import Array, from_rt, z_onto
@@ -70,12 +69,7 @@ def parsed(path: Path) -> tuple[MultibodyPlant, Any]:
         from pydrake.multibody.plant import MultibodyPlant
     except ImportError:
         raise ModelError([Problem(label, "", f"reading SDFormat needs Drake: {INSTALL}")]) from None
-    try:
-        data = files.read_bytes(path, files.TEXT_LIMIT)
-    except files.UnreadableFileError as error:
-        raise ModelError([Problem(label, "", str(error))]) from None
-    if DOCTYPE.search(data):
-        raise ModelError([Problem(label, "", "declares a document type or entities: refused")])
+    read_markup(path)  # a regular file, bounded, no entities: then the engine reads it
     plant = MultibodyPlant(0.0)
     try:
         Parser(plant).AddModels(path)

@@ -94,14 +94,7 @@ def read_urdf(path: Path) -> UrdfRobot:
                 )
             ]
         )
-    try:
-        data = files.read_bytes(path, files.TEXT_LIMIT)
-    except files.UnreadableFileError as error:
-        raise ModelError([Problem(label, "", str(error))]) from None
-    if DOCTYPE.search(data[:65536]) or DOCTYPE.search(data):
-        raise ModelError(
-            [Problem(label, "", "declares a document type or entities: refused (URDF needs none)")]
-        )
+    data = read_markup(path)
     try:
         root = ET.fromstring(data)
     except ET.ParseError as error:
@@ -138,6 +131,25 @@ def read_urdf(path: Path) -> UrdfRobot:
     if reader.problems:
         raise ModelError(reader.problems)
     return robot
+
+
+def read_markup(path: Path) -> bytes:
+    """A robot description's bytes (URDF, MJCF, SDFormat): a regular file of a bounded size,
+    declaring no document type or entities (robot descriptions need none; entity expansion is
+    how an XML bomb works).
+
+    Raises:
+        ModelError: it is not such a file.
+    """
+    try:
+        data = files.read_bytes(path, files.TEXT_LIMIT)
+    except files.UnreadableFileError as error:
+        raise ModelError([Problem(path.name, "", str(error))]) from None
+    if DOCTYPE.search(data):
+        raise ModelError(
+            [Problem(path.name, "", "declares a document type or entities: refused (none needed)")]
+        )
+    return data
 
 
 class _Reader:
