@@ -148,3 +148,28 @@ def test_closed_loops_and_bad_shapes_are_refused_by_name():
         mech.inverse_dynamics([0, 0], [0, 0, 0], [0, 0])
     with pytest.raises(cad2sim.InputError, match="g must be a finite 3-vector"):
         mech.gravity([0, 0], g=[0, 0])
+
+
+def test_a_payload_adds_a_point_mass_at_its_frame():
+    """Against the point mass's own mechanics: its weight through the frame's linear Jacobian,
+    m J_vᵀ J_v in the mass matrix, and m J_vᵀ a in the torques of a motion."""
+    mech = cad2sim.load(EXAMPLES / "arm_7dof", kernel="numpy")
+    rng = np.random.default_rng(4)
+    Q = mech.sample(10, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    m, frame, g = 2.5, "F_8_tcp", np.array([0.0, 0.0, -9.81])
+    J = mech.jacobian(Q, frame)[:, :3]  # (N, 3, dof): the point's linear velocity per q̇
+    extra_M = mech.mass_matrix(Q, payload=(m, frame)) - mech.mass_matrix(Q)
+    np.testing.assert_allclose(extra_M, m * np.swapaxes(J, 1, 2) @ J, atol=1e-10)
+    extra_g = mech.gravity(Q, payload=(m, frame)) - mech.gravity(Q)
+    np.testing.assert_allclose(extra_g, -m * np.einsum("nij,i->nj", J, g), atol=1e-10)
+    # the point's acceleration: J q̈ + (J̇ q̇) with J̇ q̇ from a central difference along q̇
+    h = 1e-6
+    Jp, Jm = mech.jacobian(Q + h * Qd, frame)[:, :3], mech.jacobian(Q - h * Qd, frame)[:, :3]
+    a = np.einsum("nij,nj->ni", J, Qdd) + np.einsum("nij,nj->ni", (Jp - Jm) / (2 * h), Qd)
+    extra_tau = mech.inverse_dynamics(Q, Qd, Qdd, payload=(m, frame)) - mech.inverse_dynamics(
+        Q, Qd, Qdd
+    )
+    np.testing.assert_allclose(extra_tau, m * np.einsum("nij,ni->nj", J, a - g), atol=1e-6)
+    with pytest.raises(cad2sim.InputError, match="payload frame 'F_nope'"):
+        mech.gravity(Q[0], payload=(1.0, "F_nope"))

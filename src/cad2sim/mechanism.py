@@ -15,7 +15,7 @@ import numpy as np
 from cad2sim.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
 from cad2sim.kinematics.assembly import ON_FAILURE, OnFailure
 from cad2sim.kinematics.backend import FAILED, OUTSIDE, Backend
-from cad2sim.kinematics.dynamics import GRAVITY, Dynamics
+from cad2sim.kinematics.dynamics import GRAVITY, Dynamics, Payload
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.model_kinematics import Kinematics
@@ -261,16 +261,17 @@ class Mechanism:
         self._numpy_seconds += time.perf_counter() - start
         return J[0] if single else J
 
-    def mass_matrix(self, q: Array | Iterable[float]) -> Array:
+    def mass_matrix(self, q: Array | Iterable[float], payload: Payload = None) -> Array:
         """Joint-space mass matrix (dof, dof), or (N, dof, dof), SI (kg, kg m, kg m²): the
-        kinetic energy is ½ q̇ᵀ M q̇ in the coordinates, couplings included.
+        kinetic energy is ½ q̇ᵀ M q̇ in the coordinates, couplings included; ``payload``
+        ``(kg, frame)`` adds a point mass at a frame of interest (a tool's load).
 
         Raises:
             InputError: ``q`` has the wrong shape.
             Cad2SimError: the model has closed loops (their dynamics are not built yet).
         """
         Q, single = self._batch(q)
-        M = self._dynamics.mass_matrix(Q)
+        M = self._dynamics.mass_matrix(Q, self._payload(payload))
         return M[0] if single else M
 
     def inverse_dynamics(
@@ -279,6 +280,7 @@ class Mechanism:
         qd: Array | Iterable[float],
         qdd: Array | Iterable[float],
         g: Array | Iterable[float] = GRAVITY,
+        payload: Payload = None,
     ) -> Array:
         """Generalized forces (dof,) or (N, dof) — N m for revolute, N for prismatic
         coordinates — that move the mechanism with velocities ``qd`` and accelerations ``qdd``
@@ -290,14 +292,21 @@ class Mechanism:
         """
         Q, single = self._batch(q)
         Qd, Qdd = self._same_shape(Q, qd, "qd"), self._same_shape(Q, qdd, "qdd")
-        tau = self._dynamics.inverse_dynamics(Q, Qd, Qdd, self._gravity(g))
+        tau = self._dynamics.inverse_dynamics(Q, Qd, Qdd, self._gravity(g), self._payload(payload))
         return tau[0] if single else tau
 
-    def gravity(self, q: Array | Iterable[float], g: Array | Iterable[float] = GRAVITY) -> Array:
+    def gravity(
+        self,
+        q: Array | Iterable[float],
+        g: Array | Iterable[float] = GRAVITY,
+        payload: Payload = None,
+    ) -> Array:
         """The generalized forces that hold the mechanism still at ``q`` against ``g``."""
         Q, single = self._batch(q)
         zero = np.zeros_like(Q)
-        tau = self._dynamics.inverse_dynamics(Q, zero, zero, self._gravity(g))
+        tau = self._dynamics.inverse_dynamics(
+            Q, zero, zero, self._gravity(g), self._payload(payload)
+        )
         return tau[0] if single else tau
 
     def bias(
@@ -305,11 +314,14 @@ class Mechanism:
         q: Array | Iterable[float],
         qd: Array | Iterable[float],
         g: Array | Iterable[float] = GRAVITY,
+        payload: Payload = None,
     ) -> Array:
         """Coriolis, centrifugal and gravity forces at ``q``, ``qd``: τ with no acceleration."""
         Q, single = self._batch(q)
         Qd = self._same_shape(Q, qd, "qd")
-        tau = self._dynamics.inverse_dynamics(Q, Qd, np.zeros_like(Q), self._gravity(g))
+        tau = self._dynamics.inverse_dynamics(
+            Q, Qd, np.zeros_like(Q), self._gravity(g), self._payload(payload)
+        )
         return tau[0] if single else tau
 
     def forward_dynamics(
@@ -318,13 +330,16 @@ class Mechanism:
         qd: Array | Iterable[float],
         tau: Array | Iterable[float],
         g: Array | Iterable[float] = GRAVITY,
+        payload: Payload = None,
     ) -> Array:
         """Accelerations (dof,) or (N, dof) the generalized forces ``tau`` give at ``q``, ``qd``:
         M⁻¹ (τ − bias)."""
         Q, single = self._batch(q)
         Qd, T = self._same_shape(Q, qd, "qd"), self._same_shape(Q, tau, "tau")
-        M = self._dynamics.mass_matrix(Q)
-        rhs = T - self._dynamics.inverse_dynamics(Q, Qd, np.zeros_like(Q), self._gravity(g))
+        load = self._payload(payload)
+        M = self._dynamics.mass_matrix(Q, load)
+        zero = np.zeros_like(Q)
+        rhs = T - self._dynamics.inverse_dynamics(Q, Qd, zero, self._gravity(g), load)
         qdd = np.asarray(np.linalg.solve(M, rhs[..., None])[..., 0], dtype=float)
         return qdd[0] if single else qdd
 
@@ -342,6 +357,21 @@ class Mechanism:
     @cached_property
     def _dynamics(self) -> Dynamics:
         return Dynamics(self.kinematics)
+
+    def _payload(self, payload: Payload) -> Payload:
+        """``payload`` checked: a finite mass >= 0 kg at a frame the model has."""
+        if payload is None:
+            return None
+        try:
+            mass, frame = payload
+            mass = float(mass)
+        except (TypeError, ValueError):
+            raise InputError(f"payload must be (kg, frame), found {shown(payload)}") from None
+        if not (np.isfinite(mass) and mass >= 0):
+            raise InputError(f"payload mass must be finite and >= 0 kg, found {shown(mass)}")
+        if frame not in self.model.frame:
+            raise InputError(f"payload frame {shown(frame)} is not a frame of {self.name}")
+        return mass, frame
 
     @staticmethod
     def _gravity(g: Array | Iterable[float]) -> Array:

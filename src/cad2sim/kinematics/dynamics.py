@@ -26,9 +26,10 @@ from cad2sim.kinematics.jacobian import dependence
 from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.kinematics.tree import tree_steps, walk
 from cad2sim.model.graph import BASE, body_pose
-from cad2sim.transforms import Array
+from cad2sim.transforms import Array, invert
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2 along the model's z unless given
+Payload = tuple[float, str] | None  # (kg, frame of interest): a point mass at the frame
 
 
 class Dynamics:
@@ -74,33 +75,40 @@ class Dynamics:
             self.inertial[k] = [inertial.mass, *com, *I[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]]
         self.base_mass = model.inertials.get(BASE)  # held by the world: no dynamics
 
-    def mass_matrix(self, Q: Array) -> Array:
+    def mass_matrix(self, Q: Array, payload: Payload = None) -> Array:
         """(N, dof, dof) mass matrix in the coordinates ``Q`` (N, dof): Gᵀ M G."""
         full = self.kinematics.solve(Q)
         G = dependence(self.kinematics.assembly, full)
-        return np.einsum("nvi,nvw,nwj->nij", G, self.mass_matrix_full(full), G)
+        return np.einsum("nvi,nvw,nwj->nij", G, self.mass_matrix_full(full, payload), G)
 
-    def inverse_dynamics(self, Q: Array, Qd: Array, Qdd: Array, gravity: Array) -> Array:
+    def inverse_dynamics(
+        self, Q: Array, Qd: Array, Qdd: Array, gravity: Array, payload: Payload = None
+    ) -> Array:
         """(N, dof) generalized forces of the coordinates: Gᵀ τ(q, G q̇, G q̈) (G constant:
         couplings are linear)."""
         full = self.kinematics.solve(Q)
         G = dependence(self.kinematics.assembly, full)
         velocity = np.einsum("nvi,ni->nv", G, Qd)
         acceleration = np.einsum("nvi,ni->nv", G, Qdd)
-        tau = self.inverse_dynamics_full(full, velocity, acceleration, gravity)
+        tau = self.inverse_dynamics_full(full, velocity, acceleration, gravity, payload)
         return np.einsum("nvi,nv->ni", G, tau)
 
-    def mass_matrix_full(self, full: Array) -> Array:
+    def mass_matrix_full(self, full: Array, payload: Payload = None) -> Array:
         """(N, variables, variables) mass matrix of the tree at full configurations."""
-        S, Mb = self._twists_and_inertias(full)
+        S, Mb = self._twists_and_inertias(full, payload)
         J = S[:, None] * self.path[None, :, :, None]  # (N, links, variables, 6)
         return np.einsum("nbvi,nbij,nbwj->nvw", J, Mb, J)
 
     def inverse_dynamics_full(
-        self, full: Array, velocity: Array, acceleration: Array, gravity: Array = GRAVITY
+        self,
+        full: Array,
+        velocity: Array,
+        acceleration: Array,
+        gravity: Array = GRAVITY,
+        payload: Payload = None,
     ) -> Array:
         """(N, variables) generalized forces of the tree for full q, q̇, q̈ (N, variables)."""
-        S, Mb = self._twists_and_inertias(full)
+        S, Mb = self._twists_and_inertias(full, payload)
         V = np.einsum("bv,nvi,nv->nbi", self.path, S, velocity)
         carrier = np.einsum("vu,nui,nu->nvi", self.before, S, velocity)
         S_dot = motion_cross(carrier, S)
@@ -112,7 +120,7 @@ class Dynamics:
         F = np.einsum("nbij,nbj->nbi", Mb, A) + force_cross(V, momentum)
         return np.einsum("nvi,bv,nbi->nv", S, self.path, F)
 
-    def _twists_and_inertias(self, full: Array) -> tuple[Array, Array]:
+    def _twists_and_inertias(self, full: Array, payload: Payload) -> tuple[Array, Array]:
         """Every variable's twist (N, variables, 6) and every link's spatial inertia about the
         world origin in world axes (N, links, 6, 6), rows (v, ω) as the twists."""
         n, nv = full.shape[0], full.shape[1]
@@ -141,6 +149,20 @@ class Dynamics:
         Mb[..., :3, 3:] = -m * C
         Mb[..., 3:, :3] = m * C
         Mb[..., 3:, 3:] = I - m * (C @ C)
+        if payload is not None:  # a point mass at a frame's origin, carried by its link
+            mass_kg, frame = payload
+            link = self.kinematics.model.frame[frame].link
+            if link != BASE:
+                k = self.links.index(link)
+                local = (
+                    invert(body_pose(self.kinematics.model, link))
+                    @ self.kinematics.model.frame[frame].pose
+                )[:3, 3]
+                point = skew(np.einsum("nij,j->ni", R[:, k], local) + p[:, k])
+                Mb[:, k, :3, :3] += mass_kg * np.eye(3)
+                Mb[:, k, :3, 3:] -= mass_kg * point
+                Mb[:, k, 3:, :3] += mass_kg * point
+                Mb[:, k, 3:, 3:] -= mass_kg * (point @ point)
         return S, Mb
 
 
