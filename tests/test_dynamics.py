@@ -173,3 +173,30 @@ def test_a_payload_adds_a_point_mass_at_its_frame():
     np.testing.assert_allclose(extra_tau, m * np.einsum("nij,ni->nj", J, a - g), atol=1e-6)
     with pytest.raises(cad2sim.InputError, match="payload frame 'F_nope'"):
         mech.gravity(Q[0], payload=(1.0, "F_nope"))
+
+
+def test_check_warns_of_implausible_inertials_with_the_link_and_numbers(tmp_path):
+    """A near-zero mass, a point-like inertia and a COM in the wrong units, planted in a copy of
+    arm_7dof: check says each (and the shipped examples trigger none)."""
+    import shutil
+
+    import yaml
+    from typer.testing import CliRunner
+
+    from cad2sim.cli import app
+
+    folder = tmp_path / "arm"
+    shutil.copytree(EXAMPLES / "arm_7dof", folder)
+    dynamics = yaml.safe_load((folder / "dynamics.yaml").read_text())
+    dynamics["link3"]["mass"] = 1e-6
+    dynamics["link5"]["inertia"] = [1e-12, 1e-12, 1e-12, 0, 0, 0]
+    dynamics["link7"]["com"] = [x * 1000 for x in dynamics["link7"]["com"]]  # mm read as m
+    (folder / "dynamics.yaml").write_text(yaml.safe_dump(dynamics))
+    result = CliRunner().invoke(app, ["check", str(folder)])
+    assert result.exit_code == 0, result.output
+    assert "link link3: mass 1e-06 kg is near zero for a moving link" in result.output
+    assert "link link5: smallest principal inertia 1e-12 kg*mm^2 is tiny" in result.output
+    assert "link link7: COM" in result.output and "in the right axes and units?" in result.output
+    for example in ("arm_7dof", "scara", "v4_engine", "palletizer"):
+        clean = CliRunner().invoke(app, ["check", str(EXAMPLES / example)])
+        assert "warning: link" not in clean.output, clean.output

@@ -20,6 +20,7 @@ from cad2sim.cli.app import (
     _run,
     _unit,
     app,
+    err,
     load_model,
     out,
     table,
@@ -38,6 +39,7 @@ from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.text import inert
 from cad2sim.transforms import matrix_to_quat
 from cad2sim.units import Units
+from cad2sim.validation.plausibility import inertial_warnings
 
 
 @app.command()
@@ -119,6 +121,8 @@ def check(model: ModelArg, trust: TrustOption = False) -> None:
     no_mass = [link.name for link in m.links if link.index not in m.inertials]
     if no_mass:
         out.print(f"links without dynamics: {', '.join(no_mass)}")
+    for warning in inertial_warnings(m):
+        err.print(f"[yellow]warning:[/] {escape(inert(warning))}")
     out.print("[green]ok[/]: every frame is named by the rules and every joint's frames agree")
     if m.draft:
         out.print(
