@@ -302,7 +302,7 @@ def import_urdf_command(
 
     with err.status(f"reading {urdf.name}"):
         notes = _run(lambda: write_model(urdf, output, force, tuple(package_dir or ()), meshes))
-    _drafted(notes, output)
+    _imported(notes, output)
 
 
 @app.command("import-mjcf")
@@ -319,7 +319,7 @@ def import_mjcf_command(
 
     with err.status(f"reading {mjcf.name}"):
         notes = _run(lambda: write_mjcf_model(mjcf, output, force, meshes))
-    _drafted(notes, output)
+    _imported(notes, output)
 
 
 @app.command("import-sdf")
@@ -333,7 +333,7 @@ def import_sdf_command(
 
     with err.status(f"reading {sdf.name}"):
         notes = _run(lambda: write_sdf_model(sdf, output, force))
-    _drafted(notes, output)
+    _imported(notes, output)
 
 
 @app.command("import-freecad")
@@ -353,6 +353,21 @@ def import_freecad_command(
     with err.status(f"reading {assembly.name}"):
         notes = _run(lambda: import_freecad(assembly, output, force))
     _drafted(notes, output)
+
+
+def _imported(notes: list[str], output: Path) -> None:
+    """What a robot description's import says: its notes, then the folder, which passes check."""
+    for note in notes:
+        err.print(f"[yellow]note:[/] {escape(inert(note))}")
+    files = [f for f in ("mechanism.yaml", "frames.csv", "dynamics.yaml") if (output / f).is_file()]
+    if (output / "meshes").is_dir():
+        files.append("meshes/")
+    spec = (output / "mechanism.yaml").read_text()
+    left = "; what the file holds that a model folder cannot is listed in its draft: section"
+    out.print(
+        f"model: {escape(inert(str(output)))} ({', '.join(files)}), which passes cad2sim check "
+        f"{escape(inert(str(output)))}{left if chr(10) + 'draft:' in spec else ''}"
+    )
 
 
 def _drafted(notes: list[str], output: Path) -> None:
