@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from cad2sim.drafts.loop_inputs import propose_inputs
-from cad2sim.drafts.robot import Draft, robot_spec, write_draft
+from cad2sim.drafts.robot import Draft, dynamics_entry, robot_spec, write_draft
 from cad2sim.drafts.writing import yaml_line
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
@@ -183,18 +183,7 @@ def plan_mjcf(path: Path) -> Draft:
                     f"not imported: MuJoCo's inertia is no rigid body's: {problem}"
                 )
             else:
-                dynamics[link] = {
-                    "mass": mass,
-                    "com": [float(x) for x in data.xipos[b]],
-                    "inertia": [
-                        float(inertia[0, 0]),
-                        float(inertia[1, 1]),
-                        float(inertia[2, 2]),
-                        float(inertia[0, 1]),
-                        float(inertia[0, 2]),
-                        float(inertia[1, 2]),
-                    ],
-                }
+                dynamics[link] = dynamics_entry(mass, data.xipos[b], inertia)
         geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b]
         if geoms:
             meshes[link] = [partial(_geom_mesh, model, data, g) for g in geoms]

@@ -44,6 +44,17 @@ class Draft:
         return spec, self.frames
 
 
+def dynamics_entry(mass: float, com: Array, inertia: Array) -> dict[str, object]:
+    """A link's dynamics.yaml entry: kg, the COM and the inertia about it (model axes, SI), the
+    inertia as [ixx, iyy, izz, ixy, ixz, iyz]."""
+    I = np.asarray(inertia, dtype=float)
+    return {
+        "mass": float(mass),
+        "com": [float(x) for x in np.asarray(com)[:3]],
+        "inertia": [float(I[i, j]) for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))],
+    }
+
+
 def robot_spec(
     title: str,
     name: str,

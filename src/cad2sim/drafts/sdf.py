@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cad2sim.drafts.robot import Draft, robot_spec, write_draft
+from cad2sim.drafts.robot import Draft, dynamics_entry, robot_spec, write_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.dynamics import inertia_problem
@@ -164,18 +164,7 @@ def plan_sdf(path: Path) -> Draft:
             decide[f"dynamics.{link}"] = f"not imported: no rigid body's inertia: {problem}"
             continue
         com = pose[body.index()] @ np.append(p_com, 1.0)
-        dynamics[link] = {
-            "mass": mass,
-            "com": [float(x) for x in com[:3]],
-            "inertia": [
-                float(inertia[0, 0]),
-                float(inertia[1, 1]),
-                float(inertia[2, 2]),
-                float(inertia[0, 1]),
-                float(inertia[0, 2]),
-                float(inertia[1, 2]),
-            ],
-        }
+        dynamics[link] = dynamics_entry(mass, com, inertia)
     decide["meshes"] = "not imported from SDFormat yet: give meshes/<link>.stl for pictures"
     title = f"Imported by cad2sim import-sdf from {path.name}, at Drake's default configuration."
     spec = robot_spec(title, identifier(path.stem), names, joints, [], decide)

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.drafts.robot import Draft, MeshMaker, robot_spec, write_draft
+from cad2sim.drafts.robot import Draft, MeshMaker, dynamics_entry, robot_spec, write_draft
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io import files
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
@@ -227,18 +227,7 @@ def plan(
             com = world[name] @ inertial.origin
             R = com[:3, :3]
             I = R @ inertial.inertia @ R.T
-            dynamics[link_name[name]] = {
-                "mass": float(inertial.mass),
-                "com": [float(x) for x in com[:3, 3]],
-                "inertia": [
-                    float(I[0, 0]),
-                    float(I[1, 1]),
-                    float(I[2, 2]),
-                    float(I[0, 1]),
-                    float(I[0, 2]),
-                    float(I[1, 2]),
-                ],
-            }
+            dynamics[link_name[name]] = dynamics_entry(inertial.mass, com[:3, 3], I)
         if link.visuals and urdf is not None:
             hostile += _hostile_meshes(link.visuals, urdf, package_dirs, label, name)
             meshes[link_name[name]] = [
