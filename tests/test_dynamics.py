@@ -140,9 +140,7 @@ def test_gravity_is_the_gradient_of_the_potential_energy():
     np.testing.assert_allclose(mech.gravity(q, g), numeric, rtol=1e-6, atol=1e-6)
 
 
-def test_closed_loops_and_bad_shapes_are_refused_by_name():
-    with pytest.raises(cad2sim.Cad2SimError, match=r"closed loops .*linkage.* not built yet"):
-        cad2sim.load(EXAMPLES / "fourbar").mass_matrix([0.1])
+def test_bad_shapes_are_refused_by_name():
     mech = cad2sim.load(EXAMPLES / "planar_2r")
     with pytest.raises(cad2sim.InputError, match="qd must have the shape of q"):
         mech.inverse_dynamics([0, 0], [0, 0, 0], [0, 0])

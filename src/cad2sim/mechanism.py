@@ -263,12 +263,12 @@ class Mechanism:
 
     def mass_matrix(self, q: Array | Iterable[float], payload: Payload = None) -> Array:
         """Joint-space mass matrix (dof, dof), or (N, dof, dof), SI (kg, kg m, kg m²): the
-        kinetic energy is ½ q̇ᵀ M q̇ in the coordinates, couplings included; ``payload``
-        ``(kg, frame)`` adds a point mass at a frame of interest (a tool's load).
+        kinetic energy is ½ q̇ᵀ M q̇ in the coordinates, loops and couplings included (Gᵀ M G);
+        ``payload`` ``(kg, frame)`` adds a point mass at a frame of interest (a tool's load).
 
         Raises:
             InputError: ``q`` has the wrong shape.
-            Cad2SimError: the model has closed loops (their dynamics are not built yet).
+            AssemblyError: a loop cannot be assembled at ``q``.
         """
         Q, single = self._batch(q)
         M = self._dynamics.mass_matrix(Q, self._payload(payload))
@@ -285,10 +285,12 @@ class Mechanism:
         """Generalized forces (dof,) or (N, dof) — N m for revolute, N for prismatic
         coordinates — that move the mechanism with velocities ``qd`` and accelerations ``qdd``
         at ``q``, against gravity ``g`` (m/s², world axes; default 9.81 down the model's z).
+        With closed loops these are the forces of the actuated inputs (what their motors must
+        give), the passive joints free: Gᵀ τ_tree with the loops' exact Ġ q̇.
 
         Raises:
             InputError: ``q``, ``qd``, ``qdd`` or ``g`` has the wrong shape.
-            Cad2SimError: the model has closed loops (their dynamics are not built yet).
+            AssemblyError: a loop cannot be assembled at ``q``.
         """
         Q, single = self._batch(q)
         Qd, Qdd = self._same_shape(Q, qd, "qd"), self._same_shape(Q, qdd, "qdd")

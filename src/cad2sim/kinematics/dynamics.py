@@ -12,19 +12,22 @@ J_b the twists of the variables on b's path (zero for the others):
   accelerating by −g (a_0 = (−g, 0)).
 
 All in world axes at the origin, so no frame changes between links: the backward pass is a sum
-over each subtree.  Couplings (gears, racks) map the full variables to the coordinates through
-the constant dependence matrix G: M_q = Gᵀ M G, τ_q = Gᵀ τ(G q̇, G q̈).  Closed loops need the
-derivative of their dependence matrix, not built yet: they are refused by name.
+over each subtree.  Closed loops and couplings (gears, racks) enter through the dependence
+matrix G = d(full variables)/d(coordinates) (:mod:`cad2sim.kinematics.jacobian`): the full
+state is q̇_full = G q̇, q̈_full = G q̈ + Ġ q̇ (the loops' rate products, exact), and by virtual
+work the coordinates' forces are τ_q = Gᵀ τ_tree, M_q = Gᵀ M G.  With loops, the coordinates
+are the actuated inputs, so τ_q is what their actuators must give; the passive joints carry
+the loops' internal forces, which no actuator sees.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError
-from cad2sim.kinematics.jacobian import dependence
+from cad2sim.kinematics.jacobian import dependence, dependence_bias
 from cad2sim.kinematics.model_kinematics import Kinematics
-from cad2sim.kinematics.tree import tree_steps, walk
+from cad2sim.kinematics.spatial import force_cross, motion_cross, skew
+from cad2sim.kinematics.tree import chains, tree_steps, walk
 from cad2sim.model.graph import BASE, body_pose
 from cad2sim.transforms import Array, invert
 
@@ -33,38 +36,20 @@ Payload = tuple[float, str] | None  # (kg, frame of interest): a point mass at t
 
 
 class Dynamics:
-    """Mass matrix, inverse and forward dynamics of a model without closed loops, SI."""
+    """Mass matrix and inverse dynamics of a model in its coordinates, loops included, SI."""
 
     def __init__(self, kinematics: Kinematics):
         model = kinematics.model
-        if model.substructures:
-            raise Cad2SimError(
-                f"{model.name}: dynamics through closed loops (substructure "
-                f"{model.substructures[0].name}) are not built yet; the spanning tree's are"
-            )
         self.kinematics = kinematics
         column = {v.name: n for n, v in enumerate(model.variables)}
         self.steps = tree_steps(model, model.tree, column)
         self.links = [step.child for step in self.steps]
-        nv, nl = len(model.variables), len(self.links)
         slot = {link: k for k, link in enumerate(self.links)}
         # path[b, v]: v moves link b; before[v, u]: u is earlier than v on v's path
-        self.path = np.zeros((nl, nv), dtype=bool)
-        self.before = np.zeros((nv, nv), dtype=bool)
-        order: dict[int, list[int]] = {BASE: []}
-        for step in self.steps:
-            own: list[int] = []
-            for motion in step.motions:
-                v = step.columns.start + motion.variable
-                if v not in own:
-                    own.append(v)
-            chain = order[step.parent]
-            for k, v in enumerate(own):
-                self.before[v, chain + own[:k]] = True
-            order[step.child] = chain + own
-            self.path[slot[step.child], order[step.child]] = True
+        self.path, self.before = chains(self.steps, len(model.variables))
         zero = {link.index: body_pose(model, link.index) for link in model.links}
-        self.inertial = np.zeros((nl, 10))  # mass, COM (3) and inertia (6) in the body frame
+        # mass, COM (3) and inertia (6) in the body frame
+        self.inertial = np.zeros((len(self.links), 10))
         for link, k in slot.items():
             inertial = model.inertials.get(link)
             if inertial is None:
@@ -84,12 +69,12 @@ class Dynamics:
     def inverse_dynamics(
         self, Q: Array, Qd: Array, Qdd: Array, gravity: Array, payload: Payload = None
     ) -> Array:
-        """(N, dof) generalized forces of the coordinates: Gᵀ τ(q, G q̇, G q̈) (G constant:
-        couplings are linear)."""
+        """(N, dof) generalized forces of the coordinates: Gᵀ τ_tree(q, G q̇, G q̈ + Ġ q̇)."""
+        assembly = self.kinematics.assembly
         full = self.kinematics.solve(Q)
-        G = dependence(self.kinematics.assembly, full)
+        G = dependence(assembly, full)
         velocity = np.einsum("nvi,ni->nv", G, Qd)
-        acceleration = np.einsum("nvi,ni->nv", G, Qdd)
+        acceleration = np.einsum("nvi,ni->nv", G, Qdd) + dependence_bias(assembly, full, velocity)
         tau = self.inverse_dynamics_full(full, velocity, acceleration, gravity, payload)
         return np.einsum("nvi,nv->ni", G, tau)
 
@@ -164,26 +149,3 @@ class Dynamics:
                 Mb[:, k, 3:, :3] += mass_kg * point
                 Mb[:, k, 3:, 3:] -= mass_kg * (point @ point)
         return S, Mb
-
-
-def skew(x: Array) -> Array:
-    """[x]× for x (..., 3)."""
-    out = np.zeros((*x.shape, 3))
-    out[..., 0, 1], out[..., 0, 2] = -x[..., 2], x[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = x[..., 2], -x[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -x[..., 1], x[..., 0]
-    return out
-
-
-def motion_cross(V: Array, S: Array) -> Array:
-    """V ×ₘ S for spatial motions (v, ω) (..., 6)."""
-    v, w = V[..., :3], V[..., 3:]
-    sv, sw = S[..., :3], S[..., 3:]
-    return np.concatenate([np.cross(w, sv) + np.cross(v, sw), np.cross(w, sw)], axis=-1)
-
-
-def force_cross(V: Array, F: Array) -> Array:
-    """V ×_f F for a spatial motion (v, ω) and a force (f, n) at the origin (..., 6)."""
-    v, w = V[..., :3], V[..., 3:]
-    f, moment = F[..., :3], F[..., 3:]
-    return np.concatenate([np.cross(w, f), np.cross(v, f) + np.cross(w, moment)], axis=-1)

@@ -36,3 +36,21 @@ def dependence(assembly: Assembly, full: Array) -> Array:
         dx = loop.closure.passive_derivative(full[:, loop.inputs], full[:, loop.passive])
         S[:, loop.passive] = dx @ S[:, loop.inputs]
     return S
+
+
+def dependence_bias(assembly: Assembly, full: Array, velocity: Array) -> Array:
+    """Ġ q̇: the full accelerations (N, variables) while the coordinates' are zero, at full
+    configurations moving with ``velocity`` = G q̇ (N, variables).  Zero for the coordinates and
+    for couplings (linear); each loop adds its passive variables' rate products
+    (:meth:`LoopClosure.passive_bias`) to what its inputs carry from earlier loops."""
+    bias = np.zeros_like(full)
+    for follower, leader, ratio, _ in assembly.couplings:
+        bias[:, follower] = ratio * bias[:, leader]
+    for loop in assembly.loops:
+        u, x = full[:, loop.inputs], full[:, loop.passive]
+        dx = loop.closure.passive_derivative(u, x)
+        carried = np.einsum("npi,ni->np", dx, bias[:, loop.inputs])
+        bias[:, loop.passive] = carried + loop.closure.passive_bias(
+            u, x, velocity[:, loop.inputs], velocity[:, loop.passive]
+        )
+    return bias

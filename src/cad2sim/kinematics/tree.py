@@ -75,6 +75,28 @@ def walk(
     return poses
 
 
+def chains(steps: Sequence[Step], n_variables: int) -> tuple[Array, Array]:
+    """Which variables move what, for steps from one start link: ``path`` (steps, variables),
+    True where the variable moves step k's child; ``before`` (variables, variables), True where
+    u comes before v on v's path, so u moves the axis of v (the other variables of v's own joint
+    that act first included)."""
+    path = np.zeros((len(steps), n_variables), dtype=bool)
+    before = np.zeros((n_variables, n_variables), dtype=bool)
+    order: dict[int, list[int]] = {}
+    for k, step in enumerate(steps):
+        own: list[int] = []
+        for motion in step.motions:
+            v = step.columns.start + motion.variable
+            if v not in own:
+                own.append(v)
+        chain = order.get(step.parent, [])
+        for m, v in enumerate(own):
+            before[v, chain + own[:m]] = True
+        order[step.child] = chain + own
+        path[k, order[step.child]] = True
+    return path, before
+
+
 def move(
     P: Array, motions: tuple[Motion, ...], q: Array, columns: slice, twists: Array | None
 ) -> Array:

@@ -25,7 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopView
-from cad2sim.kinematics.tree import move, tree_steps, walk
+from cad2sim.kinematics.spatial import motion_cross
+from cad2sim.kinematics.tree import chains, move, tree_steps, walk
 from cad2sim.model.graph import body_pose, tree_path
 from cad2sim.model.joints import Motion
 from cad2sim.model.model import Joint, Model, Substructure, frozen
@@ -216,6 +217,59 @@ class LoopClosure:
             dx = -np.linalg.pinv(C_p) @ C_u
         w = self.column_weight
         return dx * w[self.passive_index][:, None] / w[self.input_index][None, :]
+
+    def passive_bias(
+        self, inputs: Array, passive: Array, input_rates: Array, passive_rates: Array
+    ) -> Array:
+        """The passive variables' accelerations (N, passive), SI, while the inputs' are zero, at
+        closed configurations moving with rates that keep them closed (``passive_rates`` =
+        :meth:`passive_derivative` · ``input_rates``): the exact Ġ u̇ of ẍ_p = G ü + Ġ u̇.
+
+        Differentiating the closure twice: each cut joint's frames have equal spatial
+        accelerations, Σ σ_v ẍ_v + k = 0, where k gathers the rate products Ṡ_v ẋ_v of the two
+        sides (Ṡ_v = V_carrier ×ₘ S_v, the axis carried by the body before it).  In the
+        residual's rows, k is mapped like σ, so the independent equations give
+        C_p ẍ_p = −C_u ü − Uᵀ k.
+        """
+        x, rates = self.local(inputs, passive), self.local(input_rates, passive_rates)
+        n, count = x.shape[0], len(self.variables)
+        twists = np.zeros((count, 6, n))
+        poses = walk(self._steps, x, self.root, twists)
+        S = twists.transpose(2, 0, 1)  # (N, variables, 6), root axes
+        path, before = chains(self._steps, count)
+        carrier = np.einsum("vu,nui,nu->nvi", before, S, rates)
+        products = motion_cross(carrier, S) * rates[..., None]  # Ṡ_v ẋ_v
+        slot = {step.child: k for k, step in enumerate(self._steps)}
+        k_rows = np.empty((n, 6 * len(self._cuts)))
+        for c, cut in enumerate(self._cuts):
+            cut_twists = np.zeros_like(twists)
+            W = move(
+                np.matmul(cut.offset_a_T, poses[cut.a]), cut.motions, x, cut.columns, cut_twists
+            )
+            k = np.einsum("v,nvi->ni", cut.sign, products)
+            carried = (  # the velocity of link a, then of each cut motion's carrier
+                np.einsum("v,nvi,nv->ni", path[slot[cut.a]], S, rates)
+                if cut.a in slot
+                else np.zeros((n, 6))
+            )
+            for v in dict.fromkeys(cut.columns.start + m.variable for m in cut.motions):
+                axis = cut_twists[v].T
+                k -= motion_cross(carried, axis) * rates[:, v, None]
+                carried = carried + axis * rates[:, v, None]
+            R_W, p_W = W[:, :3], W[:, 3]  # as σ: (R_Wᵀ (v − p_W × ω), R_Wᵀ ω)
+            linear, angular = k[:, :3].T, k[:, 3:].T
+            linear = linear - _cross(p_W[None], angular[None])[0]
+            k_rows[:, 6 * c : 6 * c + 3] = np.einsum("ijn,in->nj", R_W, linear)
+            k_rows[:, 6 * c + 3 : 6 * c + 6] = np.einsum("ijn,in->nj", R_W, angular)
+        _, J = self.residual_and_jacobian(x)
+        C = np.einsum("ir,nij->nrj", self.constraints, self.weigh(J))
+        C_p = C[:, :, self.passive_index]
+        rhs = -np.einsum("ir,ni->nr", self.constraints, k_rows * self.row_weight)
+        try:
+            scaled = np.linalg.solve(C_p, rhs[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            scaled = np.einsum("npr,nr->np", np.linalg.pinv(C_p), rhs)
+        return scaled * self.column_weight[self.passive_index]
 
     def residual(self, x: Array) -> Array:
         """Closure residuals (N, 6·cuts): per cut joint (t_E in m, rotvec R_E in rad)."""
