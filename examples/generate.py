@@ -528,6 +528,34 @@ end_effectors: [F_7_tool]
 """)
 
 
+def palletizer_path() -> None:
+    """A pick-and-place cycle of the palletizer, 100 Hz: minimum-jerk moves between waypoints
+    (pick, lift, swing and turn the load, lower, place, back), for ``cad2sim torques``."""
+    waypoints = [  # t [s], q_1_2, q_2_3, q_3_4, q_5_7 [deg]
+        (0.0, 0, 15, -25, 0),
+        (0.8, 0, 5, 5, 0),
+        (2.6, 90, 0, 10, 180),
+        (3.4, 90, 20, -30, 180),
+        (4.0, 90, 20, -30, 180),
+        (4.8, 90, 5, 5, 180),
+        (6.6, 0, 15, -25, 0),
+    ]
+    times = np.arange(0, 660 + 1) / 100
+    rows = []
+    for t in times:
+        k = min(max(i for i, w in enumerate(waypoints) if w[0] <= t + 1e-12), len(waypoints) - 2)
+        (t0, *a), (t1, *b) = waypoints[k], waypoints[k + 1]
+        s = (t - t0) / (t1 - t0)
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5  # rest to rest, zero acceleration at the ends
+        rows.append([t, *(x + (y - x) * blend for x, y in zip(a, b, strict=True))])
+    lines = [
+        "# pick-and-place cycle: pick, lift, swing 90 deg, lower, place, return",
+        "t [s],q_1_2,q_2_3,q_3_4,q_5_7",
+    ]
+    lines += [",".join(f"{v:.10g}" for v in row) for row in rows]
+    (HERE / "palletizer" / "pick_place.csv").write_text("\n".join(lines) + "\n")
+
+
 def rssr() -> None:
     """Spatial RSSR linkage: a crank about z drives, through a rod with ball joints at both ends,
     a rocker about x; the rod's spin about its own axis is idle."""
@@ -711,6 +739,7 @@ if __name__ == "__main__":
         fourbar,
         slider_crank,
         palletizer,
+        palletizer_path,
         platform_3rrr,
         wiper,
         rssr,

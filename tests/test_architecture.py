@@ -1,6 +1,6 @@
 """The layers depend one way (docs/architecture.md), and the validated model cannot be changed.
 
-Dependencies: cli -> report -> verify -> (export, render, drafts, view) -> mechanism ->
+Dependencies: cli -> report -> verify -> (export, render, drafts, view, loads) -> mechanism ->
 (validation, codegen) -> (io, kinematics) -> model, over the shared modules (errors, units,
 transforms, ...).  Two checks: every import statement in the source, function-level and
 type-checking ones included, read statically (no circle between modules, no arrow to a layer
@@ -30,7 +30,7 @@ LAYERS = [
     {"io", "kinematics"},
     {"validation", "codegen"},
     {"mechanism"},
-    {"export", "render", "drafts", "view"},
+    {"export", "render", "drafts", "view", "loads"},
     {"verify"},
     {"report"},
     {"cli"},

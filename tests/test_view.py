@@ -210,7 +210,7 @@ def test_the_viewer_reloads_a_changed_model_and_keeps_q(example_copy, viewer_of)
 
 
 def test_a_path_plays_and_the_record_button_writes_what_read_path_reads(viewer_of, tmp_path, rng):
-    from cad2sim.view import read_path
+    from cad2sim.io.path_csv import read_path
 
     mech = cad2sim.load(EXAMPLES / "scara")
     viewer = viewer_of(mech)
@@ -223,10 +223,10 @@ def test_a_path_plays_and_the_record_button_writes_what_read_path_reads(viewer_o
         viewer.record(poses)
     text = poses.read_text().splitlines()
     assert text[0] == ",".join(mech.coordinates) and len(text) == 4
-    np.testing.assert_allclose(read_path(poses, mech), Q[[2, 0, 3]], atol=1e-9)
+    np.testing.assert_allclose(read_path(poses, mech.model).q, Q[[2, 0, 3]], atol=1e-9)
     poses.write_text("q_1_2,q_2_3\n1,2\n")
-    with pytest.raises(cad2sim.InputError, match="expected the coordinates q_1_2"):
-        read_path(poses, mech)
+    with pytest.raises(cad2sim.InputError, match="the header lacks the coordinates of q_3_4"):
+        read_path(poses, mech.model)
 
 
 def test_a_broken_model_becomes_the_live_viewer_once_fixed(example_copy):

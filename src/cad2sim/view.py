@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from cad2sim.errors import AssemblyError, InputError, ModelError
+from cad2sim.errors import AssemblyError, ModelError
 from cad2sim.io import files
 from cad2sim.model.graph import body_pose, entering_frame
 from cad2sim.model.naming import JointFrameName, parse_frame_name
@@ -323,53 +323,6 @@ class Viewer:
                 handle.visible = box.value
 
         box.on_update(toggled)
-
-
-def read_path(file: Path, mech: Mechanism) -> Array:
-    """Configurations from a CSV file, one per row in the model's units, optionally under a
-    header of coordinate names (which then give the columns' order); SI (N, dof).
-
-    Raises:
-        InputError: the file is missing, or a row is not dof numbers.
-    """
-    units = mech.model.units
-    try:
-        lines = [line.strip() for line in files.read_text(file).splitlines()]
-    except files.UnreadableFileError as error:
-        raise InputError(f"{inert(str(file))}: {error}") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"{inert(str(file))}: cannot be read ({error})") from None
-    lines = [line for line in lines if line and not line.startswith("#")]
-    order = list(range(mech.dof))
-    if lines and not _numeric(lines[0].split(",")[0]):
-        header = [name.strip() for name in lines.pop(0).split(",")]
-        if sorted(header) != sorted(mech.coordinates):
-            raise InputError(
-                f"{file}: the header names {', '.join(header)}; expected the coordinates "
-                f"{', '.join(mech.coordinates)}"
-            )
-        order = [header.index(name) for name in mech.coordinates]
-    rows, bad = [], []
-    for n, line in enumerate(lines, start=1):
-        cells = line.split(",")
-        if len(cells) != mech.dof or not all(_numeric(c) for c in cells):
-            bad.append(n)
-            continue
-        rows.append([float(cells[k]) for k in order])
-    if bad or not rows:
-        raise InputError(
-            f"{file}: expected rows of {mech.dof} numbers ({', '.join(mech.coordinates)}); "
-            + (f"rows {', '.join(map(str, bad[:5]))} are not" if bad else "found none")
-        )
-    factors = np.array([units.factor(v.quantity) for v in mech.model.coordinates])
-    return np.array(rows) * factors
-
-
-def _numeric(text: str) -> bool:
-    try:
-        return np.isfinite(float(text))
-    except ValueError:
-        return False
 
 
 def _stamp(folder: Path) -> list[tuple[str, int, int]]:

@@ -201,9 +201,10 @@ def view(
     import webbrowser
 
     from cad2sim.errors import ModelError
+    from cad2sim.io.path_csv import read_path
     from cad2sim.mechanism import Mechanism
     from cad2sim.validation import load_model as read_model
-    from cad2sim.view import ProblemView, Viewer, read_path
+    from cad2sim.view import ProblemView, Viewer
 
     try:
         mech = Mechanism(read_model(model, trust))
@@ -219,7 +220,7 @@ def view(
         viewer = _run(lambda: Viewer(mech, host=host, port=port, q=config))
         viewer.watch(model, trust)  # the CAD exported again: the viewer follows
         if path is not None:
-            configurations = _run(lambda: read_path(path, mech))
+            configurations = _run(lambda: read_path(path, mech.model).q)
             viewer.play(configurations, record)
         else:
             viewer.play(np.zeros((1, mech.dof)), record)
