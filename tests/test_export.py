@@ -31,6 +31,42 @@ def test_every_example_reproduces_cad2sim_in_every_engine(example):
         assert check.position < 1e-9 and check.rotation < 1e-9
         if mech.model.substructures:
             assert check.closure is not None and check.closure < 1e-9
+        assert check.dynamics is not None and check.dynamics < 1e-9  # every example has inertials
+
+
+@pytest.mark.parametrize("fault", ["COM at the body origin", "inertia in world axes", "half mass"])
+def test_a_wrong_inertial_fails_verify_in_every_engine(fault, monkeypatch):
+    """The classic exporter faults planted in the plan every writer reads: a COM lost (no
+    parallel-axis shift), the inertia left in CAD axes, a mass lost.  The poses still match;
+    the inertials column catches it."""
+    import dataclasses
+
+    import cad2sim.export.plan as plan_module
+
+    original = plan_module.body_assets
+    target = "link4"
+
+    def planted(model, body, folder, warnings):
+        assets = original(model, body, folder, warnings)
+        if body.name != target:
+            return assets
+        inertial = assets.inertial
+        R = body.T_world_body[:3, :3]
+        changed = {
+            "COM at the body origin": {"com": np.zeros(3)},
+            "inertia in world axes": {"inertia": R @ inertial.inertia @ R.T},
+            "half mass": {"mass": inertial.mass / 2},
+        }[fault]
+        return dataclasses.replace(assets, inertial=dataclasses.replace(inertial, **changed))
+
+    monkeypatch.setattr(plan_module, "body_assets", planted)
+    mech = cad2sim.load(EXAMPLES / "arm_7dof")
+    assert any(b.name == target for b in plan_module.build_structure(mech).bodies)
+    for check in verify(mech, FORMATS, n=20):
+        assert check.status == "FAIL", check
+        assert check.position < 1e-9 and check.rotation < 1e-9
+        assert check.dynamics is not None and check.dynamics > 1e-6
+        assert "inertials: forces or mass matrix off by" in check.reason
 
 
 @pytest.mark.parametrize(

@@ -73,17 +73,27 @@ def verify(
     to: Annotated[list[str] | None, _formats_option(list(FORMATS))] = None,
     n: Annotated[int, typer.Option("--n", help="Random configurations to compare.", min=1)] = 200,
     tolerance: Annotated[float, typer.Option(help="Largest error accepted (m and rad).")] = 1e-9,
+    dynamics_tolerance: Annotated[
+        float, typer.Option(help="Largest relative error of forces and mass matrices.")
+    ] = 1e-9,
 ) -> None:
-    """Export, load each file in its engine, and compare its FK with cad2sim's.
+    """Export, load each file in its engine, and compare its FK and dynamics with cad2sim's.
 
     Every format gets a row: pass, FAIL, error, skipped (engine missing) or not expressible
-    (the format cannot state part of the model).  Exits 1 on a FAIL or an error.
+    (the format cannot state part of the model).  The inertials column is the worst relative
+    error of the engine's inverse dynamics and mass matrix of the spanning tree at random
+    states (models with inertials; "-" where the engine computes none).  Exits 1 on a FAIL or
+    an error.
     """
     formats = _run(lambda: parse_formats(to or ["all"]))
     mech = load_model(model, trust)
     with err.status(f"verifying {mech.name}: {', '.join(formats)} at {n} configurations"):
-        checks = _run(lambda: verify_formats(mech, formats, n=n, tolerance=tolerance))
-    results = table(f"{mech.name}: exports against cad2sim's FK")
+        checks = _run(
+            lambda: verify_formats(
+                mech, formats, n=n, tolerance=tolerance, dynamics_tolerance=dynamics_tolerance
+            )
+        )
+    results = table(f"{mech.name}: exports against cad2sim's FK and dynamics")
     for column in (
         "format",
         "engine",
@@ -91,6 +101,7 @@ def verify(
         "worst position [m]",
         "worst rotation [rad]",
         "loop closure [m]",
+        "inertials [rel.]",
         "result",
     ):
         results.add_column(escape(column))
@@ -102,6 +113,7 @@ def verify(
             _error_text(c.position),
             _error_text(c.rotation),
             _error_text(c.closure),
+            _error_text(c.dynamics),
             STATUS_STYLE[c.status].format(escape(c.status)),
         )
     out.print(results)
