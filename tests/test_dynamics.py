@@ -198,3 +198,42 @@ def test_check_warns_of_implausible_inertials_with_the_link_and_numbers(tmp_path
     for example in ("arm_7dof", "scara", "v4_engine", "palletizer"):
         clean = CliRunner().invoke(app, ["check", str(EXAMPLES / example)])
         assert "warning: link" not in clean.output, clean.output
+
+
+def test_a_double_pendulum_moves_as_mujoco_integrates_the_exported_mjcf(tmp_path):
+    """planar_2r with gravity in its plane, released from rest: cad2sim's forward dynamics
+    integrated by scipy (RK45, tight tolerances) against MuJoCo's RK4 on the exported MJCF."""
+    mujoco = pytest.importorskip("mujoco")
+    from scipy.integrate import solve_ivp
+
+    mech = cad2sim.load(EXAMPLES / "planar_2r", kernel="numpy")
+    xml = export(mech, "mjcf", tmp_path).main["mjcf"]
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    g = np.array([0.0, -9.81, 0.0])
+    model.opt.gravity[:] = g
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.timestep = 2e-4
+    model.jnt_limited[:] = 0  # free swinging: no limits,
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT  # no contacts of the meshes
+    data = mujoco.MjData(model)
+    names = export_names(mech.model).joint
+    address = [model.joint(names[j.key]).qposadr[0] for j in mech.model.joints if j.variables]
+    q0 = np.array([0.9, -0.6])
+    data.qpos[address] = q0
+    steps = 5000  # 1 s
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+
+    def rate(_, state):
+        q, qd = state[:2], state[2:]
+        return np.concatenate([qd, mech.forward_dynamics(q, qd, np.zeros(2), g)])
+
+    answer = solve_ivp(rate, (0, steps * model.opt.timestep), [*q0, 0, 0], rtol=1e-11, atol=1e-12)
+    final = answer.y[:, -1]
+    assert np.abs(final[:2] - q0).max() > 0.3  # it swung
+    np.testing.assert_allclose(data.qpos[address], final[:2], atol=1e-7)
+    np.testing.assert_allclose(
+        data.qvel[[model.joint(names[j.key]).dofadr[0] for j in mech.model.joints if j.variables]],
+        final[2:],
+        atol=1e-6,
+    )
