@@ -291,3 +291,87 @@ def test_golden_comparison_takes_last_bit_differences_and_nothing_else(tmp_path)
         assert_matches_golden(text.replace("0.25881895959357537", "0.2588189595936"), copy)
     with pytest.raises(AssertionError):
         assert_matches_golden(text.replace("double", "float", 1), copy)
+
+
+DYNAMIC = [e for e in GENERATED if e not in NEWTON]  # Newton loops: no generated dynamics
+
+
+@pytest.mark.parametrize("example", DYNAMIC)
+def test_generated_dynamics_match_the_numpy_dynamics(example, tmp_path, rng):
+    """inverse_dynamics, mass_matrix and gravity of the generated C against the numpy
+    reference (itself tested against pinocchio, and through loops by power balance)."""
+    mech = cad2sim.load(EXAMPLES / example, kernel="numpy")
+    lib, name = compiled(mech, tmp_path)
+    Q = mech.sample(100, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    g = np.array([0.3, -0.5, -9.81])
+    tau_ref, M_ref = mech.inverse_dynamics(Q, Qd, Qdd, g), mech.mass_matrix(Q)
+    gravity_ref = mech.gravity(Q, g)
+
+    def at(a):
+        return np.ascontiguousarray(a).ctypes.data_as(ctypes.c_void_p)
+
+    tau, M, hold = np.zeros(mech.dof), np.zeros((mech.dof, mech.dof)), np.zeros(mech.dof)
+    for n in range(len(Q)):
+        assert (
+            getattr(lib, f"{name}_inverse_dynamics")(
+                at(Q[n]), at(Qd[n]), at(Qdd[n]), at(g), at(tau)
+            )
+            == 0
+        )
+        assert getattr(lib, f"{name}_mass_matrix")(at(Q[n]), at(M)) == 0
+        assert getattr(lib, f"{name}_gravity")(at(Q[n]), at(g), at(hold)) == 0
+        np.testing.assert_allclose(tau, tau_ref[n], rtol=0, atol=1e-12 * np.abs(tau_ref).max())
+        np.testing.assert_allclose(M, M_ref[n], rtol=0, atol=1e-12 * np.abs(M_ref).max())
+        np.testing.assert_allclose(hold, gravity_ref[n], rtol=0, atol=1e-12 * np.abs(tau_ref).max())
+
+
+def test_models_with_newton_loops_get_no_generated_dynamics_and_say_so(tmp_path):
+    mech = cad2sim.load(EXAMPLES / "rssr")
+    write_c(mech, tmp_path)
+    text = (tmp_path / "rssr_kinematics.h").read_text()
+    assert "rssr_fk" in text and "inverse_dynamics" not in text
+    assert "a loop is solved by Newton's method here" in text
+
+
+def test_the_header_only_cpp_has_the_dynamics(tmp_path, rng):
+    mech = cad2sim.load(EXAMPLES / "palletizer", kernel="numpy")
+    write_c(mech, tmp_path, lang="cpp")
+    (tmp_path / "main.cpp").write_text(
+        '#include <cstdio>\n#include "palletizer_kinematics.hpp"\n'
+        "int main() { double q[4], qd[4], qdd[4], g[3] = {0, 0, -9.81}, tau[4], M[16];\n"
+        '  while (std::scanf("%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", q, q + 1, q + 2,'
+        " q + 3, qd, qd + 1, qd + 2, qd + 3, qdd, qdd + 1, qdd + 2, qdd + 3) == 12) {\n"
+        "    palletizer::inverse_dynamics(q, qd, qdd, g, tau); palletizer::mass_matrix(q, M);\n"
+        '    for (double x : tau) std::printf("%.17g ", x);\n'
+        '    for (double x : M) std::printf("%.17g ", x);\n'
+        '    std::printf("\\n"); } }\n'
+    )
+    run = subprocess.run(
+        [
+            "g++",
+            "-std=c++17",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-O2",
+            "-I",
+            str(tmp_path),
+            "-o",
+            str(tmp_path / "main"),
+            str(tmp_path / "main.cpp"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    Q = mech.sample(20, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    text = "\n".join(" ".join(f"{v:.17g}" for v in row) for row in np.hstack([Q, Qd, Qdd]))
+    result = subprocess.run([str(tmp_path / "main")], input=text, capture_output=True, text=True)
+    rows = np.array([[float(x) for x in line.split()] for line in result.stdout.splitlines()])
+    tau = mech.inverse_dynamics(Q, Qd, Qdd)
+    np.testing.assert_allclose(rows[:, :4], tau, rtol=0, atol=1e-12 * np.abs(tau).max())
+    M = mech.mass_matrix(Q).reshape(len(Q), -1)
+    np.testing.assert_allclose(rows[:, 4:], M, rtol=0, atol=1e-12 * np.abs(M).max())

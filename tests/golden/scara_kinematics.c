@@ -1056,6 +1056,283 @@ static void all_frames(const double v[], double T[][16]) {
     T[9][15] = 1.0;
 }
 
+
+/* R = K's rotation times the elementary rotation about axis a by angle; p = K's origin */
+static inline void element_rot(const double K[12], int a, double angle, double R[9], double p[3]) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const double co = cos(angle), si = sin(angle);
+    for (int r = 0; r < 3; ++r) {
+        R[3 * r + a] = K[4 * r + a];
+        R[3 * r + b] = co * K[4 * r + b] + si * K[4 * r + c];
+        R[3 * r + c] = co * K[4 * r + c] - si * K[4 * r + b];
+        p[r] = K[4 * r + 3];
+    }
+}
+/* R = K's rotation; p = K's origin moved by d along K's axis a */
+static inline void element_trans(const double K[12], int a, double d, double R[9], double p[3]) {
+    for (int r = 0; r < 3; ++r) {
+        R[3 * r] = K[4 * r]; R[3 * r + 1] = K[4 * r + 1]; R[3 * r + 2] = K[4 * r + 2];
+        p[r] = K[4 * r + 3] + d * K[4 * r + a];
+    }
+}
+/* y = the parent's motion x seen in the child: ω' = Rᵀω, v' = Rᵀ(v + ω × p) */
+static inline void motion_in(const double R[9], const double p[3], const double x[6], double y[6]) {
+    const double u[3] = {x[0] + x[4] * p[2] - x[5] * p[1], x[1] + x[5] * p[0] - x[3] * p[2],
+                         x[2] + x[3] * p[1] - x[4] * p[0]};
+    for (int k = 0; k < 3; ++k) {
+        y[k] = R[k] * u[0] + R[3 + k] * u[1] + R[6 + k] * u[2];
+        y[3 + k] = R[k] * x[3] + R[3 + k] * x[4] + R[6 + k] * x[5];
+    }
+}
+/* y += the child's force x seen in the parent: f' = R f, n' = R n + p × f' */
+static inline void force_out(const double R[9], const double p[3], const double x[6], double y[6]) {
+    double f[3], n[3];
+    for (int r = 0; r < 3; ++r) {
+        f[r] = R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2];
+        n[r] = R[3 * r] * x[3] + R[3 * r + 1] * x[4] + R[3 * r + 2] * x[5];
+    }
+    y[0] += f[0]; y[1] += f[1]; y[2] += f[2];
+    y[3] += n[0] + p[1] * f[2] - p[2] * f[1];
+    y[4] += n[1] + p[2] * f[0] - p[0] * f[2];
+    y[5] += n[2] + p[0] * f[1] - p[1] * f[0];
+}
+/* y = I x for a spatial inertia I = (m, h = m c, Ixx Iyy Izz Ixy Ixz Iyz about the origin) */
+static inline void inertia_times(const double I[10], const double x[6], double y[6]) {
+    const double *h = I + 1, *w = x + 3;
+    y[0] = I[0] * x[0] - (h[1] * w[2] - h[2] * w[1]);
+    y[1] = I[0] * x[1] - (h[2] * w[0] - h[0] * w[2]);
+    y[2] = I[0] * x[2] - (h[0] * w[1] - h[1] * w[0]);
+    y[3] = I[4] * w[0] + I[7] * w[1] + I[8] * w[2] + h[1] * x[2] - h[2] * x[1];
+    y[4] = I[7] * w[0] + I[5] * w[1] + I[9] * w[2] + h[2] * x[0] - h[0] * x[2];
+    y[5] = I[8] * w[0] + I[9] * w[1] + I[6] * w[2] + h[0] * x[1] - h[1] * x[0];
+}
+/* F += I a + v ×f (I v): the force that moves a body of inertia I with velocity v, acc. a */
+static inline void body_force(const double I[10], const double v[6], const double a[6], double F[6]) {
+    double m[6], Ia[6];
+    inertia_times(I, v, m);
+    inertia_times(I, a, Ia);
+    const double *w = v + 3;
+    F[0] += Ia[0] + w[1] * m[2] - w[2] * m[1];
+    F[1] += Ia[1] + w[2] * m[0] - w[0] * m[2];
+    F[2] += Ia[2] + w[0] * m[1] - w[1] * m[0];
+    F[3] += Ia[3] + v[1] * m[2] - v[2] * m[1] + w[1] * m[5] - w[2] * m[4];
+    F[4] += Ia[4] + v[2] * m[0] - v[0] * m[2] + w[2] * m[3] - w[0] * m[5];
+    F[5] += Ia[5] + v[0] * m[1] - v[1] * m[0] + w[0] * m[4] - w[1] * m[3];
+}
+/* A += V ×m S for the unit motion S of an element (kind 0 rotation, 1 translation, axis a),
+   times s: rotation (v × e_a, ω × e_a), translation (ω × e_a, 0) */
+static inline void axis_rate(const double V[6], int kind, int a, double s, double A[6]) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const double *lead = kind == 0 ? V : V + 3;
+    A[b] += s * lead[c];
+    A[c] -= s * lead[b];
+    if (kind == 0) {
+        A[3 + b] += s * V[3 + c];
+        A[3 + c] -= s * V[3 + b];
+    }
+}
+/* y += the child's inertia I seen in the parent (R, p): h' = R h + m p,
+   I' = R I Rᵀ − ([p][h'_rot] + [h'_rot][p] + m [p]²) with h'_rot = R h */
+static inline void inertia_out(const double R[9], const double p[3], const double I[10],
+                              double y[10]) {
+    const double m = I[0];
+    const double J[9] = {I[4], I[7], I[8], I[7], I[5], I[9], I[8], I[9], I[6]};
+    double RJ[9], RJR[9], h[3];
+    for (int r = 0; r < 3; ++r) {
+        h[r] = R[3 * r] * I[1] + R[3 * r + 1] * I[2] + R[3 * r + 2] * I[3];
+        for (int c = 0; c < 3; ++c)
+            RJ[3 * r + c] = R[3 * r] * J[c] + R[3 * r + 1] * J[3 + c] + R[3 * r + 2] * J[6 + c];
+    }
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+            RJR[3 * r + c] = RJ[3 * r] * R[3 * c] + RJ[3 * r + 1] * R[3 * c + 1]
+                           + RJ[3 * r + 2] * R[3 * c + 2];
+    const double pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2], ph = p[0] * h[0] + p[1] * h[1]
+                    + p[2] * h[2];
+    /* [a][b] + [b][a] = b aᵀ + a bᵀ − 2 (a·b) 1, and [p]² = p pᵀ − |p|² 1 */
+    const int row[6] = {0, 1, 2, 0, 0, 1}, col[6] = {0, 1, 2, 1, 2, 2};
+    y[0] += m;
+    for (int k = 0; k < 3; ++k) y[1 + k] += h[k] + m * p[k];
+    for (int k = 0; k < 6; ++k) {
+        const int r = row[k], c = col[k];
+        const double one = r == c ? 1.0 : 0.0;
+        y[4 + k] += RJR[3 * r + c] - (h[r] * p[c] + p[r] * h[c] - 2.0 * ph * one)
+                  - m * (p[r] * p[c] - pp * one);
+    }
+}
+/* y = I S s for the unit motion S of an element: a column of the 6x6 inertia */
+static inline void inertia_axis(const double I[10], int kind, int a, double s, double y[6]) {
+    double x[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    x[kind == 0 ? 3 + a : a] = s;
+    inertia_times(I, x, y);
+}
+
+static const double K0[12] = {0.8660253028382761, -0.5000001748438417, 0.0, 0.0, 0.5000001748438417, 0.8660253028382761, 0.0, 0.0, 0.0, 0.0, 1.0, 0.4};
+static const double K1[12] = {0.7071067010240275, 0.7071068613490585, 0.0, 0.2814582234224397, -0.7071068613490586, 0.7071067010240274, 0.0, -0.16250005682424856, 0.0, 0.0, 1.0, 0.019999999999999962};
+static const double K2[12] = {0.2588189595935755, -0.9659258492011171, 0.0, 0.21733331607025136, -0.965925849201117, -0.2588189595935755, 0.0, 0.0582342659085545, 0.0, 0.0, -1.0, 0.0};
+static const double K3[12] = {-0.9659258492011171, 0.25881895959357537, 0.0, 0.0, -0.2588189595935755, -0.9659258492011171, 0.0, 0.0, 0.0, 0.0, 1.0, 0.21999999999999997};
+static const double INERTIA[4][10] = {{4.38251, 0.6167467393655381, -0.35607906201641876, 0.02191255000000002, 0.04173291559589962, 0.11801241459160039, 0.1560426546875, 0.06606004551924043, -0.003083733696827693, 0.0017803953100820954}, {1.70665, 0.1854559519356472, 0.04969275495641725, 0.025599750000000022, 0.0030507264265987434, 0.027661599135901258, 0.0291812590625, -0.007104544086938418, -0.002781839279034711, -0.0007453913243462594}, {1.55253, 0.0, 0.0, 0.0, 0.025103, 0.025103, 0.000111066, 0.0, 0.0, 0.0}, {0.168558, 0.0, 0.0, 0.004213949999999999, 0.00015721284999999996, 0.00015721284999999996, 3.34957e-05, 5.937255329475154e-21, 0.0, 0.0}};
+
+static void tree_dynamics(const double v[], const double vd[], const double vdd[], const double g[3], double tau[]) {
+    double R[4][9], p[4][3], V[4][6], A[4][6], F[4][6];
+    const double rest[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const double base[6] = {-g[0], -g[1], -g[2], 0.0, 0.0, 0.0};  /* gravity as the base accelerating up */
+    for (int i = 0; i < NV; ++i) tau[i] = 0.0;
+    element_rot(K0, 2, v[0], R[0], p[0]);
+    motion_in(R[0], p[0], rest, V[0]);
+    motion_in(R[0], p[0], base, A[0]);
+    V[0][5] += 1.0 * vd[0];
+    A[0][5] += 1.0 * vdd[0];
+    axis_rate(V[0], 0, 2, 1.0 * vd[0], A[0]);
+    for (int i = 0; i < 6; ++i) F[0][i] = 0.0;
+    body_force(INERTIA[0], V[0], A[0], F[0]);
+    element_rot(K1, 2, v[1], R[1], p[1]);
+    motion_in(R[1], p[1], V[0], V[1]);
+    motion_in(R[1], p[1], A[0], A[1]);
+    V[1][5] += 1.0 * vd[1];
+    A[1][5] += 1.0 * vdd[1];
+    axis_rate(V[1], 0, 2, 1.0 * vd[1], A[1]);
+    for (int i = 0; i < 6; ++i) F[1][i] = 0.0;
+    body_force(INERTIA[1], V[1], A[1], F[1]);
+    element_trans(K2, 2, v[2], R[2], p[2]);
+    motion_in(R[2], p[2], V[1], V[2]);
+    motion_in(R[2], p[2], A[1], A[2]);
+    V[2][2] += 1.0 * vd[2];
+    A[2][2] += 1.0 * vdd[2];
+    axis_rate(V[2], 1, 2, 1.0 * vd[2], A[2]);
+    for (int i = 0; i < 6; ++i) F[2][i] = 0.0;
+    body_force(INERTIA[2], V[2], A[2], F[2]);
+    element_rot(K3, 2, v[3], R[3], p[3]);
+    motion_in(R[3], p[3], V[2], V[3]);
+    motion_in(R[3], p[3], A[2], A[3]);
+    V[3][5] += 1.0 * vd[3];
+    A[3][5] += 1.0 * vdd[3];
+    axis_rate(V[3], 0, 2, 1.0 * vd[3], A[3]);
+    for (int i = 0; i < 6; ++i) F[3][i] = 0.0;
+    body_force(INERTIA[3], V[3], A[3], F[3]);
+    tau[3] += 1.0 * F[3][5];
+    force_out(R[3], p[3], F[3], F[2]);
+    tau[2] += 1.0 * F[2][2];
+    force_out(R[2], p[2], F[2], F[1]);
+    tau[1] += 1.0 * F[1][5];
+    force_out(R[1], p[1], F[1], F[0]);
+    tau[0] += 1.0 * F[0][5];
+}
+
+static void tree_mass_matrix(const double v[], double M[]) {
+    double R[4][9], p[4][3], IC[4][10], f[6], up[6];
+    for (int i = 0; i < NV * NV; ++i) M[i] = 0.0;
+    element_rot(K0, 2, v[0], R[0], p[0]);
+    for (int i = 0; i < 10; ++i) IC[0][i] = 0.0;
+    for (int i = 0; i < 10; ++i) IC[0][i] = INERTIA[0][i];
+    element_rot(K1, 2, v[1], R[1], p[1]);
+    for (int i = 0; i < 10; ++i) IC[1][i] = 0.0;
+    for (int i = 0; i < 10; ++i) IC[1][i] = INERTIA[1][i];
+    element_trans(K2, 2, v[2], R[2], p[2]);
+    for (int i = 0; i < 10; ++i) IC[2][i] = 0.0;
+    for (int i = 0; i < 10; ++i) IC[2][i] = INERTIA[2][i];
+    element_rot(K3, 2, v[3], R[3], p[3]);
+    for (int i = 0; i < 10; ++i) IC[3][i] = 0.0;
+    for (int i = 0; i < 10; ++i) IC[3][i] = INERTIA[3][i];
+    inertia_out(R[3], p[3], IC[3], IC[2]);
+    inertia_out(R[2], p[2], IC[2], IC[1]);
+    inertia_out(R[1], p[1], IC[1], IC[0]);
+    inertia_axis(IC[0], 0, 2, 1.0, f);
+    M[0 * NV + 0] += 1.0 * f[5];
+    inertia_axis(IC[1], 0, 2, 1.0, f);
+    M[1 * NV + 1] += 1.0 * f[5];
+    for (int i = 0; i < 6; ++i) up[i] = 0.0;
+    force_out(R[1], p[1], f, up);
+    for (int i = 0; i < 6; ++i) f[i] = up[i];
+    M[0 * NV + 1] += 1.0 * f[5]; M[1 * NV + 0] += 1.0 * f[5];
+    inertia_axis(IC[2], 1, 2, 1.0, f);
+    M[2 * NV + 2] += 1.0 * f[2];
+    for (int i = 0; i < 6; ++i) up[i] = 0.0;
+    force_out(R[2], p[2], f, up);
+    for (int i = 0; i < 6; ++i) f[i] = up[i];
+    M[1 * NV + 2] += 1.0 * f[5]; M[2 * NV + 1] += 1.0 * f[5];
+    for (int i = 0; i < 6; ++i) up[i] = 0.0;
+    force_out(R[1], p[1], f, up);
+    for (int i = 0; i < 6; ++i) f[i] = up[i];
+    M[0 * NV + 2] += 1.0 * f[5]; M[2 * NV + 0] += 1.0 * f[5];
+    inertia_axis(IC[3], 0, 2, 1.0, f);
+    M[3 * NV + 3] += 1.0 * f[5];
+    for (int i = 0; i < 6; ++i) up[i] = 0.0;
+    force_out(R[3], p[3], f, up);
+    for (int i = 0; i < 6; ++i) f[i] = up[i];
+    M[2 * NV + 3] += 1.0 * f[2]; M[3 * NV + 2] += 1.0 * f[2];
+    for (int i = 0; i < 6; ++i) up[i] = 0.0;
+    force_out(R[2], p[2], f, up);
+    for (int i = 0; i < 6; ++i) f[i] = up[i];
+    M[1 * NV + 3] += 1.0 * f[5]; M[3 * NV + 1] += 1.0 * f[5];
+    for (int i = 0; i < 6; ++i) up[i] = 0.0;
+    force_out(R[1], p[1], f, up);
+    for (int i = 0; i < 6; ++i) f[i] = up[i];
+    M[0 * NV + 3] += 1.0 * f[5]; M[3 * NV + 0] += 1.0 * f[5];
+    (void)v; (void)f; (void)up;
+}
+
+static void chain(const double dv[], double G[]) {
+    for (int i = 0; i < NV * 4; ++i) G[i] = 0.0;
+    G[0 * 4 + 0] += 1.0;
+    G[1 * 4 + 1] += 1.0;
+    G[2 * 4 + 2] += 1.0;
+    G[3 * 4 + 3] += 1.0;
+    (void)dv;
+}
+
+static void rate_term(const double v[], const double dv[], const double vd[], double b[]) {
+    for (int i = 0; i < NV; ++i) b[i] = 0.0;
+    (void)v; (void)dv; (void)vd;
+}
+
+int scara_inverse_dynamics(const double q[], const double qd[], const double qdd[], const double g[3], double tau[]) {
+    double v[NV], dv[NV * DV], vd[NV], vdd[NV], b[NV], t[NV], G[NV * 4];
+    const int failed = assemble(q, v, dv);
+    chain(dv, G);
+    for (int i = 0; i < NV; ++i) {
+        vd[i] = 0.0;
+        for (int n = 0; n < 4; ++n) vd[i] += G[i * 4 + n] * qd[n];
+    }
+    rate_term(v, dv, vd, b);
+    for (int i = 0; i < NV; ++i) {
+        vdd[i] = b[i];
+        for (int n = 0; n < 4; ++n) vdd[i] += G[i * 4 + n] * qdd[n];
+    }
+    tree_dynamics(v, vd, vdd, g, t);
+    for (int n = 0; n < 4; ++n) {
+        tau[n] = 0.0;
+        for (int i = 0; i < NV; ++i) tau[n] += G[i * 4 + n] * t[i];
+    }
+    if (failed) for (int i = 0; i < 4; ++i) tau[i] = NAN;
+    return failed;
+}
+
+int scara_gravity(const double q[], const double g[3], double tau[]) {
+    const double zero[4] = {0.0};
+    return scara_inverse_dynamics(q, zero, zero, g, tau);
+}
+
+int scara_mass_matrix(const double q[], double M[]) {
+    double v[NV], dv[NV * DV], G[NV * 4], Mt[NV * NV], MG[NV * 4];
+    const int failed = assemble(q, v, dv);
+    chain(dv, G);
+    tree_mass_matrix(v, Mt);
+    for (int i = 0; i < NV; ++i)
+        for (int n = 0; n < 4; ++n) {
+            MG[i * 4 + n] = 0.0;
+            for (int k = 0; k < NV; ++k)
+                MG[i * 4 + n] += Mt[i * NV + k] * G[k * 4 + n];
+        }
+    for (int a = 0; a < 4; ++a)
+        for (int n = 0; n < 4; ++n) {
+            double sum = 0.0;
+            for (int i = 0; i < NV; ++i) sum += G[i * 4 + a] * MG[i * 4 + n];
+            M[a * 4 + n] = failed ? NAN : sum;
+        }
+    return failed;
+}
+
 int scara_fk_frame(const double q[], int frame, double T[16]) {
     double v[NV], dv[NV * DV];
     if (frame < 0 || frame >= SCARA_NFRAMES) return -1;

@@ -27,6 +27,15 @@ int scara_fk(const double q[], double T[][16]);
 int scara_fk_frame(const double q[], int frame, double T[16]);
 int scara_jacobian(const double q[], int frame, double J[]);
 
+/* Dynamics (SI; g: gravity in m/s^2, world axes, e.g. {0, 0, -9.81}): the generalized
+ * forces of the coordinates (N m or N; with closed loops those of the actuated inputs),
+ * the mass matrix (row-major DOF x DOF) and the forces that hold q still.  Return 1
+ * (and NaN) where a loop cannot be assembled. */
+int scara_inverse_dynamics(const double q[], const double qd[], const double qdd[],
+                           const double g[3], double tau[]);
+int scara_mass_matrix(const double q[], double M[]);
+int scara_gravity(const double q[], const double g[3], double tau[]);
+
 #ifdef __cplusplus
 }
 #endif

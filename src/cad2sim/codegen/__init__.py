@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from cad2sim.codegen.c_dynamics import dynamics_declarations, dynamics_supported
 from cad2sim.codegen.c_newton import NumericLoop, numeric_loop, why_not_numeric
 from cad2sim.codegen.c_source import derivative_width, source
 from cad2sim.errors import ExportError
@@ -248,6 +249,15 @@ def header(kin: Kinematics, frames: list[str], name: str) -> str:
         f"int {name}_fk(const double q[], double T[][16]);",
         f"int {name}_fk_frame(const double q[], int frame, double T[16]);",
         f"int {name}_jacobian(const double q[], int frame, double J[]);",
+        *(
+            dynamics_declarations(name)
+            if dynamics_supported(kin, loop_plans(kin))
+            else [
+                "",
+                "/* No dynamics functions: a loop is solved by Newton's method here, and has no",
+                " * closed-form second derivative; cad2sim's Python dynamics cover it. */",
+            ]
+        ),
         "",
         "#ifdef __cplusplus",
         "}",

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cad2sim.codegen.c_dynamics import dynamics_source, dynamics_supported
 from cad2sim.codegen.c_newton import NumericLoop, cut_frames, newton_source
 from cad2sim.codegen.c_walks import SCALAR, walks
 from cad2sim.codegen.c_writer import Writer, number
@@ -90,6 +91,9 @@ def source(
     lines += walks(kin, frames, SCALAR, storage)
     nan_pose = "for (int i = 0; i < 16; ++i) T[i] = NAN;"
     public = f"{'inline ' if cpp else ''}int {prefix}"
+    if dynamics_supported(kin, loops):
+        tables = "inline constexpr" if cpp else "static const"
+        lines += dynamics_source(kin, loops, storage, public, prefix, tables)
     lines += [
         f"{public}fk_frame(const double q[], int frame, double T[16]) {{",
         "    double v[NV], dv[NV * DV];",
