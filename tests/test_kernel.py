@@ -422,3 +422,79 @@ def test_a_compiler_that_builds_only_plain_c_still_answers(monkeypatch, tmp_path
     np.testing.assert_allclose(
         fast.fk(Q[0], frame="F_4_output"), reference.fk(Q[0])["F_4_output"], rtol=0, atol=1e-12
     )
+
+
+@pytest.mark.parametrize("example", COMPILED)
+def test_compiled_dynamics_match_numpy_single_and_batched(example, rng):
+    """Where the loops have closed forms the kernel answers inverse dynamics and the mass
+    matrix (single calls through the lean entry, batches on the threads); Newton-loop models
+    answer on numpy, the same numbers by construction."""
+    fast, reference = pair(example)
+    assert fast._kernel.dynamics == (example not in NEWTON)
+    Q = reference.sample(300, rng)
+    Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
+    g = np.array([0.2, -0.4, -9.81])
+    tau = reference.inverse_dynamics(Q, Qd, Qdd, g)
+    scale = np.abs(tau).max()
+    np.testing.assert_allclose(
+        fast.inverse_dynamics(Q, Qd, Qdd, g), tau, rtol=0, atol=1e-11 * scale
+    )
+    np.testing.assert_allclose(
+        fast.inverse_dynamics(list(Q[0]), tuple(Qd[0]), Qdd[0], list(g)),
+        tau[0],
+        rtol=0,
+        atol=1e-11 * scale,
+    )
+    M = reference.mass_matrix(Q)
+    np.testing.assert_allclose(fast.mass_matrix(Q), M, rtol=0, atol=1e-12 * np.abs(M).max())
+    np.testing.assert_allclose(fast.mass_matrix(Q[0]), M[0], rtol=0, atol=1e-12 * np.abs(M).max())
+    np.testing.assert_allclose(
+        fast.gravity(Q[:5], g), reference.gravity(Q[:5], g), rtol=0, atol=1e-11 * scale
+    )
+    np.testing.assert_allclose(
+        fast.forward_dynamics(Q[:5], Qd[:5], tau[:5], g), Qdd[:5], rtol=0, atol=1e-8
+    )
+
+
+def test_compiled_dynamics_refuse_and_warn_as_numpy_does(rng):
+    reference = planar_fourbar(0.28, 0.35, 0.3, 0.4, math.radians(60))
+    fast = Mechanism(reference.model, kernel="auto")
+    fast.compile()
+    away = math.radians(120)
+    with pytest.raises(cad2sim.AssemblyError) as compiled_error:
+        fast.inverse_dynamics([away], [0.0], [0.0])
+    with pytest.raises(cad2sim.AssemblyError) as numpy_error:
+        reference.inverse_dynamics([away], [0.0], [0.0])
+    assert str(compiled_error.value) == str(numpy_error.value)
+    with pytest.raises(cad2sim.AssemblyError):
+        fast.mass_matrix(np.array([[0.0], [away]]))
+    arm, _ = pair("arm_7dof")
+    with pytest.raises(cad2sim.InputError, match="qd must have the shape of q"):
+        arm.inverse_dynamics(np.zeros(7), np.zeros(6), np.zeros(7))
+    with pytest.raises(cad2sim.InputError, match="g must be a finite 3-vector"):
+        arm.inverse_dynamics(np.zeros(7), np.zeros(7), np.zeros(7), g=[0, 0])
+    outside = arm.limits[:, 1] + 0.1
+    with pytest.warns(cad2sim.LimitWarning):
+        arm.inverse_dynamics(outside, np.zeros(7), np.zeros(7))
+    # a payload is the numpy path's (the C has no point masses): the same forces as there
+    numpy_arm = cad2sim.load(EXAMPLES / "arm_7dof", kernel="numpy")
+    q = numpy_arm.sample(1, rng)[0]
+    np.testing.assert_allclose(
+        arm.gravity(q, payload=(2.0, "F_8_tcp")), numpy_arm.gravity(q, payload=(2.0, "F_8_tcp"))
+    )
+
+
+def test_a_changed_inertial_builds_a_new_kernel_never_a_stale_one(example_copy, rng):
+    """The masses are compiled in: the cache key holds them, so an edited dynamics.yaml cannot
+    load the old library."""
+    model = example_copy("arm_7dof")
+    first = cad2sim.load(model.folder)
+    first.compile()
+    q = first.sample(1, rng)[0]
+    before = first.gravity(q)
+    model.replace("dynamics.yaml", "link2:\n  mass: ", "link2:\n  mass: 2")  # 10x heavier
+    second = cad2sim.load(model.folder)
+    second.compile()
+    expected = cad2sim.load(model.folder, kernel="numpy").gravity(q)
+    assert np.abs(expected - before).max() > 1e-3
+    np.testing.assert_allclose(second.gravity(q), expected, rtol=0, atol=1e-10)

@@ -182,26 +182,21 @@ def test_a_header_says_every_problem_at_once(tmp_path):
         assert part in text
 
 
-def test_units_in_the_header_are_converted_once():
+def test_units_in_the_header_are_converted_once(tmp_path):
     """mm and deg model, the same path in its units and in SI read equal."""
     mech = cad2sim.load(EXAMPLES / "scara")
     names = mech.coordinates
     quantities = [v.quantity for v in mech.model.coordinates]
     q = mech.sample(3, np.random.default_rng(0))
-    import tempfile
-    from pathlib import Path
+    factors = np.array([mech.model.units.factor(k) for k in quantities])
 
-    with tempfile.TemporaryDirectory() as folder:
-        model_units, si = Path(folder) / "a.csv", Path(folder) / "b.csv"
-        factors = np.array([mech.model.units.factor(k) for k in quantities])
-        model_units.write_text(
-            ",".join(names) + "\n" + "\n".join(",".join(f"{x:.17g}" for x in r) for r in q / factors)
-        )
-        units = ["m" if k == "length" else "rad" for k in quantities]
-        si.write_text(
-            ",".join(f"{n} [{u}]" for n, u in zip(names, units, strict=True))
-            + "\n"
-            + "\n".join(",".join(f"{x:.17g}" for x in r) for r in q)
-        )
-        np.testing.assert_allclose(read_path(model_units, mech.model).q, q, rtol=1e-14)
-        np.testing.assert_allclose(read_path(si, mech.model).q, q, rtol=1e-14)
+    def rows(values):
+        return "\n".join(",".join(f"{x:.17g}" for x in row) for row in values)
+
+    model_units, si = tmp_path / "a.csv", tmp_path / "b.csv"
+    model_units.write_text(",".join(names) + "\n" + rows(q / factors))
+    units = ["m" if k == "length" else "rad" for k in quantities]
+    header = ",".join(f"{n} [{u}]" for n, u in zip(names, units, strict=True))
+    si.write_text(header + "\n" + rows(q))
+    np.testing.assert_allclose(read_path(model_units, mech.model).q, q, rtol=1e-14)
+    np.testing.assert_allclose(read_path(si, mech.model).q, q, rtol=1e-14)

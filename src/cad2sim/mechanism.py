@@ -270,8 +270,15 @@ class Mechanism:
             InputError: ``q`` has the wrong shape.
             AssemblyError: a loop cannot be assembled at ``q``.
         """
+        if payload is None:
+            kernel = self._kernel or self._compiled()
+            answer = None if kernel is None else kernel.mass_matrix(q)
+            if answer is not None and self._kernel_answered(answer[0], q, "raise"):
+                return answer[1]
         Q, single = self._batch(q)
+        start = time.perf_counter()
         M = self._dynamics.mass_matrix(Q, self._payload(payload))
+        self._numpy_seconds += time.perf_counter() - start
         return M[0] if single else M
 
     def inverse_dynamics(
@@ -292,9 +299,17 @@ class Mechanism:
             InputError: ``q``, ``qd``, ``qdd`` or ``g`` has the wrong shape.
             AssemblyError: a loop cannot be assembled at ``q``.
         """
+        gravity = g if g is GRAVITY else self._gravity(g)
+        if payload is None:
+            kernel = self._kernel or self._compiled()
+            answer = None if kernel is None else kernel.inverse_dynamics(q, qd, qdd, gravity)
+            if answer is not None and self._kernel_answered(answer[0], q, "raise"):
+                return answer[1]
         Q, single = self._batch(q)
         Qd, Qdd = self._same_shape(Q, qd, "qd"), self._same_shape(Q, qdd, "qdd")
-        tau = self._dynamics.inverse_dynamics(Q, Qd, Qdd, self._gravity(g), self._payload(payload))
+        start = time.perf_counter()
+        tau = self._dynamics.inverse_dynamics(Q, Qd, Qdd, gravity, self._payload(payload))
+        self._numpy_seconds += time.perf_counter() - start
         return tau[0] if single else tau
 
     def gravity(
@@ -305,11 +320,8 @@ class Mechanism:
     ) -> Array:
         """The generalized forces that hold the mechanism still at ``q`` against ``g``."""
         Q, single = self._batch(q)
-        zero = np.zeros_like(Q)
-        tau = self._dynamics.inverse_dynamics(
-            Q, zero, zero, self._gravity(g), self._payload(payload)
-        )
-        return tau[0] if single else tau
+        zero = np.zeros(self.dof) if single else np.zeros_like(Q)
+        return self.inverse_dynamics(q, zero, zero, g, payload)
 
     def bias(
         self,
@@ -320,11 +332,8 @@ class Mechanism:
     ) -> Array:
         """Coriolis, centrifugal and gravity forces at ``q``, ``qd``: τ with no acceleration."""
         Q, single = self._batch(q)
-        Qd = self._same_shape(Q, qd, "qd")
-        tau = self._dynamics.inverse_dynamics(
-            Q, Qd, np.zeros_like(Q), self._gravity(g), self._payload(payload)
-        )
-        return tau[0] if single else tau
+        zero = np.zeros(self.dof) if single else np.zeros_like(Q)
+        return self.inverse_dynamics(q, qd, zero, g, payload)
 
     def forward_dynamics(
         self,
@@ -338,10 +347,8 @@ class Mechanism:
         M⁻¹ (τ − bias)."""
         Q, single = self._batch(q)
         Qd, T = self._same_shape(Q, qd, "qd"), self._same_shape(Q, tau, "tau")
-        load = self._payload(payload)
-        M = self._dynamics.mass_matrix(Q, load)
-        zero = np.zeros_like(Q)
-        rhs = T - self._dynamics.inverse_dynamics(Q, Qd, zero, self._gravity(g), load)
+        M = np.asarray(self.mass_matrix(Q, payload))
+        rhs = T - np.asarray(self.bias(Q, Qd, g, payload))
         qdd = np.asarray(np.linalg.solve(M, rhs[..., None])[..., 0], dtype=float)
         return qdd[0] if single else qdd
 

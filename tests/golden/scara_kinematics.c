@@ -1272,38 +1272,10 @@ static void tree_mass_matrix(const double v[], double M[]) {
     (void)v; (void)f; (void)up;
 }
 
-static void chain(const double dv[], double G[]) {
-    for (int i = 0; i < NV * 4; ++i) G[i] = 0.0;
-    G[0 * 4 + 0] += 1.0;
-    G[1 * 4 + 1] += 1.0;
-    G[2 * 4 + 2] += 1.0;
-    G[3 * 4 + 3] += 1.0;
-    (void)dv;
-}
-
-static void rate_term(const double v[], const double dv[], const double vd[], double b[]) {
-    for (int i = 0; i < NV; ++i) b[i] = 0.0;
-    (void)v; (void)dv; (void)vd;
-}
-
 int scara_inverse_dynamics(const double q[], const double qd[], const double qdd[], const double g[3], double tau[]) {
-    double v[NV], dv[NV * DV], vd[NV], vdd[NV], b[NV], t[NV], G[NV * 4];
+    double v[NV], dv[NV * DV];
     const int failed = assemble(q, v, dv);
-    chain(dv, G);
-    for (int i = 0; i < NV; ++i) {
-        vd[i] = 0.0;
-        for (int n = 0; n < 4; ++n) vd[i] += G[i * 4 + n] * qd[n];
-    }
-    rate_term(v, dv, vd, b);
-    for (int i = 0; i < NV; ++i) {
-        vdd[i] = b[i];
-        for (int n = 0; n < 4; ++n) vdd[i] += G[i * 4 + n] * qdd[n];
-    }
-    tree_dynamics(v, vd, vdd, g, t);
-    for (int n = 0; n < 4; ++n) {
-        tau[n] = 0.0;
-        for (int i = 0; i < NV; ++i) tau[n] += G[i * 4 + n] * t[i];
-    }
+    tree_dynamics(v, qd, qdd, g, tau);
     if (failed) for (int i = 0; i < 4; ++i) tau[i] = NAN;
     return failed;
 }
@@ -1314,22 +1286,10 @@ int scara_gravity(const double q[], const double g[3], double tau[]) {
 }
 
 int scara_mass_matrix(const double q[], double M[]) {
-    double v[NV], dv[NV * DV], G[NV * 4], Mt[NV * NV], MG[NV * 4];
+    double v[NV], dv[NV * DV];
     const int failed = assemble(q, v, dv);
-    chain(dv, G);
-    tree_mass_matrix(v, Mt);
-    for (int i = 0; i < NV; ++i)
-        for (int n = 0; n < 4; ++n) {
-            MG[i * 4 + n] = 0.0;
-            for (int k = 0; k < NV; ++k)
-                MG[i * 4 + n] += Mt[i * NV + k] * G[k * 4 + n];
-        }
-    for (int a = 0; a < 4; ++a)
-        for (int n = 0; n < 4; ++n) {
-            double sum = 0.0;
-            for (int i = 0; i < NV; ++i) sum += G[i * 4 + a] * MG[i * 4 + n];
-            M[a * 4 + n] = failed ? NAN : sum;
-        }
+    tree_mass_matrix(v, M);
+    if (failed) for (int i = 0; i < 16; ++i) M[i] = NAN;
     return failed;
 }
 

@@ -317,6 +317,119 @@ def dynamics_source(
     lines += body
 
     # --- from the coordinates to the variables -------------------------------------------
+    direct = not model.couplings and not model.substructures and dof == len(model.variables)
+    if not direct:  # else the coordinates are the variables: G is the identity
+        lines += _chain_source(kin, loops, column, storage)
+
+    # --- public ----------------------------------------------------------------------------
+    nan_tau = f"for (int i = 0; i < {dof}; ++i) tau[i] = NAN;"
+    if direct:
+        lines += [
+            f"{public}inverse_dynamics(const double q[], const double qd[], const double qdd[], "
+            "const double g[3], double tau[]) {",
+            "    double v[NV], dv[NV * DV];",
+            "    const int failed = assemble(q, v, dv);",
+            "    tree_dynamics(v, qd, qdd, g, tau);",
+            f"    if (failed) {nan_tau}",
+            "    return failed;",
+            "}",
+            "",
+        ]
+    else:
+        lines += [
+            f"{public}inverse_dynamics(const double q[], const double qd[], const double qdd[], "
+            "const double g[3], double tau[]) {",
+            f"    double v[NV], dv[NV * DV], vd[NV], vdd[NV], b[NV], t[NV], G[NV * {dof}];",
+            "    const int failed = assemble(q, v, dv);",
+            "    chain(dv, G);",
+            "    for (int i = 0; i < NV; ++i) {",
+            "        vd[i] = 0.0;",
+            f"        for (int n = 0; n < {dof}; ++n) vd[i] += G[i * {dof} + n] * qd[n];",
+            "    }",
+            "    rate_term(v, dv, vd, b);",
+            "    for (int i = 0; i < NV; ++i) {",
+            "        vdd[i] = b[i];",
+            f"        for (int n = 0; n < {dof}; ++n) vdd[i] += G[i * {dof} + n] * qdd[n];",
+            "    }",
+            "    tree_dynamics(v, vd, vdd, g, t);",
+            f"    for (int n = 0; n < {dof}; ++n) {{",
+            "        tau[n] = 0.0;",
+            f"        for (int i = 0; i < NV; ++i) tau[n] += G[i * {dof} + n] * t[i];",
+            "    }",
+            f"    if (failed) {nan_tau}",
+            "    return failed;",
+            "}",
+            "",
+        ]
+    lines += [
+        f"{public}gravity(const double q[], const double g[3], double tau[]) {{",
+        f"    const double zero[{dof}] = {{0.0}};",
+        f"    return {prefix}inverse_dynamics(q, zero, zero, g, tau);",
+        "}",
+        "",
+        f"{public}mass_matrix(const double q[], double M[]) {{",
+        *(
+            [
+                "    double v[NV], dv[NV * DV];",
+                "    const int failed = assemble(q, v, dv);",
+                "    tree_mass_matrix(v, M);",
+                f"    if (failed) for (int i = 0; i < {dof * dof}; ++i) M[i] = NAN;",
+            ]
+            if direct
+            else [
+                f"    double v[NV], dv[NV * DV], G[NV * {dof}], Mt[NV * NV], MG[NV * {dof}];",
+                "    const int failed = assemble(q, v, dv);",
+                "    chain(dv, G);",
+                "    tree_mass_matrix(v, Mt);",
+                "    for (int i = 0; i < NV; ++i)",
+                f"        for (int n = 0; n < {dof}; ++n) {{",
+                f"            MG[i * {dof} + n] = 0.0;",
+                "            for (int k = 0; k < NV; ++k)",
+                f"                MG[i * {dof} + n] += Mt[i * NV + k] * G[k * {dof} + n];",
+                "        }",
+                f"    for (int a = 0; a < {dof}; ++a)",
+                f"        for (int n = 0; n < {dof}; ++n) {{",
+                "            double sum = 0.0;",
+                "            for (int i = 0; i < NV; ++i)",
+                f"                sum += G[i * {dof} + a] * MG[i * {dof} + n];",
+                f"            M[a * {dof} + n] = failed ? NAN : sum;",
+                "        }",
+            ]
+        ),
+        "    return failed;",
+        "}",
+        "",
+    ]
+    return lines
+
+
+def dynamics_declarations(name: str) -> list[str]:
+    """The header's declarations of the dynamics functions, with their units."""
+    return [
+        "",
+        "/* Dynamics (SI; g: gravity in m/s^2, world axes, e.g. {0, 0, -9.81}): the generalized",
+        " * forces of the coordinates (N m or N; with closed loops those of the actuated inputs),",
+        " * the mass matrix (row-major DOF x DOF) and the forces that hold q still.  Return 1",
+        " * (and NaN) where a loop cannot be assembled. */",
+        f"int {name}_inverse_dynamics(const double q[], const double qd[], const double qdd[],",
+        "                           const double g[3], double tau[]);",
+        f"int {name}_mass_matrix(const double q[], double M[]);",
+        f"int {name}_gravity(const double q[], const double g[3], double tau[]);",
+    ]
+
+
+def _chain_source(
+    kin: Kinematics,
+    loops: dict[str, dict[str, Expr] | NumericLoop],
+    column: dict[str, int],
+    storage: str,
+) -> list[str]:
+    """``chain(dv, G)``: the dependence matrix G (NV x DOF) from the passive derivatives;
+    ``rate_term(v, dv, vd, b)``: the variables' accelerations Ġ q̇ while the coordinates'
+    are zero — couplings follow their leaders, closed-form loops add f''(u) u̇²."""
+    model = kin.model
+    dof = kin.dof
+    lines: list[str] = []
     index = {c.name: n for n, c in enumerate(model.coordinates)}
     body = [
         f"{storage} void chain(const double dv[], double G[]) {{",
@@ -349,72 +462,4 @@ def dynamics_source(
             )
     body += ["    (void)v; (void)dv; (void)vd;", "}", ""]
     lines += body
-
-    # --- public ----------------------------------------------------------------------------
-    nan_tau = f"for (int i = 0; i < {dof}; ++i) tau[i] = NAN;"
-    lines += [
-        f"{public}inverse_dynamics(const double q[], const double qd[], const double qdd[], "
-        "const double g[3], double tau[]) {",
-        f"    double v[NV], dv[NV * DV], vd[NV], vdd[NV], b[NV], t[NV], G[NV * {dof}];",
-        "    const int failed = assemble(q, v, dv);",
-        "    chain(dv, G);",
-        "    for (int i = 0; i < NV; ++i) {",
-        "        vd[i] = 0.0;",
-        f"        for (int n = 0; n < {dof}; ++n) vd[i] += G[i * {dof} + n] * qd[n];",
-        "    }",
-        "    rate_term(v, dv, vd, b);",
-        "    for (int i = 0; i < NV; ++i) {",
-        "        vdd[i] = b[i];",
-        f"        for (int n = 0; n < {dof}; ++n) vdd[i] += G[i * {dof} + n] * qdd[n];",
-        "    }",
-        "    tree_dynamics(v, vd, vdd, g, t);",
-        f"    for (int n = 0; n < {dof}; ++n) {{",
-        "        tau[n] = 0.0;",
-        f"        for (int i = 0; i < NV; ++i) tau[n] += G[i * {dof} + n] * t[i];",
-        "    }",
-        f"    if (failed) {nan_tau}",
-        "    return failed;",
-        "}",
-        "",
-        f"{public}gravity(const double q[], const double g[3], double tau[]) {{",
-        f"    const double zero[{dof}] = {{0.0}};",
-        f"    return {prefix}inverse_dynamics(q, zero, zero, g, tau);",
-        "}",
-        "",
-        f"{public}mass_matrix(const double q[], double M[]) {{",
-        f"    double v[NV], dv[NV * DV], G[NV * {dof}], Mt[NV * NV], MG[NV * {dof}];",
-        "    const int failed = assemble(q, v, dv);",
-        "    chain(dv, G);",
-        "    tree_mass_matrix(v, Mt);",
-        "    for (int i = 0; i < NV; ++i)",
-        f"        for (int n = 0; n < {dof}; ++n) {{",
-        f"            MG[i * {dof} + n] = 0.0;",
-        "            for (int k = 0; k < NV; ++k)",
-        f"                MG[i * {dof} + n] += Mt[i * NV + k] * G[k * {dof} + n];",
-        "        }",
-        f"    for (int a = 0; a < {dof}; ++a)",
-        f"        for (int n = 0; n < {dof}; ++n) {{",
-        "            double sum = 0.0;",
-        f"            for (int i = 0; i < NV; ++i) sum += G[i * {dof} + a] * MG[i * {dof} + n];",
-        f"            M[a * {dof} + n] = failed ? NAN : sum;",
-        "        }",
-        "    return failed;",
-        "}",
-        "",
-    ]
     return lines
-
-
-def dynamics_declarations(name: str) -> list[str]:
-    """The header's declarations of the dynamics functions, with their units."""
-    return [
-        "",
-        "/* Dynamics (SI; g: gravity in m/s^2, world axes, e.g. {0, 0, -9.81}): the generalized",
-        " * forces of the coordinates (N m or N; with closed loops those of the actuated inputs),",
-        " * the mass matrix (row-major DOF x DOF) and the forces that hold q still.  Return 1",
-        " * (and NaN) where a loop cannot be assembled. */",
-        f"int {name}_inverse_dynamics(const double q[], const double qd[], const double qdd[],",
-        "                           const double g[3], double tau[]);",
-        f"int {name}_mass_matrix(const double q[], double M[]);",
-        f"int {name}_gravity(const double q[], const double g[3], double tau[]);",
-    ]

@@ -102,6 +102,32 @@ int single_jacobian(double *W) {
 int single_solve(double *W) {
     return batch_solve(0, 1, W + W_Q, W + W_V);
 }
+#if defined(CAD2SIM_DYNAMICS)
+int has_dynamics(void) { return 1; }
+/* Generalized forces into TAU (n, DOF) for the rows of Q, QD, QDD (n, DOF), gravity g[3]. */
+int batch_inverse_dynamics(long begin, long end, const double *Q, const double *QD,
+                           const double *QDD, const double *g, double *TAU) {
+    int status = 0;
+    for (long i = begin; i < end; ++i) {
+        const size_t at = (size_t)i * CAD2SIM_DOF;
+        if (outside(Q + at)) status |= 1;
+        if (cad2sim_inverse_dynamics(Q + at, QD + at, QDD + at, g, TAU + at)) status |= 2;
+    }
+    return status;
+}
+/* Mass matrices into M (n, DOF, DOF). */
+int batch_mass_matrix(long begin, long end, const double *Q, double *M) {
+    int status = 0;
+    for (long i = begin; i < end; ++i) {
+        const double *q = Q + (size_t)i * CAD2SIM_DOF;
+        if (outside(q)) status |= 1;
+        if (cad2sim_mass_matrix(q, M + (size_t)i * CAD2SIM_DOF * CAD2SIM_DOF)) status |= 2;
+    }
+    return status;
+}
+#else
+int has_dynamics(void) { return 0; }
+#endif
 """
 
 LANES_MATH = """
@@ -233,25 +259,28 @@ PYTHON = """
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
-static int read_q(PyObject *arg, double q[CAD2SIM_DOF]) {
+static int read_values(PyObject *arg, int n, double x[]) {
     if (PyArray_Check(arg)) {
         PyArrayObject *a = (PyArrayObject *)arg;
         if (PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 1 ||
-            PyArray_DIM(a, 0) != CAD2SIM_DOF || !PyArray_ISALIGNED(a))
+            PyArray_DIM(a, 0) != n || !PyArray_ISALIGNED(a))
             return 0;
         const char *p = PyArray_BYTES(a);
         const npy_intp step = PyArray_STRIDE(a, 0);
-        for (int k = 0; k < CAD2SIM_DOF; ++k) q[k] = *(const double *)(p + k * step);
+        for (int k = 0; k < n; ++k) x[k] = *(const double *)(p + k * step);
         return 1;
     }
     if (!PyList_CheckExact(arg) && !PyTuple_CheckExact(arg)) return 0;
-    if (PySequence_Fast_GET_SIZE(arg) != CAD2SIM_DOF) return 0;
+    if (PySequence_Fast_GET_SIZE(arg) != n) return 0;
     PyObject **items = PySequence_Fast_ITEMS(arg);
-    for (int k = 0; k < CAD2SIM_DOF; ++k) {
-        q[k] = PyFloat_AsDouble(items[k]);
-        if (q[k] == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return 0; }
+    for (int k = 0; k < n; ++k) {
+        x[k] = PyFloat_AsDouble(items[k]);
+        if (x[k] == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return 0; }
     }
     return 1;
+}
+static int read_q(PyObject *arg, double q[CAD2SIM_DOF]) {
+    return read_values(arg, CAD2SIM_DOF, q);
 }
 
 static int read_frame(PyObject *arg) {
@@ -292,10 +321,43 @@ static PyObject *py_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t n
     return answer(J, (outside(q) ? 1 : 0) | (failed ? 2 : 0));
 }
 
+#if defined(CAD2SIM_DYNAMICS)
+static PyObject *py_inverse_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    double q[CAD2SIM_DOF], qd[CAD2SIM_DOF], qdd[CAD2SIM_DOF], g[3];
+    (void)self;
+    if (nargs != 4 || !read_q(args[0], q) || !read_q(args[1], qd) || !read_q(args[2], qdd) ||
+        !read_values(args[3], 3, g))
+        Py_RETURN_NONE;
+    npy_intp shape[1] = {CAD2SIM_DOF};
+    PyObject *tau = PyArray_SimpleNew(1, shape, NPY_DOUBLE);
+    if (!tau) return NULL;
+    const int failed =
+        cad2sim_inverse_dynamics(q, qd, qdd, g, (double *)PyArray_DATA((PyArrayObject *)tau));
+    return answer(tau, (outside(q) ? 1 : 0) | (failed ? 2 : 0));
+}
+
+static PyObject *py_mass_matrix(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    double q[CAD2SIM_DOF];
+    (void)self;
+    if (nargs != 1 || !read_q(args[0], q)) Py_RETURN_NONE;
+    npy_intp shape[2] = {CAD2SIM_DOF, CAD2SIM_DOF};
+    PyObject *M = PyArray_SimpleNew(2, shape, NPY_DOUBLE);
+    if (!M) return NULL;
+    const int failed = cad2sim_mass_matrix(q, (double *)PyArray_DATA((PyArrayObject *)M));
+    return answer(M, (outside(q) ? 1 : 0) | (failed ? 2 : 0));
+}
+#endif
+
 static PyMethodDef methods[] = {
     {"pose", (PyCFunction)(void (*)(void))py_pose, METH_FASTCALL, "pose(q, frame) -> (4, 4)"},
     {"jacobian", (PyCFunction)(void (*)(void))py_jacobian, METH_FASTCALL,
      "jacobian(q, frame) -> (6, DOF)"},
+#if defined(CAD2SIM_DYNAMICS)
+    {"inverse_dynamics", (PyCFunction)(void (*)(void))py_inverse_dynamics, METH_FASTCALL,
+     "inverse_dynamics(q, qd, qdd, g) -> (DOF,)"},
+    {"mass_matrix", (PyCFunction)(void (*)(void))py_mass_matrix, METH_FASTCALL,
+     "mass_matrix(q) -> (DOF, DOF)"},
+#endif
     {NULL, NULL, 0, NULL},
 };
 
@@ -308,11 +370,13 @@ PyMODINIT_FUNC CAD2SIM_INIT(void) {
 """
 
 
-def glue(lower: str, upper: str, lanes: str, module: str) -> str:
+def glue(lower: str, upper: str, lanes: str, module: str, dynamics: bool) -> str:
     """Everything after the generated source: ``lower``/``upper`` the limits as C numbers,
-    ``lanes`` the SIMD walks, ``module`` the extension module's name."""
+    ``lanes`` the SIMD walks, ``module`` the extension module's name; ``dynamics``: whether
+    the source has the dynamics functions."""
     return "\n".join(
         [
+            "#define CAD2SIM_DYNAMICS 1" if dynamics else "",
             BATCH % {"lower": lower, "upper": upper},
             "#if defined(CAD2SIM_LANES)",
             LANES_MATH,

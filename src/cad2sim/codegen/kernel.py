@@ -1,4 +1,5 @@
-"""The compiled kinematics backend: the fast path behind the Mechanism's fk, jacobian and solve.
+"""The compiled kinematics backend: the fast path behind the Mechanism's fk, jacobian, solve and
+dynamics (inverse dynamics and mass matrix, where the model's loops have closed forms).
 
 The model's generated C (:mod:`cad2sim.codegen.c_source`), its SIMD walks
 (:mod:`cad2sim.codegen.c_walks`) and the glue around them (:mod:`cad2sim.codegen.c_glue`) are
@@ -34,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.codegen import check_size, header, loop_kinds, loop_plans
+from cad2sim.codegen.c_dynamics import dynamics_supported
 from cad2sim.codegen.c_glue import PRELUDE, glue
 from cad2sim.codegen.c_source import source
 from cad2sim.codegen.c_walks import lanes_source
@@ -96,6 +98,14 @@ class Kernel:
         self._single = (single.single_fk, single.single_jacobian, single.single_solve)
         for function in (self._fk, self._jacobian, self._solve, *self._single):
             function.restype = integer
+        self.dynamics = bool(batch.has_dynamics())  # none for models with Newton loops
+        if self.dynamics:
+            self._inverse_dynamics = batch.batch_inverse_dynamics
+            self._inverse_dynamics.argtypes = [long, long, *[pointer] * 5]
+            self._mass_matrix = batch.batch_mass_matrix
+            self._mass_matrix.argtypes = [long, long, pointer, pointer]
+            for function in (self._inverse_dynamics, self._mass_matrix):
+                function.restype = integer
         for function in self._single:
             function.argtypes = [pointer]
         self._selections: dict[tuple[str, ...] | None, tuple[tuple[str, ...], np.ndarray, int]] = {}
@@ -214,6 +224,54 @@ class Kernel:
         q_at, v = _address(Q), _address(V)
         return _run(lambda begin, end: self._solve(begin, end, q_at, v), len(Q)), V, False
 
+    def inverse_dynamics(
+        self, q: Coordinates, qd: Coordinates, qdd: Coordinates, g: Array
+    ) -> tuple[int, Array, bool] | None:
+        """Status bits, the coordinates' forces (dof,) or (N, dof), and whether it was one
+        configuration; None when the kernel cannot answer (no dynamics, unequal shapes)."""
+        if not self.dynamics:
+            return None
+        if self._module is not None:
+            got = self._module.inverse_dynamics(q, qd, qdd, g)
+            if got is not None and not isinstance(got, int):
+                return 0, got, True
+        arrays = [_as_floats(x) for x in (q, qd, qdd)]
+        G = _as_floats(g)
+        if any(a is None for a in arrays) or G is None or G.shape != (3,):
+            return None
+        Q, Qd, Qdd = (np.ascontiguousarray(a) for a in arrays)  # type: ignore[arg-type]
+        single = Q.shape == (self.dof,)
+        if single:
+            Q, Qd, Qdd = Q[None], Qd[None], Qdd[None]
+        if Q.ndim != 2 or Q.shape[1] != self.dof or not Q.shape == Qd.shape == Qdd.shape:
+            return None
+        G = np.ascontiguousarray(G)
+        tau = np.empty_like(Q)
+        at = [_address(a) for a in (Q, Qd, Qdd, G, tau)]
+        status = _run(lambda begin, end: self._inverse_dynamics(begin, end, *at), len(Q))
+        return status, tau[0] if single else tau, single
+
+    def mass_matrix(self, q: Coordinates) -> tuple[int, Array, bool] | None:
+        """Status bits, the mass matrices (dof, dof) or (N, dof, dof), and whether it was one
+        configuration; None when the kernel cannot answer."""
+        if not self.dynamics:
+            return None
+        if self._module is not None:
+            got = self._module.mass_matrix(q)
+            if got is not None and not isinstance(got, int):
+                return 0, got, True
+        Q = _as_floats(q)
+        if Q is None:
+            return None
+        single = Q.shape == (self.dof,)
+        Q = np.ascontiguousarray(Q[None] if single else Q)
+        if Q.ndim != 2 or Q.shape[1] != self.dof:
+            return None
+        M = np.empty((len(Q), self.dof, self.dof))
+        q_at, m = _address(Q), _address(M)
+        status = _run(lambda begin, end: self._mass_matrix(begin, end, q_at, m), len(Q))
+        return status, M[0] if single else M, single
+
     def _selection(
         self, frames: list[str] | None
     ) -> tuple[tuple[str, ...], np.ndarray, int] | None:
@@ -298,7 +356,8 @@ def build(
         plans = loop_plans(kin)
         lanes = lanes_source(kin, frames, plans)
         limits = _c_array(bounds[0]), _c_array(bounds[1])
-        text = PRELUDE + source(kin, frames, NAME, plans) + glue(*limits, lanes, module)
+        dynamics = dynamics_supported(kin, plans)
+        text = PRELUDE + source(kin, frames, NAME, plans) + glue(*limits, lanes, module, dynamics)
         build_library(
             {f"{NAME}_kinematics.h": header(kin, frames, NAME), "kernel.c": text}, library
         )
@@ -320,9 +379,9 @@ def build(
 
 def _fingerprint(kin: Kinematics, bounds: tuple[Array, Array]) -> str:
     """SHA-256 of everything the kernel is generated from: the model's frames, joints, tree,
-    substructures and limits, the generator's own source, the compiler flags, the CPU and the
-    interpreter (:func:`~cad2sim.codegen.compiler.signature`).  Cheaper
-    than generating the source (a cache hit costs a millisecond, not the generation)."""
+    substructures, limits and inertials, the generator's own source, the compiler flags, the
+    CPU and the interpreter (:func:`~cad2sim.codegen.compiler.signature`).  Cheaper than
+    generating the source (a cache hit costs a millisecond, not the generation)."""
     model = kin.model
     digest = hashlib.sha256()
     for part in (_generator_digest(), signature()):
@@ -336,6 +395,10 @@ def _fingerprint(kin: Kinematics, bounds: tuple[Array, Array]) -> str:
     for frame in model.frames:
         digest.update(f"{frame.name}:{frame.link}".encode())
         digest.update(np.ascontiguousarray(frame.pose, dtype=float).tobytes())
+    for link, inertial in sorted(model.inertials.items()):  # the dynamics' constants
+        digest.update(repr((link, inertial.mass)).encode())
+        for values in (inertial.com, inertial.inertia):
+            digest.update(np.ascontiguousarray(values, dtype=float).tobytes())
     for values in bounds:
         digest.update(np.ascontiguousarray(values, dtype=float).tobytes())
     return digest.hexdigest()

@@ -1,4 +1,5 @@
-"""What the Mechanism asks a fast kinematics backend (the compiled kernel, :mod:`cad2sim.codegen`).
+"""What the Mechanism asks a fast backend (the compiled kernel, :mod:`cad2sim.codegen`): kinematics
+and, where it has them, dynamics.
 
 A backend answers for configurations it can compute and returns None where it cannot (an
 unknown frame, an input of the wrong shape): the Mechanism then asks the numpy
@@ -42,4 +43,13 @@ class Backend(Protocol):
 
     def solve(self, q: Q) -> tuple[int, Array, bool] | None:
         """Status, the full configuration vectors, and whether it was one configuration."""
+        ...
+
+    def inverse_dynamics(self, q: Q, qd: Q, qdd: Q, g: Array) -> tuple[int, Array, bool] | None:
+        """Status, the coordinates' forces (dof,) or (N, dof), and whether it was one
+        configuration; ``g`` gravity (3,) m/s²."""
+        ...
+
+    def mass_matrix(self, q: Q) -> tuple[int, Array, bool] | None:
+        """Status, the mass matrices (dof, dof) or (N, dof, dof), and whether it was one."""
         ...
