@@ -179,3 +179,36 @@ def test_show_writes_a_picture(tmp_path):
         ["show", str(EXAMPLES / "platform_3rrr"), "--q", "30 30 30", "-o", str(tmp_path / "x.png")],
     )
     assert failed.exit_code == 1 and "cannot be assembled" in failed.output
+
+
+@needs_latex
+def test_doc_with_a_path_has_the_loads_section(tmp_path):
+    """The palletizer's pick-and-place cycle: the table's peaks are the loads' own, the plot is
+    in the PDF, and the units come through siunitx."""
+    from cad2sim.io.path_csv import read_path
+    from cad2sim.loads import actuator_loads
+
+    path = EXAMPLES / "palletizer" / "pick_place.csv"
+    result = CliRunner().invoke(
+        app,
+        [
+            "doc",
+            str(EXAMPLES / "palletizer"),
+            "-o",
+            str(tmp_path),
+            "--pdf",
+            "--path",
+            str(path),
+            "--payload",
+            "100@F_7_tool",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "palletizer_loads.png").is_file()
+    mech = cad2sim.load(EXAMPLES / "palletizer")
+    loads = actuator_loads(mech, read_path(path, mech.model), payload=(100.0, "F_7_tool"))
+    text = " ".join(pdf_text(tmp_path / "palletizer.pdf").split())
+    assert "Loads" in text and "payload 100 kg at F_7_tool" in text
+    for peak in loads.peak:
+        assert f"{peak:.4g} N m" in text, peak
+    assert "Every actuator stays within its effort, velocity and position limits." in text

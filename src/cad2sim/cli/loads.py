@@ -16,29 +16,35 @@ from cad2sim.errors import InputError
 from cad2sim.io.path_csv import read_path
 from cad2sim.kinematics.dynamics import Payload
 from cad2sim.loads import CHUNK, FORCE_UNIT, Loads, actuator_loads, conditions, write_loads
+from cad2sim.mechanism import Mechanism
 from cad2sim.text import inert, shown
+
+PathOption = Annotated[
+    Path,
+    typer.Option(
+        "--path",
+        help="CSV of configurations (model units; header: coordinates, optional t [s], "
+        "name_dot, name_ddot).",
+    ),
+]
+RateOption = Annotated[
+    float | None, typer.Option("--rate", metavar="HZ", help="Sample rate of a path without t.")
+]
+PayloadOption = Annotated[
+    str, typer.Option("--payload", metavar="KG@FRAME", help="A point mass at a frame.")
+]
+GravityOption = Annotated[
+    str, typer.Option("--gravity", metavar="GX,GY,GZ", help="m/s^2 in model axes.")
+]
 
 
 @app.command()
 def torques(
     model: ModelArg,
-    path: Annotated[
-        Path,
-        typer.Option(
-            "--path",
-            help="CSV of configurations (model units; header: coordinates, optional t [s], "
-            "name_dot, name_ddot).",
-        ),
-    ],
-    rate: Annotated[
-        float | None, typer.Option("--rate", metavar="HZ", help="Sample rate of a path without t.")
-    ] = None,
-    payload: Annotated[
-        str, typer.Option("--payload", metavar="KG@FRAME", help="A point mass at a frame.")
-    ] = "",
-    gravity: Annotated[
-        str, typer.Option("--gravity", metavar="GX,GY,GZ", help="m/s^2 in model axes.")
-    ] = "0,0,-9.81",
+    path: PathOption,
+    rate: RateOption = None,
+    payload: PayloadOption = "",
+    gravity: GravityOption = "0,0,-9.81",
     trust: TrustOption = False,
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
         "loads"
@@ -47,12 +53,30 @@ def torques(
 ) -> None:
     """Actuator forces along a path (loops: the actuated inputs'): table, CSV and plot."""
     mech = load_model(model, trust)
+    loads = path_loads(mech, path, rate, payload, gravity)
+    out.print(_table(loads))
+    out.print(conditions(loads))
+    out.print(f"q̇, q̈: {loads.derived}")
+    problems = loads.over_limits()
+    for problem in problems:
+        out.print(f"[bold red]exceeds:[/] {escape(inert(problem))}")
+    if not problems:
+        out.print("every actuator stays within its effort, velocity and position limits")
+    for file in _run(lambda: write_loads(loads, output, force)):
+        out.print(f"{file.suffix[1:]}: {escape(inert(str(file)))}")
+
+
+def path_loads(
+    mech: Mechanism, path: Path, rate: float | None, payload: str, gravity: str
+) -> Loads:
+    """The loads along the path file as the options give it, with a progress bar for long
+    paths; errors as every command says them."""
     motion = _run(lambda: read_path(path, mech.model))
     load = _run(lambda: _payload(payload))
     g = _run(lambda: _gravity(gravity))
     with Progress(console=err, transient=True) as progress:
         task = progress.add_task("inverse dynamics", total=len(motion.q))
-        loads = _run(
+        return _run(
             lambda: actuator_loads(
                 mech,
                 motion,
@@ -64,16 +88,6 @@ def torques(
                 else None,
             )
         )
-    out.print(_table(loads))
-    out.print(conditions(loads))
-    out.print(f"q̇, q̈: {loads.derived}")
-    problems = loads.over_limits()
-    for problem in problems:
-        out.print(f"[bold red]exceeds:[/] {escape(inert(problem))}")
-    if not problems:
-        out.print("every actuator stays within its effort, velocity and position limits")
-    for file in _run(lambda: write_loads(loads, output, force)):
-        out.print(f"{file.suffix[1:]}: {escape(inert(str(file)))}")
 
 
 def _table(loads: Loads) -> object:

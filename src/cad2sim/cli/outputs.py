@@ -24,6 +24,7 @@ from cad2sim.cli.app import (
     out,
     table,
 )
+from cad2sim.cli.loads import GravityOption, PayloadOption, RateOption, path_loads
 from cad2sim.export import FORMATS, parse_formats
 from cad2sim.export import export as export_model
 from cad2sim.text import inert
@@ -146,13 +147,22 @@ def doc(
     output: OutputFolder = Path("doc"),
     pdf: Annotated[bool, typer.Option("--pdf", help="Also compile it with pdflatex.")] = False,
     force: ForceOption = False,
+    path: Annotated[
+        Path | None,
+        typer.Option("--path", help="Add a Loads section for this path (a CSV as for torques)."),
+    ] = None,
+    rate: RateOption = None,
+    payload: PayloadOption = "",
+    gravity: GravityOption = "0,0,-9.81",
 ) -> None:
-    """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures)."""
+    """Write a LaTeX report of the mechanism (tables, FK equations, DH, pictures; with --path,
+    the actuator loads along it)."""
     from cad2sim.report.latex import write_report
 
     mech = load_model(model, trust)
+    loads = None if path is None else path_loads(mech, path, rate, payload, gravity)
     with err.status(f"writing the report of {mech.name}" + (" and compiling it" if pdf else "")):
-        report = _run(lambda: write_report(mech, output, pdf=pdf, force=force))
+        report = _run(lambda: write_report(mech, output, pdf=pdf, force=force, loads=loads))
     out.print(f"tex: {escape(inert(str(report.tex)))}")
     out.print(f"figures: {len(report.figures)} in {escape(inert(str(report.tex.parent)))}")
     if report.pdf is not None:

@@ -10,9 +10,10 @@ import numpy as np
 
 from cad2sim.display import DEVIATION, zero_angle, zero_length
 from cad2sim.kinematics.dh import DHTable, dh_table, serial_chain
+from cad2sim.loads import Loads, conditions
 from cad2sim.mechanism import Mechanism
 from cad2sim.model.graph import BASE, tree_path
-from cad2sim.report.tex import escape, identifier, num, pose_matrix, quantity, unit
+from cad2sim.report.tex import UNITS, escape, identifier, num, pose_matrix, quantity, unit
 from cad2sim.transforms import rpy
 
 
@@ -290,4 +291,52 @@ def _dh(table: DHTable, mech: Mechanism) -> dict:
         "base": pose_matrix(base),
         "tool": pose_matrix(tool),
         "tool_frame": identifier(table.tool_frame),
+    }
+
+
+def loads_content(loads: Loads, figure: str) -> dict:
+    """The Loads section: one row per coordinate (peak and RMS force, its share of the effort
+    limit, peak speed against the velocity limit), the conditions, what exceeds a limit."""
+    units = loads.mechanism.model.units
+    rows = []
+    for k, name in enumerate(loads.coordinates):
+        quantity_name = loads.quantities[k]
+        force = r"\newton\metre" if quantity_name == "angle" else r"\newton"
+        factor = units.factor(quantity_name)
+        speed = UNITS[units.symbol(quantity_name)] + r"\per\second"
+        effort, limit = loads.effort[k], loads.speed_limit[k]
+
+        def share(value: float, bound: float) -> str:
+            return (
+                r"\SI{" + f"{100 * value / bound:.0f}" + r"}{\percent}"
+                if np.isfinite(bound)
+                else "--"
+            )
+
+        rows.append(
+            [
+                f"${identifier(name)}$",
+                r"\SI{" + f"{loads.peak[k]:.4g}" + "}{" + force + "}",
+                r"\SI{" + f"{loads.peak_time[k]:.3g}" + r"}{\second}",
+                r"\SI{" + f"{loads.rms[k]:.4g}" + "}{" + force + "}",
+                r"\SI{" + f"{effort:.4g}" + "}{" + force + "}" if np.isfinite(effort) else "--",
+                share(loads.peak[k], effort),
+                r"\SI{" + f"{loads.peak_speed[k] / factor:.4g}" + "}{" + speed + "}",
+                r"\SI{" + f"{limit / factor:.4g}" + "}{" + speed + "}"
+                if np.isfinite(limit)
+                else "--",
+                share(loads.peak_speed[k], limit),
+            ]
+        )
+    span = loads.time[-1] - loads.time[0]
+    return {
+        "rows": rows,
+        "figure": figure,
+        "summary": escape(
+            f"Along a path of {len(loads.time)} samples over {span:.3g} s; {conditions(loads)}; "
+            f"{loads.derived}."
+        )
+        .replace("q̇", r"$\dot q$")
+        .replace("q̈", r"$\ddot q$"),
+        "exceeded": [escape(line) for line in loads.over_limits()],
     }

@@ -13,9 +13,10 @@ import jinja2
 import numpy as np
 
 from cad2sim.errors import Cad2SimError
+from cad2sim.loads import Loads, loads_figure
 from cad2sim.mechanism import Mechanism
 from cad2sim.render import configuration_text, picture
-from cad2sim.report.content import build_content
+from cad2sim.report.content import build_content, loads_content
 from cad2sim.report.tex import UNITS, escape, num
 from cad2sim.staging import check_output, install, staged
 from cad2sim.version import __version__
@@ -35,9 +36,16 @@ class Report:
 
 
 def write_report(
-    mech: Mechanism, folder: Path, pdf: bool = False, seed: int = 0, force: bool = False
+    mech: Mechanism,
+    folder: Path,
+    pdf: bool = False,
+    seed: int = 0,
+    force: bool = False,
+    loads: Loads | None = None,
 ) -> Report:
     """Write the report into ``folder`` (atomically, like an export); compile it when asked.
+    With ``loads`` (:func:`cad2sim.loads.actuator_loads` along a path) it has a Loads section:
+    the actuators' forces and speeds against their limits, as a table and a plot.
 
     Raises:
         LatexError: pdflatex is missing or fails; the .tex and its figures (and the LaTeX log)
@@ -48,8 +56,13 @@ def write_report(
     folder.parent.mkdir(parents=True, exist_ok=True)
     with staged(folder.parent, ".cad2sim-doc-") as staging:
         figures = _figures(mech, staging, seed)
+        section = None
+        if loads is not None:
+            plot = f"{mech.name}_loads.png"
+            loads_figure(loads, staging / plot)
+            section = loads_content(loads, plot)
         tex = staging / f"{mech.name}.tex"
-        tex.write_text(_render(mech, figures))
+        tex.write_text(_render(mech, figures, section))
         try:
             if pdf:
                 compile_pdf(tex)
@@ -64,7 +77,7 @@ def write_report(
         _install(staging, folder, (".tex", ".pdf", ".png"), force)
     return Report(
         folder / tex.name,
-        [folder / f["file"] for f in figures],
+        [folder / f["file"] for f in figures] + ([folder / section["figure"]] if section else []),
         folder / f"{mech.name}.pdf" if pdf else None,
     )
 
@@ -125,7 +138,7 @@ def _figures(mech: Mechanism, folder: Path, seed: int) -> list[dict]:
     return out
 
 
-def _render(mech: Mechanism, figures: list[dict]) -> str:
+def _render(mech: Mechanism, figures: list[dict], loads: dict | None = None) -> str:
     environment = jinja2.Environment(
         loader=jinja2.FileSystemLoader(TEMPLATES),
         block_start_string="<%",
@@ -141,6 +154,7 @@ def _render(mech: Mechanism, figures: list[dict]) -> str:
     u = mech.model.units
     return environment.get_template("report.tex").render(
         c=build_content(mech),
+        loads=loads,
         version=escape(__version__),
         date=datetime.date.today().isoformat(),
         dof=mech.dof,
