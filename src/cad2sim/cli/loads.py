@@ -56,7 +56,7 @@ def torques(
     loads = path_loads(mech, path, rate, payload, gravity)
     out.print(_table(loads))
     out.print(conditions(loads))
-    out.print(f"q̇, q̈: {loads.derived}")
+    out.print(loads.derived)
     problems = loads.over_limits()
     for problem in problems:
         out.print(f"[bold red]exceeds:[/] {escape(inert(problem))}")
