@@ -1,6 +1,7 @@
 """The layers depend one way (docs/architecture.md), and the validated model cannot be changed.
 
-Dependencies: cli -> report -> verify -> (export, render, drafts, view, loads) -> mechanism ->
+Dependencies: cli -> report -> verify -> (export, render, drafts, view, loads, workspace) ->
+mechanism ->
 (validation, codegen) -> (io, kinematics) -> model, over the shared modules (errors, units,
 transforms, ...).  Two checks: every import statement in the source, function-level and
 type-checking ones included, read statically (no circle between modules, no arrow to a layer
@@ -30,7 +31,7 @@ LAYERS = [
     {"io", "kinematics"},
     {"validation", "codegen"},
     {"mechanism"},
-    {"export", "render", "drafts", "view", "loads"},
+    {"export", "render", "drafts", "view", "loads", "workspace"},
     {"verify"},
     {"report"},
     {"cli"},
