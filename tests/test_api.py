@@ -22,12 +22,14 @@ def test_public_names():
             "ModelError",
             "Problem",
             "Viewer",
+            "Workspace",
             "__version__",
             "build",
             "import_mjcf",
             "import_sdf",
             "import_urdf",
             "load",
+            "workspace",
         ]
     )
     assert issubclass(cad2sim.ModelError, cad2sim.Cad2SimError)

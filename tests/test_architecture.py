@@ -1,6 +1,6 @@
 """The layers depend one way (docs/architecture.md), and the validated model cannot be changed.
 
-Dependencies: cli -> report -> verify -> (export, render, drafts, view, loads, workspace) ->
+Dependencies: cli -> report -> verify -> (export, render, drafts, view, loads, reach) ->
 mechanism ->
 (validation, codegen) -> (io, kinematics) -> model, over the shared modules (errors, units,
 transforms, ...).  Two checks: every import statement in the source, function-level and
@@ -31,7 +31,7 @@ LAYERS = [
     {"io", "kinematics"},
     {"validation", "codegen"},
     {"mechanism"},
-    {"export", "render", "drafts", "view", "loads", "workspace"},
+    {"export", "render", "drafts", "view", "loads", "reach"},
     {"verify"},
     {"report"},
     {"cli"},

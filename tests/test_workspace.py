@@ -14,8 +14,8 @@ import pytest
 from typer.testing import CliRunner
 
 import cad2sim
+from cad2sim import workspace
 from cad2sim.cli import app
-from cad2sim.workspace import workspace
 from conftest import EXAMPLES
 
 L1, L2 = 0.300, 0.250  # planar_2r's upper arm and forearm, m

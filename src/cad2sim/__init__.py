@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from cad2sim.drafts.urdf import import_urdf
     from cad2sim.io.spec_python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
+    from cad2sim.reach import Workspace, workspace
     from cad2sim.view import Viewer
 
 _LAZY = {
@@ -42,6 +43,8 @@ _LAZY = {
     "import_urdf": "cad2sim.drafts.urdf",
     "import_mjcf": "cad2sim.drafts.mjcf",
     "import_sdf": "cad2sim.drafts.sdf",
+    "workspace": "cad2sim.reach",
+    "Workspace": "cad2sim.reach",
 }
 
 
@@ -75,10 +78,12 @@ __all__ = [
     "ModelError",
     "Problem",
     "Viewer",
+    "Workspace",
     "__version__",
     "build",
     "import_mjcf",
     "import_sdf",
     "import_urdf",
     "load",
+    "workspace",
 ]

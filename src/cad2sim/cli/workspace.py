@@ -44,8 +44,8 @@ def workspace(
     force: ForceOption = False,
 ) -> None:
     """Map the reachable workspace, dexterity and (loops) singularities of a frame."""
-    from cad2sim.workspace import workspace as run
-    from cad2sim.workspace.output import write_workspace
+    from cad2sim.reach import workspace as run
+    from cad2sim.reach.output import write_workspace
 
     mech = load_model(model, trust)
     units = mech.model.units

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from cad2sim.errors import Cad2SimError, InputError
 from cad2sim.mechanism import Mechanism, load
-from cad2sim.workspace.maps import (
+from cad2sim.reach.maps import (
     Partial,
     Settings,
     empty,
@@ -23,7 +23,7 @@ from cad2sim.workspace.maps import (
     sampling_box,
     words,
 )
-from cad2sim.workspace.result import Workspace, finish
+from cad2sim.reach.result import Workspace, finish
 
 CHUNK = 65536  # samples per chunk: large enough for the kernel's threads, small in memory
 MERGE_EVERY = 16  # chunks held before they are merged into the running map

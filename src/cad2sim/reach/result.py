@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cad2sim.reach.maps import Partial, Settings, Values, cells_of
 from cad2sim.transforms import Array
-from cad2sim.workspace.maps import Partial, Settings, Values, cells_of
 
 MAPS = ("count", "reachability", "manipulability", "inverse_condition")
 LOOP_MAPS = ("constraint_singular", "io_singular")
