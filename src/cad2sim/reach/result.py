@@ -12,9 +12,6 @@ import numpy as np
 from cad2sim.reach.maps import Partial, Settings, Values, cells_of
 from cad2sim.transforms import Array
 
-MAPS = ("count", "reachability", "manipulability", "inverse_condition")
-LOOP_MAPS = ("constraint_singular", "io_singular")
-
 
 @dataclass
 class Workspace:

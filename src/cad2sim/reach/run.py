@@ -8,9 +8,11 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
 
+from cad2sim.codegen.kernel import CORES
 from cad2sim.errors import Cad2SimError, InputError
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.reach.maps import (
@@ -99,13 +101,18 @@ def _here(mech: Mechanism, settings: Settings, progress: Progress | None) -> Par
     total = empty(words(settings.orientations))
     held: list[Partial] = []
     done = 0
-    for index in range(settings.chunks):
-        held.append(evaluate_chunk(mech, settings, index))
-        done += settings.size(index)
-        if len(held) >= MERGE_EVERY:
-            total, held = merge([total, *held]), []
-        if progress is not None:
-            progress(done, settings.samples)
+    # numpy lets go of the GIL in its loops over large arrays, the kernel in C: a chunk per
+    # core keeps them all busy; a window of chunks at a time keeps memory bounded
+    with ThreadPoolExecutor(max_workers=CORES, thread_name_prefix="cad2sim-map") as pool:
+        for start in range(0, settings.chunks, 2 * CORES):
+            window = range(start, min(start + 2 * CORES, settings.chunks))
+            for part in pool.map(lambda index: evaluate_chunk(mech, settings, index), window):
+                held.append(part)
+                done += part.samples
+                if len(held) >= MERGE_EVERY:
+                    total, held = merge([total, *held]), []
+                if progress is not None:
+                    progress(done, settings.samples)
     return merge([total, *held])
 
 
