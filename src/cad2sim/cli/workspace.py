@@ -29,6 +29,12 @@ def workspace(
         int, typer.Option("--orientations", help="Bins of the frame's approach direction.")
     ] = 200,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the samples.")] = 0,
+    threshold: Annotated[
+        float,
+        typer.Option(
+            "--threshold", help="Relative singular value below which a sample counts as singular."
+        ),
+    ] = 1e-3,
     scheduler: Annotated[
         str | None,
         typer.Option("--scheduler", metavar="ADDRESS", help="A Dask scheduler, tcp://host:8786."),
@@ -72,6 +78,7 @@ def workspace(
                 voxel * units.to_m,
                 orientations,
                 seed,
+                threshold=threshold,
                 scheduler=scheduler,
                 workers=workers,
                 trust=trust,

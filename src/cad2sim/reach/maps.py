@@ -74,6 +74,7 @@ class Partial:
     inverse_condition: Values  # (m,) best
     constraint_singular: Values  # (m,) samples near a loop constraint singularity
     io_singular: Values  # (m,) samples near an input-output singularity
+    constraint_conditioning: Array  # (m,) worst (smallest) loop constraint conditioning
     samples: int = 0
     unassembled: int = 0
     # (key, configuration) with key = (chunk, row) or (σ, chunk, row): the EXAMPLES smallest
@@ -160,6 +161,7 @@ def evaluate_chunk(mech: Mechanism, settings: Settings, index: int) -> Partial:
         inverse_condition,
         singular_constraint,
         singular_io,
+        constraint,
         words(settings.orientations),
     )
     flagged = np.flatnonzero(singular_constraint | singular_io)
@@ -249,6 +251,7 @@ def _reduce(
     inverse_condition: Array,
     singular_constraint: Values,
     singular_io: Values,
+    constraint: Array,
     width: int,
 ) -> Partial:
     unique, inverse = np.unique(ids, return_inverse=True)
@@ -263,6 +266,8 @@ def _reduce(
     np.maximum.at(best_w, inverse, manipulability)
     best_c = np.full(m, -np.inf)
     np.maximum.at(best_c, inverse, inverse_condition)
+    worst = np.full(m, np.inf)
+    np.minimum.at(worst, inverse, constraint)
     return Partial(
         unique,
         np.bincount(inverse, minlength=m).astype(np.int64),
@@ -271,6 +276,7 @@ def _reduce(
         best_c,
         np.bincount(inverse, weights=singular_constraint, minlength=m).astype(np.int64),
         np.bincount(inverse, weights=singular_io, minlength=m).astype(np.int64),
+        worst,
     )
 
 
@@ -294,6 +300,8 @@ def merge(parts: list[Partial]) -> Partial:
         values = np.zeros(m, dtype=np.int64)
         np.add.at(values, inverse, np.concatenate([getattr(p, name) for p in parts]))
         sums[name] = values
+    worst = np.full(m, np.inf)
+    np.minimum.at(worst, inverse, np.concatenate([p.constraint_conditioning for p in parts]))
     return Partial(
         unique,
         count,
@@ -302,6 +310,7 @@ def merge(parts: list[Partial]) -> Partial:
         best["inverse_condition"],
         sums["constraint_singular"],
         sums["io_singular"],
+        worst,
         sum(p.samples for p in parts),
         sum(p.unassembled for p in parts),
         sorted(e for p in parts for e in p.unassembled_examples)[:EXAMPLES],
@@ -320,6 +329,7 @@ def empty(width: int) -> Partial:
         np.zeros(0),
         nothing,
         nothing,
+        np.zeros(0),
     )
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import textwrap
 import warnings
 from pathlib import Path
 
@@ -26,49 +27,68 @@ MAX_POINTS = 30_000  # voxels drawn in the 3-D picture: every k-th beyond this
 PAGE_POINTS = 40_000  # voxels on the interactive page
 
 
-def shown_maps(result: Workspace) -> dict[str, tuple[Array, str]]:
-    """name -> (grid, label) of the maps worth drawing (NaN where nothing was reached)."""
-    maps: dict[str, tuple[Array, str]] = {
-        "reachability": (
-            np.where(result.count > 0, result.reachability, np.nan),
+def shown_maps(result: Workspace) -> dict[str, tuple[Array, str, str]]:
+    """name -> (grid, label, "max" or "min": what a projection keeps) of the maps worth
+    drawing, NaN where nothing was reached."""
+    reached = result.count > 0
+    maps: dict[str, tuple[Array, str, str]] = {}
+    if result.reachability.max(initial=0) > 1.5 / result.settings.orientations:
+        maps["reachability"] = (  # not where the frame keeps one approach direction (planar)
+            np.where(reached, result.reachability, np.nan),
             "reachability index (share of approach directions)",
-        ),
+            "max",
+        )
+    maps |= {
         "manipulability": (
             result.manipulability,
             f"best manipulability (m^{result.settings.rank})",
+            "max",
         ),
-        "inverse_condition": (result.inverse_condition, "best inverse condition number"),
+        "inverse_condition": (result.inverse_condition, "best inverse condition number", "max"),
     }
-    if result.constraint_singular.any() or result.io_singular.any():
-        singular = (result.constraint_singular + result.io_singular).astype(float)
-        maps["singular"] = (
-            np.where(result.count > 0, singular / np.maximum(result.count, 1), np.nan),
-            "share of samples near a singularity",
+    if np.nanmin(result.constraint_conditioning, initial=1.0) < 1.0:  # a mechanism with loops
+        maps["constraint_conditioning"] = (
+            result.constraint_conditioning,
+            "loop constraint conditioning, worst (0: singular)",
+            "min",
         )
     return maps
 
 
 def projections(result: Workspace, units: Units, file: Path) -> Path:
-    """Each map's maximum along z, y and x: one row per map, three planes."""
+    """Each map's maximum (or minimum) along z, y and x: one row per map, a column per plane;
+    a plane seen edge-on (a planar mechanism's side views) is left out."""
     maps = shown_maps(result)
     scale = 1 / units.to_m
-    figure, axes = plt.subplots(
-        len(maps), 3, figsize=(13, 3.8 * len(maps)), squeeze=False, layout="constrained"
-    )
     edges = [
         result.origin[k] + np.arange(result.count.shape[k] + 1) * result.voxel for k in range(3)
     ]
-    planes = [(0, 1, 2, "top (x, y)"), (0, 2, 1, "front (x, z)"), (1, 2, 0, "side (y, z)")]
+    planes = [
+        plane
+        for plane in [(0, 1, 2, "top (x, y)"), (0, 2, 1, "front (x, z)"), (1, 2, 0, "side (y, z)")]
+        if min(result.count.shape[plane[0]], result.count.shape[plane[1]]) > 1
+    ] or [(0, 1, 2, "top (x, y)")]
+    flat = len(planes) == 1  # one view: the maps side by side
+    rows, columns = (1, len(maps)) if flat else (len(maps), len(planes))
+    figure, grid_axes = plt.subplots(
+        rows,
+        columns,
+        figsize=(4.6 * columns + 1.0, 4.0 * rows + 0.6),
+        squeeze=False,
+        layout="constrained",
+    )
+    axes = grid_axes.T if flat else grid_axes  # axes[map][plane]
     names = "xyz"
-    for row, (grid, label) in enumerate(maps.values()):
+    for row, (grid, label, keep) in enumerate(maps.values()):
         finite = grid[np.isfinite(grid)]
-        top = float(finite.max()) if finite.size else 1.0
+        # a few samples near a singularity must not wash out the rest of the scale
+        top = float(np.percentile(finite, 99.5)) if finite.size else 1.0
         for column, (a, b, along, title) in enumerate(planes):
             axis = axes[row, column]
             with warnings.catch_warnings():  # columns nothing reached: NaN, drawn blank
                 warnings.simplefilter("ignore", RuntimeWarning)
                 image = (
-                    np.nanmax(grid, axis=along)
+                    (np.nanmax if keep == "max" else np.nanmin)(grid, axis=along)
                     if finite.size
                     else np.zeros((grid.shape[a], grid.shape[b]))
                 )
@@ -87,16 +107,16 @@ def projections(result: Workspace, units: Units, file: Path) -> Path:
             axis.set_xlabel(f"{names[a]} [{units.length}]")
             axis.set_ylabel(f"{names[b]} [{units.length}]")
             axis.set_title(f"{title}", fontsize=9)
-        figure.colorbar(mesh, ax=axes[row].tolist(), shrink=0.85, label=label)
-    figure.suptitle(_title(result, units), fontsize=10)
+        figure.colorbar(mesh, ax=list(axes[row]), shrink=0.85, label=label)
+    figure.suptitle(textwrap.fill(_title(result, units), 30 * columns), fontsize=10)
     figure.savefig(file, dpi=110)
     plt.close(figure)
     return file
 
 
 def points(result: Workspace, units: Units, file: Path) -> Path:
-    """The reached voxels' centres in 3-D, coloured by the reachability index, cut open at the
-    middle of y so that the inside shows."""
+    """The reached voxels' centres in 3-D, coloured by the first map worth drawing (the
+    reachability index where there is one), cut open at the middle of y so the inside shows."""
     centres, index = result.centers()
     if len(centres):
         middle = (centres[:, 1].min() + centres[:, 1].max()) / 2
@@ -104,7 +124,8 @@ def points(result: Workspace, units: Units, file: Path) -> Path:
         centres, index = centres[keep], index[keep]
     step = max(1, len(centres) // MAX_POINTS)
     centres, index = centres[::step] / units.to_m, index[::step]
-    values = result.reachability[tuple(index.T)]
+    grid, label, _ = next(iter(shown_maps(result).values()))
+    values = grid[tuple(index.T)]
     figure = plt.figure(figsize=(8, 7))
     axis = figure.add_subplot(projection="3d")
     cloud = axis.scatter(*centres.T, c=values, s=3, cmap="viridis", vmin=0, depthshade=False)
@@ -112,7 +133,7 @@ def points(result: Workspace, units: Units, file: Path) -> Path:
     axis.set_ylabel(f"y [{units.length}]")
     axis.set_zlabel(f"z [{units.length}]")
     axis.set_box_aspect(np.ptp(centres, axis=0) + 1e-9 if len(centres) else (1, 1, 1))
-    figure.colorbar(cloud, ax=axis, shrink=0.7, label="reachability index")
+    figure.colorbar(cloud, ax=axis, shrink=0.7, label=label)
     shown = "the half y <= its middle" + (f", every {step}th voxel" if step > 1 else "")
     axis.set_title(_title(result, units).replace("; ", ";\n", 1) + f"\n{shown}", fontsize=9)
     figure.savefig(file, dpi=110)
@@ -133,7 +154,7 @@ def page(result: Workspace, units: Units, file: Path) -> Path | None:
     centres = (centres[::step] / units.to_m).astype(np.float32)  # a page of a few MB
     maps = shown_maps(result)
     traces = []
-    for name, (grid, _) in maps.items():
+    for name, (grid, _, _) in maps.items():
         values = np.nan_to_num(grid[tuple(index.T)]).astype(np.float32)
         traces.append(
             go.Scatter3d(
@@ -142,7 +163,7 @@ def page(result: Workspace, units: Units, file: Path) -> Path | None:
                 z=centres[:, 2],
                 mode="markers",
                 name=name,
-                visible=name == "reachability",
+                visible=name == next(iter(maps)),
                 marker={
                     "size": 2,
                     "color": values,

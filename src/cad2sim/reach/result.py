@@ -26,6 +26,8 @@ class Workspace:
         inverse_condition: best σ_min/σ_max of J_v there (0..1).
         constraint_singular, io_singular: samples near a loop constraint (type II) or an
             input-output (type I) singularity.
+        constraint_conditioning: the smallest relative singular value of the loops' passive
+            constraint Jacobian among the samples there (1 without loops; near 0: singular).
         unassembled: samples whose loops cannot be assembled (no voxel).
         unassembled_examples, singular_examples: a few such configurations (SI).
     """
@@ -39,6 +41,7 @@ class Workspace:
     inverse_condition: Array
     constraint_singular: Values
     io_singular: Values
+    constraint_conditioning: Array
     unassembled: int
     unassembled_examples: Array
     singular_examples: Array
@@ -80,6 +83,7 @@ class Workspace:
             inverse_condition=self.inverse_condition,
             constraint_singular=self.constraint_singular,
             io_singular=self.io_singular,
+            constraint_conditioning=self.constraint_conditioning,
             unassembled=np.array(self.unassembled),
             unassembled_examples=self.unassembled_examples,
             singular_examples=self.singular_examples,
@@ -122,6 +126,7 @@ def finish(model: str, settings: Settings, partial: Partial, dof: int) -> Worksp
         grid(partial.inverse_condition, np.nan, np.float64),
         grid(partial.constraint_singular, 0, np.int64),
         grid(partial.io_singular, 0, np.int64),
+        grid(partial.constraint_conditioning, np.nan, np.float64),
         partial.unassembled,
         examples[0],
         examples[1],
