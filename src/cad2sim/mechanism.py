@@ -407,6 +407,11 @@ class Mechanism:
         self._kernel_missing = None
 
     @property
+    def backend(self) -> Backend | None:
+        """The compiled kernel answering for this mechanism, if there is one now."""
+        return self._kernel
+
+    @property
     def kernel(self) -> str:
         """Which kinematics answer: ``"compiled"`` or ``"numpy"``."""
         return "numpy" if self._kernel is None else "compiled"

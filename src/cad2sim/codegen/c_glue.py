@@ -102,6 +102,60 @@ int single_jacobian(double *W) {
 int single_solve(double *W) {
     return batch_solve(0, 1, W + W_Q, W + W_V);
 }
+/* Workspace samples (cad2sim.reach) from the poses T (n, 16) and Jacobians J (n, 6, DOF) of
+   one frame: the packed voxel id of its origin, the bin of its z axis (a rows x cols table over
+   cos(polar angle) and azimuth), and from the eigenvalues of J_v J_v^T (J_v: the position rows)
+   over the top `rank` ones, the manipulability and the inverse condition number. */
+void reach_samples(long begin, long end, const double *T, const double *J, double voxel,
+                   int rank, const long *lookup, int rows, int cols, long long *ids, long *bins,
+                   double *manipulability, double *inverse_condition) {
+    const long long offset = 1LL << 20;
+    const double pi = 3.141592653589793;
+    for (long i = begin; i < end; ++i) {
+        const double *P = T + (size_t)i * 16, *Jv = J + (size_t)i * 6 * CAD2SIM_DOF;
+        long long cell[3];
+        for (int k = 0; k < 3; ++k) cell[k] = (long long)floor(P[4 * k + 3] / voxel) + offset;
+        ids[i] = (cell[0] << 42) | (cell[1] << 21) | cell[2];
+        const double z = P[10], azimuth = atan2(P[6], P[2]);
+        long r = (long)((z + 1.0) * (rows / 2.0));
+        long c = (long)((azimuth + pi) * (cols / (2.0 * pi)));
+        r = r < 0 ? 0 : (r >= rows ? rows - 1 : r);
+        c = c < 0 ? 0 : (c >= cols ? cols - 1 : c);
+        bins[i] = lookup[r * cols + c];
+        double A[3][3];
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) {
+                double sum = 0.0;
+                for (int k = 0; k < CAD2SIM_DOF; ++k)
+                    sum += Jv[a * CAD2SIM_DOF + k] * Jv[b * CAD2SIM_DOF + k];
+                A[a][b] = sum;
+            }
+        /* eigenvalues of the symmetric 3x3 in closed form (Smith 1961), descending */
+        const double q = (A[0][0] + A[1][1] + A[2][2]) / 3.0;
+        const double off = A[0][1] * A[0][1] + A[0][2] * A[0][2] + A[1][2] * A[1][2];
+        const double d0 = A[0][0] - q, d1 = A[1][1] - q, d2 = A[2][2] - q;
+        const double p = sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off) / 6.0);
+        double e[3] = {q, q, q};
+        if (p > 0.0) {
+            const double B00 = d0 / p, B11 = d1 / p, B22 = d2 / p;
+            const double B01 = A[0][1] / p, B02 = A[0][2] / p, B12 = A[1][2] / p;
+            double h = (B00 * (B11 * B22 - B12 * B12) - B01 * (B01 * B22 - B12 * B02)
+                        + B02 * (B01 * B12 - B11 * B02)) / 2.0;
+            h = h < -1.0 ? -1.0 : (h > 1.0 ? 1.0 : h);
+            const double phi = acos(h) / 3.0;
+            e[0] = q + 2.0 * p * cos(phi);
+            e[2] = q + 2.0 * p * cos(phi + 2.0 * pi / 3.0);
+            e[1] = 3.0 * q - e[0] - e[2];
+        }
+        double product = 1.0;
+        for (int k = 0; k < rank; ++k) {
+            if (e[k] < 0.0) e[k] = 0.0;
+            product *= e[k];
+        }
+        manipulability[i] = sqrt(product);
+        inverse_condition[i] = e[0] > 0.0 ? sqrt(e[rank - 1] / e[0]) : 0.0;
+    }
+}
 #if defined(CAD2SIM_DYNAMICS)
 int has_dynamics(void) { return 1; }
 /* Generalized forces into TAU (n, DOF) for the rows of Q, QD, QDD (n, DOF), gravity g[3]. */

@@ -98,6 +98,10 @@ class Kernel:
         self._single = (single.single_fk, single.single_jacobian, single.single_solve)
         for function in (self._fk, self._jacobian, self._solve, *self._single):
             function.restype = integer
+        self._reach = batch.reach_samples
+        self._reach.argtypes = [long, long, pointer, pointer, ctypes.c_double, integer]
+        self._reach.argtypes += [pointer, integer, integer, *[pointer] * 4]
+        self._reach.restype = None
         self.dynamics = bool(batch.has_dynamics())  # none for models with Newton loops
         if self.dynamics:
             self._inverse_dynamics = batch.batch_inverse_dynamics
@@ -271,6 +275,28 @@ class Kernel:
         q_at, m = _address(Q), _address(M)
         status = _run(lambda begin, end: self._mass_matrix(begin, end, q_at, m), len(Q))
         return status, M[0] if single else M, single
+
+    def reach_samples(
+        self, T: Array, J: Array, voxel: float, rank: int, lookup: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, Array, Array]:
+        """Per sample of a workspace map (:mod:`cad2sim.reach.maps`), from poses T (N, 4, 4)
+        and Jacobians J (N, 6, dof) of one frame: voxel ids, approach-direction bins (through
+        ``lookup``, a (rows, cols) table), manipulability and inverse condition over ``rank``."""
+        T, J = np.ascontiguousarray(T), np.ascontiguousarray(J)
+        table = np.ascontiguousarray(lookup, dtype=np.int64)
+        n = len(T)
+        ids, bins = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        manipulability, inverse_condition = np.empty(n), np.empty(n)
+        at = [_address(a) for a in (T, J)]
+        out = [_address(a) for a in (ids, bins, manipulability, inverse_condition)]
+        rows, cols = table.shape
+
+        def part(begin: int, end: int) -> int:
+            self._reach(begin, end, *at, voxel, rank, _address(table), rows, cols, *out)
+            return 0
+
+        _run(part, n)
+        return ids, bins, manipulability, inverse_condition
 
     def _selection(
         self, frames: list[str] | None

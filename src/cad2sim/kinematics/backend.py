@@ -12,7 +12,9 @@ numpy says why where the caller asked to raise).
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Protocol
+from typing import Any, Protocol
+
+from numpy.typing import NDArray
 
 from cad2sim.transforms import Array
 
@@ -52,4 +54,11 @@ class Backend(Protocol):
 
     def mass_matrix(self, q: Q) -> tuple[int, Array, bool] | None:
         """Status, the mass matrices (dof, dof) or (N, dof, dof), and whether it was one."""
+        ...
+
+    def reach_samples(
+        self, T: Array, J: Array, voxel: float, rank: int, lookup: NDArray[Any]
+    ) -> tuple[NDArray[Any], NDArray[Any], Array, Array]:
+        """Per workspace sample (:mod:`cad2sim.reach.maps`): voxel ids, direction bins,
+        manipulability and inverse condition, from the frame's poses and Jacobians."""
         ...

@@ -19,6 +19,7 @@ tool loses a direction) where σ_r/σ₁ does.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
@@ -130,7 +131,8 @@ def evaluate_chunk(mech: Mechanism, settings: Settings, index: int) -> Partial:
     """The partial map of chunk ``index``."""
     rng = np.random.default_rng([settings.seed, index])
     n = settings.size(index)
-    Q = rng.uniform(settings.lower, settings.upper, size=(n, mech.dof))
+    lower = np.asarray(settings.lower)
+    Q = lower + (np.asarray(settings.upper) - lower) * rng.random((n, mech.dof))
     rows = np.arange(n)
     unassembled_examples: list[tuple[tuple, tuple[float, ...]]] = []
     if mech.model.substructures:
@@ -142,16 +144,15 @@ def evaluate_chunk(mech: Mechanism, settings: Settings, index: int) -> Partial:
     else:
         failed = np.zeros(0, dtype=int)
     T = mech.fk(Q, frame=settings.frame)
-    J = mech.jacobian(Q, settings.frame)[:, :3]
-    squares = eigenvalues_sym3(J @ np.swapaxes(J, 1, 2))[:, : settings.rank]  # σ², desc.
-    squares = np.maximum(squares, 0.0)  # round-off below zero at singular configurations
-    manipulability = np.sqrt(np.prod(squares, axis=1))
-    top = squares[:, 0]
-    inverse_condition = np.sqrt(np.where(top > 0, squares[:, -1] / np.where(top > 0, top, 1), 0))
+    J = mech.jacobian(Q, settings.frame)
+    compiled = mech.backend  # the per-sample arithmetic in C where the kernel is there
+    if compiled is not None:
+        ids, direction, manipulability, inverse_condition = compiled.reach_samples(
+            T, J, settings.voxel, settings.rank, bin_lookup(settings.orientations)
+        )
+    else:
+        ids, direction, manipulability, inverse_condition = sample_values(T, J, settings)
     constraint = _constraint_conditioning(mech, Q)
-    direction = nearest_bin(T[:, :3, 2], settings.orientations)
-    cells = np.floor(T[:, :3, 3] / settings.voxel).astype(np.int64) + OFFSET
-    ids = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
     singular_constraint = constraint < settings.threshold
     singular_io = inverse_condition < settings.threshold
     partial = _reduce(
@@ -226,6 +227,21 @@ def eigenvalues_sym3(A: Array) -> Array:
     return np.stack([largest, middle, smallest], axis=1)
 
 
+def sample_values(T: Array, J: Array, settings: Settings) -> tuple[Values, Values, Array, Array]:
+    """Voxel ids, direction bins, manipulability and inverse condition of each sample, on
+    numpy (the kernel's ``reach_samples`` computes the same in C)."""
+    Jv = J[:, :3]
+    squares = eigenvalues_sym3(Jv @ np.swapaxes(Jv, 1, 2))[:, : settings.rank]  # σ², desc.
+    squares = np.maximum(squares, 0.0)  # round-off below zero at singular configurations
+    manipulability = np.sqrt(np.prod(squares, axis=1))
+    top = squares[:, 0]
+    inverse_condition = np.sqrt(np.where(top > 0, squares[:, -1] / np.where(top > 0, top, 1), 0))
+    direction = nearest_bin(T[:, :3, 2], settings.orientations)
+    cells = np.floor(T[:, :3, 3] / settings.voxel).astype(np.int64) + OFFSET
+    ids = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+    return ids, direction, manipulability, inverse_condition
+
+
 def _constraint_conditioning(mech: Mechanism, Q: Array) -> Array:
     """Per configuration, the smallest relative singular value of every loop's passive
     constraint Jacobian (1 without loops): small near a constraint singularity."""
@@ -254,68 +270,69 @@ def _reduce(
     constraint: Array,
     width: int,
 ) -> Partial:
-    unique, inverse = np.unique(ids, return_inverse=True)
-    m = len(unique)
-    bits = np.zeros((m, width), dtype=np.uint64)
-    np.bitwise_or.at(
-        bits,
-        (inverse, direction // 64),
-        np.left_shift(np.uint64(1), (direction % 64).astype(np.uint64)),
+    """The samples' values per voxel: sorted by voxel once, then each run reduced."""
+    if len(ids) == 0:
+        return empty(width)
+    bits = np.zeros((len(ids), width), dtype=np.uint64)
+    bits[np.arange(len(ids)), direction // 64] = np.left_shift(
+        np.uint64(1), (direction % 64).astype(np.uint64)
     )
-    best_w = np.full(m, -np.inf)
-    np.maximum.at(best_w, inverse, manipulability)
-    best_c = np.full(m, -np.inf)
-    np.maximum.at(best_c, inverse, inverse_condition)
-    worst = np.full(m, np.inf)
-    np.minimum.at(worst, inverse, constraint)
-    return Partial(
-        unique,
-        np.bincount(inverse, minlength=m).astype(np.int64),
+    return _runs(
+        ids,
+        np.ones(len(ids), dtype=np.int64),
         bits,
-        best_w,
-        best_c,
-        np.bincount(inverse, weights=singular_constraint, minlength=m).astype(np.int64),
-        np.bincount(inverse, weights=singular_io, minlength=m).astype(np.int64),
-        worst,
+        manipulability,
+        inverse_condition,
+        singular_constraint.astype(np.int64),
+        singular_io.astype(np.int64),
+        constraint,
+    )
+
+
+def _runs(
+    ids: Values,
+    count: Values,
+    bits: Values,
+    manipulability: Array,
+    inverse_condition: Array,
+    constraint_singular: Values,
+    io_singular: Values,
+    constraint_conditioning: Array,
+) -> Partial:
+    """Values of equal ids combined: sums, ORs, maxima, minima (none depends on the order)."""
+    order = np.argsort(ids, kind="stable")
+    ids = ids[order]
+    starts = np.flatnonzero(np.concatenate([[True], ids[1:] != ids[:-1]]))
+    return Partial(
+        ids[starts],
+        np.add.reduceat(count[order], starts),
+        np.bitwise_or.reduceat(bits[order], starts, axis=0),
+        np.maximum.reduceat(manipulability[order], starts),
+        np.maximum.reduceat(inverse_condition[order], starts),
+        np.add.reduceat(constraint_singular[order], starts),
+        np.add.reduceat(io_singular[order], starts),
+        np.minimum.reduceat(constraint_conditioning[order], starts),
     )
 
 
 def merge(parts: list[Partial]) -> Partial:
-    """One partial of many: sums, maxima, ORs; events by their keys (order-free)."""
-    ids = np.concatenate([p.ids for p in parts])
-    unique, inverse = np.unique(ids, return_inverse=True)
-    m = len(unique)
-    width = parts[0].directions.shape[1]
-    count = np.zeros(m, dtype=np.int64)
-    np.add.at(count, inverse, np.concatenate([p.count for p in parts]))
-    bits = np.zeros((m, width), dtype=np.uint64)
-    np.bitwise_or.at(bits, inverse, np.concatenate([p.directions for p in parts]))
-    best = {}
-    for name in ("manipulability", "inverse_condition"):
-        values = np.full(m, -np.inf)
-        np.maximum.at(values, inverse, np.concatenate([getattr(p, name) for p in parts]))
-        best[name] = values
-    sums = {}
-    for name in ("constraint_singular", "io_singular"):
-        values = np.zeros(m, dtype=np.int64)
-        np.add.at(values, inverse, np.concatenate([getattr(p, name) for p in parts]))
-        sums[name] = values
-    worst = np.full(m, np.inf)
-    np.minimum.at(worst, inverse, np.concatenate([p.constraint_conditioning for p in parts]))
-    return Partial(
-        unique,
-        count,
-        bits,
-        best["manipulability"],
-        best["inverse_condition"],
-        sums["constraint_singular"],
-        sums["io_singular"],
-        worst,
-        sum(p.samples for p in parts),
-        sum(p.unassembled for p in parts),
-        sorted(e for p in parts for e in p.unassembled_examples)[:EXAMPLES],
-        sorted(e for p in parts for e in p.singular_examples)[:EXAMPLES],
+    """One partial of many: sums, maxima, minima, ORs; events by their keys (order-free)."""
+    everything = parts
+    parts = [p for p in parts if len(p.ids)] or parts[:1]  # voxels come from these
+    fields = ("ids", "count", "directions", "manipulability", "inverse_condition")
+    fields += ("constraint_singular", "io_singular", "constraint_conditioning")
+    merged = (
+        _runs(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields))
+        if len(parts) > 1
+        else dataclasses.replace(parts[0])
     )
+    merged.samples = sum(p.samples for p in everything)
+    merged.unassembled = sum(p.unassembled for p in everything)
+    merged.unassembled_examples = sorted(e for p in everything for e in p.unassembled_examples)[
+        :EXAMPLES
+    ]
+    merged.singular_examples = sorted(e for p in everything for e in p.singular_examples)[:EXAMPLES]
+    return merged
 
 
 def empty(width: int) -> Partial:
