@@ -143,3 +143,21 @@ def test_unassemblable_configuration_is_one_line():
         "solver) at q_1_2 = 30 deg, q_1_3 = 30 deg, q_1_4 = 30 deg"
     )
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_examples_lists_and_copies_the_shipped_models(tmp_path):
+    listing = run("examples")
+    assert listing.exit_code == 0, listing.output
+    for name in ("scara", "palletizer", "platform_3rrr"):
+        assert name in listing.output
+    copied = run("examples", "scara", "-o", str(tmp_path))
+    assert copied.exit_code == 0, copied.output
+    assert (tmp_path / "scara" / "frames.csv").read_bytes() == (
+        EXAMPLES / "scara" / "frames.csv"
+    ).read_bytes()
+    assert run("check", str(tmp_path / "scara")).exit_code == 0
+    again = run("examples", "scara", "-o", str(tmp_path))
+    assert again.exit_code == 1 and "exists and is not empty; give --force" in again.output
+    assert run("examples", "scara", "-o", str(tmp_path), "--force").exit_code == 0
+    unknown = run("examples", "nope")
+    assert unknown.exit_code == 1 and "no example 'nope'; the examples are arm_6r" in unknown.output

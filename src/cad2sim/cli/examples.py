@@ -1,0 +1,37 @@
+"""``cad2sim examples``: the shipped example models, listed or copied out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+
+from cad2sim.catalog import REPOSITORY_ONLY, copy_example, examples
+from cad2sim.cli.app import ForceOption, _run, app, out, table
+from cad2sim.text import inert
+
+
+@app.command("examples")
+def examples_command(
+    name: Annotated[str | None, typer.Argument(help="The example to copy out.")] = None,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to copy it into.")] = Path(
+        "."
+    ),
+    force: ForceOption = False,
+) -> None:
+    """List the shipped example models, or copy one into a folder to try the commands on."""
+    if name is None:
+        listing = table("shipped examples (cad2sim examples NAME copies one out)")
+        listing.add_column("name")
+        listing.add_column("what it is")
+        for example in examples():
+            listing.add_row(example.name, escape(inert(example.summary)))
+        out.print(listing)
+        missing = [n for n in REPOSITORY_ONLY if n not in {e.name for e in examples()}]
+        for other in missing:
+            out.print(f"{other}: {REPOSITORY_ONLY[other]}")
+        return
+    folder = _run(lambda: copy_example(name, output, force))
+    out.print(f"{name}: {escape(inert(str(folder)))}")
