@@ -1,4 +1,5 @@
-"""README's pasted outputs stay true: every ``$ cad2sim ...`` block is run and compared.
+"""The pasted outputs of README and the documentation pages stay true: every ``$ cad2sim ...``
+block is run and compared.
 
 Text is compared line by line (trailing spaces aside); the numbers of a ``verify`` table (errors
 at round-off level, which move with the engines' versions) are compared as "below 1e-9".
@@ -17,7 +18,8 @@ from cad2sim.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
 BLOCK = re.compile(r"```\n\$ (cad2sim [^\n]*)\n(.*?)```", re.S)
-EXAMPLES = BLOCK.findall((ROOT / "README.md").read_text())
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+EXAMPLES = [block for page in PAGES for block in BLOCK.findall(page.read_text())]
 
 
 def normalized(text: str, verify: bool) -> list[str]:

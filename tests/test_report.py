@@ -104,7 +104,7 @@ def test_without_pdflatex_the_tex_is_kept_and_said(tmp_path, monkeypatch):
 def test_a_latex_error_keeps_the_tex_and_its_log(tmp_path, monkeypatch):
     import cad2sim.report.latex as latex
 
-    monkeypatch.setattr(latex, "_render", lambda mech, figures: "\\documentclass{article}\\bad")
+    monkeypatch.setattr(latex, "_render", lambda *_: "\\documentclass{article}\\bad")
     with pytest.raises(latex.LatexError) as error:
         write_report(cad2sim.load(EXAMPLES / "scara"), tmp_path / "doc", pdf=True)
     assert "does not compile" in str(error.value) and "scara.log" in str(error.value)
