@@ -60,3 +60,39 @@ def test_the_pages_render_and_the_tutorial_links_to_the_api(site):
         assert "The mechanism" in " ".join(headings)
     finally:
         browser.quit()
+
+
+def test_the_model_folder_reference_names_every_key_the_readers_accept():
+    from cad2sim.io.dynamics import FIELDS
+    from cad2sim.io.spec import JOINT_FIELDS, SPEC_FIELDS
+    from cad2sim.io.spec_sections import COUPLING_FIELDS, SUBSTRUCTURE_FIELDS
+
+    page = (ROOT / "docs" / "model-folder.md").read_text()
+    reference = page[page.index("## Every key") :]
+    keys = {*SPEC_FIELDS, *JOINT_FIELDS, *SUBSTRUCTURE_FIELDS, *COUPLING_FIELDS, *FIELDS}
+    from cad2sim.model.joints import JOINT_TYPES
+
+    keys |= {"density", "position", "angle", "qw", "r11", *JOINT_TYPES}
+    missing = sorted(
+        key for key in keys if f"`{key}" not in reference and f"{key}," not in reference
+    )
+    assert not missing, missing
+
+
+def test_the_public_api_has_a_docstring_everywhere_the_reference_shows():
+    import inspect
+
+    import cad2sim
+    from cad2sim.mechanism import Mechanism
+
+    missing = [
+        name
+        for name in cad2sim.__all__
+        if name != "__version__" and not inspect.getdoc(getattr(cad2sim, name))
+    ]
+    missing += [
+        f"Mechanism.{name}"
+        for name, member in vars(Mechanism).items()
+        if not name.startswith("_") and not inspect.getdoc(member)
+    ]
+    assert not missing, missing

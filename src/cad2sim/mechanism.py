@@ -71,6 +71,7 @@ class Mechanism:
 
     @property
     def name(self) -> str:
+        """The model's name, as the spec gives it."""
         return self.model.name
 
     @property
@@ -85,6 +86,7 @@ class Mechanism:
 
     @property
     def dof(self) -> int:
+        """The number of independent coordinates (the length of ``q``)."""
         return self.kinematics.dof
 
     @property
