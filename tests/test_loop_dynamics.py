@@ -6,10 +6,14 @@ engine computes actuator forces through a loop the same way):
   velocity, those from finite differences of the link poses FK gives (no dynamics code);
 - virtual work: gravity(q) is the gradient of the potential energy through the loop solve;
 - the loops' exact rate term Ġ q̇ against a second difference of the assembled configuration;
-- forward dynamics inverts inverse dynamics; the reduced mass matrix is symmetric positive.
+- forward dynamics inverts inverse dynamics; the reduced mass matrix is symmetric positive;
+- the slider-crank against the textbook: Lagrange's equation in the crank angle with the
+  slider-crank's kinematic coefficients written out by hand, to 1e-11.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -128,3 +132,61 @@ def test_forward_dynamics_inverts_inverse_dynamics_through_the_loops(example):
     M = mech.mass_matrix(q)
     np.testing.assert_allclose(M, np.swapaxes(M, 1, 2), rtol=0, atol=1e-12 * np.abs(M).max())
     assert (np.linalg.eigvalsh(M) > 0).all()
+
+
+def test_the_slider_crank_has_the_textbook_dynamics_of_an_engine():
+    """The single-cylinder engine's crank torque from Lagrange's equation in the crank angle,
+    with the kinematic coefficients of a slider-crank written out (crank pin B turning about x,
+    piston on the z bore, the rod's and crank's COMs at their midpoints as the CAD has them):
+    τ = m(q) q̈ + ½ m'(q) q̇² + V'(q), m = Σ m_i |c_i'|² + I_i ω_i'²."""
+    mech = cad2sim.load(EXAMPLES / "slider_crank", kernel="numpy")
+    model = mech.model
+    # the geometry as the CAD placed it (SI, the y-z plane of the bore), the inertials as given
+    b0 = model.frame["F_2_3_2"].pose[1:3, 3]  # the crank pin
+    c0 = model.frame["F_3_4_3"].pose[1:3, 3]  # the piston pin, on the bore (y = 0)
+    rod = float(np.linalg.norm(c0 - b0))
+    crank, rod_link, piston = (model.inertials[k] for k in (2, 3, 4))
+    crank_com0 = crank.com[1:3]  # its x offset does not move
+    along = (c0 - b0) / rod
+    across = np.array([-along[1], along[0]])
+    rod_com = ((rod_link.com[1:3] - b0) @ along, (rod_link.com[1:3] - b0) @ across)
+    m_crank, I_crank = crank.mass, crank.inertia[0, 0]  # about the COM, x: the turning axis
+    m_rod, I_rod = rod_link.mass, rod_link.inertia[0, 0]
+    m_piston = piston.mass
+    g = 9.81
+
+    def turn(p, q):  # about +x: (y, z) -> (y cos q - z sin q, y sin q + z cos q)
+        return np.array(
+            [p[0] * math.cos(q) - p[1] * math.sin(q), p[0] * math.sin(q) + p[1] * math.cos(q)]
+        )
+
+    def torque(q, qd, qdd):
+        B = turn(b0, q)
+        dB, ddB = np.array([-B[1], B[0]]), -B
+        s = math.sqrt(rod**2 - B[0] ** 2)
+        ds = -B[0] * dB[0] / s
+        dds = -(dB[0] ** 2 + B[0] * ddB[0] + ds**2) / s
+        dCz, ddCz = dB[1] + ds, ddB[1] + dds
+        dgamma = dB[0] / s  # the rod's angle about x
+        ddgamma = (ddB[0] * s - dB[0] * ds) / s**2
+        c = turn(crank_com0, q)
+        dc, ddc = np.array([-c[1], c[0]]), -c
+        # the rod's COM at (along, across) of its pin-to-pin line, which turns by gamma
+        e = np.array([-B[0], s]) / rod  # from B to C
+        n = np.array([-e[1], e[0]])
+        de, dn = n * dgamma, -e * dgamma
+        dde, ddn = n * ddgamma - e * dgamma**2, -e * ddgamma - n * dgamma**2
+        dr = dB + rod_com[0] * de + rod_com[1] * dn
+        ddr = ddB + rod_com[0] * dde + rod_com[1] * ddn
+        mass = m_crank * dc @ dc + I_crank + m_rod * dr @ dr + I_rod * dgamma**2 + m_piston * dCz**2
+        dmass = 2 * (m_crank * dc @ ddc + m_rod * dr @ ddr + I_rod * dgamma * ddgamma)
+        dmass += 2 * m_piston * dCz * ddCz
+        dV = g * (m_crank * dc[1] + m_rod * dr[1] + m_piston * dCz)
+        return mass * qdd + 0.5 * dmass * qd**2 + dV
+
+    rng = np.random.default_rng(8)
+    q = rng.uniform(-math.pi, math.pi, 50)
+    qd, qdd = rng.normal(0, 30, 50), rng.normal(0, 500, 50)  # an engine at a few hundred rpm
+    expected = np.array([torque(*state) for state in zip(q, qd, qdd, strict=True)])
+    got = mech.inverse_dynamics(q[:, None], qd[:, None], qdd[:, None])[:, 0]
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-11 * np.abs(expected).max())
