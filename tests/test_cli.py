@@ -161,3 +161,10 @@ def test_examples_lists_and_copies_the_shipped_models(tmp_path):
     assert run("examples", "scara", "-o", str(tmp_path), "--force").exit_code == 0
     unknown = run("examples", "nope")
     assert unknown.exit_code == 1 and "no example 'nope'; the examples are arm_6r" in unknown.output
+
+
+def test_examples_all_copies_every_one_so_the_documentation_paths_work(tmp_path):
+    result = run("examples", "--all", "-o", str(tmp_path / "examples"))
+    assert result.exit_code == 0, result.output
+    copied = sorted(p.name for p in (tmp_path / "examples").iterdir() if p.is_dir())
+    assert copied == sorted(p.name for p in EXAMPLES.iterdir() if (p / "frames.csv").is_file())

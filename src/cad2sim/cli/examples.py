@@ -19,9 +19,17 @@ def examples_command(
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to copy it into.")] = Path(
         "."
     ),
+    every: Annotated[
+        bool, typer.Option("--all", help="Copy every example (as the documentation's paths).")
+    ] = False,
     force: ForceOption = False,
 ) -> None:
-    """List the shipped example models, or copy one into a folder to try the commands on."""
+    """List the shipped example models, or copy one (or --all) into a folder to try the
+    commands on: `cad2sim examples --all -o examples` makes the documentation's paths work."""
+    if every:
+        for example in examples():
+            out.print(f"{example.name}: {escape(inert(str(_copy(example.name, output, force))))}")
+        return
     if name is None:
         listing = table("shipped examples (cad2sim examples NAME copies one out)")
         listing.add_column("name")
@@ -33,5 +41,8 @@ def examples_command(
         for other in missing:
             out.print(f"{other}: {REPOSITORY_ONLY[other]}")
         return
-    folder = _run(lambda: copy_example(name, output, force))
-    out.print(f"{name}: {escape(inert(str(folder)))}")
+    out.print(f"{name}: {escape(inert(str(_copy(name, output, force))))}")
+
+
+def _copy(name: str, output: Path, force: bool) -> Path:
+    return _run(lambda: copy_example(name, output, force))
