@@ -183,31 +183,24 @@ int main() {{
 
 
 @pytest.mark.skipif(shutil.which("g++") is None, reason="no C++ compiler (g++)")
+def built_cpp(folder):
+    """``folder/main.cpp`` compiled as strictly as users may compile the header-only C++."""
+    run = subprocess.run(
+        ["g++", "-std=c++17", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "-I", str(folder)]
+        + ["-o", str(folder / "main"), str(folder / "main.cpp")],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+
+
 @pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "camera_rig", "platform_3rrr"])
 def test_the_header_only_cpp_matches_the_numpy_path(example, tmp_path, rng):
     mech = cad2sim.load(EXAMPLES / example)
     write_c(mech, tmp_path, lang="cpp")
     name = mech.name.lower()
     (tmp_path / "main.cpp").write_text(CPP_MAIN.format(name=name, upper=name.upper()))
-    run = subprocess.run(
-        [
-            "g++",
-            "-std=c++17",
-            "-Wall",
-            "-Wextra",
-            "-pedantic",
-            "-Werror",
-            "-O2",
-            "-I",
-            str(tmp_path),
-            "-o",
-            str(tmp_path / "main"),
-            str(tmp_path / "main.cpp"),
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert run.returncode == 0, run.stderr
+    built_cpp(tmp_path)
     Q = mech.sample(200, rng)
     text = "\n".join(" ".join(f"{v:.17g}" for v in q) for q in Q)
     result = subprocess.run([str(tmp_path / "main")], input=text, capture_output=True, text=True)
@@ -347,25 +340,7 @@ def test_the_header_only_cpp_has_the_dynamics(tmp_path, rng):
         '    for (double x : M) std::printf("%.17g ", x);\n'
         '    std::printf("\\n"); } }\n'
     )
-    run = subprocess.run(
-        [
-            "g++",
-            "-std=c++17",
-            "-Wall",
-            "-Wextra",
-            "-pedantic",
-            "-Werror",
-            "-O2",
-            "-I",
-            str(tmp_path),
-            "-o",
-            str(tmp_path / "main"),
-            str(tmp_path / "main.cpp"),
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert run.returncode == 0, run.stderr
+    built_cpp(tmp_path)
     Q = mech.sample(20, rng)
     Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
     text = "\n".join(" ".join(f"{v:.17g}" for v in row) for row in np.hstack([Q, Qd, Qdd]))
