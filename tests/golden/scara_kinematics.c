@@ -1096,56 +1096,6 @@ static inline void force_out(const double R[9], const double p[3], const double 
     y[4] += n[1] + p[2] * f[0] - p[0] * f[2];
     y[5] += n[2] + p[0] * f[1] - p[1] * f[0];
 }
-/* y = the parent's motion x seen in the frame K (a constant: its zeros and ones fold away) */
-static inline void constant_in(const double K[12], const double x[6], double y[6]) {
-    const double u[3] = {x[0] + x[4] * K[11] - x[5] * K[7], x[1] + x[5] * K[3] - x[3] * K[11],
-                         x[2] + x[3] * K[7] - x[4] * K[3]};
-    for (int k = 0; k < 3; ++k) {
-        y[k] = K[k] * u[0] + K[4 + k] * u[1] + K[8 + k] * u[2];
-        y[3 + k] = K[k] * x[3] + K[4 + k] * x[4] + K[8 + k] * x[5];
-    }
-}
-/* y += the force x of frame K seen in its parent */
-static inline void constant_out(const double K[12], const double x[6], double y[6]) {
-    double f[3], n[3];
-    for (int r = 0; r < 3; ++r) {
-        f[r] = K[4 * r] * x[0] + K[4 * r + 1] * x[1] + K[4 * r + 2] * x[2];
-        n[r] = K[4 * r] * x[3] + K[4 * r + 1] * x[4] + K[4 * r + 2] * x[5];
-    }
-    y[0] += f[0]; y[1] += f[1]; y[2] += f[2];
-    y[3] += n[0] + K[7] * f[2] - K[11] * f[1];
-    y[4] += n[1] + K[11] * f[0] - K[3] * f[2];
-    y[5] += n[2] + K[3] * f[1] - K[7] * f[0];
-}
-/* x, a motion, seen after the elementary motion about/along axis a: a rotation by the angle of
-   cosine co and sine si, or a translation by d */
-static inline void axis_in(int kind, int a, double co, double si, double d, double x[6]) {
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    if (kind == 0) {
-        for (int o = 0; o < 6; o += 3) {
-            const double xb = x[o + b], xc = x[o + c];
-            x[o + b] = co * xb + si * xc;
-            x[o + c] = co * xc - si * xb;
-        }
-    } else {
-        x[b] += d * x[3 + c];
-        x[c] -= d * x[3 + b];
-    }
-}
-/* x, a force, seen before the elementary motion (the inverse of axis_in's map, transposed) */
-static inline void axis_out(int kind, int a, double co, double si, double d, double x[6]) {
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    if (kind == 0) {
-        for (int o = 0; o < 6; o += 3) {
-            const double xb = x[o + b], xc = x[o + c];
-            x[o + b] = co * xb - si * xc;
-            x[o + c] = si * xb + co * xc;
-        }
-    } else {
-        x[3 + b] -= d * x[c];
-        x[3 + c] += d * x[b];
-    }
-}
 /* y = I x for a spatial inertia I = (m, h = m c, Ixx Iyy Izz Ixy Ixz Iyz about the origin) */
 static inline void inertia_times(const double I[10], const double x[6], double y[6]) {
     const double *h = I + 1, *w = x + 3;
@@ -1224,63 +1174,49 @@ static const double K3[12] = {-0.9659258492011171, 0.25881895959357537, 0.0, 0.0
 static const double INERTIA[4][10] = {{4.38251, 0.6167467393655381, -0.35607906201641876, 0.02191255000000002, 0.04173291559589962, 0.11801241459160039, 0.1560426546875, 0.06606004551924043, -0.003083733696827693, 0.0017803953100820954}, {1.70665, 0.1854559519356472, 0.04969275495641725, 0.025599750000000022, 0.0030507264265987434, 0.027661599135901258, 0.0291812590625, -0.007104544086938418, -0.002781839279034711, -0.0007453913243462594}, {1.55253, 0.0, 0.0, 0.0, 0.025103, 0.025103, 0.000111066, 0.0, 0.0, 0.0}, {0.168558, 0.0, 0.0, 0.004213949999999999, 0.00015721284999999996, 0.00015721284999999996, 3.34957e-05, 5.937255329475154e-21, 0.0, 0.0}};
 
 static void tree_dynamics(const double v[], const double vd[], const double vdd[], const double g[3], double tau[]) {
-    double V[4][6], A[4][6], F[4][6], up[6];
+    double R[4][9], p[4][3], V[4][6], A[4][6], F[4][6];
     const double rest[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     const double base[6] = {-g[0], -g[1], -g[2], 0.0, 0.0, 0.0};  /* gravity as the base accelerating up */
     for (int i = 0; i < NV; ++i) tau[i] = 0.0;
-    const double c0 = cos(v[0]), s0 = sin(v[0]);
-    constant_in(K0, rest, V[0]);
-    constant_in(K0, base, A[0]);
-    axis_in(0, 2, c0, s0, 0.0, V[0]);
-    axis_in(0, 2, c0, s0, 0.0, A[0]);
+    element_rot(K0, 2, v[0], R[0], p[0]);
+    motion_in(R[0], p[0], rest, V[0]);
+    motion_in(R[0], p[0], base, A[0]);
     V[0][5] += 1.0 * vd[0];
     A[0][5] += 1.0 * vdd[0];
     axis_rate(V[0], 0, 2, 1.0 * vd[0], A[0]);
     for (int i = 0; i < 6; ++i) F[0][i] = 0.0;
     body_force(INERTIA[0], V[0], A[0], F[0]);
-    const double c1 = cos(v[1]), s1 = sin(v[1]);
-    constant_in(K1, V[0], V[1]);
-    constant_in(K1, A[0], A[1]);
-    axis_in(0, 2, c1, s1, 0.0, V[1]);
-    axis_in(0, 2, c1, s1, 0.0, A[1]);
+    element_rot(K1, 2, v[1], R[1], p[1]);
+    motion_in(R[1], p[1], V[0], V[1]);
+    motion_in(R[1], p[1], A[0], A[1]);
     V[1][5] += 1.0 * vd[1];
     A[1][5] += 1.0 * vdd[1];
     axis_rate(V[1], 0, 2, 1.0 * vd[1], A[1]);
     for (int i = 0; i < 6; ++i) F[1][i] = 0.0;
     body_force(INERTIA[1], V[1], A[1], F[1]);
-    constant_in(K2, V[1], V[2]);
-    constant_in(K2, A[1], A[2]);
-    axis_in(1, 2, 1.0, 0.0, v[2], V[2]);
-    axis_in(1, 2, 1.0, 0.0, v[2], A[2]);
+    element_trans(K2, 2, v[2], R[2], p[2]);
+    motion_in(R[2], p[2], V[1], V[2]);
+    motion_in(R[2], p[2], A[1], A[2]);
     V[2][2] += 1.0 * vd[2];
     A[2][2] += 1.0 * vdd[2];
     axis_rate(V[2], 1, 2, 1.0 * vd[2], A[2]);
     for (int i = 0; i < 6; ++i) F[2][i] = 0.0;
     body_force(INERTIA[2], V[2], A[2], F[2]);
-    const double c3 = cos(v[3]), s3 = sin(v[3]);
-    constant_in(K3, V[2], V[3]);
-    constant_in(K3, A[2], A[3]);
-    axis_in(0, 2, c3, s3, 0.0, V[3]);
-    axis_in(0, 2, c3, s3, 0.0, A[3]);
+    element_rot(K3, 2, v[3], R[3], p[3]);
+    motion_in(R[3], p[3], V[2], V[3]);
+    motion_in(R[3], p[3], A[2], A[3]);
     V[3][5] += 1.0 * vd[3];
     A[3][5] += 1.0 * vdd[3];
     axis_rate(V[3], 0, 2, 1.0 * vd[3], A[3]);
     for (int i = 0; i < 6; ++i) F[3][i] = 0.0;
     body_force(INERTIA[3], V[3], A[3], F[3]);
     tau[3] += 1.0 * F[3][5];
-    for (int i = 0; i < 6; ++i) up[i] = F[3][i];
-    axis_out(0, 2, c3, s3, 0.0, up);
-    constant_out(K3, up, F[2]);
+    force_out(R[3], p[3], F[3], F[2]);
     tau[2] += 1.0 * F[2][2];
-    for (int i = 0; i < 6; ++i) up[i] = F[2][i];
-    axis_out(1, 2, 1.0, 0.0, v[2], up);
-    constant_out(K2, up, F[1]);
+    force_out(R[2], p[2], F[2], F[1]);
     tau[1] += 1.0 * F[1][5];
-    for (int i = 0; i < 6; ++i) up[i] = F[1][i];
-    axis_out(0, 2, c1, s1, 0.0, up);
-    constant_out(K1, up, F[0]);
+    force_out(R[1], p[1], F[1], F[0]);
     tau[0] += 1.0 * F[0][5];
-    (void)up;
 }
 
 static void tree_mass_matrix(const double v[], double M[]) {

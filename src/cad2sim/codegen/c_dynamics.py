@@ -73,56 +73,6 @@ HELPERS = """
     y[4] += n[1] + p[2] * f[0] - p[0] * f[2];
     y[5] += n[2] + p[0] * f[1] - p[1] * f[0];
 }
-/* y = the parent's motion x seen in the frame K (a constant: its zeros and ones fold away) */
-%(storage)s void constant_in(const double K[12], const double x[6], double y[6]) {
-    const double u[3] = {x[0] + x[4] * K[11] - x[5] * K[7], x[1] + x[5] * K[3] - x[3] * K[11],
-                         x[2] + x[3] * K[7] - x[4] * K[3]};
-    for (int k = 0; k < 3; ++k) {
-        y[k] = K[k] * u[0] + K[4 + k] * u[1] + K[8 + k] * u[2];
-        y[3 + k] = K[k] * x[3] + K[4 + k] * x[4] + K[8 + k] * x[5];
-    }
-}
-/* y += the force x of frame K seen in its parent */
-%(storage)s void constant_out(const double K[12], const double x[6], double y[6]) {
-    double f[3], n[3];
-    for (int r = 0; r < 3; ++r) {
-        f[r] = K[4 * r] * x[0] + K[4 * r + 1] * x[1] + K[4 * r + 2] * x[2];
-        n[r] = K[4 * r] * x[3] + K[4 * r + 1] * x[4] + K[4 * r + 2] * x[5];
-    }
-    y[0] += f[0]; y[1] += f[1]; y[2] += f[2];
-    y[3] += n[0] + K[7] * f[2] - K[11] * f[1];
-    y[4] += n[1] + K[11] * f[0] - K[3] * f[2];
-    y[5] += n[2] + K[3] * f[1] - K[7] * f[0];
-}
-/* x, a motion, seen after the elementary motion about/along axis a: a rotation by the angle of
-   cosine co and sine si, or a translation by d */
-%(storage)s void axis_in(int kind, int a, double co, double si, double d, double x[6]) {
-    const int b = (a + 1) %% 3, c = (a + 2) %% 3;
-    if (kind == 0) {
-        for (int o = 0; o < 6; o += 3) {
-            const double xb = x[o + b], xc = x[o + c];
-            x[o + b] = co * xb + si * xc;
-            x[o + c] = co * xc - si * xb;
-        }
-    } else {
-        x[b] += d * x[3 + c];
-        x[c] -= d * x[3 + b];
-    }
-}
-/* x, a force, seen before the elementary motion (the inverse of axis_in's map, transposed) */
-%(storage)s void axis_out(int kind, int a, double co, double si, double d, double x[6]) {
-    const int b = (a + 1) %% 3, c = (a + 2) %% 3;
-    if (kind == 0) {
-        for (int o = 0; o < 6; o += 3) {
-            const double xb = x[o + b], xc = x[o + c];
-            x[o + b] = co * xb - si * xc;
-            x[o + c] = si * xb + co * xc;
-        }
-    } else {
-        x[3 + b] -= d * x[c];
-        x[3 + c] += d * x[b];
-    }
-}
 /* y = I x for a spatial inertia I = (m, h = m c, Ixx Iyy Izz Ixy Ixz Iyz about the origin) */
 %(storage)s void inertia_times(const double I[10], const double x[6], double y[6]) {
     const double *h = I + 1, *w = x + 3;
@@ -295,37 +245,23 @@ def dynamics_source(
         return 3 + e.axis if e.kind == 0 else e.axis
 
     # --- the tree's inverse dynamics -----------------------------------------------------
-    # each element's transform in two steps: its constant K (folded), then its elementary
-    # motion about or along a coordinate axis (a plane rotation or one shift)
     body = [
         f"{storage} void tree_dynamics(const double v[], const double vd[], const double vdd[],"
         " const double g[3], double tau[]) {",
-        f"    double V[{ne}][6], A[{ne}][6], F[{ne}][6], up[6];",
+        f"    double R[{ne}][9], p[{ne}][3], V[{ne}][6], A[{ne}][6], F[{ne}][6];",
         "    const double rest[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};",
         "    const double base[6] = {-g[0], -g[1], -g[2], 0.0, 0.0, 0.0};  /* gravity as the"
         " base accelerating up */",
         "    for (int i = 0; i < NV; ++i) tau[i] = 0.0;",
     ]
-
-    def motion(e: Element, k: int) -> str:
-        """The arguments of axis_in/axis_out for element k."""
-        value = f"v[{e.variable}]" if e.scale == 1.0 else f"{number(e.scale)} * v[{e.variable}]"
-        if e.kind == 0:
-            return f"0, {e.axis}, c{k}, s{k}, 0.0"
-        return f"1, {e.axis}, 1.0, 0.0, {value}"
-
     for k, e in enumerate(items):
         parent_v = "rest" if e.parent < 0 else f"V[{e.parent}]"
         parent_a = "base" if e.parent < 0 else f"A[{e.parent}]"
-        if e.kind == 0:
-            value = f"v[{e.variable}]" if e.scale == 1.0 else f"{number(e.scale)} * v[{e.variable}]"
-            body.append(f"    const double c{k} = cos({value}), s{k} = sin({value});")
-        body.append(f"    constant_in(K{k}, {parent_v}, V[{k}]);")
-        body.append(f"    constant_in(K{k}, {parent_a}, A[{k}]);")
+        body.append(f"    {place(e, k)}")
+        body.append(f"    motion_in(R[{k}], p[{k}], {parent_v}, V[{k}]);")
+        body.append(f"    motion_in(R[{k}], p[{k}], {parent_a}, A[{k}]);")
         if e.kind != -1:
             s = number(e.scale)
-            body.append(f"    axis_in({motion(e, k)}, V[{k}]);")
-            body.append(f"    axis_in({motion(e, k)}, A[{k}]);")
             body.append(f"    V[{k}][{axis_index(e)}] += {s} * vd[{e.variable}];")
             body.append(f"    A[{k}][{axis_index(e)}] += {s} * vdd[{e.variable}];")
             body.append(
@@ -339,11 +275,8 @@ def dynamics_source(
         if e.kind != -1:
             body.append(f"    tau[{e.variable}] += {number(e.scale)} * F[{k}][{axis_index(e)}];")
         if e.parent >= 0:
-            body.append(f"    for (int i = 0; i < 6; ++i) up[i] = F[{k}][i];")
-            if e.kind != -1:
-                body.append(f"    axis_out({motion(e, k)}, up);")
-            body.append(f"    constant_out(K{k}, up, F[{e.parent}]);")
-    body += ["    (void)up;", "}", ""]
+            body.append(f"    force_out(R[{k}], p[{k}], F[{k}], F[{e.parent}]);")
+    body += ["}", ""]
     lines += body
 
     # --- the tree's mass matrix --------------------------------------------------------
