@@ -1058,7 +1058,8 @@ static void all_frames(const double v[], double T[][16]) {
 
 
 /* R = K's rotation times the elementary rotation about axis a by angle; p = K's origin */
-static inline void element_rot(const double K[12], int a, double angle, double R[9], double p[3]) {
+static inline void element_rot(const double K[12], int a, double angle, double R[9],
+                                     double p[3]) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     const double co = cos(angle), si = sin(angle);
     for (int r = 0; r < 3; ++r) {
@@ -1071,12 +1072,15 @@ static inline void element_rot(const double K[12], int a, double angle, double R
 /* R = K's rotation; p = K's origin moved by d along K's axis a */
 static inline void element_trans(const double K[12], int a, double d, double R[9], double p[3]) {
     for (int r = 0; r < 3; ++r) {
-        R[3 * r] = K[4 * r]; R[3 * r + 1] = K[4 * r + 1]; R[3 * r + 2] = K[4 * r + 2];
+        R[3 * r] = K[4 * r];
+        R[3 * r + 1] = K[4 * r + 1];
+        R[3 * r + 2] = K[4 * r + 2];
         p[r] = K[4 * r + 3] + d * K[4 * r + a];
     }
 }
 /* y = the parent's motion x seen in the child: ω' = Rᵀω, v' = Rᵀ(v + ω × p) */
-static inline void motion_in(const double R[9], const double p[3], const double x[6], double y[6]) {
+static inline void motion_in(const double R[9], const double p[3], const double x[6],
+                                   double y[6]) {
     const double u[3] = {x[0] + x[4] * p[2] - x[5] * p[1], x[1] + x[5] * p[0] - x[3] * p[2],
                          x[2] + x[3] * p[1] - x[4] * p[0]};
     for (int k = 0; k < 3; ++k) {
@@ -1085,7 +1089,8 @@ static inline void motion_in(const double R[9], const double p[3], const double 
     }
 }
 /* y += the child's force x seen in the parent: f' = R f, n' = R n + p × f' */
-static inline void force_out(const double R[9], const double p[3], const double x[6], double y[6]) {
+static inline void force_out(const double R[9], const double p[3], const double x[6],
+                                   double y[6]) {
     double f[3], n[3];
     for (int r = 0; r < 3; ++r) {
         f[r] = R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2];
@@ -1098,7 +1103,8 @@ static inline void force_out(const double R[9], const double p[3], const double 
 }
 /* y = I x for a spatial inertia I = (m, h = m c, Ixx Iyy Izz Ixy Ixz Iyz about the origin) */
 static inline void inertia_times(const double I[10], const double x[6], double y[6]) {
-    const double *h = I + 1, *w = x + 3;
+    const double *h = I + 1;
+    const double *w = x + 3;
     y[0] = I[0] * x[0] - (h[1] * w[2] - h[2] * w[1]);
     y[1] = I[0] * x[1] - (h[2] * w[0] - h[0] * w[2]);
     y[2] = I[0] * x[2] - (h[0] * w[1] - h[1] * w[0]);
@@ -1107,7 +1113,8 @@ static inline void inertia_times(const double I[10], const double x[6], double y
     y[5] = I[8] * w[0] + I[9] * w[1] + I[6] * w[2] + h[0] * x[1] - h[1] * x[0];
 }
 /* F += I a + v ×f (I v): the force that moves a body of inertia I with velocity v, acc. a */
-static inline void body_force(const double I[10], const double v[6], const double a[6], double F[6]) {
+static inline void body_force(const double I[10], const double v[6], const double a[6],
+                                    double F[6]) {
     double m[6], Ia[6];
     inertia_times(I, v, m);
     inertia_times(I, a, Ia);
@@ -1131,6 +1138,7 @@ static inline void axis_rate(const double V[6], int kind, int a, double s, doubl
         A[3 + c] -= s * V[3 + b];
     }
 }
+
 /* y += the child's inertia I seen in the parent (R, p): h' = R h + m p,
    I' = R I Rᵀ − ([p][h'_rot] + [h'_rot][p] + m [p]²) with h'_rot = R h */
 static inline void inertia_out(const double R[9], const double p[3], const double I[10],
@@ -1175,16 +1183,18 @@ static const double INERTIA[4][10] = {{4.38251, 0.6167467393655381, -0.356079062
 
 static void tree_dynamics(const double v[], const double vd[], const double vdd[], const double g[3], double tau[]) {
     double R[4][9], p[4][3], V[4][6], A[4][6], F[4][6];
-    const double rest[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    const double base[6] = {-g[0], -g[1], -g[2], 0.0, 0.0, 0.0};  /* gravity as the base accelerating up */
-    for (int i = 0; i < NV; ++i) tau[i] = 0.0;
+    const double zero = {0};
+    double rest[6], base[6];  /* gravity as the base accelerating up */
+    for (int i = 0; i < 6; ++i) rest[i] = base[i] = zero;
+    for (int i = 0; i < 3; ++i) base[i] = zero - g[i];
+    for (int i = 0; i < NV; ++i) tau[i] = zero;
     element_rot(K0, 2, v[0], R[0], p[0]);
     motion_in(R[0], p[0], rest, V[0]);
     motion_in(R[0], p[0], base, A[0]);
     V[0][5] += 1.0 * vd[0];
     A[0][5] += 1.0 * vdd[0];
     axis_rate(V[0], 0, 2, 1.0 * vd[0], A[0]);
-    for (int i = 0; i < 6; ++i) F[0][i] = 0.0;
+    for (int i = 0; i < 6; ++i) F[0][i] = zero;
     body_force(INERTIA[0], V[0], A[0], F[0]);
     element_rot(K1, 2, v[1], R[1], p[1]);
     motion_in(R[1], p[1], V[0], V[1]);
@@ -1192,7 +1202,7 @@ static void tree_dynamics(const double v[], const double vd[], const double vdd[
     V[1][5] += 1.0 * vd[1];
     A[1][5] += 1.0 * vdd[1];
     axis_rate(V[1], 0, 2, 1.0 * vd[1], A[1]);
-    for (int i = 0; i < 6; ++i) F[1][i] = 0.0;
+    for (int i = 0; i < 6; ++i) F[1][i] = zero;
     body_force(INERTIA[1], V[1], A[1], F[1]);
     element_trans(K2, 2, v[2], R[2], p[2]);
     motion_in(R[2], p[2], V[1], V[2]);
@@ -1200,7 +1210,7 @@ static void tree_dynamics(const double v[], const double vd[], const double vdd[
     V[2][2] += 1.0 * vd[2];
     A[2][2] += 1.0 * vdd[2];
     axis_rate(V[2], 1, 2, 1.0 * vd[2], A[2]);
-    for (int i = 0; i < 6; ++i) F[2][i] = 0.0;
+    for (int i = 0; i < 6; ++i) F[2][i] = zero;
     body_force(INERTIA[2], V[2], A[2], F[2]);
     element_rot(K3, 2, v[3], R[3], p[3]);
     motion_in(R[3], p[3], V[2], V[3]);
@@ -1208,7 +1218,7 @@ static void tree_dynamics(const double v[], const double vd[], const double vdd[
     V[3][5] += 1.0 * vd[3];
     A[3][5] += 1.0 * vdd[3];
     axis_rate(V[3], 0, 2, 1.0 * vd[3], A[3]);
-    for (int i = 0; i < 6; ++i) F[3][i] = 0.0;
+    for (int i = 0; i < 6; ++i) F[3][i] = zero;
     body_force(INERTIA[3], V[3], A[3], F[3]);
     tau[3] += 1.0 * F[3][5];
     force_out(R[3], p[3], F[3], F[2]);
@@ -1217,6 +1227,7 @@ static void tree_dynamics(const double v[], const double vd[], const double vdd[
     tau[1] += 1.0 * F[1][5];
     force_out(R[1], p[1], F[1], F[0]);
     tau[0] += 1.0 * F[0][5];
+    (void)rest; (void)v;
 }
 
 static void tree_mass_matrix(const double v[], double M[]) {

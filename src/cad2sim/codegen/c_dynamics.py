@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.codegen.c_newton import NumericLoop
-from cad2sim.codegen.c_walks import chain_factors
+from cad2sim.codegen.c_walks import VECTOR_CALLS, chain_factors
 from cad2sim.codegen.c_writer import number
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.tree import tree_steps
@@ -33,28 +33,32 @@ if TYPE_CHECKING:
 
 # Spatial algebra on the elements' arrays; small, static inline, with constant axes once
 # inlined, so the compiler folds them into straight-line code.
-HELPERS = """
+RNEA_HELPERS = """
 /* R = K's rotation times the elementary rotation about axis a by angle; p = K's origin */
-%(storage)s void element_rot(const double K[12], int a, double angle, double R[9], double p[3]) {
-    const int b = (a + 1) %% 3, c = (a + 2) %% 3;
-    const double co = cos(angle), si = sin(angle);
+%(storage)s void element_rot%(sfx)s(const double K[12], int a, %(T)s angle, %(T)s R[9],
+                                     %(T)s p[3]) {
+%(declare_zero)s    const int b = (a + 1) %% 3, c = (a + 2) %% 3;
+    const %(T)s co = %(cos)s(angle), si = %(sin)s(angle);
     for (int r = 0; r < 3; ++r) {
-        R[3 * r + a] = K[4 * r + a];
+        R[3 * r + a] = %(zero)sK[4 * r + a];
         R[3 * r + b] = co * K[4 * r + b] + si * K[4 * r + c];
         R[3 * r + c] = co * K[4 * r + c] - si * K[4 * r + b];
-        p[r] = K[4 * r + 3];
+        p[r] = %(zero)sK[4 * r + 3];
     }
 }
 /* R = K's rotation; p = K's origin moved by d along K's axis a */
-%(storage)s void element_trans(const double K[12], int a, double d, double R[9], double p[3]) {
-    for (int r = 0; r < 3; ++r) {
-        R[3 * r] = K[4 * r]; R[3 * r + 1] = K[4 * r + 1]; R[3 * r + 2] = K[4 * r + 2];
+%(storage)s void element_trans%(sfx)s(const double K[12], int a, %(T)s d, %(T)s R[9], %(T)s p[3]) {
+%(declare_zero)s    for (int r = 0; r < 3; ++r) {
+        R[3 * r] = %(zero)sK[4 * r];
+        R[3 * r + 1] = %(zero)sK[4 * r + 1];
+        R[3 * r + 2] = %(zero)sK[4 * r + 2];
         p[r] = K[4 * r + 3] + d * K[4 * r + a];
     }
 }
 /* y = the parent's motion x seen in the child: ω' = Rᵀω, v' = Rᵀ(v + ω × p) */
-%(storage)s void motion_in(const double R[9], const double p[3], const double x[6], double y[6]) {
-    const double u[3] = {x[0] + x[4] * p[2] - x[5] * p[1], x[1] + x[5] * p[0] - x[3] * p[2],
+%(storage)s void motion_in%(sfx)s(const %(T)s R[9], const %(T)s p[3], const %(T)s x[6],
+                                   %(T)s y[6]) {
+    const %(T)s u[3] = {x[0] + x[4] * p[2] - x[5] * p[1], x[1] + x[5] * p[0] - x[3] * p[2],
                          x[2] + x[3] * p[1] - x[4] * p[0]};
     for (int k = 0; k < 3; ++k) {
         y[k] = R[k] * u[0] + R[3 + k] * u[1] + R[6 + k] * u[2];
@@ -62,8 +66,9 @@ HELPERS = """
     }
 }
 /* y += the child's force x seen in the parent: f' = R f, n' = R n + p × f' */
-%(storage)s void force_out(const double R[9], const double p[3], const double x[6], double y[6]) {
-    double f[3], n[3];
+%(storage)s void force_out%(sfx)s(const %(T)s R[9], const %(T)s p[3], const %(T)s x[6],
+                                   %(T)s y[6]) {
+    %(T)s f[3], n[3];
     for (int r = 0; r < 3; ++r) {
         f[r] = R[3 * r] * x[0] + R[3 * r + 1] * x[1] + R[3 * r + 2] * x[2];
         n[r] = R[3 * r] * x[3] + R[3 * r + 1] * x[4] + R[3 * r + 2] * x[5];
@@ -74,8 +79,9 @@ HELPERS = """
     y[5] += n[2] + p[0] * f[1] - p[1] * f[0];
 }
 /* y = I x for a spatial inertia I = (m, h = m c, Ixx Iyy Izz Ixy Ixz Iyz about the origin) */
-%(storage)s void inertia_times(const double I[10], const double x[6], double y[6]) {
-    const double *h = I + 1, *w = x + 3;
+%(storage)s void inertia_times%(sfx)s(const double I[10], const %(T)s x[6], %(T)s y[6]) {
+    const double *h = I + 1;
+    const %(T)s *w = x + 3;
     y[0] = I[0] * x[0] - (h[1] * w[2] - h[2] * w[1]);
     y[1] = I[0] * x[1] - (h[2] * w[0] - h[0] * w[2]);
     y[2] = I[0] * x[2] - (h[0] * w[1] - h[1] * w[0]);
@@ -84,11 +90,12 @@ HELPERS = """
     y[5] = I[8] * w[0] + I[9] * w[1] + I[6] * w[2] + h[0] * x[1] - h[1] * x[0];
 }
 /* F += I a + v ×f (I v): the force that moves a body of inertia I with velocity v, acc. a */
-%(storage)s void body_force(const double I[10], const double v[6], const double a[6], double F[6]) {
-    double m[6], Ia[6];
-    inertia_times(I, v, m);
-    inertia_times(I, a, Ia);
-    const double *w = v + 3;
+%(storage)s void body_force%(sfx)s(const double I[10], const %(T)s v[6], const %(T)s a[6],
+                                    %(T)s F[6]) {
+    %(T)s m[6], Ia[6];
+    inertia_times%(sfx)s(I, v, m);
+    inertia_times%(sfx)s(I, a, Ia);
+    const %(T)s *w = v + 3;
     F[0] += Ia[0] + w[1] * m[2] - w[2] * m[1];
     F[1] += Ia[1] + w[2] * m[0] - w[0] * m[2];
     F[2] += Ia[2] + w[0] * m[1] - w[1] * m[0];
@@ -98,9 +105,9 @@ HELPERS = """
 }
 /* A += V ×m S for the unit motion S of an element (kind 0 rotation, 1 translation, axis a),
    times s: rotation (v × e_a, ω × e_a), translation (ω × e_a, 0) */
-%(storage)s void axis_rate(const double V[6], int kind, int a, double s, double A[6]) {
+%(storage)s void axis_rate%(sfx)s(const %(T)s V[6], int kind, int a, %(T)s s, %(T)s A[6]) {
     const int b = (a + 1) %% 3, c = (a + 2) %% 3;
-    const double *lead = kind == 0 ? V : V + 3;
+    const %(T)s *lead = kind == 0 ? V : V + 3;
     A[b] += s * lead[c];
     A[c] -= s * lead[b];
     if (kind == 0) {
@@ -108,7 +115,8 @@ HELPERS = """
         A[3 + c] -= s * V[3 + b];
     }
 }
-/* y += the child's inertia I seen in the parent (R, p): h' = R h + m p,
+"""
+CRBA_HELPERS = """/* y += the child's inertia I seen in the parent (R, p): h' = R h + m p,
    I' = R I Rᵀ − ([p][h'_rot] + [h'_rot][p] + m [p]²) with h'_rot = R h */
 %(storage)s void inertia_out(const double R[9], const double p[3], const double I[10],
                               double y[10]) {
@@ -144,6 +152,22 @@ HELPERS = """
     inertia_times(I, x, y);
 }
 """
+SCALAR_VALUES = {
+    "T": "double",
+    "sfx": "",
+    "cos": "cos",
+    "sin": "sin",
+    "zero": "",
+    "declare_zero": "",
+}
+LANE_VALUES = {
+    "T": "REAL",
+    "sfx": "_l",
+    "cos": "COS",
+    "sin": "SIN",
+    "zero": "zero + ",
+    "declare_zero": "    const REAL zero = {0};\n",
+}
 
 
 @dataclass(frozen=True)
@@ -223,7 +247,11 @@ def dynamics_source(
     column = {v.name: n for n, v in enumerate(model.variables)}
     items = elements(kin)
     ne, dof = len(items), kin.dof
-    lines = [HELPERS % {"storage": f"{storage} inline" if storage == "static" else storage}]
+    inline = f"{storage} inline" if storage == "static" else storage
+    lines = [
+        RNEA_HELPERS % {"storage": inline, **SCALAR_VALUES},
+        CRBA_HELPERS % {"storage": inline},
+    ]
     for e, item in enumerate(items):
         values = ", ".join(number(x) for x in item.K[:3].ravel())
         lines.append(f"{constant} double K{e}[12] = {{{values}}};")
@@ -244,40 +272,7 @@ def dynamics_source(
     def axis_index(e: Element) -> int:
         return 3 + e.axis if e.kind == 0 else e.axis
 
-    # --- the tree's inverse dynamics -----------------------------------------------------
-    body = [
-        f"{storage} void tree_dynamics(const double v[], const double vd[], const double vdd[],"
-        " const double g[3], double tau[]) {",
-        f"    double R[{ne}][9], p[{ne}][3], V[{ne}][6], A[{ne}][6], F[{ne}][6];",
-        "    const double rest[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};",
-        "    const double base[6] = {-g[0], -g[1], -g[2], 0.0, 0.0, 0.0};  /* gravity as the"
-        " base accelerating up */",
-        "    for (int i = 0; i < NV; ++i) tau[i] = 0.0;",
-    ]
-    for k, e in enumerate(items):
-        parent_v = "rest" if e.parent < 0 else f"V[{e.parent}]"
-        parent_a = "base" if e.parent < 0 else f"A[{e.parent}]"
-        body.append(f"    {place(e, k)}")
-        body.append(f"    motion_in(R[{k}], p[{k}], {parent_v}, V[{k}]);")
-        body.append(f"    motion_in(R[{k}], p[{k}], {parent_a}, A[{k}]);")
-        if e.kind != -1:
-            s = number(e.scale)
-            body.append(f"    V[{k}][{axis_index(e)}] += {s} * vd[{e.variable}];")
-            body.append(f"    A[{k}][{axis_index(e)}] += {s} * vdd[{e.variable}];")
-            body.append(
-                f"    axis_rate(V[{k}], {e.kind}, {e.axis}, {s} * vd[{e.variable}], A[{k}]);"
-            )
-        body.append(f"    for (int i = 0; i < 6; ++i) F[{k}][i] = 0.0;")
-        if e.link is not None and e.link in model.inertials:
-            body.append(f"    body_force(INERTIA[{slot[e.link]}], V[{k}], A[{k}], F[{k}]);")
-    for k in reversed(range(ne)):
-        e = items[k]
-        if e.kind != -1:
-            body.append(f"    tau[{e.variable}] += {number(e.scale)} * F[{k}][{axis_index(e)}];")
-        if e.parent >= 0:
-            body.append(f"    force_out(R[{k}], p[{k}], F[{k}], F[{e.parent}]);")
-    body += ["}", ""]
-    lines += body
+    lines += tree_dynamics(kin, items, slot, storage, SCALAR_VALUES)
 
     # --- the tree's mass matrix --------------------------------------------------------
     body = [
@@ -463,3 +458,171 @@ def _chain_source(
     body += ["    (void)v; (void)dv; (void)vd;", "}", ""]
     lines += body
     return lines
+
+
+def tree_dynamics(
+    kin: Kinematics,
+    items: list[Element],
+    slot: dict[int, int],
+    storage: str,
+    values: dict[str, str],
+) -> list[str]:
+    """``tree_dynamics(v, vd, vdd, g, tau)``: the spanning tree's recursive Newton–Euler over
+    its elements, in the value type of ``values`` (``SCALAR_VALUES`` or ``LANE_VALUES``)."""
+    model = kin.model
+    T, sfx = values["T"], values["sfx"]
+    ne = len(items)
+
+    def place(e: Element, k: int) -> str:
+        if e.kind == -1:
+            return f"element_trans{sfx}(K{k}, 0, zero, R[{k}], p[{k}]);"
+        value = f"v[{e.variable}]" if e.scale == 1.0 else f"{number(e.scale)} * v[{e.variable}]"
+        helper = "element_rot" if e.kind == 0 else "element_trans"
+        return f"{helper}{sfx}(K{k}, {e.axis}, {value}, R[{k}], p[{k}]);"
+
+    def axis_index(e: Element) -> int:
+        return 3 + e.axis if e.kind == 0 else e.axis
+
+    body = [
+        f"{storage} void tree_dynamics{sfx}(const {T} v[], const {T} vd[], const {T} vdd[],"
+        f" const double g[3], {T} tau[]) {{",
+        f"    {T} R[{ne}][9], p[{ne}][3], V[{ne}][6], A[{ne}][6], F[{ne}][6];",
+        f"    const {T} zero = {{0}};",
+        f"    {T} rest[6], base[6];  /* gravity as the base accelerating up */",
+        "    for (int i = 0; i < 6; ++i) rest[i] = base[i] = zero;",
+        "    for (int i = 0; i < 3; ++i) base[i] = zero - g[i];",
+        "    for (int i = 0; i < NV; ++i) tau[i] = zero;",
+    ]
+    for k, e in enumerate(items):
+        parent_v = "rest" if e.parent < 0 else f"V[{e.parent}]"
+        parent_a = "base" if e.parent < 0 else f"A[{e.parent}]"
+        body.append(f"    {place(e, k)}")
+        body.append(f"    motion_in{sfx}(R[{k}], p[{k}], {parent_v}, V[{k}]);")
+        body.append(f"    motion_in{sfx}(R[{k}], p[{k}], {parent_a}, A[{k}]);")
+        if e.kind != -1:
+            s = number(e.scale)
+            body.append(f"    V[{k}][{axis_index(e)}] += {s} * vd[{e.variable}];")
+            body.append(f"    A[{k}][{axis_index(e)}] += {s} * vdd[{e.variable}];")
+            body.append(
+                f"    axis_rate{sfx}(V[{k}], {e.kind}, {e.axis}, {s} * vd[{e.variable}], A[{k}]);"
+            )
+        body.append(f"    for (int i = 0; i < 6; ++i) F[{k}][i] = zero;")
+        if e.link is not None and e.link in model.inertials:
+            body.append(f"    body_force{sfx}(INERTIA[{slot[e.link]}], V[{k}], A[{k}], F[{k}]);")
+    for k in reversed(range(ne)):
+        e = items[k]
+        if e.kind != -1:
+            body.append(f"    tau[{e.variable}] += {number(e.scale)} * F[{k}][{axis_index(e)}];")
+        if e.parent >= 0:
+            body.append(f"    force_out{sfx}(R[{k}], p[{k}], F[{k}], F[{e.parent}]);")
+    body += ["    (void)rest; (void)v;", "}", ""]
+    return body
+
+
+def dynamics_lanes_source(kin: Kinematics, loops: dict[str, dict[str, Expr] | NumericLoop]) -> str:
+    """The kernel's SIMD batch of inverse dynamics, LANES configurations per walk:
+    ``lanes_inverse_dynamics(begin, end, Q, QD, QDD, g, TAU)``, over the tree's RNEA in
+    ``REAL`` values and the lanes' ``gather`` (:mod:`cad2sim.codegen.c_walks`).  Compiled only
+    inside the kernel, after the scalar source (its tables) and the lanes walks."""
+    model = kin.model
+    column = {v.name: n for n, v in enumerate(model.variables)}
+    items = elements(kin)
+    links = [i.link for i in items if i.link is not None and i.link in model.inertials]
+    slot = {link: k for k, link in enumerate(links)}
+    dof = kin.dof
+    direct = not model.couplings and not model.substructures and dof == len(model.variables)
+    lines = [RNEA_HELPERS % {"storage": "static inline", **LANE_VALUES}]
+    lines += tree_dynamics(kin, items, slot, "static", LANE_VALUES)
+    if not direct:
+        index = {c.name: n for n, c in enumerate(model.coordinates)}
+        lines += [
+            "static void chain_l(const REAL dv[], REAL G[]) {",
+            "    const REAL zero = {0};",
+            f"    for (int i = 0; i < NV * {dof}; ++i) G[i] = zero;",
+        ]
+        for variable, terms in chain_factors(kin, column).items():
+            for coordinate, factor in terms:
+                lines.append(
+                    f"    G[{column[variable]} * {dof} + {index[coordinate]}] += 1.0{factor};"
+                )
+        lines += ["    (void)dv;", "}", ""]
+        lines += [
+            "static void rate_term_l(const REAL v[], const REAL dv[], const REAL vd[], REAL b[]) {",
+            "    const REAL zero = {0};",
+            "    for (int i = 0; i < NV; ++i) b[i] = zero;",
+        ]
+        for coupling in model.couplings:
+            lines.append(
+                f"    b[{column[coupling.follower]}] = {number(coupling.ratio)} * "
+                f"b[{column[coupling.leader]}];"
+            )
+        for sub in model.substructures:
+            plan = loops[sub.name]
+            assert not isinstance(plan, NumericLoop), "dynamics_supported() is checked first"
+            (u,) = sub.inputs
+            iu = column[u]
+            for name, expression in plan.items():
+                curvature = expression.derivative().derivative().text(f"v[{iu}]", VECTOR_CALLS)
+                ip = column[name]
+                lines.append(
+                    f"    b[{ip}] = dv[{ip} * DV] * b[{iu}] + ({curvature}) * vd[{iu}] * vd[{iu}];"
+                )
+        lines += ["    (void)v; (void)dv; (void)vd;", "}", ""]
+    lines += [
+        "int lanes_inverse_dynamics(long begin, long end, const double *Q, const double *QD,",
+        "                           const double *QDD, const double *g, double *TAU) {",
+        "    int status = 0, bad;",
+        f"    REAL v[NV], dv[NV * DV], qd[{dof}], qdd[{dof}], t[NV];",
+        *(
+            []
+            if direct
+            else [f"    REAL vd[NV], vdd[NV], b[NV], G[NV * {dof}];", "    const REAL zero = {0};"]
+        ),
+        "    for (long i = begin; i < end; i += LANES) {",
+        "        const int n = end - i < LANES ? (int)(end - i) : LANES;",
+        "        status |= gather(i, n, Q, v, dv, &bad);",
+        "        for (int l = 0; l < LANES; ++l) {",
+        f"            const size_t row = (size_t)(i + (l < n ? l : n - 1)) * {dof};",
+        f"            for (int k = 0; k < {dof}; ++k) {{",
+        "                qd[k][l] = QD[row + k];",
+        "                qdd[k][l] = QDD[row + k];",
+        "            }",
+        "        }",
+        *(
+            ["        tree_dynamics_l(v, qd, qdd, g, t);"]
+            if direct
+            else [
+                "        chain_l(dv, G);",
+                "        for (int r = 0; r < NV; ++r) {",
+                "            vd[r] = zero;",
+                f"            for (int k = 0; k < {dof}; ++k) vd[r] += G[r * {dof} + k] * qd[k];",
+                "        }",
+                "        rate_term_l(v, dv, vd, b);",
+                "        for (int r = 0; r < NV; ++r) {",
+                "            vdd[r] = b[r];",
+                f"            for (int k = 0; k < {dof}; ++k) vdd[r] += G[r * {dof} + k] * qdd[k];",
+                "        }",
+                "        tree_dynamics_l(v, vd, vdd, g, t);",
+            ]
+        ),
+        "        for (int l = 0; l < n; ++l) {",
+        f"            double *tau = TAU + (size_t)(i + l) * {dof};",
+        f"            for (int k = 0; k < {dof}; ++k) {{",
+        *(
+            ["                tau[k] = (bad >> l & 1) ? NAN : t[k][l];"]
+            if direct
+            else [
+                "                double sum = 0.0;",
+                "                for (int r = 0; r < NV; ++r)",
+                f"                    sum += G[r * {dof} + k][l] * t[r][l];",
+                "                tau[k] = (bad >> l & 1) ? NAN : sum;",
+            ]
+        ),
+        "            }",
+        "        }",
+        "    }",
+        "    return status;",
+        "}",
+        "",
+    ]
+    return "\n".join(lines)

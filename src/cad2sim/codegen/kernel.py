@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.codegen import check_size, header, loop_kinds, loop_plans
-from cad2sim.codegen.c_dynamics import dynamics_supported
+from cad2sim.codegen.c_dynamics import dynamics_lanes_source, dynamics_supported
 from cad2sim.codegen.c_glue import PRELUDE, glue
 from cad2sim.codegen.c_source import source
 from cad2sim.codegen.c_walks import lanes_source
@@ -104,7 +104,9 @@ class Kernel:
         self._reach.restype = None
         self.dynamics = bool(batch.has_dynamics())  # none for models with Newton loops
         if self.dynamics:
-            self._inverse_dynamics = batch.batch_inverse_dynamics
+            self._inverse_dynamics = (
+                batch.lanes_inverse_dynamics if self.lanes else batch.batch_inverse_dynamics
+            )
             self._inverse_dynamics.argtypes = [long, long, *[pointer] * 5]
             self._mass_matrix = batch.batch_mass_matrix
             self._mass_matrix.argtypes = [long, long, pointer, pointer]
@@ -383,6 +385,8 @@ def build(
         lanes = lanes_source(kin, frames, plans)
         limits = _c_array(bounds[0]), _c_array(bounds[1])
         dynamics = dynamics_supported(kin, plans)
+        if dynamics:  # the SIMD batch of inverse dynamics, after the lanes walks (gather)
+            lanes += "\n" + dynamics_lanes_source(kin, plans)
         text = PRELUDE + source(kin, frames, NAME, plans) + glue(*limits, lanes, module, dynamics)
         build_library(
             {f"{NAME}_kinematics.h": header(kin, frames, NAME), "kernel.c": text}, library
