@@ -33,7 +33,8 @@ from cad2sim.units import SI, Units
 from cad2sim.version import __version__
 
 app = typer.Typer(
-    help="From CAD frames (two-frame convention) to validated forward kinematics.",
+    help="From CAD frames (two-frame convention) to validated kinematics, dynamics and "
+    "simulator models.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,

@@ -269,7 +269,7 @@ def codegen(
     ] = "c",
     force: ForceOption = False,
 ) -> None:
-    """Write the model's forward kinematics and Jacobians as dependency-free C or C++ source."""
+    """Write the model's kinematics, Jacobians and dynamics as dependency-free C or C++."""
     from cad2sim.codegen import write_c
 
     mech = load_model(model, trust)
