@@ -263,14 +263,7 @@ def dynamics_source(
     lines.append("")
 
     def place(e: Element, k: int) -> str:
-        if e.kind == -1:
-            return f"element_trans(K{k}, 0, 0.0, R[{k}], p[{k}]);"
-        value = f"v[{e.variable}]" if e.scale == 1.0 else f"{number(e.scale)} * v[{e.variable}]"
-        helper = "element_rot" if e.kind == 0 else "element_trans"
-        return f"{helper}(K{k}, {e.axis}, {value}, R[{k}], p[{k}]);"
-
-    def axis_index(e: Element) -> int:
-        return 3 + e.axis if e.kind == 0 else e.axis
+        return _place(e, k, "", "0.0")
 
     lines += tree_dynamics(kin, items, slot, storage, SCALAR_VALUES)
 
@@ -460,6 +453,20 @@ def _chain_source(
     return lines
 
 
+def _place(e: Element, k: int, sfx: str, zero: str) -> str:
+    """The statement that computes element k's transform (R[k], p[k]) from its parent's."""
+    if e.kind == -1:
+        return f"element_trans{sfx}(K{k}, 0, {zero}, R[{k}], p[{k}]);"
+    value = f"v[{e.variable}]" if e.scale == 1.0 else f"{number(e.scale)} * v[{e.variable}]"
+    helper = "element_rot" if e.kind == 0 else "element_trans"
+    return f"{helper}{sfx}(K{k}, {e.axis}, {value}, R[{k}], p[{k}]);"
+
+
+def axis_index(e: Element) -> int:
+    """Where an element's unit motion sits in a spatial vector (v, ω)."""
+    return 3 + e.axis if e.kind == 0 else e.axis
+
+
 def tree_dynamics(
     kin: Kinematics,
     items: list[Element],
@@ -474,14 +481,7 @@ def tree_dynamics(
     ne = len(items)
 
     def place(e: Element, k: int) -> str:
-        if e.kind == -1:
-            return f"element_trans{sfx}(K{k}, 0, zero, R[{k}], p[{k}]);"
-        value = f"v[{e.variable}]" if e.scale == 1.0 else f"{number(e.scale)} * v[{e.variable}]"
-        helper = "element_rot" if e.kind == 0 else "element_trans"
-        return f"{helper}{sfx}(K{k}, {e.axis}, {value}, R[{k}], p[{k}]);"
-
-    def axis_index(e: Element) -> int:
-        return 3 + e.axis if e.kind == 0 else e.axis
+        return _place(e, k, sfx, "zero")
 
     body = [
         f"{storage} void tree_dynamics{sfx}(const {T} v[], const {T} vd[], const {T} vdd[],"
