@@ -168,3 +168,9 @@ def test_examples_all_copies_every_one_so_the_documentation_paths_work(tmp_path)
     assert result.exit_code == 0, result.output
     copied = sorted(p.name for p in (tmp_path / "examples").iterdir() if p.is_dir())
     assert copied == sorted(p.name for p in EXAMPLES.iterdir() if (p / "frames.csv").is_file())
+    for name in copied:  # each whole: copying the next one must not remove the last
+        for file in (EXAMPLES / name).rglob("*"):
+            if file.is_file() and "__pycache__" not in file.parts:
+                copy = tmp_path / "examples" / name / file.relative_to(EXAMPLES / name)
+                assert copy.read_bytes() == file.read_bytes(), copy
+    assert run("check", str(tmp_path / "examples" / "scara")).exit_code == 0

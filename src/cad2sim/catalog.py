@@ -67,7 +67,7 @@ def copy_example(name: str, output: Path, force: bool = False) -> Path:
             staging / name,
             ignore=shutil.ignore_patterns("__pycache__", "*.pyc", ".cad2sim-*"),
         )
-        install(staging, Path(output), force=True)
+        install(staging / name, target, force=True)  # its own folder: its own manifest
     return target
 
 
