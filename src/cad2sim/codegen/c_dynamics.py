@@ -244,7 +244,6 @@ def dynamics_source(
     ``inverse_dynamics``, ``mass_matrix`` and ``gravity`` (``public``: their declaration up to
     the name, ``prefix`` the name's prefix; ``constant`` how tables are declared)."""
     model = kin.model
-    column = {v.name: n for n, v in enumerate(model.variables)}
     items = elements(kin)
     ne, dof = len(items), kin.dof
     inline = f"{storage} inline" if storage == "static" else storage
@@ -307,7 +306,7 @@ def dynamics_source(
     # --- from the coordinates to the variables -------------------------------------------
     direct = not model.couplings and not model.substructures and dof == len(model.variables)
     if not direct:  # else the coordinates are the variables: G is the identity
-        lines += _chain_source(kin, loops, column, storage)
+        lines += _chain_source(kin, loops, storage, SCALAR_VALUES)
 
     # --- public ----------------------------------------------------------------------------
     nan_tau = f"for (int i = 0; i < {dof}; ++i) tau[i] = NAN;"
@@ -409,31 +408,34 @@ def dynamics_declarations(name: str) -> list[str]:
 def _chain_source(
     kin: Kinematics,
     loops: dict[str, dict[str, Expr] | NumericLoop],
-    column: dict[str, int],
     storage: str,
+    values: dict[str, str],
 ) -> list[str]:
     """``chain(dv, G)``: the dependence matrix G (NV x DOF) from the passive derivatives;
     ``rate_term(v, dv, vd, b)``: the variables' accelerations Ġ q̇ while the coordinates'
-    are zero — couplings follow their leaders, closed-form loops add f''(u) u̇²."""
+    are zero — couplings follow their leaders, closed-form loops add f''(u) u̇².  In the value
+    type of ``values`` (the lanes' names end in ``_l`` and call the vector math)."""
     model = kin.model
-    dof = kin.dof
-    lines: list[str] = []
+    column = {v.name: n for n, v in enumerate(model.variables)}
     index = {c.name: n for n, c in enumerate(model.coordinates)}
-    body = [
-        f"{storage} void chain(const double dv[], double G[]) {{",
-        f"    for (int i = 0; i < NV * {dof}; ++i) G[i] = 0.0;",
+    T, sfx, dof = values["T"], values["sfx"], kin.dof
+    calls = VECTOR_CALLS if sfx else None
+    lines = [
+        f"{storage} void chain{sfx}(const {T} dv[], {T} G[]) {{",
+        f"    const {T} zero = {{0}};",
+        f"    for (int i = 0; i < NV * {dof}; ++i) G[i] = zero;",
     ]
     for variable, terms in chain_factors(kin, column).items():
         for coordinate, factor in terms:
-            body.append(f"    G[{column[variable]} * {dof} + {index[coordinate]}] += 1.0{factor};")
-    body += ["    (void)dv;", "}", ""]
-    body += [
-        f"{storage} void rate_term(const double v[], const double dv[], const double vd[], "
-        "double b[]) {",
-        "    for (int i = 0; i < NV; ++i) b[i] = 0.0;",
+            lines.append(f"    G[{column[variable]} * {dof} + {index[coordinate]}] += 1.0{factor};")
+    lines += ["    (void)dv;", "}", ""]
+    lines += [
+        f"{storage} void rate_term{sfx}(const {T} v[], const {T} dv[], const {T} vd[], {T} b[]) {{",
+        f"    const {T} zero = {{0}};",
+        "    for (int i = 0; i < NV; ++i) b[i] = zero;",
     ]
     for coupling in model.couplings:
-        body.append(
+        lines.append(
             f"    b[{column[coupling.follower]}] = {number(coupling.ratio)} * "
             f"b[{column[coupling.leader]}];"
         )
@@ -443,13 +445,12 @@ def _chain_source(
         (u,) = sub.inputs
         iu = column[u]
         for name, expression in plan.items():
-            curvature = expression.derivative().derivative().text(f"v[{iu}]")
+            curvature = expression.derivative().derivative().text(f"v[{iu}]", calls)
             ip = column[name]
-            body.append(
+            lines.append(
                 f"    b[{ip}] = dv[{ip} * DV] * b[{iu}] + ({curvature}) * vd[{iu}] * vd[{iu}];"
             )
-    body += ["    (void)v; (void)dv; (void)vd;", "}", ""]
-    lines += body
+    lines += ["    (void)v; (void)dv; (void)vd;", "}", ""]
     return lines
 
 
@@ -525,7 +526,6 @@ def dynamics_lanes_source(kin: Kinematics, loops: dict[str, dict[str, Expr] | Nu
     ``REAL`` values and the lanes' ``gather`` (:mod:`cad2sim.codegen.c_walks`).  Compiled only
     inside the kernel, after the scalar source (its tables) and the lanes walks."""
     model = kin.model
-    column = {v.name: n for n, v in enumerate(model.variables)}
     items = elements(kin)
     links = [i.link for i in items if i.link is not None and i.link in model.inertials]
     slot = {link: k for k, link in enumerate(links)}
@@ -534,40 +534,7 @@ def dynamics_lanes_source(kin: Kinematics, loops: dict[str, dict[str, Expr] | Nu
     lines = [RNEA_HELPERS % {"storage": "static inline", **LANE_VALUES}]
     lines += tree_dynamics(kin, items, slot, "static", LANE_VALUES)
     if not direct:
-        index = {c.name: n for n, c in enumerate(model.coordinates)}
-        lines += [
-            "static void chain_l(const REAL dv[], REAL G[]) {",
-            "    const REAL zero = {0};",
-            f"    for (int i = 0; i < NV * {dof}; ++i) G[i] = zero;",
-        ]
-        for variable, terms in chain_factors(kin, column).items():
-            for coordinate, factor in terms:
-                lines.append(
-                    f"    G[{column[variable]} * {dof} + {index[coordinate]}] += 1.0{factor};"
-                )
-        lines += ["    (void)dv;", "}", ""]
-        lines += [
-            "static void rate_term_l(const REAL v[], const REAL dv[], const REAL vd[], REAL b[]) {",
-            "    const REAL zero = {0};",
-            "    for (int i = 0; i < NV; ++i) b[i] = zero;",
-        ]
-        for coupling in model.couplings:
-            lines.append(
-                f"    b[{column[coupling.follower]}] = {number(coupling.ratio)} * "
-                f"b[{column[coupling.leader]}];"
-            )
-        for sub in model.substructures:
-            plan = loops[sub.name]
-            assert not isinstance(plan, NumericLoop), "dynamics_supported() is checked first"
-            (u,) = sub.inputs
-            iu = column[u]
-            for name, expression in plan.items():
-                curvature = expression.derivative().derivative().text(f"v[{iu}]", VECTOR_CALLS)
-                ip = column[name]
-                lines.append(
-                    f"    b[{ip}] = dv[{ip} * DV] * b[{iu}] + ({curvature}) * vd[{iu}] * vd[{iu}];"
-                )
-        lines += ["    (void)v; (void)dv; (void)vd;", "}", ""]
+        lines += _chain_source(kin, loops, "static", LANE_VALUES)
     lines += [
         "int lanes_inverse_dynamics(long begin, long end, const double *Q, const double *QD,",
         "                           const double *QDD, const double *g, double *TAU) {",
