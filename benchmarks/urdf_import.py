@@ -12,8 +12,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from cad2sim.drafts.urdf import write_model
 from cad2sim.errors import Cad2SimError
+from cad2sim.imports import import_urdf
 from robot_collection import NO_MECHANISM, collection, round_trip
 
 
@@ -28,10 +28,10 @@ def main() -> None:
             folder = Path(work) / "model"
             try:
                 start = time.perf_counter()
-                notes = write_model(urdf, folder)
+                notes = import_urdf(urdf, folder).notes
                 with_meshes = time.perf_counter() - start
                 start = time.perf_counter()
-                write_model(urdf, Path(work) / "bare", meshes=False)
+                import_urdf(urdf, Path(work) / "bare", meshes=False)
                 bare = time.perf_counter() - start
             except Cad2SimError as error:
                 why = NO_MECHANISM.get(urdf.name, str(error)[:80]).replace(".s.", "(s)")

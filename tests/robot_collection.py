@@ -11,10 +11,10 @@ import numpy as np
 import pinocchio as pin
 
 import cad2sim
-from cad2sim.drafts.urdf import plan
 from cad2sim.export import export
 from cad2sim.export.names import export_names
-from cad2sim.io.urdf import read_urdf
+from cad2sim.imports.robot import plan_robot
+from cad2sim.io.robots.urdf import urdf_record
 
 # robots of the collection that are no mechanism, and what import-urdf says
 NO_MECHANISM = {
@@ -76,7 +76,7 @@ def round_trip(urdf: Path, folder: Path, n: int = 200) -> tuple[float, float]:
     the model imported into ``folder`` beside pinocchio on ``urdf``, and pinocchio on cad2sim's
     URDF export of it beside the same."""
     mech = cad2sim.load(folder, kernel="numpy")
-    draft = plan(read_urdf(urdf), urdf.name)
+    draft = plan_robot(urdf_record(urdf))
     key_of = {f"{j.key[0]}-{j.key[1]}": j.name for j in mech.model.joints}
     original = {key_of[key]: name for name, key in draft.joint_keys.items()}
     Q = configurations(mech, n, np.random.default_rng(0))

@@ -1,6 +1,6 @@
 """The layers depend one way (docs/architecture.md), and the validated model cannot be changed.
 
-Dependencies: cli -> report -> verify -> (export, render, drafts, view, loads, reach) ->
+Dependencies: cli -> report -> verify -> (export, render, imports, view, loads, reach) ->
 mechanism ->
 (validation, codegen) -> (io, kinematics) -> model, over the shared modules (errors, units,
 transforms, ...).  Two checks: every import statement in the source, function-level and
@@ -31,7 +31,7 @@ LAYERS = [
     {"io", "kinematics"},
     {"validation", "codegen"},
     {"mechanism"},
-    {"export", "render", "drafts", "view", "loads", "reach"},
+    {"export", "render", "imports", "view", "loads", "reach"},
     {"verify"},
     {"report"},
     {"cli"},
@@ -188,3 +188,58 @@ def test_a_joint_parameter_cannot_be_changed_behind_the_kinematics():
         model.inertials.clear()  # type: ignore[attr-defined]
     with pytest.raises(TypeError):
         model.inertials[1] = model.inertials[2]  # type: ignore[index]
+
+
+def _raised(obj: object) -> set[str]:
+    """The errors a docstring's ``Raises:`` section names."""
+    import inspect
+    import re
+
+    doc = inspect.getdoc(obj) or ""
+    section = doc.partition("Raises:")[2]
+    return set(re.findall(r"^\s{2,}(\w+Error):", section, re.M))
+
+
+def test_every_error_a_public_function_raises_is_exported():
+    import inspect
+
+    import cad2sim.codegen
+    import cad2sim.export
+    import cad2sim.loads
+    import cad2sim.verify
+
+    public = [getattr(cad2sim, name) for name in cad2sim.__all__]
+    # the writers the API page documents beside the front door
+    public += [
+        cad2sim.export.export,
+        cad2sim.codegen.write_c,
+        cad2sim.verify.verify,
+        cad2sim.loads.actuator_loads,
+    ]
+    members = [
+        member
+        for owner in public
+        if inspect.isclass(owner)
+        for _, member in inspect.getmembers(owner)
+        if inspect.isfunction(member) or isinstance(member, property)
+    ]
+    named = set().union(*(_raised(f) for f in [*public, *members]))
+    assert named, "the docstrings name the errors they raise"
+    missing = sorted(n for n in named if n not in cad2sim.__all__)
+    assert not missing, f"raised by public functions, not exported from cad2sim: {missing}"
+
+
+def test_the_robot_readers_share_one_planner():
+    """URDF, MJCF and SDFormat are read into one record and planned by one planner: no reader
+    builds a draft, no planner reads a file."""
+    graph = module_imports()
+    readers = [m for m in graph if m.startswith("cad2sim.io.robots.")]
+    assert {"cad2sim.io.robots.urdf", "cad2sim.io.robots.mjcf", "cad2sim.io.robots.sdf"} <= set(
+        readers
+    )
+    for reader in readers:
+        assert not any(t.startswith("cad2sim.imports") for t in graph[reader]), reader
+    assert "cad2sim.io.robots.record" in graph["cad2sim.imports.robot"]
+    assert not {t for t in graph["cad2sim.imports.robot"] if t.startswith("cad2sim.io.robots.")} - {
+        "cad2sim.io.robots.record"
+    }

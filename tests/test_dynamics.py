@@ -10,10 +10,11 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 
 import cad2sim  # noqa: E402
-from cad2sim.drafts.urdf import plan, write_model  # noqa: E402
 from cad2sim.export import export  # noqa: E402
 from cad2sim.export.names import export_names  # noqa: E402
-from cad2sim.io.urdf import read_urdf  # noqa: E402
+from cad2sim.imports import import_urdf  # noqa: E402
+from cad2sim.imports.robot import plan_robot  # noqa: E402
+from cad2sim.io.robots.urdf import urdf_record  # noqa: E402
 from cad2sim.kinematics.jacobian import dependence  # noqa: E402
 from conftest import EXAMPLES  # noqa: E402
 from robot_collection import collection, configurations  # noqa: E402
@@ -56,9 +57,9 @@ def pinocchio_dynamics(urdf, mech, names, full, velocity, acceleration):
 @pytest.mark.parametrize("name", ROBOTS)
 def test_real_robots_inverse_dynamics_and_mass_matrix_equal_pinocchios(name, tmp_path):
     urdf = next(p for p in collection() if p.name == name)
-    write_model(urdf, tmp_path / "m", meshes=False)
+    import_urdf(urdf, tmp_path / "m", meshes=False)
     mech = cad2sim.load(tmp_path / "m", kernel="numpy")
-    draft = plan(read_urdf(urdf), urdf.name)
+    draft = plan_robot(urdf_record(urdf))
     key_of = {f"{j.key[0]}-{j.key[1]}": j for j in mech.model.joints}
     names = {
         mech.variables.index(key_of[key].variables[0].name): joint

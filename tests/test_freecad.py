@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.drafts.freecad import import_freecad
+from cad2sim.imports import import_freecad
 from cad2sim.io.freecad import read_document
 from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import ocp_available
@@ -146,7 +146,7 @@ def test_missing_and_miscased_files_leave_a_draft_without_their_shapes(tmp_path)
     folder.mkdir()
     shutil.copy(SAMPLES / ASSEMBLIES[0], folder)
     shutil.copy(SAMPLES / "Asm4_Example1" / "bearing.FCStd", folder / "Bearing.fcstd")
-    notes = import_freecad(folder / "asm_tuto1.FCStd", tmp_path / "model")
+    notes = import_freecad(folder / "asm_tuto1.FCStd", tmp_path / "model").notes
     assert any("links to 'axis.FCStd', which is missing" in n for n in notes)
     assert any("found as Bearing.fcstd (the case differs)" in n for n in notes)
     assert any(n.startswith("bearing_3: its attachment axis#LCS_1 cannot be read") for n in notes)

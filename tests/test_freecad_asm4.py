@@ -9,7 +9,7 @@ import numpy as np
 import yaml
 
 import cad2sim
-from cad2sim.drafts.freecad import import_freecad
+from cad2sim.imports import import_freecad
 from fcstd import asm4_link, group, lcs, pl, write_fcstd
 
 WRIST = {".AttachmentOffset.Rotation.Angle": "Variables.wrist"}
@@ -185,7 +185,7 @@ def test_a_file_missing_two_documents_down_is_named(tmp_path):
     without a word, and the link whose mesh is incomplete still drafts."""
     path = arm(tmp_path / "cad", wrist=None)
     (tmp_path / "cad" / "part.FCStd").unlink()
-    notes = import_freecad(path, tmp_path / "model")
+    notes = import_freecad(path, tmp_path / "model").notes
     assert any(
         "links to 'part.FCStd', which is missing (not beside upper.FCStd)" in n for n in notes
     )

@@ -14,7 +14,7 @@ import yaml
 from typer.testing import CliRunner
 
 import cad2sim
-from cad2sim.drafts.freecad import import_freecad
+from cad2sim.imports import import_freecad
 from cad2sim.verify import verify
 from conftest import DATA
 from fcstd import links, pl, write_fcstd
@@ -65,7 +65,7 @@ def joint_frames(path: Path) -> dict[str, list[tuple[str, np.ndarray]]]:
 
 
 def drafted(path: Path, folder: Path) -> tuple[cad2sim.Mechanism, dict]:
-    notes = import_freecad(path, folder)
+    notes = import_freecad(path, folder).notes
     assert not [n for n in notes if "does not" in n]
     return cad2sim.load(folder), yaml.safe_load((folder / "mechanism.yaml").read_text())
 
@@ -263,7 +263,7 @@ def arm(tmp_path: Path) -> Path:
 
 def test_synthetic_joints_types_limits_and_what_is_not_imported(tmp_path):
     path = arm(tmp_path)
-    notes = import_freecad(path, tmp_path / "model")
+    notes = import_freecad(path, tmp_path / "model").notes
     text = (tmp_path / "model" / "mechanism.yaml").read_text()
     spec = yaml.safe_load(text)
     key = {body["name"]: k for k, body in spec["joints"].items()}
@@ -507,7 +507,7 @@ def test_parts_of_other_workbenches_are_drafted_fixed_with_their_workbench_named
     }
     path = tmp_path / "parts.FCStd"
     write_fcstd(path, objects)
-    notes = import_freecad(path, tmp_path / "model")
+    notes = import_freecad(path, tmp_path / "model").notes
     assert any(workbench in n and "give each moving part its joint" in n for n in notes)
     text = (tmp_path / "model" / "mechanism.yaml").read_text()
     assert workbench in text.replace("\n# ", " ")
@@ -553,7 +553,7 @@ def test_references_through_links_into_other_files_and_a_second_assembly(tmp_pat
     }
     path = tmp_path / "two.FCStd"
     write_fcstd(path, objects)
-    notes = import_freecad(path, tmp_path / "model")
+    notes = import_freecad(path, tmp_path / "model").notes
     assert any("more assemblies" in n and "Spare" in n for n in notes)
     mech = cad2sim.load(tmp_path / "model")
     # the arm's JCS: the link's placement (50, 10) mm times Placement2 (identity), not the Body's
@@ -623,7 +623,7 @@ def test_a_real_assembly_with_a_missing_file_and_no_joints_is_drafted(tmp_path):
     a mesh and the missing file said; the carriage (Part-workbench fusions) meshed from its one
     visible fusion, not from every feature it consumed."""
     pytest.importorskip("OCP", reason="OpenCASCADE (cad2sim[cad]) missing")
-    notes = import_freecad(CNC, tmp_path / "cnc")
+    notes = import_freecad(CNC, tmp_path / "cnc").notes
     assert any("links to 'Wooden CNC Router.FCStd', which is missing" in n for n in notes)
     mech = cad2sim.load(tmp_path / "cnc")
     names = [link.name for link in mech.model.links]
@@ -813,7 +813,7 @@ def test_joints_on_parts_in_a_missing_file_are_said_and_the_rest_imports(tmp_pat
     }
     path = tmp_path / "missing.FCStd"
     write_fcstd(path, objects)
-    notes = import_freecad(path, tmp_path / "model")
+    notes = import_freecad(path, tmp_path / "model").notes
     assert any("joint Deep is on a part inside a missing file" in n for n in notes), notes
     assert any("gone.FCStd" in n for n in notes)
     spec = yaml.safe_load((tmp_path / "model" / "mechanism.yaml").read_text())

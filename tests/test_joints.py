@@ -56,3 +56,27 @@ def test_motion_matches_method_table(name, rng):
     configuration_last = np.ascontiguousarray(B.transpose(1, 2, 0))
     moved = apply_motions(configuration_last, motions, q).transpose(2, 0, 1)
     np.testing.assert_allclose(moved, B @ J, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(JOINT_TYPES))
+def test_each_types_twists_at_zero_are_its_motions_derivative(name, rng):
+    """The twists a joint allows at its zero pose (what joints between the same parts are
+    intersected with), against a central difference of T·J(q) in world coordinates."""
+    from cad2sim.model.joints import zero_twists
+    from cad2sim.transforms import from_rt, z_onto
+
+    kind = JOINT_TYPES[name]
+    parameters = {p: 0.7 for p in kind.parameters}
+    frame = from_rt(z_onto(rng.normal(size=3)), rng.normal(size=3))
+    got = zero_twists(name, frame, parameters)
+    assert got.shape == (6, kind.dof)
+    h = 1e-6
+    for k in range(kind.dof):
+        step = np.zeros((1, kind.dof))
+        step[0, k] = h
+        motions = kind.motions(parameters)
+        plus = frame @ motion_matrix(motions, step)[0]
+        minus = frame @ motion_matrix(motions, -step)[0]
+        V = (plus - minus) / (2 * h) @ np.linalg.inv(frame)  # the spatial twist, world axes
+        omega = np.array([V[2, 1], V[0, 2], V[1, 0]])
+        np.testing.assert_allclose(got[:, k], np.concatenate([omega, V[:3, 3]]), atol=1e-8)

@@ -14,7 +14,9 @@ mujoco = pytest.importorskip("mujoco")
 
 import cad2sim  # noqa: E402
 from cad2sim.cli import app  # noqa: E402
-from cad2sim.drafts.mjcf import plan_mjcf, write_mjcf_model  # noqa: E402
+from cad2sim.imports import import_mjcf  # noqa: E402
+from cad2sim.imports.robot import plan_robot  # noqa: E402
+from cad2sim.io.robots.mjcf import mjcf_record  # noqa: E402
 
 SUITE = Path(__file__).parent / "data" / "mjcf" / "dm_control_suite"
 MODELS = sorted(p for p in SUITE.glob("*.xml"))
@@ -66,9 +68,9 @@ def axis(k: int, angle: float) -> np.ndarray:
 
 @pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
 def test_every_body_agrees_with_mujoco(path, tmp_path):
-    write_mjcf_model(path, tmp_path / "m", meshes=False)
+    import_mjcf(path, tmp_path / "m", meshes=False)
     mech = cad2sim.load(tmp_path / "m", kernel="numpy")
-    draft = plan_mjcf(path)
+    draft = plan_robot(mjcf_record(path))
     lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
     upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)
     Q = np.random.default_rng(0).uniform(lower, upper, size=(100, mech.dof))
@@ -91,13 +93,13 @@ def test_the_cli_writes_meshes_and_names_what_it_left(tmp_path):
     assert len(list((tmp_path / "c" / "meshes").glob("*.stl"))) >= 7
     spec = (tmp_path / "c" / "mechanism.yaml").read_text()
     assert "6 actuator element(s) not imported" in spec
-    mech = cad2sim.import_mjcf(SUITE / "cheetah.xml")
+    mech = cad2sim.import_mjcf(SUITE / "cheetah.xml").mechanism
     assert mech.dof == 9  # rootx, rootz, rooty and six leg hinges: a body with three joints
 
 
 def test_a_free_joint_is_welded_and_said(tmp_path):
-    draft = plan_mjcf(SUITE / "humanoid.xml")
-    assert any("free joint" in line for line in draft.spec)
+    draft = plan_robot(mjcf_record(SUITE / "humanoid.xml"))
+    assert "free joint" in draft.text()
 
 
 def test_what_mujoco_cannot_read_is_a_located_error(tmp_path):
@@ -121,12 +123,12 @@ def test_connect_equalities_close_loops_that_mujoco_finds_closed(example, tmp_pa
 
     original = cad2sim.load(EXAMPLES / example, kernel="numpy")
     xml = export(original, "mjcf", tmp_path / "x").main["mjcf"]
-    write_mjcf_model(xml, tmp_path / "m", meshes=False)
+    import_mjcf(xml, tmp_path / "m", meshes=False)
     mech = cad2sim.load(tmp_path / "m", kernel="numpy")
     assert mech.model.substructures, "the connects became loops"
     Q = mech.sample(50, np.random.default_rng(0))
     full = mech.solve(Q)
-    draft = plan_mjcf(xml)
+    draft = plan_robot(mjcf_record(xml))
     expected = body_poses_in_mujoco(xml, mech, full, draft.joint_keys)
     poses = mech.fk(Q)
     for body, frame in draft.link_frames.items():
@@ -162,14 +164,14 @@ BALLS = """<mujoco><worldbody><body name="upper" pos="0 0 1" euler="0 30 0">
 def test_ball_joints_are_spherical_joints_with_mujocos_rotation(tmp_path):
     path = tmp_path / "balls.xml"
     path.write_text(BALLS)
-    write_mjcf_model(path, tmp_path / "m", meshes=False)
+    import_mjcf(path, tmp_path / "m", meshes=False)
     mech = cad2sim.load(tmp_path / "m", kernel="numpy")
     assert [j.type for j in mech.model.joints if j.variables] == [
         "spherical",
         "revolute",
         "spherical",
     ]
-    draft = plan_mjcf(path)
+    draft = plan_robot(mjcf_record(path))
     Q = np.random.default_rng(2).uniform(-2, 2, size=(40, mech.dof))
     full = mech.solve(Q)
     expected = body_poses_in_mujoco(path, mech, full, draft.joint_keys)

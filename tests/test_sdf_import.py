@@ -11,8 +11,10 @@ pytest.importorskip("pydrake")
 
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.drafts.sdf import parsed, plan_sdf, write_sdf_model
 from cad2sim.export import export
+from cad2sim.imports import import_sdf
+from cad2sim.imports.robot import plan_robot
+from cad2sim.io.robots.sdf import parsed, sdf_record
 from conftest import EXAMPLES
 
 TREES = ["planar_2r", "scara", "arm_6r", "arm_7dof", "screw_jack", "gear_rack", "camera_rig"]
@@ -24,9 +26,9 @@ def test_every_body_agrees_with_drake(example, tmp_path):
 
     original = cad2sim.load(EXAMPLES / example, kernel="numpy")
     sdf = export(original, "sdf", tmp_path / "x").main["sdf"]
-    write_sdf_model(sdf, tmp_path / "m")
+    import_sdf(sdf, tmp_path / "m")
     mech = cad2sim.load(tmp_path / "m", kernel="numpy")
-    draft = plan_sdf(sdf)
+    draft = plan_robot(sdf_record(sdf))
     plant, context = parsed(sdf)
     lower = np.where(np.isfinite(mech.limits[:, 0]), mech.limits[:, 0], -np.pi)
     upper = np.where(np.isfinite(mech.limits[:, 1]), mech.limits[:, 1], np.pi)

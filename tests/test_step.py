@@ -480,7 +480,7 @@ def test_import_step_makes_a_link_of_each_top_level_component_named_by_its_produ
     way to the product's."""
     import yaml
 
-    from cad2sim.drafts.step import import_step
+    from cad2sim.imports import import_step
 
     path = tmp_path / "arm.step"
     write_servo_arm(path)

@@ -17,9 +17,9 @@ pytest.importorskip("pinocchio")
 
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.drafts.urdf import write_model
 from cad2sim.errors import ModelError
-from cad2sim.io.urdf import read_urdf
+from cad2sim.imports import import_urdf
+from cad2sim.io.robots.urdf import read_urdf
 from robot_collection import NO_MECHANISM, collection, configurations, round_trip
 
 SAMPLE = {
@@ -39,9 +39,9 @@ def test_every_link_agrees_with_pinocchio_before_and_after_the_round_trip(urdf, 
     folder = tmp_path / "model"
     if urdf.name in NO_MECHANISM:
         with pytest.raises(ModelError, match=NO_MECHANISM[urdf.name]):
-            write_model(urdf, folder, meshes=False)
+            import_urdf(urdf, folder, meshes=False)
         return
-    write_model(urdf, folder, meshes=False)
+    import_urdf(urdf, folder, meshes=False)
     direct, through_export = round_trip(urdf, folder)
     assert direct < 1e-10 and through_export < 1e-10
 
@@ -137,15 +137,16 @@ def test_a_mesh_outside_the_urdf_folder_is_refused_by_name_and_nothing_written(t
         "type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
     )
     with pytest.raises(ModelError, match=r"link a mesh \.\./secret\.stl: outside"):
-        write_model(urdf, tmp_path / "m")
+        import_urdf(urdf, tmp_path / "m")
     assert not (tmp_path / "m").exists()
 
 
 def test_the_python_api_imports_in_memory_or_into_a_folder(tmp_path):
     urdf = next(p for p in collection() if p.name == "panda.urdf")
-    in_memory = cad2sim.import_urdf(urdf)
-    written = cad2sim.import_urdf(urdf, tmp_path / "panda", meshes=False)
+    in_memory = cad2sim.import_urdf(urdf).mechanism
+    written = cad2sim.import_urdf(urdf, tmp_path / "panda", meshes=False).mechanism
     assert in_memory.coordinates == written.coordinates and written.model.inertials
+    assert in_memory.model.inertials.keys() == written.model.inertials.keys()  # kept in memory
     q = configurations(written, 5, np.random.default_rng(1))
     for name, T in written.fk(q).items():
         np.testing.assert_allclose(in_memory.fk(q)[name], T, rtol=0, atol=1e-12)
@@ -172,5 +173,5 @@ def test_a_device_and_a_fifo_as_meshes_are_refused_at_once_and_deep_nesting_is_r
     assert not (tmp_path / "m").exists()
     box = "<visual><geometry><box size='0.1 0.1 0.1'/></geometry></visual>"
     urdf.write_text(urdf.read_text().replace(meshes, box))  # the nesting alone: read, listed
-    write_model(urdf, tmp_path / "m")
+    import_urdf(urdf, tmp_path / "m")
     assert "extra" in (tmp_path / "m" / "mechanism.yaml").read_text()

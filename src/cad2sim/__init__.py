@@ -19,6 +19,8 @@ from cad2sim.errors import (
     AssemblyError,
     Cad2SimError,
     Cad2SimWarning,
+    ExportError,
+    InexpressibleError,
     InputError,
     LimitWarning,
     ModelError,
@@ -27,9 +29,16 @@ from cad2sim.errors import (
 from cad2sim.version import __version__
 
 if TYPE_CHECKING:
-    from cad2sim.drafts.mjcf import import_mjcf
-    from cad2sim.drafts.sdf import import_sdf
-    from cad2sim.drafts.urdf import import_urdf
+    from cad2sim.imports import (
+        IMPORTERS,
+        Imported,
+        import_,
+        import_freecad,
+        import_mjcf,
+        import_sdf,
+        import_step,
+        import_urdf,
+    )
     from cad2sim.io.spec_python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
     from cad2sim.reach import Workspace, workspace
@@ -40,9 +49,14 @@ _LAZY = {
     "load": "cad2sim.mechanism",
     "MechanismSpec": "cad2sim.io.spec_python",
     "Viewer": "cad2sim.view",
-    "import_urdf": "cad2sim.drafts.urdf",
-    "import_mjcf": "cad2sim.drafts.mjcf",
-    "import_sdf": "cad2sim.drafts.sdf",
+    "IMPORTERS": "cad2sim.imports",
+    "Imported": "cad2sim.imports",
+    "import_": "cad2sim.imports",
+    "import_freecad": "cad2sim.imports",
+    "import_mjcf": "cad2sim.imports",
+    "import_sdf": "cad2sim.imports",
+    "import_step": "cad2sim.imports",
+    "import_urdf": "cad2sim.imports",
     "workspace": "cad2sim.reach",
     "Workspace": "cad2sim.reach",
 }
@@ -68,9 +82,13 @@ def build(spec: Mapping[str, Any], frames: Mapping[str, Any]) -> Mechanism:
 
 
 __all__ = [
+    "IMPORTERS",
     "AssemblyError",
     "Cad2SimError",
     "Cad2SimWarning",
+    "ExportError",
+    "Imported",
+    "InexpressibleError",
     "InputError",
     "LimitWarning",
     "Mechanism",
@@ -81,8 +99,11 @@ __all__ = [
     "Workspace",
     "__version__",
     "build",
+    "import_",
+    "import_freecad",
     "import_mjcf",
     "import_sdf",
+    "import_step",
     "import_urdf",
     "load",
     "workspace",

@@ -35,7 +35,7 @@ from cad2sim.codegen.c_dynamics import dynamics_declarations, dynamics_supported
 from cad2sim.codegen.c_newton import NumericLoop, numeric_loop, why_not_numeric
 from cad2sim.codegen.c_source import derivative_width, source
 from cad2sim.errors import ExportError
-from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
+from cad2sim.kinematics.loops.closed_form import CLOSED_FORMS
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.model_kinematics import Kinematics
@@ -46,7 +46,6 @@ from cad2sim.version import __version__
 if TYPE_CHECKING:
     from cad2sim.model.model import Substructure
 
-CLOSED_FORMS = (Parallelogram, FourBar, SliderCrank)  # exact, tried in this order
 MAX_STEPS = 20_000  # joint steps unrolled in one generation (about 30 lines of C each)
 # Names a generated prefix or namespace must not take: C and C++ keywords, and what <math.h>,
 # <stdlib.h>, <string.h> and <stddef.h> declare at file scope (a namespace `sin` clashes)
@@ -189,9 +188,9 @@ def loop_kinds(kin: Kinematics) -> dict[str, str]:
 
 
 def _refused(sub: Substructure, why: str) -> ExportError:
+    forms = ", ".join(c.name for c in CLOSED_FORMS)
     return ExportError(
-        f"substructure {sub.name} has no closed form (four-bar, parallelogram, slider-crank) to "
-        f"generate, and {why}"
+        f"substructure {sub.name} has no closed form ({forms}) to generate, and {why}"
     )
 
 

@@ -23,11 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from cad2sim.codegen.c_newton import NumericLoop
-from cad2sim.codegen.c_writer import PLANE, number
+from cad2sim.codegen.c_writer import number
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.kinematics.tree import Step, tree_steps
 from cad2sim.model.graph import BASE, body_pose
+from cad2sim.model.joints import ROTATION_PLANE
 from cad2sim.transforms import invert
 
 Cell = float | str  # a number known while generating, or the name of a REAL value
@@ -106,7 +107,7 @@ class WalkWriter:
 
     def rotate(self, P: list[Cell], axis: int, angle: str) -> list[Cell]:
         """P · Rot(axis, angle)."""
-        a, b = PLANE[axis]
+        a, b = ROTATION_PLANE[axis]
         c = self.define(f"{self.flavour.cos}({angle})")
         s = self.define(f"{self.flavour.sin}({angle})")
         out = list(P)

@@ -5,9 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cad2sim.model.joints import X, Y, Z
-
-PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}  # a rotation about an axis turns column a towards b
+from cad2sim.model.joints import ROTATION_PLANE
 
 
 def number(value: float) -> str:
@@ -46,7 +44,7 @@ class Writer:
         return out
 
     def rotate(self, P: str, axis: int, angle: str) -> None:
-        a, b = PLANE[axis]
+        a, b = ROTATION_PLANE[axis]
         c, s = self.fresh(), self.fresh()
         self.lines.append(f"    const double {c} = cos({angle}), {s} = sin({angle});")
         for r in range(3):

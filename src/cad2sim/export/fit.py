@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.export.xml import number
-from cad2sim.kinematics.loops.closed_form import FourBar, SliderCrank
+from cad2sim.kinematics.loops.closed_form import CLOSED_FORMS
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr, atan2, cos, sin
 
@@ -85,7 +85,7 @@ def followers(
 def _closed_form(mech: Mechanism, substructure: str) -> dict[str, Expr]:
     """The passive variables as exact expressions, if the loop is one the closed forms know."""
     loop = mech.loop(substructure).view
-    for solver in (FourBar, SliderCrank):
+    for solver in CLOSED_FORMS:
         try:
             return solver(loop).symbolic()
         except LoopSetupError:

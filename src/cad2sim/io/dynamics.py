@@ -27,6 +27,13 @@ def read_dynamics(
     raw, problems = read_yaml(path, label)
     if problems:
         return {}, {}, problems
+    return parse_dynamics(raw, label, units, links)
+
+
+def parse_dynamics(
+    raw: object, label: str, units: Units, links: tuple[Link, ...]
+) -> tuple[dict[int, Inertial], dict[int, float], list[Problem]]:
+    """:func:`read_dynamics` on a mapping already in memory (as dynamics.yaml holds it)."""
     r = Reporter(label)
     if not isinstance(raw, Mapping):
         r.add("", "expected a mapping of link -> {mass, com, inertia} or {density}")

@@ -62,6 +62,8 @@ class FcDocument:
     path: Path
     objects: dict[str, FcObject]
     container: dict[str, str]  # object -> the container listing it in its Group
+    # each object's property elements by name (the fields FcObject does not keep: joints')
+    properties: dict[str, dict[str, ET.Element]] = field(default_factory=dict)
 
     def local(self, name: str, root: str | None = None) -> Array:
         """Pose of object ``name`` relative to container ``root`` (the document when None)."""
@@ -196,9 +198,11 @@ def read_document(path: Path) -> FcDocument:
     container: dict[str, str] = {}
     constraints: list[tuple[str, FcObject]] = []  # old Assembly4: (link name, its constr_ object)
     data = root.find("ObjectData")
+    raw: dict[str, dict[str, ET.Element]] = {}
     for node in data if data is not None else []:
         name = node.get("name", "")
-        properties = {p.get("name"): p for p in node.iter("Property")}
+        properties = {p.get("name", ""): p for p in node.iter("Property")}
+        raw[name] = properties
         obj = FcObject(
             name,
             types.get(name) or "",
@@ -254,7 +258,7 @@ def read_document(path: Path) -> FcDocument:
         for child in obj.group:
             container.setdefault(child, obj.name)
     _check_containers(label, container)
-    return FcDocument(path, objects, container)
+    return FcDocument(path, objects, container, raw)
 
 
 def _check_containers(label: str, container: dict[str, str]) -> None:

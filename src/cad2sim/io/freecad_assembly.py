@@ -26,8 +26,6 @@ from cad2sim.io.freecad import (
     FcDocument,
     FcObject,
     boolean,
-    document_root,
-    open_archive,
     read_placement,
 )
 from cad2sim.io.freecad_links import FcAssembly, MissingFileError
@@ -107,8 +105,9 @@ class Pair:
 class FcBuiltinAssembly:
     """A document with a FreeCAD 1.0 Assembly: its components, joints and grounded parts."""
 
-    def __init__(self, path: Path):
-        self.files = FcAssembly(path)  # the document and every document its links bring in
+    def __init__(self, source: Path | FcAssembly):
+        # the document and every document its links bring in (read once by the caller, or here)
+        self.files = source if isinstance(source, FcAssembly) else FcAssembly(source)
         self.document = self.files.document
         self.path = self.files.path
         assemblies = [o for o in self.document.objects.values() if o.type == ASSEMBLY_TYPE]
@@ -116,7 +115,7 @@ class FcBuiltinAssembly:
             raise self.document.error("", "holds no FreeCAD Assembly (Assembly::AssemblyObject)")
         self.assembly = assemblies[0]
         self.others = [a.label for a in assemblies[1:]]  # read the first, name the rest
-        raw = raw_properties(self.path)
+        raw = self.document.properties
         group = members(self.document, self.assembly.group)
         listed = set(group)
         self.parts = [name for name in builtin_components(self.document) if name in listed]
@@ -313,17 +312,6 @@ def members(document: FcDocument, names: list[str]) -> list[str]:
             seen.add(name)
             out.append(name)
     return out
-
-
-def raw_properties(path: Path) -> dict[str, dict[str, ET.Element]]:
-    """Each object's property elements by name (the joint fields FcDocument does not keep)."""
-    with open_archive(path) as archive:
-        root = document_root(archive, path.name)
-    data = root.find("ObjectData")
-    return {
-        node.get("name", ""): {p.get("name", ""): p for p in node.iter("Property")}
-        for node in (data if data is not None else [])
-    }
 
 
 def _limits(p: dict[str, ET.Element], kind: str) -> tuple[float | None, float | None]:

@@ -4,7 +4,7 @@ FreeCAD's joints already are two-frame joints: each holds a joint coordinate sys
 each of its two parts, z along the axis. The grounded part is link 1; the other parts are
 numbered breadth-first along a spanning tree (T-compatible) that takes slides and cylinders
 first, so that loops are cut at pins; each group of loops becomes a substructure (its inputs are
-proposed by the draft, :mod:`cad2sim.drafts.loop_inputs`). ``F_i_j_i`` is the JCS on link i;
+proposed by the draft, :mod:`cad2sim.imports.loop_inputs`). ``F_i_j_i`` is the JCS on link i;
 ``F_i_j_j`` the JCS on link j, turned 180° about x where its z axis points the other way
 (FreeCAD allows both) and, for slides, moved along z onto ``F_i_j_i``'s origin, so that the
 saved pose is the zero configuration. Gears, belts, racks and screws between two parts' joints
@@ -36,6 +36,7 @@ from cad2sim.io.freecad_assembly import (
     Pair,
 )
 from cad2sim.io.freecad_couplings import couplings_of
+from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.joint_intersection import common
 from cad2sim.transforms import Array
 
@@ -100,14 +101,14 @@ class CadKinematics:
         return out
 
 
-def read_kinematics(path: Path) -> CadKinematics:
-    """The mechanism of the first Assembly in ``path``.
+def read_kinematics(source: Path | FcAssembly) -> CadKinematics:
+    """The mechanism of the first Assembly in ``source`` (a file, or its documents read).
 
     Raises:
         ModelError: the file cannot be read, a joint cannot be, or no part is grounded.
     """
-    assembly = FcBuiltinAssembly(path)
-    label = Path(path).name
+    assembly = FcBuiltinAssembly(source)
+    label = assembly.path.name
     if assembly.problems:
         raise ModelError(assembly.problems)
     notes: list[str] = list(assembly.files.warnings) + assembly.unplaced

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cad2sim.model.joints import zero_twists
 from cad2sim.transforms import Array, from_rt, z_onto
 
 TOLERANCE = 1e-6  # relative: of the twist basis' singular values, and of pitches in mm/rad
@@ -19,23 +20,8 @@ TOLERANCE = 1e-6  # relative: of the twist basis' singular values, and of pitche
 
 def twists(kind: str, T: Array) -> Array:
     """The twists (6, k) a joint of ``kind`` with its frame ``T`` (z along its axis, mm)
-    allows at the saved pose."""
-    a, p = T[:3, 2], T[:3, 3]
-
-    def turn(axis: Array) -> Array:
-        return np.concatenate([axis, np.cross(p, axis)])
-
-    def slide(axis: Array) -> Array:
-        return np.concatenate([np.zeros(3), axis])
-
-    columns = {
-        "fixed": [],
-        "revolute": [turn(a)],
-        "prismatic": [slide(a)],
-        "cylindrical": [turn(a), slide(a)],
-        "spherical": [turn(e) for e in np.eye(3)],
-    }[kind]
-    return np.array(columns, dtype=float).reshape(-1, 6).T
+    allows at the saved pose (the joint type table's own motions)."""
+    return zero_twists(kind, T)
 
 
 def common(kind_a: str, T_a: Array, kind_b: str, T_b: Array) -> tuple[str, Array] | None:

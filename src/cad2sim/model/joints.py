@@ -41,12 +41,16 @@ class JointType:
     """A joint type: the quantity of each variable and its motion given the type's parameters.
 
     ``parameters`` names the required parameters (all lengths, SI) that ``motions`` takes.
+    ``input_rank`` orders the types whose variables a draft proposes as a loop's inputs (pins
+    first: a crank turns fully; then slides, then cylinders...); None: never proposed (a ball's
+    angles, a fixed joint).
     """
 
     name: JointTypeName
     quantities: tuple[Quantity, ...]
     motions: Callable[[Mapping[str, float]], tuple[Motion, ...]]
     parameters: tuple[str, ...] = ()
+    input_rank: int | None = None
 
     @property
     def dof(self) -> int:
@@ -85,18 +89,34 @@ JOINT_TYPES: dict[JointTypeName, JointType] = {
     t.name: t
     for t in (
         JointType("fixed", (), _fixed),
-        JointType("revolute", ("angle",), _revolute),
-        JointType("prismatic", ("length",), _prismatic),
-        JointType("screw", ("angle",), _screw, ("lead",)),
-        JointType("cylindrical", ("angle", "length"), _cylindrical),
+        JointType("revolute", ("angle",), _revolute, input_rank=0),
+        JointType("prismatic", ("length",), _prismatic, input_rank=1),
+        JointType("screw", ("angle",), _screw, ("lead",), input_rank=3),
+        JointType("cylindrical", ("angle", "length"), _cylindrical, input_rank=2),
         JointType("spherical", ("angle", "angle", "angle"), _spherical),
-        JointType("planar", ("length", "length", "angle"), _planar),
+        JointType("planar", ("length", "length", "angle"), _planar, input_rank=4),
     )
 }
 assert set(JOINT_TYPES) == set(get_args(JointTypeName))  # one list of names
 
 # Plane (a, b) of a rotation about each axis: column a turns towards column b.
-_ROTATION_PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}
+ROTATION_PLANE = {X: (1, 2), Y: (2, 0), Z: (0, 1)}
+
+
+def zero_twists(name: str, frame: Array, parameters: Mapping[str, float] | None = None) -> Array:
+    """The twists (6, dof) a joint of type ``name`` allows at its zero pose, its frame ``frame``
+    (z along its axis): per variable (ω, v) in ``frame``'s parent axes, v the velocity of the
+    point at the origin — derived from the type's motions, so a new type brings its own."""
+    kind = JOINT_TYPES[name]  # type: ignore[index]
+    out = np.zeros((6, kind.dof))
+    R, p = frame[:3, :3], frame[:3, 3]
+    for m in kind.motions(parameters or dict.fromkeys(kind.parameters, 1.0)):
+        axis = R[:, m.axis] * m.scale
+        if m.kind == "rot":
+            out[:, m.variable] += np.concatenate([axis, np.cross(p, axis)])
+        else:
+            out[3:, m.variable] += axis
+    return out
 
 
 def apply_motions(P: Array, motions: tuple[Motion, ...], q: Array) -> Array:
@@ -112,7 +132,7 @@ def apply_motions(P: Array, motions: tuple[Motion, ...], q: Array) -> Array:
     for m in motions:
         value = q[:, m.variable] * m.scale if m.scale != 1.0 else q[:, m.variable]
         if m.kind == "rot":
-            a, b = _ROTATION_PLANE[m.axis]
+            a, b = ROTATION_PLANE[m.axis]
             c, s = np.cos(value), np.sin(value)
             col_a, col_b = P[:, a], P[:, b]
             np.multiply(col_a, s, out=s_a)

@@ -9,7 +9,7 @@ its constants when it is built).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
@@ -208,6 +208,20 @@ class Model:
 
     def __post_init__(self) -> None:
         _freeze_mappings(self)
+
+    def moved(self, old: Path, new: Path) -> Model:
+        """The same model after its folder was moved from ``old`` to ``new`` (an import
+        validated in its staging folder, then installed): its file paths follow."""
+
+        def follow(path: Path) -> Path:
+            return new / path.relative_to(old) if path.is_relative_to(old) else path
+
+        return replace(
+            self,
+            meshes={link: follow(p) for link, p in self.meshes.items()},
+            sources=tuple(follow(p) for p in self.sources),
+            folder=None if self.folder is None else follow(self.folder),
+        )
 
     @cached_property
     def link(self) -> Mapping[int, Link]:

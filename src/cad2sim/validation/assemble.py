@@ -15,7 +15,7 @@ import numpy as np
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io import files
 from cad2sim.io.cad_source import cad_inertials, read_cad
-from cad2sim.io.dynamics import read_dynamics
+from cad2sim.io.dynamics import parse_dynamics, read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
 from cad2sim.io.freecad_live import FROM_CAD, live_spec
 from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
@@ -146,7 +146,10 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
 
 
 def build_model(
-    spec: Mapping[str, Any], frames: Mapping[str, Any], resolve_loops: bool = True
+    spec: Mapping[str, Any],
+    frames: Mapping[str, Any],
+    resolve_loops: bool = True,
+    dynamics: Mapping[str, Any] | None = None,
 ) -> Model:
     """Build a Model from memory: a spec mapping as in ``mechanism.yaml`` and frame poses.
 
@@ -155,10 +158,21 @@ def build_model(
         frames: Frame name -> (4, 4) pose at the zero configuration, lengths in the spec's units.
         resolve_loops: Check each substructure's inputs and make its solver; off only for a
             model whose inputs are still to be chosen (drafts), which no Mechanism may use.
+        dynamics: The same fields as ``dynamics.yaml`` (mass properties, no densities).
     """
     parsed, problems = parse_spec(spec, "spec")
     if parsed is None:
         raise ModelError(problems)
+    inertials: dict[int, Inertial] = {}
+    if dynamics:
+        inertials, densities, dynamics_problems = parse_dynamics(
+            dict(dynamics), "dynamics", parsed.units, parsed.links
+        )
+        problems += dynamics_problems
+        problems += [
+            Problem("dynamics", f"link {link}", "a density needs the link's mesh: give its mass")
+            for link in densities
+        ]
     rows = []
     for n, (name, pose) in enumerate(frames.items()):
         T = np.array(pose, dtype=float)
@@ -169,7 +183,16 @@ def build_model(
             continue
         T[:3, 3] *= parsed.units.to_m
         rows.append(FrameRow(name, T, n + 1))
-    return _assemble(parsed, "spec", rows, "frames", problems, trust=True, resolve=resolve_loops)
+    return _assemble(
+        parsed,
+        "spec",
+        rows,
+        "frames",
+        problems,
+        trust=True,
+        resolve=resolve_loops,
+        inertials=inertials,
+    )
 
 
 def _assemble(

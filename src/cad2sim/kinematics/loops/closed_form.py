@@ -322,3 +322,6 @@ class SliderCrank(PlanarLoop):
             base, spread = _corner(px, py, q, self.rod, self.crank_length, M)
             coupler = base + self.coupler_side * spread - _angle(self.C0 - self.B0)
         return {r.ground: 0.0, self.crank: crank, r.coupler: coupler, self.slider: 0.0}, slide
+
+
+CLOSED_FORMS = (Parallelogram, FourBar, SliderCrank)  # every exact solver, tried in this order

@@ -18,17 +18,12 @@ import sys
 from importlib.metadata import entry_points
 from pathlib import Path
 
-from cad2sim.kinematics.loops.closed_form import FourBar, Parallelogram, SliderCrank
+from cad2sim.kinematics.loops.closed_form import CLOSED_FORMS
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.numeric import AutoSolver
 from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopSolver
 
-BUILTIN: dict[str, type] = {
-    "auto": AutoSolver,
-    "fourbar": FourBar,
-    "parallelogram": Parallelogram,
-    "slider_crank": SliderCrank,
-}
+BUILTIN: dict[str, type] = {"auto": AutoSolver} | {cls.name: cls for cls in CLOSED_FORMS}
 ENTRY_POINTS = "cad2sim.loop_solvers"
 
 

@@ -15,8 +15,9 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from cad2sim.drafts.writing import fixed_draft
 from cad2sim.errors import ModelError, Problem
+from cad2sim.imports.cad import fixed_draft
+from cad2sim.imports.draft import Draft
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.freecad_shapes import shapes_mesh
 from cad2sim.io.occ import ocp_available
@@ -27,8 +28,8 @@ from cad2sim.transforms import Array
 INSTALL = "pip install 'cad2sim[cad]'"
 
 
-def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> list[str]:
-    """Write the draft model folder of STEP files; returns notes for the user.
+def plan_step(paths: Path | list[Path]) -> Draft:
+    """The draft model folder of STEP files.
 
     Raises:
         ModelError: OpenCASCADE is missing, or a file cannot be read or none holds parts
@@ -102,5 +103,4 @@ def import_step(paths: Path | list[Path], folder: Path, force: bool = False) -> 
         )
         for key, same in instances.items()
     ]
-    fixed_draft(folder, force, label, comments, names, parts_of, interest, notes)
-    return notes
+    return fixed_draft(label, comments, names, parts_of, interest, notes)

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 from collections import Counter
 from functools import partial
-from pathlib import Path
 
-from cad2sim.drafts.writing import fixed_draft
 from cad2sim.errors import ModelError, Problem
+from cad2sim.imports.cad import fixed_draft
+from cad2sim.imports.draft import Draft
 from cad2sim.io.cad_names import identifier, unique
-from cad2sim.io.freecad_assembly import raw_properties
+from cad2sim.io.freecad import FcDocument
 from cad2sim.io.freecad_links import FcAssembly
 from cad2sim.io.freecad_shapes import KINDS, component_mesh
 from cad2sim.text import inert
@@ -21,8 +21,8 @@ from cad2sim.text import inert
 PART_TYPES = ("Part::Feature", "Part::FeaturePython", "PartDesign::Body", "App::Part")
 
 
-def import_parts(assembly: FcAssembly, folder: Path, force: bool) -> list[str]:
-    """Write a draft of fixed links, one per top-level part; returns notes for the user.
+def plan_parts(assembly: FcAssembly) -> Draft:
+    """A draft of fixed links, one per top-level part.
 
     Raises:
         ModelError: the document holds no parts.
@@ -45,7 +45,7 @@ def import_parts(assembly: FcAssembly, folder: Path, force: bool) -> list[str]:
         raise ModelError(
             [Problem(label, "", f"holds {listed or 'nothing'} and no parts: nothing to draft")]
         )
-    workbench = _workbench(assembly.path)
+    workbench = _workbench(document)
     names = unique(
         [identifier(assembly.path.stem)] + [identifier(document.objects[p].label) for p in parts]
     )
@@ -70,8 +70,7 @@ def import_parts(assembly: FcAssembly, folder: Path, force: bool) -> list[str]:
         )
         for part in parts
     ]
-    fixed_draft(folder, force, label, comments, names, placed, {}, notes)
-    return notes
+    return fixed_draft(label, comments, names, placed, {}, notes)
 
 
 def _inside_part(container: dict[str, str], objects: dict, name: str) -> bool:
@@ -84,9 +83,9 @@ def _inside_part(container: dict[str, str], objects: dict, name: str) -> bool:
     return False
 
 
-def _workbench(path: Path) -> str:
+def _workbench(document: FcDocument) -> str:
     """Which workbench placed a document's parts, from what its objects hold."""
-    properties = raw_properties(path)
+    properties = document.properties
     proxies = [
         (python.get("module", ""), python.get("class", ""))
         for props in properties.values()

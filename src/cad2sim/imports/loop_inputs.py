@@ -2,7 +2,8 @@
 
 A FreeCAD assembly does not say which joints are driven.  Each substructure gets the inputs
 its closure equations at the saved pose need (:mod:`cad2sim.kinematics.loops.mobility`):
-pins first, nearest the ground (a crank turns fully), then slides, then cylinders; what is left
+in the order the joint type table ranks them (pins first, nearest the ground: a crank turns
+fully; then slides, then cylinders); what is left
 (a rod between two balls spins about itself) becomes idle, one ball angle held at zero.
 """
 
@@ -13,10 +14,9 @@ from typing import Any
 
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.mobility import Choice, choose_inputs
+from cad2sim.model.joints import JOINT_TYPES
 from cad2sim.transforms import Array
 from cad2sim.validation import build_model
-
-PREFERENCE = ("revolute", "prismatic", "cylindrical", "screw", "planar", "spherical")
 
 
 def propose_inputs(spec: Mapping[str, Any], frames: Mapping[str, Array]) -> dict[str, Choice]:
@@ -29,10 +29,10 @@ def propose_inputs(spec: Mapping[str, Any], frames: Mapping[str, Array]) -> dict
         cut = set(sub.cut_joints)
         tree = [model.joint[k] for k in sub.joints if k not in cut]
         ranked = sorted(
-            (j for j in tree if j.type in PREFERENCE),
-            key=lambda j: (PREFERENCE.index(j.type), j.key),
+            (j for j in tree if JOINT_TYPES[j.type].input_rank is not None),
+            key=lambda j: (JOINT_TYPES[j.type].input_rank, j.key),
         )
-        candidates = [v.name for j in ranked if j.type != "spherical" for v in j.variables]
+        candidates = [v.name for j in ranked for v in j.variables]
         spare = [v.name for j in model.joints if j.key in sub.joints for v in j.variables]
         spare = [v for v in spare if v not in candidates]
         spare.sort(key=lambda v: v not in {w.name for j in tree for w in j.variables})

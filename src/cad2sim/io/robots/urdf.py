@@ -1,5 +1,6 @@
 """Read a URDF robot: links (inertials, visual geometry), joints (origin, axis, limits, mimic),
-and what a model folder cannot hold, as plain records in SI.
+and what a model folder cannot hold, as plain records in SI, and as the neutral robot record
+(:func:`urdf_record`) every robot import is planned from.
 
 The file comes from strangers: it is read through :mod:`cad2sim.io.files` (a regular file of a
 bounded size), a document type declaration is refused before parsing (URDF needs none; entity
@@ -13,14 +14,21 @@ import math
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cad2sim.errors import ModelError, Problem
 from cad2sim.io import files
+from cad2sim.io.robots.meshes import label, mesh_shape, primitive, refusal
+from cad2sim.io.robots.record import RobotJoint, RobotLink, RobotRecord
 from cad2sim.text import shown, shown_name
 from cad2sim.transforms import Array, from_rpy
+
+if TYPE_CHECKING:
+    import trimesh
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 GEOMETRY = ("mesh", "box", "cylinder", "sphere")
@@ -265,7 +273,8 @@ class _Reader:
         if limit is not None:
             lower = self.numbers(limit.get("lower"), 1, f"{where} limit lower", (0.0,))[0]
             upper = self.numbers(limit.get("upper"), 1, f"{where} limit upper", (0.0,))[0]
-            if kind in ("revolute", "prismatic"):
+            bounded = limit.get("lower") is not None or limit.get("upper") is not None
+            if kind in ("revolute", "prismatic") and bounded:  # effort, velocity only: unbounded
                 limits = (lower, upper)
                 if lower > upper:
                     self.add(f"{where} limit", f"lower {lower:g} is above upper {upper:g}")
@@ -293,3 +302,114 @@ class _Reader:
             effort,
             mimic,
         )
+
+
+def urdf_record(path: Path, package_dirs: tuple[Path, ...] = ()) -> RobotRecord:
+    """The URDF robot at ``path`` as the neutral record, at the URDF's zero configuration;
+    its meshes found from the file's folder and ``package_dirs``.
+
+    Raises:
+        ModelError: every problem of the file, located; a floating or planar joint (no such
+            joint between two links); a mesh reference that leaves the allowed folders.
+    """
+    robot = read_urdf(path)
+    label_ = path.name
+    problems = [
+        Problem(
+            label_,
+            f"joint {shown_name(j.name)}",
+            f"a {j.type} joint: cad2sim has no such "
+            "joint between two links (a floating base is the root link itself)",
+        )
+        for j in robot.joints
+        if j.type in ("floating", "planar")
+    ]
+    world = _world_poses(robot)
+    links: dict[str, RobotLink] = {}
+    notes: list[str] = []
+    for name, link in robot.links.items():
+        pose = world.get(name, np.eye(4))
+        out = RobotLink(name, pose, collision_only=bool(link.collisions and not link.visuals))
+        if link.inertial is not None:
+            com = pose @ link.inertial.origin
+            R = com[:3, :3]
+            out.mass, out.com = link.inertial.mass, com[:3, 3]
+            out.inertia = R @ link.inertial.inertia @ R.T
+        for visual in link.visuals:
+            if visual.kind == "mesh":
+                why = refusal(visual.filename, path, package_dirs)
+                if why is not None:
+                    where = f"link {shown_name(name)} mesh {label(visual.filename)}"
+                    problems.append(Problem(label_, where, why))
+            placement = pose @ visual.origin
+            out.shapes.append(partial(_shape, visual, placement, path, package_dirs, notes))
+        links[name] = out
+    if problems:
+        raise ModelError(problems)
+    joints = [
+        RobotJoint(
+            j.name,
+            j.type,
+            "revolute" if j.type == "continuous" else j.type,
+            j.parent,
+            j.child,
+            world.get(j.child, np.eye(4)),
+            None if j.type == "fixed" else j.axis,
+            None if j.type == "continuous" else j.limits,
+            j.velocity,
+            j.effort,
+            j.mimic,
+        )
+        for j in robot.joints
+    ]
+    decide: dict[str, str] = {}
+    kinds: dict[str, int] = {}
+    for item in robot.not_held:
+        kind = item.split(">")[0] + ">"
+        kinds[kind] = kinds.get(kind, 0) + 1
+    for kind, count in kinds.items():
+        decide[f"urdf {kind[1:-1]}"] = (
+            f"{count} {kind} element(s) not imported: no place in a model folder"
+        )
+    return RobotRecord(
+        "URDF",
+        label_,
+        robot.name,
+        "at the URDF's zero configuration",
+        links,
+        joints,
+        decide=decide,
+        notes=notes,
+    )
+
+
+def _world_poses(robot: UrdfRobot) -> dict[str, Array]:
+    """Each link's pose at the zero configuration, walking from the links no joint enters (a
+    broken tree is the planner's to report: links on a cycle are left out here)."""
+    children: dict[str, list[UrdfJoint]] = {}
+    entered = set()
+    for joint in robot.joints:
+        children.setdefault(joint.parent, []).append(joint)
+        entered.add(joint.child)
+    world = {name: np.eye(4) for name in robot.links if name not in entered}
+    stack = list(world)
+    while stack:
+        name = stack.pop()
+        for joint in children.get(name, []):
+            if joint.child not in world:
+                world[joint.child] = world[name] @ joint.origin
+                stack.append(joint.child)
+    return world
+
+
+def _shape(
+    visual: Visual, pose: Array, urdf: Path, package_dirs: tuple[Path, ...], notes: list[str]
+) -> trimesh.Trimesh | None:
+    """A visual's shape at ``pose`` (world coordinates), or None and a note saying why."""
+    if visual.kind == "mesh":
+        shape = mesh_shape(visual.filename, np.array(visual.scale), urdf, package_dirs, notes)
+    else:
+        shape = primitive(visual.kind, visual.size)
+    if shape is not None:
+        shape.apply_transform(pose)
+    return shape

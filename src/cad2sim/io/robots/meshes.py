@@ -1,0 +1,116 @@
+"""Mesh files a robot description names: found (``package://``, ``file://``, relative paths),
+vetted (never outside the description's and the packages' folders, never a FIFO or device),
+read once however many links share them, and shapes made from primitives — one rule for every
+robot format."""
+
+from __future__ import annotations
+
+import io
+from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from cad2sim.io import files
+from cad2sim.text import inert, shown_name
+from cad2sim.transforms import Array
+
+if TYPE_CHECKING:
+    import trimesh
+
+REFUSED = "outside the robot's folder and the package folders: refused"
+
+
+def resolve(filename: str, source: Path, package_dirs: tuple[Path, ...]) -> Path | str:
+    """The file a mesh reference names: ``package://pkg/...`` in a ``--package-dir`` or an
+    ancestor folder named ``pkg`` (or holding it), ``file://`` or a path beside ``source``.
+    A string says why there is none: missing (a note), or — for a file that is there — one that
+    leaves the package (or the description's and the packages' folders) through ``../``, a
+    symlink or an absolute path: refused."""
+    base = source.resolve().parent
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://") :].partition("/")
+        roots = [d / package for d in package_dirs] + [d for d in package_dirs if d.name == package]
+        for ancestor in (base, *base.parents):
+            roots += [ancestor] if ancestor.name == package else [ancestor / package]
+        for root in roots:
+            raw = root / rest
+            if not raw.exists():
+                continue
+            candidate = raw.resolve()
+            return candidate if candidate.is_relative_to(root.resolve()) else REFUSED
+        return f"package {shown_name(package)} not found (give its folder with --package-dir)"
+    raw = Path(filename[len("file://") :]) if filename.startswith("file://") else base / filename
+    if not raw.exists():
+        return "no such file"
+    candidate = raw.resolve()
+    allowed = [base, *(d.resolve() for d in package_dirs)]
+    if not any(candidate.is_relative_to(root) for root in allowed):
+        return REFUSED
+    return candidate  # io.files says whether it is a regular file
+
+
+def refusal(filename: str, source: Path, package_dirs: tuple[Path, ...]) -> str | None:
+    """Why a stranger's file must not make cad2sim read the mesh it names (out of the allowed
+    folders, or not a regular file); None for a mesh that is fine or merely missing (a note)."""
+    found = resolve(filename, source, package_dirs)
+    if isinstance(found, str):
+        return found if found == REFUSED else None
+    return files.problem(found) if found.exists() else None
+
+
+def mesh_shape(
+    filename: str, scale: Array, source: Path, package_dirs: tuple[Path, ...], notes: list[str]
+) -> trimesh.Trimesh | None:
+    """The mesh a reference names, scaled, in its own coordinates; None and a note saying why
+    where there is none."""
+    found = resolve(filename, source, package_dirs)
+    if isinstance(found, str):
+        notes.append(f"mesh {label(filename)} not imported: {found}")
+        return None
+    status = found.stat()
+    loaded = _mesh_file(found, status.st_mtime_ns, status.st_size)
+    if isinstance(loaded, str):
+        notes.append(f"mesh {label(filename)} not imported: {loaded}")
+        return None
+    mesh = loaded.copy()
+    mesh.apply_scale(scale)
+    return mesh
+
+
+def primitive(kind: str, size: tuple[float, ...]) -> trimesh.Trimesh:
+    """A box (x, y, z), cylinder (radius, length along z) or sphere (radius) as a mesh about
+    its centre."""
+    import trimesh
+
+    if kind == "box":
+        return trimesh.creation.box(extents=size)
+    if kind == "cylinder":
+        return trimesh.creation.cylinder(radius=size[0], height=size[1])
+    return trimesh.creation.icosphere(radius=size[0])
+
+
+@lru_cache(maxsize=256)
+def _mesh_file(path: Path, mtime: int, size: int) -> trimesh.Trimesh | str:
+    """The mesh in ``path``, read once however many links share it (a quadruped's four legs),
+    or why it cannot be read (a stranger's mesh: any reader failure is a reason, not a crash);
+    ``mtime`` and ``size`` key the cache, so a changed file is read again."""
+    import trimesh
+
+    try:
+        data = files.read_bytes(path)
+    except files.UnreadableFileError as error:
+        return str(error)
+    try:
+        kind = path.suffix[1:].lower()
+        mesh = trimesh.load(io.BytesIO(data), file_type=kind, force="mesh", process=False)
+    except Exception as error:
+        return inert(f"{type(error).__name__}: {error}")[:160]
+    if not isinstance(mesh, trimesh.Trimesh) or mesh.is_empty:
+        return "no triangles"
+    return mesh
+
+
+def label(filename: str) -> str:
+    """A mesh reference as a note shows it: its end, where the file's own name is."""
+    text = inert(filename)
+    return text if len(text) <= 100 else "..." + text[-97:]

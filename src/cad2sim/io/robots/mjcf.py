@@ -1,0 +1,238 @@
+"""Read a MuJoCo MJCF model into the neutral robot record, as MuJoCo compiles it.
+
+MuJoCo itself reads the file (defaults, includes, compiler settings, angles in degrees or
+radians, inertials computed from the geoms where the file gives none), so what is read is the
+model MuJoCo simulates, at its reference pose (``qpos0``).  Every body is a link; a body with
+several joints becomes a chain of massless links, one per joint, as MuJoCo composes them; each
+hinge or slide is a joint at its anchor in the body's axes, its variable MuJoCo's
+``qpos - qpos0``; a body without joints is welded; sites are frames of interest.  A ball joint
+is a spherical joint (cad2sim's Rz·Ry·Rx in the body's axes: MuJoCo's quaternion is that
+rotation).  ``<equality><connect>`` between two bodies closes a loop: one connect a spherical
+joint at its anchor, two on the same pair a revolute joint about the line through them (the
+inverse of the MJCF exporter's rule).  What a model folder cannot hold (a free joint's six
+freedoms, a ball's cone limit, weld equalities, tendons, actuators' gains) is said by ``draft:``
+key.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cad2sim.errors import ModelError, Problem
+from cad2sim.io.robots.record import RobotFrame, RobotJoint, RobotLink, RobotRecord
+from cad2sim.io.robots.urdf import read_markup
+from cad2sim.text import shown_name
+from cad2sim.transforms import from_rt
+
+if TYPE_CHECKING:
+    import mujoco
+    import trimesh
+
+FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3  # mjtJoint
+KIND = {SLIDE: "prismatic", HINGE: "revolute", BALL: "spherical"}
+TAG = {SLIDE: "slide", HINGE: "hinge", BALL: "ball"}
+INSTALL = "pip install mujoco (or 'cad2sim[verify]')"
+
+
+def compiled(path: Path) -> mujoco.MjModel:
+    """The MJCF file as MuJoCo compiles it.
+
+    Raises:
+        ModelError: MuJoCo is not installed, or the file is not a model it reads.
+    """
+    label = path.name
+    try:
+        import mujoco
+    except ImportError:
+        raise ModelError([Problem(label, "", f"reading MJCF needs MuJoCo: {INSTALL}")]) from None
+    read_markup(path)  # a regular file, bounded, no entities: then the engine reads it
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as error:
+        raise ModelError([Problem(label, "", f"MuJoCo cannot read it: {error}")]) from None
+
+
+def mjcf_record(path: Path) -> RobotRecord:
+    """The MJCF model at ``path`` as the neutral record (SI, at MuJoCo's reference pose).
+
+    Raises:
+        ModelError: MuJoCo is missing or cannot read the file.
+    """
+    import mujoco
+
+    model = compiled(path)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+
+    def name(kind: int, index: int, fallback: str) -> str:
+        return mujoco.mj_id2name(model, kind, index) or fallback
+
+    body = [name(mujoco.mjtObj.mjOBJ_BODY, b, f"body{b}") for b in range(model.nbody)]
+    joint_name = [name(mujoco.mjtObj.mjOBJ_JOINT, j, f"joint{j}") for j in range(model.njnt)]
+    pose = [from_rt(data.xmat[b].reshape(3, 3), data.xpos[b]) for b in range(model.nbody)]
+    decide: dict[str, str] = {}
+    links = {body[0]: RobotLink(body[0], np.eye(4))}
+    joints: list[RobotJoint] = []
+    for b in range(1, model.nbody):
+        parent = body[int(model.body_parentid[b])]
+        start = int(model.body_jntadr[b])
+        own = range(start, start + int(model.body_jntnum[b]))
+        moving = [j for j in own if model.jnt_type[j] in KIND]
+        for j in own:
+            if model.jnt_type[j] not in KIND:
+                decide[f"joints.{shown_name(joint_name[j])}"] = "free joint: welded at its pose"
+        if not moving:
+            joints.append(RobotJoint("", "body (no joint)", "fixed", parent, body[b], pose[b]))
+        for n, j in enumerate(moving):
+            last = n == len(moving) - 1
+            child = body[b] if last else f"{body[b]}_{joint_name[j]}"
+            if not last:
+                links[child] = RobotLink(child, None)
+            kind = int(model.jnt_type[j])
+            limits = None
+            if model.jnt_limited[j] and kind == BALL:
+                decide[f"joints.{shown_name(joint_name[j])}"] = (
+                    f"a ball joint's cone limit ({np.degrees(model.jnt_range[j][1]):.6g} deg) "
+                    "has no place in a model folder: not imported"
+                )
+            elif model.jnt_limited[j]:
+                q0 = float(model.qpos0[model.jnt_qposadr[j]])
+                limits = (float(model.jnt_range[j][0]) - q0, float(model.jnt_range[j][1]) - q0)
+            joints.append(
+                RobotJoint(
+                    joint_name[j],
+                    TAG[kind],
+                    KIND[kind],
+                    parent,
+                    child,
+                    from_rt(pose[b][:3, :3], data.xanchor[j]),
+                    # a ball turns the body about its anchor in the body's axes: Rz·Ry·Rx there
+                    None if kind == BALL else np.array(model.jnt_axis[j], dtype=float),
+                    limits,
+                )
+            )
+            parent = child
+        links[body[b]] = _link(model, data, b, body[b], pose[b])
+    frames = [
+        RobotFrame(
+            name(mujoco.mjtObj.mjOBJ_SITE, s, f"site{s}"),
+            body[int(model.site_bodyid[s])],
+            from_rt(data.site_xmat[s].reshape(3, 3), data.site_xpos[s]),
+        )
+        for s in range(model.nsite)
+    ]
+    cuts = _connects(model, data, body, decide)
+    for what, count in (
+        ("equality", model.neq - sum(2 if c.type == "revolute" else 1 for c in cuts)),
+        ("tendon", model.ntendon),
+        ("actuator", model.nu),
+    ):
+        if count > 0:
+            decide[f"mjcf {what}"] = (
+                f"{count} {what} element(s) not imported: no place in a model folder"
+            )
+    actuated = frozenset(
+        joint_name[int(model.actuator_trnid[a, 0])]
+        for a in range(model.nu)
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+    )
+    return RobotRecord(
+        "MJCF",
+        path.name,
+        path.stem,
+        "at MuJoCo's reference pose",
+        links,
+        joints,
+        frames,
+        cuts,
+        actuated,
+        decide,
+    )
+
+
+def _link(
+    model: mujoco.MjModel, data: mujoco.MjData, b: int, name: str, pose: np.ndarray
+) -> RobotLink:
+    """Body ``b``: its mass properties (world axes) and geoms."""
+    mass = float(model.body_mass[b])
+    R = data.ximat[b].reshape(3, 3)
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b]
+    return RobotLink(
+        name,
+        pose,
+        mass,
+        np.array(data.xipos[b], dtype=float),
+        R @ np.diag(model.body_inertia[b]) @ R.T,
+        [partial(_geom_mesh, model, data, g) for g in geoms],
+    )
+
+
+def _connects(
+    model: mujoco.MjModel, data: mujoco.MjData, body: list[str], decide: dict[str, str]
+) -> list[RobotJoint]:
+    """Active ``<connect>`` equalities between two bodies as joints closing loops."""
+    import mujoco
+
+    pairs: dict[tuple[int, int], list[tuple[str, np.ndarray]]] = {}
+    for e in range(model.neq):
+        if model.eq_type[e] != mujoco.mjtEq.mjEQ_CONNECT or not model.eq_active0[e]:
+            continue
+        if int(model.eq_objtype[e]) != mujoco.mjtObj.mjOBJ_BODY:
+            continue
+        b1, b2 = int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
+        anchor = data.xpos[b1] + data.xmat[b1].reshape(3, 3) @ model.eq_data[e, :3]
+        label = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_EQUALITY, e) or f"connect{e}"
+        pairs.setdefault((min(b1, b2), max(b1, b2)), []).append((label, anchor))
+    cuts = []
+    for (b1, b2), anchors in pairs.items():
+        if len(anchors) > 2:
+            decide[f"mjcf equality {shown_name(anchors[0][0])}"] = (
+                f"{len(anchors)} connects between bodies {shown_name(body[b1])} and "
+                f"{shown_name(body[b2])}: not imported as a joint"
+            )
+            continue
+        if len(anchors) == 1:
+            frame, axis, kind = from_rt(np.eye(3), anchors[0][1]), None, "spherical"
+        else:
+            frame, kind = from_rt(np.eye(3), anchors[0][1]), "revolute"
+            axis = anchors[1][1] - anchors[0][1]
+            axis = axis / np.linalg.norm(axis)
+        cuts.append(
+            RobotJoint(
+                anchors[0][0], f"connect x{len(anchors)}", kind, body[b1], body[b2], frame, axis
+            )
+        )
+    return cuts
+
+
+def _geom_mesh(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> trimesh.Trimesh | None:
+    """Geom ``g`` as a mesh in world coordinates at the reference pose (planes and height
+    fields are not bodies' shapes: None)."""
+    import trimesh
+
+    kind, size = int(model.geom_type[g]), model.geom_size[g]
+    if kind == 7:  # mesh
+        m = int(model.geom_dataid[g])
+        v0, nv = int(model.mesh_vertadr[m]), int(model.mesh_vertnum[m])
+        f0, nf = int(model.mesh_faceadr[m]), int(model.mesh_facenum[m])
+        shape = trimesh.Trimesh(model.mesh_vert[v0 : v0 + nv], model.mesh_face[f0 : f0 + nf])
+    elif kind == 2:
+        shape = trimesh.creation.icosphere(radius=size[0])
+    elif kind == 3:
+        shape = trimesh.creation.capsule(radius=size[0], height=2 * size[1])
+    elif kind == 4:
+        shape = trimesh.creation.icosphere(radius=1.0)
+        shape.apply_scale(size)
+    elif kind == 5:
+        shape = trimesh.creation.cylinder(radius=size[0], height=2 * size[1])
+    elif kind == 6:
+        shape = trimesh.creation.box(extents=2 * size)
+    else:
+        return None
+    shape.apply_transform(from_rt(data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]))
+    return shape
