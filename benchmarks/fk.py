@@ -31,7 +31,7 @@ import numpy as np
 
 import cad2sim
 from cad2sim.codegen import kernel
-from cad2sim.transforms import invert
+from cad2sim.ground.transforms import invert
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "arm_7dof"
 TOOL = "F_8_tcp"

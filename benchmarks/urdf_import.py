@@ -12,7 +12,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from cad2sim.errors import Cad2SimError
+from cad2sim.ground.errors import Cad2SimError
 from cad2sim.imports import import_urdf
 from robot_collection import NO_MECHANISM, collection, round_trip
 

@@ -104,7 +104,7 @@ def test_build_from_memory_uses_spec_units():
     np.testing.assert_allclose(tip[:3, 3], [0.5, 0, 0.25])
 
 
-@pytest.mark.filterwarnings("ignore::cad2sim.errors.LimitWarning")  # geometry, any q
+@pytest.mark.filterwarnings("ignore::cad2sim.ground.errors.LimitWarning")  # geometry, any q
 def test_python_spec_matches_equivalent_yaml(tmp_path, example_copy):
     rig = example_copy("camera_rig")
     yaml_text = """

@@ -27,6 +27,7 @@ from conftest import EXAMPLE_NAMES, EXAMPLES
 
 # bottom to top; a layer uses only layers below it, never a sibling
 LAYERS = [
+    {"ground"},  # errors, units, transforms, text, files, staging, user_cache: they import no layer
     {"model"},
     {"io", "kinematics"},
     {"validation", "codegen"},
@@ -93,7 +94,8 @@ def test_no_module_imports_a_layer_above_or_beside_it():
 
 
 def test_the_shared_modules_import_no_layer_above_the_readers():
-    """errors, units, transforms, text, staging, ...: usable by every layer."""
+    """display, catalog, version (beside the layers at the package root): usable by every layer
+    above the readers."""
     wrong = [
         f"{module} imports {target}"
         for module, targets in module_imports().items()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cad2sim
-from cad2sim.io.freecad_shapes import ocp_available
+from cad2sim.io.freecad.shapes import ocp_available
 from conftest import EXAMPLES
 
 pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
@@ -84,9 +84,9 @@ def test_mass_from_the_solids_agrees_with_their_tessellation():
 
 def test_a_frame_mapping_can_name_the_joint_axis_of_its_cad_frame(example_copy):
     """``{cad: ..., z: -x}``: the joint's z is the CAD frame's -x (a pin drawn about x)."""
-    from cad2sim.io.cad_source import read_cad
-    from cad2sim.io.spec import parse_spec
-    from cad2sim.io.spec_yaml import read_yaml
+    from cad2sim.io.cad.source import read_cad
+    from cad2sim.io.spec.parse import parse_spec
+    from cad2sim.io.spec.yaml_file import read_yaml
 
     model = example_copy("v4_engine")
     reference = cad2sim.load(model.folder).model.frame["F_2_3_2"].pose

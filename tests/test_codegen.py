@@ -13,7 +13,7 @@ import pytest
 
 import cad2sim
 from cad2sim.codegen import write_c
-from cad2sim.errors import ExportError
+from cad2sim.ground.errors import ExportError
 from conftest import EXAMPLE_NAMES, EXAMPLES, assert_matches_golden
 
 GOLDEN = EXAMPLES.parent / "tests" / "golden"

@@ -10,7 +10,7 @@ import os
 
 import pytest
 
-from cad2sim.io.occ import ocp_available
+from cad2sim.io.cad.occ import ocp_available
 from corpus import CORPUS, assemblies, run
 
 pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")

@@ -64,8 +64,8 @@ def test_the_pages_render_and_the_tutorial_links_to_the_api(site):
 
 def test_the_model_folder_reference_names_every_key_the_readers_accept():
     from cad2sim.io.dynamics import FIELDS
-    from cad2sim.io.spec import JOINT_FIELDS, SPEC_FIELDS
-    from cad2sim.io.spec_sections import COUPLING_FIELDS, SUBSTRUCTURE_FIELDS
+    from cad2sim.io.spec.parse import JOINT_FIELDS, SPEC_FIELDS
+    from cad2sim.io.spec.sections import COUPLING_FIELDS, SUBSTRUCTURE_FIELDS
 
     page = (ROOT / "docs" / "model-folder.md").read_text()
     reference = page[page.index("## Every key") :]

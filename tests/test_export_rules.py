@@ -125,7 +125,7 @@ def test_rotations_at_the_rpy_singularity_are_exact_in_every_engine(pitch):
 
 
 def test_rpy_round_trips_through_the_singularity():
-    from cad2sim.transforms import rpy
+    from cad2sim.ground.transforms import rpy
 
     rng = np.random.default_rng(4)
     offsets = np.concatenate([[0.0], np.logspace(-16, -1, 60)])

@@ -15,9 +15,9 @@ from typer.testing import CliRunner
 import cad2sim
 from cad2sim.cli import app
 from cad2sim.imports import import_freecad
-from cad2sim.io.freecad import read_document
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import ocp_available
+from cad2sim.io.freecad.document import read_document
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import ocp_available
 from conftest import DATA, EXAMPLES
 
 # Assembly4 examples (CC0, tests/data/freecad-assembly4/README.md); example 2 is the V4 engine
@@ -259,7 +259,7 @@ def _turned(source: Path, target: Path, objects: dict[str, tuple[str, np.ndarray
 
     from scipy.spatial.transform import Rotation
 
-    from cad2sim.io.freecad import read_placement
+    from cad2sim.io.freecad.document import read_placement
 
     def edit(text: str) -> str:
         root = ET.fromstring(text)
@@ -315,7 +315,7 @@ def test_the_pin_axis_is_proposed_from_the_geometry_when_it_is_not_the_lcs_z(tmp
 def test_pins_on_a_master_sketch_are_proposed_about_its_normal_at_its_vertices(tmp_path):
     """Tutorial 2 hangs the disk and the arm on LCS attached to Sketch_master's vertices: the
     draft's joint axes pass through those vertices (read from the sketch's own shape)."""
-    from cad2sim.io.freecad_elements import element_frame
+    from cad2sim.io.freecad.elements import element_frame
 
     assembly = FcAssembly(SAMPLES / "Asm4_Tutorial2" / "asm_tuto2.FCStd")
     import_freecad(assembly.path, tmp_path / "model")

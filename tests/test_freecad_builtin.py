@@ -632,10 +632,10 @@ def test_a_real_assembly_with_a_missing_file_and_no_joints_is_drafted(tmp_path):
     meshes = {names[k - 1] for k in mech.model.meshes}
     assert meshes == {"Base", "Gantry", "Carriage"}
     # the carriage's mesh is its visible fusion: its volume is that solid's, exactly
-    from cad2sim.io.freecad import read_document
-    from cad2sim.io.freecad_links import FcAssembly
-    from cad2sim.io.freecad_shapes import read_brep
-    from cad2sim.io.occ import mass_properties
+    from cad2sim.io.cad.occ import mass_properties
+    from cad2sim.io.freecad.document import read_document
+    from cad2sim.io.freecad.links import FcAssembly
+    from cad2sim.io.freecad.shapes import read_brep
 
     carriage_doc = read_document(CNC.parent / "Wooden CNC Carriage.FCStd")
     (visible,) = [

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import cad2sim
-from cad2sim.io.freecad_elements import element_frame
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import ocp_available, read_brep
+from cad2sim.io.freecad.elements import element_frame
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import ocp_available, read_brep
 
 pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
 
@@ -45,7 +45,7 @@ def test_the_edge_frame_is_at_the_centre_of_points_on_the_circle(assembly):
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.TopoDS import TopoDS
 
-    from cad2sim.io.occ import sub_shape
+    from cad2sim.io.cad.occ import sub_shape
 
     document, _ = assembly.linked(next(o for o in assembly.links if o.name == "arm001"))
     body = document.objects["Body002"]

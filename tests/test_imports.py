@@ -13,8 +13,8 @@ from typer.testing import CliRunner
 
 import cad2sim
 from cad2sim.cli import app
+from cad2sim.ground import files
 from cad2sim.imports import IMPORTERS, Imported, format_of
-from cad2sim.io import files
 
 pytest.importorskip("mujoco")
 

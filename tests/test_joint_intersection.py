@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cad2sim.io.joint_intersection import common
-from cad2sim.transforms import from_rt, z_onto
+from cad2sim.ground.transforms import from_rt, z_onto
+from cad2sim.io.freecad.joint_intersection import common
 
 
 def frame(axis, origin) -> np.ndarray:

@@ -62,8 +62,8 @@ def test_motion_matches_method_table(name, rng):
 def test_each_types_twists_at_zero_are_its_motions_derivative(name, rng):
     """The twists a joint allows at its zero pose (what joints between the same parts are
     intersected with), against a central difference of T·J(q) in world coordinates."""
+    from cad2sim.ground.transforms import from_rt, z_onto
     from cad2sim.model.joints import zero_twists
-    from cad2sim.transforms import from_rt, z_onto
 
     kind = JOINT_TYPES[name]
     parameters = {p: 0.7 for p in kind.parameters}

@@ -15,7 +15,7 @@ import pytest
 import cad2sim
 import cad2sim.mechanism
 from cad2sim.codegen import compiler, kernel
-from cad2sim.errors import SlowPathWarning
+from cad2sim.ground.errors import SlowPathWarning
 from cad2sim.mechanism import Mechanism
 from conftest import EXAMPLES
 from test_codegen import GENERATED, LOOPS_NOT_GENERATED, NEWTON, NEWTON_JACOBIAN

@@ -13,10 +13,10 @@ import pytest
 from typer.testing import CliRunner
 
 import cad2sim
-import cad2sim.staging as staging
+import cad2sim.ground.staging as staging
 from cad2sim.cli import app
-from cad2sim.errors import ExportError
 from cad2sim.export import export
+from cad2sim.ground.errors import ExportError
 from conftest import EXAMPLES
 
 

@@ -134,7 +134,7 @@ def tr(x, y, z):
     return T
 
 
-@pytest.mark.filterwarnings("ignore::cad2sim.errors.LimitWarning")  # geometry, any q
+@pytest.mark.filterwarnings("ignore::cad2sim.ground.errors.LimitWarning")  # geometry, any q
 @pytest.mark.parametrize("example", ["planar_2r", "scara", "arm_6r", "arm_7dof"])
 @pytest.mark.parametrize("convention", ["classic", "modified"])
 def test_dh_table_rebuilds_the_fk(example, convention, rng):

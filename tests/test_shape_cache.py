@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 
 import cad2sim
-from cad2sim.io import shape_cache
+from cad2sim.io.cad import shape_cache
 from conftest import EXAMPLES
 
 
@@ -43,7 +43,7 @@ def test_a_changed_file_is_a_new_entry(tmp_path):
 def test_loading_a_cad_model_writes_nothing_into_its_folder(tmp_path, monkeypatch):
     import shutil
 
-    from cad2sim.io.occ import ocp_available
+    from cad2sim.io.cad.occ import ocp_available
 
     if not ocp_available():
         import pytest

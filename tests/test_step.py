@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import cad2sim
-from cad2sim.io.freecad_shapes import ocp_available
+from cad2sim.io.freecad.shapes import ocp_available
 from cad2sim.verify import verify
 
 pytestmark = pytest.mark.skipif(not ocp_available(), reason="OpenCASCADE (cad2sim[cad]) missing")
@@ -72,7 +72,7 @@ def fixture_step(tmp_path):
 
 
 def test_parts_names_and_placements_read_back_exactly(fixture_step):
-    from cad2sim.io.step import named_placements, read_step
+    from cad2sim.io.cad.step import named_placements, read_step
 
     parts = {p.name: p for p in read_step(fixture_step)}
     assert set(parts) == {"plate", "block"}
@@ -87,8 +87,8 @@ def test_parts_names_and_placements_read_back_exactly(fixture_step):
 
 
 def test_mass_properties_of_the_boxes_are_analytic(fixture_step):
-    from cad2sim.io.occ import mass_properties
-    from cad2sim.io.step import read_step
+    from cad2sim.io.cad.occ import mass_properties
+    from cad2sim.io.cad.step import read_step
 
     parts = {p.name: p for p in read_step(fixture_step)}
     a, b, h = PLATE
@@ -145,7 +145,7 @@ frames:
 
 
 def test_broken_named_placements_are_located_problems(tmp_path):
-    from cad2sim.io.step import named_placements
+    from cad2sim.io.cad.step import named_placements
 
     path = tmp_path / "bad.step"
     path.write_text(
@@ -217,7 +217,7 @@ def placement_lines(first: int, name: str, point) -> list[str]:
 
 
 def test_a_metre_file_gives_named_placements_and_shapes_in_mm(tmp_path):
-    from cad2sim.io.step import length_unit_mm, named_placements, read_step
+    from cad2sim.io.cad.step import length_unit_mm, named_placements, read_step
 
     path = tmp_path / "metre.step"
     write_boxes(
@@ -233,8 +233,8 @@ def test_a_metre_file_gives_named_placements_and_shapes_in_mm(tmp_path):
 
 
 def test_instances_with_one_name_all_count_and_placeholder_names_are_no_frames(tmp_path):
-    from cad2sim.io.cad_source import open_cad
-    from cad2sim.io.occ import mass_properties
+    from cad2sim.io.cad.occ import mass_properties
+    from cad2sim.io.cad.source import open_cad
 
     path = tmp_path / "balls.step"
     cubes = [("Ball", (2.0, 2.0, 2.0), (10.0 * k, 0.0, 0.0)) for k in range(14)]
@@ -376,7 +376,7 @@ def write_document(document, tool, path) -> None:
     from OCP.STEPCAFControl import STEPCAFControl_Writer
     from OCP.STEPControl import STEPControl_AsIs
 
-    from cad2sim.io.occ import silenced
+    from cad2sim.io.cad.occ import silenced
 
     tool.UpdateAssemblies()
     writer = STEPCAFControl_Writer()
@@ -418,7 +418,7 @@ def test_a_huge_step_file_stops_at_once_on_sigterm_and_a_larger_one_is_refused(
     import sys
     import time
 
-    from cad2sim.io import step
+    from cad2sim.io.cad import step
 
     path = tmp_path / "boxes.step"
     write_instances(path, 19_000)
@@ -522,14 +522,14 @@ def test_overlapping_part_selections_are_refused(fixture_step, tmp_path):
     [(".NANO.", 1e-6), (".MICRO.", 1e-3), (".CENTI.", 10.0), ("$", 1000.0), (".KILO.", 1e6)],
 )
 def test_every_si_prefix_of_a_metre_is_converted_exactly(unit, mm):
-    from cad2sim.io.step import length_unit_mm
+    from cad2sim.io.cad.step import length_unit_mm
 
     text = f"#7=( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT({unit},.METRE.) );\n"
     assert length_unit_mm(text) == mm
 
 
 def test_an_unknown_length_unit_is_refused_not_read_as_mm():
-    from cad2sim.io.step import length_unit_mm
+    from cad2sim.io.cad.step import length_unit_mm
 
     for body in ("SI_UNIT(.QUECTO.,.METRE.)", "CONVERSION_BASED_UNIT('FURLONG',#9)"):
         with pytest.raises(cad2sim.ModelError, match="cannot convert exactly"):

@@ -17,7 +17,7 @@ pytest.importorskip("pinocchio")
 
 import cad2sim
 from cad2sim.cli import app
-from cad2sim.errors import ModelError
+from cad2sim.ground.errors import ModelError
 from cad2sim.imports import import_urdf
 from cad2sim.io.robots.urdf import read_urdf
 from robot_collection import NO_MECHANISM, collection, configurations, round_trip

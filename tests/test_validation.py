@@ -427,7 +427,7 @@ def test_idle_must_be_a_variable_of_the_loop(example_copy):
      ("1.5e+3", 1500.0), ("3", 3), ("-2.5E-2", -0.025)],
 )  # fmt: skip
 def test_numbers_in_every_form_programs_write_them(tmp_path, written, value):
-    from cad2sim.io.spec_yaml import read_yaml
+    from cad2sim.io.spec.yaml_file import read_yaml
 
     (tmp_path / "x.yaml").write_text(f"mass: {written}\nname: '2e-06'\n")
     data, problems = read_yaml(tmp_path / "x.yaml", "x.yaml")

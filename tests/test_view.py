@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import cad2sim
+from cad2sim.ground.transforms import quat_to_matrix
 from cad2sim.model.graph import body_pose, entering_frame
-from cad2sim.transforms import quat_to_matrix
 from conftest import EXAMPLE_NAMES, EXAMPLES
 from test_loops import planar_fourbar
 
@@ -264,7 +264,7 @@ def test_a_broken_model_becomes_the_live_viewer_once_fixed(example_copy):
 def test_the_problem_page_of_a_cad_model_draws_its_cad_frames_and_shapes(example_copy):
     """The V4 engine with one frame mapped to an LCS that does not exist: the page still draws
     every other CAD frame and the links' shapes from the CAD."""
-    from cad2sim.io.freecad_shapes import ocp_available
+    from cad2sim.io.freecad.shapes import ocp_available
     from cad2sim.view import ProblemView
 
     if not ocp_available():

@@ -15,7 +15,7 @@ import importlib
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from cad2sim.errors import (
+from cad2sim.ground.errors import (
     AssemblyError,
     Cad2SimError,
     Cad2SimWarning,
@@ -39,7 +39,7 @@ if TYPE_CHECKING:
         import_step,
         import_urdf,
     )
-    from cad2sim.io.spec_python import MechanismSpec
+    from cad2sim.io.spec.python import MechanismSpec
     from cad2sim.mechanism import Mechanism, load
     from cad2sim.reach import Workspace, workspace
     from cad2sim.view import Viewer
@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 _LAZY = {
     "Mechanism": "cad2sim.mechanism",
     "load": "cad2sim.mechanism",
-    "MechanismSpec": "cad2sim.io.spec_python",
+    "MechanismSpec": "cad2sim.io.spec.python",
     "Viewer": "cad2sim.view",
     "IMPORTERS": "cad2sim.imports",
     "Imported": "cad2sim.imports",

@@ -12,9 +12,9 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from cad2sim.errors import Cad2SimError, ExportError
-from cad2sim.staging import install, staged
-from cad2sim.text import inert
+from cad2sim.ground.errors import Cad2SimError, ExportError
+from cad2sim.ground.staging import install, staged
+from cad2sim.ground.text import inert
 
 REPOSITORY_ONLY = {"v4_engine": "its FreeCAD documents (480 KB) are in the sdist and repository"}
 

@@ -20,12 +20,12 @@ matplotlib.use("Agg")  # files only, no screen needed
 import matplotlib.pyplot as plt
 import numpy as np
 
-from cad2sim.errors import InputError
+from cad2sim.ground.errors import InputError
+from cad2sim.ground.staging import check_output, install, staged
+from cad2sim.ground.transforms import Array
 from cad2sim.io.path_csv import MotionPath
 from cad2sim.kinematics.dynamics import GRAVITY, Payload
 from cad2sim.mechanism import Mechanism
-from cad2sim.staging import check_output, install, staged
-from cad2sim.transforms import Array
 
 SCHEME = "second-order central differences in time (numpy.gradient; one-sided at the ends)"
 CHUNK = 2000  # configurations per inverse-dynamics call: bounded memory, visible progress

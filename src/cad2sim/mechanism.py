@@ -12,7 +12,9 @@ from typing import Literal, overload
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
+from cad2sim.ground.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.assembly import ON_FAILURE, OnFailure
 from cad2sim.kinematics.backend import FAILED, OUTSIDE, Backend
 from cad2sim.kinematics.dynamics import GRAVITY, Dynamics, Payload
@@ -22,8 +24,6 @@ from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.kinematics.tree import as_batch
 from cad2sim.model.model import Model
 from cad2sim.model.placement import PairDeviation, pair_deviation
-from cad2sim.text import shown
-from cad2sim.transforms import Array
 from cad2sim.validation import load_model
 
 WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent

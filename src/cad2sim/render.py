@@ -19,9 +19,9 @@ from mpl_toolkits.mplot3d import Axes3D
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
 from cad2sim.display import value_text, zero_of
+from cad2sim.ground.transforms import Array, invert
 from cad2sim.mechanism import Mechanism
 from cad2sim.model.graph import entering_frame
-from cad2sim.transforms import Array, invert
 
 TITLE_WIDTH = 100  # characters of a picture's title line
 

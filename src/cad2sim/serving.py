@@ -21,8 +21,8 @@ import warnings
 from typing import Any
 from urllib.parse import urlsplit
 
-from cad2sim.errors import Cad2SimError, Cad2SimWarning
-from cad2sim.text import inert
+from cad2sim.ground.errors import Cad2SimError, Cad2SimWarning
+from cad2sim.ground.text import inert
 
 INSTALL = "pip install 'cad2sim[view]'"
 LOOPBACK = ("127.0.0.1", "localhost", "::1")

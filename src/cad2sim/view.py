@@ -19,14 +19,14 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from cad2sim.errors import AssemblyError, ModelError
-from cad2sim.io import files
+from cad2sim.ground import files
+from cad2sim.ground.errors import AssemblyError, ModelError
+from cad2sim.ground.text import inert
+from cad2sim.ground.transforms import Array, invert, matrix_to_quat
 from cad2sim.model.graph import body_pose, entering_frame
 from cad2sim.model.naming import JointFrameName, parse_frame_name
 from cad2sim.model.placement import pair_deviation
 from cad2sim.serving import serve
-from cad2sim.text import inert
-from cad2sim.transforms import Array, invert, matrix_to_quat
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -430,11 +430,11 @@ class ProblemView:
         """Draw what can be read; returns the joints whose frames disagree ('i-j')."""
         import trimesh
 
-        from cad2sim.io.cad_source import read_cad
+        from cad2sim.io.cad.source import read_cad
         from cad2sim.io.frames_csv import FrameRow, read_frames
         from cad2sim.io.meshes import find_meshes
-        from cad2sim.io.spec import parse_spec
-        from cad2sim.io.spec_yaml import read_yaml
+        from cad2sim.io.spec.parse import parse_spec
+        from cad2sim.io.spec.yaml_file import read_yaml
 
         raw, _ = read_yaml(folder / "mechanism.yaml", "mechanism.yaml")
         spec, _ = parse_spec(raw, "mechanism.yaml") if raw is not None else (None, [])

@@ -24,12 +24,12 @@ from rich.markup import escape
 from rich.table import Table
 
 from cad2sim.display import value_text, zero_of
-from cad2sim.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
+from cad2sim.ground.errors import Cad2SimError, Cad2SimWarning, InputError, ModelError
+from cad2sim.ground.staging import terminate
+from cad2sim.ground.text import inert
+from cad2sim.ground.units import SI, Units
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.model.model import Variable
-from cad2sim.staging import terminate
-from cad2sim.text import inert
-from cad2sim.units import SI, Units
 from cad2sim.version import __version__
 
 app = typer.Typer(
@@ -148,7 +148,7 @@ def main(
     """cad2sim: check a CAD model's frames and compute its forward kinematics."""
     _said.clear()
     # SIGTERM leaves nothing behind: staging folders are removed, an install in progress
-    # finishes or is put back first (cad2sim.staging)
+    # finishes or is put back first (cad2sim.ground.staging)
     signal.signal(signal.SIGTERM, terminate)
 
 

@@ -10,7 +10,7 @@ from rich.markup import escape
 
 from cad2sim.catalog import REPOSITORY_ONLY, copy_example, examples
 from cad2sim.cli.app import ForceOption, _run, app, out, table
-from cad2sim.text import inert
+from cad2sim.ground.text import inert
 
 
 @app.command("examples")

@@ -12,8 +12,8 @@ import typer
 from rich.markup import escape
 
 from cad2sim.cli.app import ForceOption, _run, app, err, out
+from cad2sim.ground.text import inert
 from cad2sim.imports import IMPORTERS, Imported, Importer, import_
-from cad2sim.text import inert
 
 OPTIONS: dict[str, tuple[str, Any, Any]] = {  # ImportOptions field -> (parameter, type, default)
     "package_dirs": (

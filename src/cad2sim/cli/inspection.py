@@ -33,12 +33,12 @@ from cad2sim.display import (
     zero_length,
     zero_of,
 )
+from cad2sim.ground.text import inert
+from cad2sim.ground.transforms import matrix_to_quat
+from cad2sim.ground.units import Units
 from cad2sim.mechanism import Mechanism
 from cad2sim.model.model import Coupling, Joint, Model
 from cad2sim.model.naming import JointFrameName, parse_frame_name
-from cad2sim.text import inert
-from cad2sim.transforms import matrix_to_quat
-from cad2sim.units import Units
 from cad2sim.validation.plausibility import inertial_warnings
 
 

@@ -12,12 +12,12 @@ from rich.progress import Progress
 
 from cad2sim.cli.app import ForceOption, ModelArg, TrustOption, _run, app, err, load_model, out
 from cad2sim.cli.app import table as new_table
-from cad2sim.errors import InputError
+from cad2sim.ground.errors import InputError
+from cad2sim.ground.text import inert, shown
 from cad2sim.io.path_csv import read_path
 from cad2sim.kinematics.dynamics import Payload
 from cad2sim.loads import CHUNK, FORCE_UNIT, Loads, actuator_loads, conditions, write_loads
 from cad2sim.mechanism import Mechanism
-from cad2sim.text import inert, shown
 
 PathOption = Annotated[
     Path,

@@ -27,7 +27,7 @@ from cad2sim.cli.app import (
 from cad2sim.cli.loads import GravityOption, PayloadOption, RateOption, path_loads
 from cad2sim.export import FORMATS, parse_formats
 from cad2sim.export import export as export_model
-from cad2sim.text import inert
+from cad2sim.ground.text import inert
 from cad2sim.verify import verify as verify_formats
 
 OutputFolder = Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")]
@@ -222,7 +222,7 @@ def view(
     """Show the mechanism in the browser: a slider per coordinate, loops solved live."""
     import webbrowser
 
-    from cad2sim.errors import ModelError
+    from cad2sim.ground.errors import ModelError
     from cad2sim.io.path_csv import read_path
     from cad2sim.mechanism import Mechanism
     from cad2sim.validation import load_model as read_model

@@ -12,7 +12,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from cad2sim.cli.app import ForceOption, ModelArg, TrustOption, _run, app, err, load_model, out
-from cad2sim.text import inert
+from cad2sim.ground.text import inert
 
 
 @app.command()

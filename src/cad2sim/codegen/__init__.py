@@ -34,13 +34,13 @@ import numpy as np
 from cad2sim.codegen.c_dynamics import dynamics_declarations, dynamics_supported
 from cad2sim.codegen.c_newton import NumericLoop, numeric_loop, why_not_numeric
 from cad2sim.codegen.c_source import derivative_width, source
-from cad2sim.errors import ExportError
+from cad2sim.ground.errors import ExportError
+from cad2sim.ground.staging import check_output, install, staged
 from cad2sim.kinematics.loops.closed_form import CLOSED_FORMS
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.model.graph import BASE
-from cad2sim.staging import check_output, install, staged
 from cad2sim.version import __version__
 
 if TYPE_CHECKING:

@@ -27,9 +27,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cad2sim.codegen.c_writer import Writer, number
+from cad2sim.ground.transforms import Array, invert
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.numeric import CONVERGED, JUMP, MULTI_STEP, AutoSolver
-from cad2sim.transforms import Array, invert
 
 if TYPE_CHECKING:
     from cad2sim.kinematics.model_kinematics import Kinematics

@@ -16,10 +16,10 @@ from cad2sim.codegen.c_dynamics import dynamics_source, dynamics_supported
 from cad2sim.codegen.c_newton import NumericLoop, cut_frames, newton_source
 from cad2sim.codegen.c_walks import SCALAR, walks
 from cad2sim.codegen.c_writer import Writer, number
+from cad2sim.ground.transforms import invert
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.tree import tree_steps
 from cad2sim.model.graph import BASE, body_pose
-from cad2sim.transforms import invert
 from cad2sim.version import __version__
 
 if TYPE_CHECKING:

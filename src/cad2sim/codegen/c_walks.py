@@ -24,12 +24,12 @@ import numpy as np
 
 from cad2sim.codegen.c_newton import NumericLoop
 from cad2sim.codegen.c_writer import number
+from cad2sim.ground.transforms import invert
 from cad2sim.kinematics.loops.symbolic import Expr
 from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.kinematics.tree import Step, tree_steps
 from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.joints import ROTATION_PLANE
-from cad2sim.transforms import invert
 
 Cell = float | str  # a number known while generating, or the name of a REAL value
 NAME = re.compile(r"\bc\d+\b")  # a value's name

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError
-from cad2sim.text import inert
-from cad2sim.user_cache import owned_file
+from cad2sim.ground.errors import Cad2SimError
+from cad2sim.ground.text import inert
+from cad2sim.ground.user_cache import owned_file
 
 FLAGS = ("-std=c99", "-O2", "-fno-math-errno", "-fPIC", "-shared")  # errno is never read:
 # without it, every sin, atan2 and sqrt is a call the compiler may neither merge nor inline

@@ -41,11 +41,11 @@ from cad2sim.codegen.c_source import source
 from cad2sim.codegen.c_walks import lanes_source
 from cad2sim.codegen.c_writer import number
 from cad2sim.codegen.compiler import KernelUnavailableError, build_library, intact, signature
-from cad2sim.errors import ExportError
+from cad2sim.ground.errors import ExportError
+from cad2sim.ground.transforms import Array
+from cad2sim.ground.user_cache import UntrustedFolderError, private_folder
 from cad2sim.kinematics.backend import Q as Coordinates
 from cad2sim.kinematics.loops.registry import BUILTIN
-from cad2sim.transforms import Array
-from cad2sim.user_cache import UntrustedFolderError, private_folder
 from cad2sim.version import __version__
 
 if TYPE_CHECKING:

@@ -15,14 +15,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from cad2sim.errors import ExportError
 from cad2sim.export.mjcf import write_mjcf
 from cad2sim.export.notes import Notes
 from cad2sim.export.openrave import write_openrave
 from cad2sim.export.plan import ExportPlan, build_plan
 from cad2sim.export.sdf import write_sdf
 from cad2sim.export.urdf import write_urdf
-from cad2sim.staging import check_output, install, staged
+from cad2sim.ground.errors import ExportError
+from cad2sim.ground.staging import check_output, install, staged
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism
@@ -87,7 +87,7 @@ def export(
     mech: Mechanism, formats: str | Iterable[str], folder: str | Path, force: bool = False
 ) -> ExportResult:
     """Write ``mech`` as ``formats`` (``"all"``, ``"urdf"``, ``"urdf,mjcf"`` or a list) into
-    ``folder``, whole or not at all (:mod:`cad2sim.staging`): a re-export replaces the
+    ``folder``, whole or not at all (:mod:`cad2sim.ground.staging`): a re-export replaces the
     files of the previous one; files cad2sim did not write are replaced only with ``force``.
 
     Raises:

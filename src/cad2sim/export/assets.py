@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from cad2sim.export.structure import Body
+from cad2sim.ground.transforms import Array
 from cad2sim.model.model import Model
-from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
     import trimesh

@@ -16,11 +16,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.errors import InexpressibleError
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
-from cad2sim.transforms import Array, matrix_to_quat
+from cad2sim.ground.errors import InexpressibleError
+from cad2sim.ground.transforms import Array, matrix_to_quat
 
 if TYPE_CHECKING:
     from cad2sim.export.plan import ExportPlan

@@ -25,7 +25,7 @@ from cad2sim.export.assets import LinkInertial, placeholder
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, engine_joint_names
 from cad2sim.export.xml import element, number, numbers, write
-from cad2sim.transforms import Array
+from cad2sim.ground.transforms import Array
 
 if TYPE_CHECKING:
     from cad2sim.export.plan import ExportPlan

@@ -22,7 +22,7 @@ from cad2sim.export.assets import LinkInertial
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import UNLIMITED_SLIDE
 from cad2sim.export.xml import element, number, numbers, write
-from cad2sim.transforms import Array, invert, rpy
+from cad2sim.ground.transforms import Array, invert, rpy
 
 if TYPE_CHECKING:
     from cad2sim.export.plan import ExportPlan

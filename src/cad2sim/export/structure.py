@@ -23,10 +23,10 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from cad2sim.export.names import ExportNames, export_names
+from cad2sim.ground.transforms import Array, identity, invert
 from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.model import Joint, Model
 from cad2sim.model.naming import InterestFrameName, JointKey, parse_frame_name
-from cad2sim.transforms import Array, identity, invert
 
 if TYPE_CHECKING:
     from cad2sim.mechanism import Mechanism

@@ -21,7 +21,7 @@ from cad2sim.export.loops_sidecar import write_sidecar
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import UNLIMITED_SLIDE, EngineJoint, Structure
 from cad2sim.export.xml import element, number, numbers, write
-from cad2sim.transforms import Array, rpy
+from cad2sim.ground.transforms import Array, rpy
 
 if TYPE_CHECKING:
     from cad2sim.export.plan import ExportPlan

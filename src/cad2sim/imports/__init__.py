@@ -1,7 +1,7 @@
 """Imports: every format a model folder is drafted from, in one table (:data:`IMPORTERS`).
 
 Each importer is a reader and a planner: the reader (in ``io/``) reads the file once, through
-:mod:`cad2sim.io.files`, into a record; the planner turns the record into a :class:`Draft`
+:mod:`cad2sim.ground.files`, into a record; the planner turns the record into a :class:`Draft`
 (data) — one planner for every robot description (:mod:`cad2sim.imports.robot`), one per kind
 of CAD assembly.  :func:`import_` is the one route after that: the draft is written whole
 (:func:`~cad2sim.imports.draft.write_draft`, validated once) or built in memory, and returned as
@@ -16,10 +16,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cad2sim.errors import InputError
+from cad2sim.ground.errors import InputError
+from cad2sim.ground.text import shown_name
 from cad2sim.imports.draft import Draft, write_draft
 from cad2sim.mechanism import Mechanism
-from cad2sim.text import shown_name
 from cad2sim.validation import build_model
 
 

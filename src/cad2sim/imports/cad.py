@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from cad2sim.ground.transforms import Array
 from cad2sim.imports.draft import Draft, Entry, MeshMaker
-from cad2sim.io.occ import ocp_available
-from cad2sim.transforms import Array
+from cad2sim.io.cad.occ import ocp_available
 
 CAD_UNITS = {"length": "mm", "angle": "deg", "mass": "kg"}
 

@@ -4,7 +4,7 @@ as a mapping (:meth:`Draft.spec`) and rendered as YAML with comments only when i
 (:meth:`Draft.text`); :func:`write_draft` writes it whole or not at all and validates it once.
 
 Every value in the YAML comes from the YAML emitter and names from a file appear in comments
-only through :func:`cad2sim.text.inert`, so no label can add YAML of its own.
+only through :func:`cad2sim.ground.text.inert`, so no label can add YAML of its own.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
-from cad2sim.errors import Cad2SimError, ModelError
+from cad2sim.ground.errors import Cad2SimError, ModelError
+from cad2sim.ground.staging import install, staged
+from cad2sim.ground.text import inert
+from cad2sim.ground.transforms import Array, matrix_to_quat
 from cad2sim.model.model import Model
-from cad2sim.staging import install, staged
-from cad2sim.text import inert
-from cad2sim.transforms import Array, matrix_to_quat
 from cad2sim.validation import load_model
 
 if TYPE_CHECKING:

@@ -1,11 +1,11 @@
 """``cad2sim import-freecad``: an Assembly4 assembly as a draft model folder (a FreeCAD 1.0
-built-in Assembly goes to :mod:`cad2sim.drafts.freecad_builtin`).
+built-in Assembly goes to :mod:`cad2sim.imports.freecad_builtin`).
 
 Every App::Link becomes a link, numbered breadth-first from the assembly (link 1) along the
 attachments, so the numbering is T-compatible.  An attachment (the child's ``AttachedBy`` LCS on
 the parent's ``AttachedTo`` LCS) is exactly a two-frame joint pair: ``F_i_j_i`` is the parent's
 LCS, ``F_i_j_j`` the child's.  Every other LCS becomes a frame of interest.  Each joint's type is
-read, proposed or guessed (:mod:`cad2sim.io.freecad_attachments`) and the draft says which; meshes
+read, proposed or guessed (:mod:`cad2sim.io.freecad.attachments`) and the draft says which; meshes
 are tessellated from the stored BRep shapes when OpenCASCADE (the ``cad2sim[cad]`` extra) is
 installed.  The draft is data (:mod:`cad2sim.imports.draft`), written as every import's is.
 """
@@ -19,17 +19,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array, from_rt
 from cad2sim.imports.cad import CAD_UNITS, cad_meshes
 from cad2sim.imports.draft import Draft, Entry, MeshMaker
 from cad2sim.imports.freecad_builtin import plan_builtin
 from cad2sim.imports.freecad_parts import plan_parts
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
-from cad2sim.io.freecad import PARENT_ASSEMBLY
-from cad2sim.io.freecad_assembly import ASSEMBLY_TYPE
-from cad2sim.io.freecad_attachments import motion, read_attachments
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import link_shapes, loose_solids, shapes_mesh
-from cad2sim.transforms import Array, from_rt
+from cad2sim.io.freecad.assembly import ASSEMBLY_TYPE
+from cad2sim.io.freecad.attachments import motion, read_attachments
+from cad2sim.io.freecad.document import PARENT_ASSEMBLY
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import link_shapes, loose_solids, shapes_mesh
 
 if TYPE_CHECKING:
     import trimesh

@@ -1,5 +1,5 @@
 """``cad2sim import-freecad`` on a FreeCAD 1.0 built-in Assembly: the mechanism
-:mod:`cad2sim.io.freecad_kinematics` reads from it, written as a draft model folder (spec with
+:mod:`cad2sim.io.freecad.kinematics` reads from it, written as a draft model folder (spec with
 what was read and proposed in comments, frames.csv, a mesh per link)."""
 
 from __future__ import annotations
@@ -7,15 +7,15 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from cad2sim.errors import ModelError
+from cad2sim.ground.errors import ModelError
 from cad2sim.imports.cad import CAD_UNITS, cad_meshes
 from cad2sim.imports.draft import Draft, Entry, MeshMaker
 from cad2sim.imports.loop_inputs import propose_inputs
 from cad2sim.io.cad_names import identifier
-from cad2sim.io.freecad_assembly import COUPLINGS, JOINT_TYPE
-from cad2sim.io.freecad_kinematics import CadKinematics, read_kinematics
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import component_mesh
+from cad2sim.io.freecad.assembly import COUPLINGS, JOINT_TYPE
+from cad2sim.io.freecad.kinematics import CadKinematics, read_kinematics
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import component_mesh
 from cad2sim.kinematics.loops.mobility import Choice
 
 

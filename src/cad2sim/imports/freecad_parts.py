@@ -9,14 +9,14 @@ from __future__ import annotations
 from collections import Counter
 from functools import partial
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import inert
 from cad2sim.imports.cad import fixed_draft
 from cad2sim.imports.draft import Draft
 from cad2sim.io.cad_names import identifier, unique
-from cad2sim.io.freecad import FcDocument
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import KINDS, component_mesh
-from cad2sim.text import inert
+from cad2sim.io.freecad.document import FcDocument
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import KINDS, component_mesh
 
 PART_TYPES = ("Part::Feature", "Part::FeaturePython", "PartDesign::Body", "App::Part")
 

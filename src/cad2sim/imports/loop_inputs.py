@@ -12,10 +12,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.mobility import Choice, choose_inputs
 from cad2sim.model.joints import JOINT_TYPES
-from cad2sim.transforms import Array
 from cad2sim.validation import build_model
 
 

@@ -20,14 +20,14 @@ from collections import deque
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown_name
+from cad2sim.ground.transforms import Array, from_rt, z_onto
 from cad2sim.imports.draft import Draft, Entry, MeshMaker, dynamics_entry
 from cad2sim.imports.loop_inputs import propose_inputs
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
 from cad2sim.io.dynamics import inertia_problem
 from cad2sim.io.robots.record import RobotJoint, RobotRecord
-from cad2sim.text import shown_name
-from cad2sim.transforms import Array, from_rt, z_onto
 
 MASSLESS = 1e-9  # kg: below this a link carries no mass (a frame's link)
 POINT_RADIUS = 1e-6  # m: the ball a point mass is given the inertia of

@@ -15,15 +15,15 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import inert
+from cad2sim.ground.transforms import Array
 from cad2sim.imports.cad import fixed_draft
 from cad2sim.imports.draft import Draft
+from cad2sim.io.cad.occ import ocp_available
+from cad2sim.io.cad.step import StepPart, named_placements, read_step
 from cad2sim.io.cad_names import frame_suffix, identifier, unique
-from cad2sim.io.freecad_shapes import shapes_mesh
-from cad2sim.io.occ import ocp_available
-from cad2sim.io.step import StepPart, named_placements, read_step
-from cad2sim.text import inert
-from cad2sim.transforms import Array
+from cad2sim.io.freecad.shapes import shapes_mesh
 
 INSTALL = "pip install 'cad2sim[cad]'"
 

@@ -9,13 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import Problem
-from cad2sim.io.spec_yaml import read_yaml
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array
+from cad2sim.ground.units import Units
+from cad2sim.io.spec.yaml_file import read_yaml
 from cad2sim.io.values import Reporter
 from cad2sim.model.model import Inertial, Link, frozen
-from cad2sim.text import shown
-from cad2sim.transforms import Array
-from cad2sim.units import Units
 
 FIELDS = ("mass", "com", "inertia")
 

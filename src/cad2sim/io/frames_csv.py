@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import Problem
-from cad2sim.io import files
-from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array, nearest_rotation, quat_to_matrix
-from cad2sim.units import Units
+from cad2sim.ground import files
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown, shown_name
+from cad2sim.ground.transforms import Array, nearest_rotation, quat_to_matrix
+from cad2sim.ground.units import Units
 
 POSITION = ["x", "y", "z"]
 QUATERNION = ["qw", "qx", "qy", "qz"]

@@ -10,11 +10,12 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
-from cad2sim.errors import Problem
-from cad2sim.io import files, shape_cache
+from cad2sim.ground import files
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.transforms import Array
+from cad2sim.io.cad import shape_cache
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, Link, frozen
-from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
     import trimesh

@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import InputError
-from cad2sim.io import files
+from cad2sim.ground import files
+from cad2sim.ground.errors import InputError
+from cad2sim.ground.text import inert, shown_name
+from cad2sim.ground.transforms import Array
+from cad2sim.ground.units import KINDS
 from cad2sim.model.model import Model
-from cad2sim.text import inert, shown_name
-from cad2sim.transforms import Array
-from cad2sim.units import KINDS
 
 TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 SUFFIXES = {"_dot": 1, "_ddot": 2}  # column name suffix -> order of the time derivative

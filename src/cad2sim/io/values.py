@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from cad2sim.errors import Problem
-from cad2sim.text import shown
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown
 
 
 class Reporter:

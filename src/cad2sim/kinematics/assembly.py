@@ -13,12 +13,12 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-from cad2sim.errors import AssemblyError
+from cad2sim.ground.errors import AssemblyError
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.loops.registry import BUILTIN, make_solver, solver_name
 from cad2sim.model.model import Model
-from cad2sim.transforms import Array
 
 OnFailure = Literal["raise", "nan"]
 ON_FAILURE = get_args(OnFailure)

@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 from numpy.typing import NDArray
 
-from cad2sim.transforms import Array
+from cad2sim.ground.transforms import Array
 
 OUTSIDE, FAILED = 1, 2
 

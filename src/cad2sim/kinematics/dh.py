@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array, invert
 from cad2sim.model.graph import BASE, children
 from cad2sim.model.model import Model
-from cad2sim.transforms import Array, invert
 
 
 @dataclass(frozen=True)

@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array, invert
 from cad2sim.kinematics.jacobian import dependence, dependence_bias
 from cad2sim.kinematics.model_kinematics import Kinematics
 from cad2sim.kinematics.spatial import force_cross, motion_cross, skew
 from cad2sim.kinematics.tree import chains, tree_steps, walk
 from cad2sim.model.graph import BASE, body_pose
-from cad2sim.transforms import Array, invert
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2 along the model's z unless given
 Payload = tuple[float, str] | None  # (kg, frame of interest): a point mass at the frame

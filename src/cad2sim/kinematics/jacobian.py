@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.assembly import Assembly
 from cad2sim.kinematics.tree import TreeKinematics
-from cad2sim.transforms import Array
 
 
 def frame_jacobian(tree: TreeKinematics, assembly: Assembly, full: Array, frame: str) -> Array:

@@ -13,13 +13,13 @@ from functools import cached_property
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.assembly import Assembly, OnFailure
 from cad2sim.kinematics.jacobian import frame_jacobian
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.tree import TreeKinematics
 from cad2sim.model.model import Model
-from cad2sim.transforms import Array
 
 
 class Kinematics:

@@ -19,13 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cad2sim.errors import InputError
+from cad2sim.ground.errors import InputError
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array, identity, invert
 from cad2sim.model.graph import BASE, body_pose
 from cad2sim.model.joints import Motion, apply_motions, apply_motions_recording
 from cad2sim.model.model import Model, frozen
 from cad2sim.model.naming import JointKey
-from cad2sim.text import shown
-from cad2sim.transforms import Array, identity, invert
 
 
 @dataclass(frozen=True)

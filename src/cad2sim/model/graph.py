@@ -12,9 +12,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
 from cad2sim.model.model import Model
 from cad2sim.model.naming import JointKey
-from cad2sim.transforms import Array
 
 BASE = 1  # the base link's number: T-compatible numbering starts there
 

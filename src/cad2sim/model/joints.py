@@ -14,7 +14,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from cad2sim.transforms import Array, identity
+from cad2sim.ground.transforms import Array, identity
 
 X, Y, Z = 0, 1, 2
 

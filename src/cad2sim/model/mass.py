@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cad2sim.transforms import Array
+from cad2sim.ground.transforms import Array
 
 
 def combine(

@@ -17,10 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
+from cad2sim.ground.units import Units
 from cad2sim.model.joints import JOINT_TYPES, JointType, JointTypeName, Motion, Quantity
 from cad2sim.model.naming import JointKey, joint_frame, joint_label, variable_name
-from cad2sim.transforms import Array
-from cad2sim.units import Units
 
 
 def frozen(array: Array) -> Array:

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array, angle_between, invert
 from cad2sim.model.naming import JointKey
-from cad2sim.transforms import Array, angle_between, invert
 
 
 @dataclass(frozen=True)

@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cad2sim.errors import InputError
+from cad2sim.ground.errors import InputError
+from cad2sim.ground.transforms import Array
 from cad2sim.mechanism import Mechanism
-from cad2sim.transforms import Array
 
 Values = NDArray[Any]  # integer and bit-set arrays as well as floats
 OFFSET = 1 << 20  # voxel indices in ±2^20 pack into 21 bits each of one int64

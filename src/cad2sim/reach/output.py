@@ -18,10 +18,10 @@ matplotlib.use("Agg")  # files only, no screen needed
 import matplotlib.pyplot as plt
 import numpy as np
 
+from cad2sim.ground.staging import check_output, install, staged
+from cad2sim.ground.transforms import Array
+from cad2sim.ground.units import Units
 from cad2sim.reach.result import Workspace
-from cad2sim.staging import check_output, install, staged
-from cad2sim.transforms import Array
-from cad2sim.units import Units
 
 MAX_POINTS = 30_000  # voxels drawn in the 3-D picture: every k-th beyond this
 PAGE_POINTS = 40_000  # voxels on the interactive page

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
 from cad2sim.reach.maps import Partial, Settings, Values, cells_of
-from cad2sim.transforms import Array
 
 
 @dataclass

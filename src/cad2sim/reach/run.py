@@ -13,7 +13,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from cad2sim.codegen.kernel import CORES
-from cad2sim.errors import Cad2SimError, InputError
+from cad2sim.ground.errors import Cad2SimError, InputError
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.reach.maps import (
     Partial,

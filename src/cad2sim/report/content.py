@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cad2sim.display import DEVIATION, zero_angle, zero_length
+from cad2sim.ground.transforms import rpy
 from cad2sim.kinematics.dh import DHTable, dh_table, serial_chain
 from cad2sim.loads import Loads, conditions
 from cad2sim.mechanism import Mechanism
 from cad2sim.model.graph import BASE, tree_path
 from cad2sim.report.tex import UNITS, escape, identifier, num, pose_matrix, quantity, unit
-from cad2sim.transforms import rpy
 
 
 @dataclass

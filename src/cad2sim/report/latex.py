@@ -12,13 +12,13 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
-from cad2sim.errors import Cad2SimError
+from cad2sim.ground.errors import Cad2SimError
+from cad2sim.ground.staging import check_output, install, staged
 from cad2sim.loads import Loads, loads_figure
 from cad2sim.mechanism import Mechanism
 from cad2sim.render import configuration_text, picture
 from cad2sim.report.content import build_content, loads_content
 from cad2sim.report.tex import UNITS, escape, num
-from cad2sim.staging import check_output, install, staged
 from cad2sim.version import __version__
 
 TEMPLATES = Path(__file__).parent / "templates"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from cad2sim.display import DIGITS, value_text
-from cad2sim.transforms import Array
+from cad2sim.ground.transforms import Array
 
 _SPECIAL = {
     "\\": r"\textbackslash{}",

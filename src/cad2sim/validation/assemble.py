@@ -12,16 +12,16 @@ from typing import Any
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io import files
-from cad2sim.io.cad_source import cad_inertials, read_cad
+from cad2sim.ground import files
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.io.cad.source import cad_inertials, read_cad
 from cad2sim.io.dynamics import parse_dynamics, read_dynamics
 from cad2sim.io.frames_csv import FrameRow, read_frames
-from cad2sim.io.freecad_live import FROM_CAD, live_spec
+from cad2sim.io.freecad.live import FROM_CAD, live_spec
 from cad2sim.io.meshes import OpenMeshError, find_meshes, mesh_inertial
-from cad2sim.io.spec import Spec, parse_spec
-from cad2sim.io.spec_python import read_python_spec
-from cad2sim.io.spec_yaml import read_yaml
+from cad2sim.io.spec.parse import Spec, parse_spec
+from cad2sim.io.spec.python import read_python_spec
+from cad2sim.io.spec.yaml_file import read_yaml
 from cad2sim.model.model import Coupling, Inertial, Model, Substructure
 from cad2sim.model.naming import InterestFrameName, parse_frame_name
 from cad2sim.validation.checks import (

@@ -10,9 +10,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cad2sim.errors import Problem
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown_name
+from cad2sim.ground.units import Units
 from cad2sim.io.frames_csv import FrameRow
-from cad2sim.io.spec import Spec
+from cad2sim.io.spec.parse import Spec
 from cad2sim.model.graph import tree_path
 from cad2sim.model.model import Coupling, Frame, Joint, Substructure, Tolerances, frozen
 from cad2sim.model.naming import (
@@ -23,8 +25,6 @@ from cad2sim.model.naming import (
     parse_frame_name,
 )
 from cad2sim.model.placement import pair_deviation
-from cad2sim.text import shown_name
-from cad2sim.units import Units
 
 MAX_EXTENT = 1e6  # m from the CAD origin: a frame farther away is a unit error, not a mechanism
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from cad2sim.errors import Problem
+from cad2sim.ground.errors import Problem
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSetupError
 from cad2sim.kinematics.loops.registry import make_solver, solver_class

@@ -16,14 +16,14 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError, InexpressibleError
 from cad2sim.export import FORMATS, parse_formats, write_format
 from cad2sim.export.plan import ExportPlan, build_plan
 from cad2sim.export.structure import Structure
+from cad2sim.ground.errors import Cad2SimError, InexpressibleError
+from cad2sim.ground.staging import staged
+from cad2sim.ground.transforms import Array, rotation_angle
 from cad2sim.kinematics.dynamics import Dynamics
 from cad2sim.model.graph import entering_frame
-from cad2sim.staging import staged
-from cad2sim.transforms import Array, rotation_angle
 from cad2sim.verify.engines import ENGINES, Engine, EnginePoses, States
 
 if TYPE_CHECKING:

@@ -18,9 +18,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError
 from cad2sim.export.structure import Structure
-from cad2sim.transforms import Array, from_rt
+from cad2sim.ground.errors import Cad2SimError
+from cad2sim.ground.transforms import Array, from_rt
 
 
 class Engine(Protocol):

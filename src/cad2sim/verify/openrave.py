@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimError
-from cad2sim.transforms import Array, from_rt, invert
+from cad2sim.ground.errors import Cad2SimError
+from cad2sim.ground.transforms import Array, from_rt, invert
 
 BODY_TAGS = {"translation", "rotationmat", "quat", "geom", "mass", "offsetfrom"}
 JOINT_TAGS = {"body", "offsetfrom", "axis", "anchor", "limits", "limitsrad", "maxvel", "maxtorque"}

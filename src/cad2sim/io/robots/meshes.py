@@ -10,9 +10,9 @@ from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from cad2sim.io import files
-from cad2sim.text import inert, shown_name
-from cad2sim.transforms import Array
+from cad2sim.ground import files
+from cad2sim.ground.text import inert, shown_name
+from cad2sim.ground.transforms import Array
 
 if TYPE_CHECKING:
     import trimesh

@@ -22,11 +22,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown_name
+from cad2sim.ground.transforms import from_rt
 from cad2sim.io.robots.record import RobotFrame, RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
-from cad2sim.text import shown_name
-from cad2sim.transforms import from_rt
 
 if TYPE_CHECKING:
     import mujoco

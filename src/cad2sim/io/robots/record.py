@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from cad2sim.transforms import Array
+from cad2sim.ground.transforms import Array
 
 if TYPE_CHECKING:
     import trimesh

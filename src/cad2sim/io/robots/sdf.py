@@ -15,12 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import inert
+from cad2sim.ground.transforms import Array
 from cad2sim.io.cad_names import identifier
 from cad2sim.io.robots.record import RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
-from cad2sim.text import inert
-from cad2sim.transforms import Array
 
 if TYPE_CHECKING:
     from pydrake.multibody.plant import MultibodyPlant

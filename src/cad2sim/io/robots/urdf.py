@@ -2,7 +2,7 @@
 and what a model folder cannot hold, as plain records in SI, and as the neutral robot record
 (:func:`urdf_record`) every robot import is planned from.
 
-The file comes from strangers: it is read through :mod:`cad2sim.io.files` (a regular file of a
+The file comes from strangers: it is read through :mod:`cad2sim.ground.files` (a regular file of a
 bounded size), a document type declaration is refused before parsing (URDF needs none; entity
 expansion is how an XML bomb works), and every problem is reported at once, located by element
 and name.  A ``.xacro`` file is macro source, not a robot: the message says how to expand it.
@@ -20,12 +20,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io import files
+from cad2sim.ground import files
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown, shown_name
+from cad2sim.ground.transforms import Array, from_rpy
 from cad2sim.io.robots.meshes import label, mesh_shape, primitive, refusal
 from cad2sim.io.robots.record import RobotJoint, RobotLink, RobotRecord
-from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array, from_rpy
 
 if TYPE_CHECKING:
     import trimesh

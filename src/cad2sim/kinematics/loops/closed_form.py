@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.loops import symbolic
 from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopView
 from cad2sim.kinematics.loops.symbolic import Expr, variable
 from cad2sim.model.model import Joint
-from cad2sim.transforms import Array
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import NDArray
 
+from cad2sim.ground.transforms import Array, invert
 from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopView
 from cad2sim.kinematics.spatial import motion_cross
 from cad2sim.kinematics.tree import chains, move, tree_steps, walk
@@ -31,7 +32,6 @@ from cad2sim.model.graph import body_pose, tree_path
 from cad2sim.model.joints import Motion
 from cad2sim.model.model import Joint, Model, Substructure, frozen
 from cad2sim.model.naming import JointKey
-from cad2sim.transforms import Array, invert
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.loops.closure import LoopClosure
-from cad2sim.transforms import Array
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.loops.closure import LoopClosure
-from cad2sim.transforms import Array
 
 CONVERGED = 1e-13  # weighted residual (rad, or m per loop length) taken as zero
 ANGLE_STEP = math.radians(0.5)  # continuation step of an angle input

@@ -28,9 +28,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
+from cad2sim.ground.transforms import Array
 from cad2sim.model.model import Joint, Tolerances
 from cad2sim.model.naming import JointKey
-from cad2sim.transforms import Array
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The spec's sections beyond links, joints and tree: closed-loop substructures, end-effectors, and
 the CAD file frames and shapes come from.  Each parser checks its section and reports problems
-like the rest of :mod:`cad2sim.io.spec`."""
+like the rest of :mod:`cad2sim.io.spec.parse`."""
 
 from __future__ import annotations
 
@@ -10,12 +10,12 @@ from pathlib import PurePosixPath
 
 import numpy as np
 
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array, axis_rotation, from_rpy, from_rt, z_onto
+from cad2sim.ground.units import Units
 from cad2sim.io.values import Reporter
 from cad2sim.model.model import EndEffector, Link, frozen
 from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, parse_joint_key
-from cad2sim.text import shown
-from cad2sim.transforms import Array, axis_rotation, from_rpy, from_rt, z_onto
-from cad2sim.units import Units
 
 SUBSTRUCTURE_FIELDS = ("name", "joints", "inputs", "idle", "solver")
 # A CAD frame's axis -> the rotation (about its own axes) that makes that axis the new z

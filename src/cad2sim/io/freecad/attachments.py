@@ -25,13 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import PARENT_ASSEMBLY, FcObject
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import link_shapes
-from cad2sim.io.occ import axes_through, ocp_available
-from cad2sim.text import shown
-from cad2sim.transforms import Array, z_onto
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array, z_onto
+from cad2sim.io.cad.occ import axes_through, ocp_available
+from cad2sim.io.freecad.document import PARENT_ASSEMBLY, FcObject
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import link_shapes
 
 DRIVE = re.compile(r"AttachmentOffset\.(Rotation\.Angle|Rotation\.Yaw|Base\.[xyz])")
 AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}

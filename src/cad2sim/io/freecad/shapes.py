@@ -13,8 +13,11 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import (
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.transforms import Array
+from cad2sim.io.cad.occ import moved, ocp_available, silenced, tessellate
+from cad2sim.io.cad.shape_cache import file_digest
+from cad2sim.io.freecad.document import (
     LINK_TYPE,
     MAX_SHAPE,
     FcDocument,
@@ -22,10 +25,7 @@ from cad2sim.io.freecad import (
     open_archive,
     read_member,
 )
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.occ import moved, ocp_available, silenced, tessellate
-from cad2sim.io.shape_cache import file_digest
-from cad2sim.transforms import Array
+from cad2sim.io.freecad.links import FcAssembly
 
 if TYPE_CHECKING:
     import trimesh

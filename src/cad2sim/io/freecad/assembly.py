@@ -21,16 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import (
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown, shown_name
+from cad2sim.ground.transforms import Array
+from cad2sim.io.freecad.document import (
     FcDocument,
     FcObject,
     boolean,
     read_placement,
 )
-from cad2sim.io.freecad_links import FcAssembly, MissingFileError
-from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array
+from cad2sim.io.freecad.links import FcAssembly, MissingFileError
 
 ASSEMBLY_TYPE = "Assembly::AssemblyObject"
 # JointType's enumeration (AssemblyObject.h), by index: FreeCAD casts the stored integer

@@ -5,7 +5,7 @@ Q0..Q3 = x, y, z, w) relative to the container whose ``Group`` lists them (Part,
 properties the readers use: an App::Link's target, Assembly4's attachment (also from the
 ``constr_<link>`` objects of Assembly4 before 0.7), expressions, attachment supports,
 visibility.  Poses here are 4x4 in mm, in the document's frame; links across documents are
-:mod:`cad2sim.io.freecad_links`.
+:mod:`cad2sim.io.freecad.links`.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io import files
-from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array, from_rt, quat_to_matrix
+from cad2sim.ground import files
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown, shown_name
+from cad2sim.ground.transforms import Array, from_rt, quat_to_matrix
 
 PARENT_ASSEMBLY = "Parent Assembly"
 LCS_TYPE = "PartDesign::CoordinateSystem"

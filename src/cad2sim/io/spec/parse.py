@@ -9,8 +9,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from cad2sim.errors import Problem
-from cad2sim.io.spec_sections import (
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown, shown_name
+from cad2sim.ground.units import DEFAULTS, KINDS, Units
+from cad2sim.io.spec.sections import (
     CadSource,
     CouplingSpec,
     SubstructureSpec,
@@ -23,8 +25,6 @@ from cad2sim.io.values import Reporter
 from cad2sim.model.joints import JOINT_TYPES
 from cad2sim.model.model import EndEffector, Joint, Link, Tolerances
 from cad2sim.model.naming import IDENTIFIER, NAME_RULE, JointKey, joint_label, parse_joint_key
-from cad2sim.text import shown, shown_name
-from cad2sim.units import DEFAULTS, KINDS, Units
 
 SPEC_FIELDS = (
     "name",

@@ -13,10 +13,10 @@ import traceback
 from pathlib import Path
 from typing import Any, ClassVar
 
-from cad2sim.errors import Problem
-from cad2sim.io import files
-from cad2sim.io.spec import SPEC_FIELDS
-from cad2sim.text import shown_name
+from cad2sim.ground import files
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown_name
+from cad2sim.io.spec.parse import SPEC_FIELDS
 
 
 class MechanismSpec:

@@ -8,10 +8,10 @@ proposed by the draft, :mod:`cad2sim.imports.loop_inputs`). ``F_i_j_i`` is the J
 ``F_i_j_j`` the JCS on link j, turned 180° about x where its z axis points the other way
 (FreeCAD allows both) and, for slides, moved along z onto ``F_i_j_i``'s origin, so that the
 saved pose is the zero configuration. Gears, belts, racks and screws between two parts' joints
-become couplings (:mod:`cad2sim.io.freecad_couplings`); two joints between the same parts become
-the one joint both allow (:mod:`cad2sim.io.joint_intersection`). ``import-freecad`` writes this
-as a draft model folder; ``cad: {file: ..., joints: from-cad}`` reads it at every load
-(:mod:`cad2sim.io.freecad_live`). Lengths in mm, angles in deg, as FreeCAD stores them.
+become couplings (:mod:`cad2sim.io.freecad.couplings`); two joints between the same parts become
+the one joint both allow (:mod:`cad2sim.io.freecad.joint_intersection`). ``import-freecad``
+writes this as a draft model folder; ``cad: {file: ..., joints: from-cad}`` reads it at every load
+(:mod:`cad2sim.io.freecad.live`). Lengths in mm, angles in deg, as FreeCAD stores them.
 """
 
 from __future__ import annotations
@@ -25,9 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.transforms import Array
 from cad2sim.io.cad_names import identifier, unique
-from cad2sim.io.freecad_assembly import (
+from cad2sim.io.freecad.assembly import (
     COUPLINGS,
     JOINT_TYPE,
     Connector,
@@ -35,10 +36,9 @@ from cad2sim.io.freecad_assembly import (
     FcJoint,
     Pair,
 )
-from cad2sim.io.freecad_couplings import couplings_of
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.joint_intersection import common
-from cad2sim.transforms import Array
+from cad2sim.io.freecad.couplings import couplings_of
+from cad2sim.io.freecad.joint_intersection import common
+from cad2sim.io.freecad.links import FcAssembly
 
 FLIP = np.diag([1.0, -1.0, -1.0, 1.0])  # 180° about x: z (and y) reversed
 DEFAULT_POSITION, DEFAULT_ANGLE = 0.01, 0.01  # mm, deg: the spec's default tolerances

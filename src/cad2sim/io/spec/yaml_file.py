@@ -17,9 +17,9 @@ from typing import Any
 
 import yaml
 
-from cad2sim.errors import Problem
-from cad2sim.io import files
-from cad2sim.text import shown
+from cad2sim.ground import files
+from cad2sim.ground.errors import Problem
+from cad2sim.ground.text import shown
 
 MAX_DIGITS = 400  # of an integer: far beyond any float, far below Python's int() limit
 MAX_VALUES = 100_000  # values a YAML input may expand to: a spec has hundreds, an alias bomb 1e9

@@ -4,7 +4,7 @@ A frame path ending in an element names a vertex, edge or face of a stored shape
 FreeCAD numbers them: ``<link>#<object>#Edge12`` (``<link>#Edge12`` when the part has one solid,
 ``Parent Assembly#Sketch#Vertex3`` for a master sketch).  A circular edge gives its centre and
 axis, the most natural way to name a pin in CAD; a cylindrical face gives its axis only (the
-origin slides along it to its partner's, see :func:`cad2sim.io.cad_source.read_cad`); a vertex
+origin slides along it to its partner's, see :func:`cad2sim.io.cad.source.read_cad`); a vertex
 (of a sketch, a datum point, a solid) gives a point with the axes of the object holding it, so
 a pin in a planar sketch is about the sketch's normal.  Needs OpenCASCADE (``cad2sim[cad]``);
 results are kept in the shape cache, so a second load does not read the shapes again.
@@ -17,14 +17,14 @@ from functools import partial
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io import shape_cache
-from cad2sim.io.freecad import FcDocument
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import read_brep
-from cad2sim.io.occ import element_geometry, ocp_available, sub_shape
-from cad2sim.text import shown
-from cad2sim.transforms import Array, from_rt, invert
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array, from_rt, invert
+from cad2sim.io.cad import shape_cache
+from cad2sim.io.cad.occ import element_geometry, ocp_available, sub_shape
+from cad2sim.io.freecad.document import FcDocument
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import read_brep
 
 ELEMENT = re.compile(r"(Vertex|Edge|Face)([1-9][0-9]{0,6})")
 INSTALL = "pip install 'cad2sim[cad]'"

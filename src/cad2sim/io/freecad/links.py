@@ -16,16 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import ModelError, Problem
-from cad2sim.io.freecad import (
+from cad2sim.ground.errors import ModelError, Problem
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array, invert
+from cad2sim.io.freecad.document import (
     LINK_TYPE,
     PARENT_ASSEMBLY,
     FcDocument,
     FcObject,
     read_document,
 )
-from cad2sim.text import shown
-from cad2sim.transforms import Array, invert
 
 MAX_DOCUMENTS = 2000  # documents one assembly may bring in (real ones: tens)
 

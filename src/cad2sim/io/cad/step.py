@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimWarning, ModelError, Problem
-from cad2sim.io import files
-from cad2sim.io.occ import interruptible, moved, silenced
-from cad2sim.text import shown, shown_name
-from cad2sim.transforms import Array
+from cad2sim.ground import files
+from cad2sim.ground.errors import Cad2SimWarning, ModelError, Problem
+from cad2sim.ground.text import shown, shown_name
+from cad2sim.ground.transforms import Array
+from cad2sim.io.cad.occ import interruptible, moved, silenced
 
 MAX_INSTANCES = 20_000  # part instances of one file: minutes of OpenCASCADE's work beyond
 _ENTITY = re.compile(r"#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*?)\)\s*;", re.S)

@@ -1,5 +1,5 @@
 """``cad: {file: robot.FCStd, joints: from-cad}``: a FreeCAD Assembly's mechanism (read by
-:mod:`cad2sim.io.freecad_kinematics`) merged into the spec at every load, the spec winning field
+:mod:`cad2sim.io.freecad.kinematics`) merged into the spec at every load, the spec winning field
 by field, converted into the spec's units (the CAD's mm and deg where it names none)."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from collections.abc import Mapping
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from cad2sim.errors import Cad2SimWarning, ModelError, Problem
+from cad2sim.ground.errors import Cad2SimWarning, ModelError, Problem
+from cad2sim.ground.transforms import Array
+from cad2sim.ground.units import Units
 from cad2sim.io.frames_csv import FrameRow
-from cad2sim.io.freecad_kinematics import CadKinematics, read_kinematics
-from cad2sim.transforms import Array
-from cad2sim.units import Units
+from cad2sim.io.freecad.kinematics import CadKinematics, read_kinematics
 
 FROM_CAD = "from-cad"  # cad: {file: ..., joints: from-cad}
 CAD_UNITS = {"length": "mm", "angle": "deg"}

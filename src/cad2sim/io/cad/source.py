@@ -5,13 +5,13 @@ The spec's ``frames:`` mapping names, for each two-frame frame, a coordinate sys
 ``cad.parts`` lists the CAD parts each link is made of; their shapes are tessellated
 (OpenCASCADE) in the model's length unit, and a link with a ``density`` in dynamics.yaml gets the
 exact mass properties of its solids.  Both are kept in the user's shape cache
-(:mod:`cad2sim.io.shape_cache`), never in the model folder, so a second load needs no
+(:mod:`cad2sim.io.cad.shape_cache`), never in the model folder, so a second load needs no
 OpenCASCADE; frames never need it.
 
-- FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad_links`): frames ``<part>#<LCS>`` or
+- FreeCAD Assembly4 (.FCStd, :mod:`cad2sim.io.freecad.links`): frames ``<part>#<LCS>`` or
   ``Parent Assembly#<LCS>``, or a pin's geometry, ``<part>#<object>#Edge12``
-  (:mod:`cad2sim.io.freecad_elements`); parts by App::Link name.
-- STEP (.step/.stp, :mod:`cad2sim.io.step`): frames ``<file>#<name>`` of named
+  (:mod:`cad2sim.io.freecad.elements`); parts by App::Link name.
+- STEP (.step/.stp, :mod:`cad2sim.io.cad.step`): frames ``<file>#<name>`` of named
   AXIS2_PLACEMENT_3D, parts by instance (or product) name.
 """
 
@@ -26,13 +26,18 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from cad2sim.errors import Cad2SimWarning, ModelError, Problem
-from cad2sim.io import files, shape_cache
+from cad2sim.ground import files
+from cad2sim.ground.errors import Cad2SimWarning, ModelError, Problem
+from cad2sim.ground.text import shown
+from cad2sim.ground.transforms import Array, from_rt
+from cad2sim.io.cad import shape_cache
+from cad2sim.io.cad.occ import DEFLECTION, mass_properties, moved, ocp_available, tessellate
+from cad2sim.io.cad.step import named_placements, read_step
 from cad2sim.io.frames_csv import FrameRow
-from cad2sim.io.freecad_assembly import builtin_components
-from cad2sim.io.freecad_elements import element_frame, is_element
-from cad2sim.io.freecad_links import FcAssembly
-from cad2sim.io.freecad_shapes import (
+from cad2sim.io.freecad.assembly import builtin_components
+from cad2sim.io.freecad.elements import element_frame, is_element
+from cad2sim.io.freecad.links import FcAssembly
+from cad2sim.io.freecad.shapes import (
     component_contents,
     component_fingerprint,
     component_shapes,
@@ -40,15 +45,11 @@ from cad2sim.io.freecad_shapes import (
     link_fingerprint,
     link_shapes,
 )
-from cad2sim.io.occ import DEFLECTION, mass_properties, moved, ocp_available, tessellate
-from cad2sim.io.spec import Spec
-from cad2sim.io.spec_sections import CadSource
-from cad2sim.io.step import named_placements, read_step
+from cad2sim.io.spec.parse import Spec
+from cad2sim.io.spec.sections import CadSource
 from cad2sim.model.mass import combine
 from cad2sim.model.model import Inertial, frozen
 from cad2sim.model.naming import JointFrameName, parse_frame_name
-from cad2sim.text import shown
-from cad2sim.transforms import Array, from_rt
 
 if TYPE_CHECKING:
     import trimesh

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cad2sim.ground.transforms import Array, from_rt, z_onto
 from cad2sim.model.joints import zero_twists
-from cad2sim.transforms import Array, from_rt, z_onto
 
 TOLERANCE = 1e-6  # relative: of the twist basis' singular values, and of pitches in mm/rad
 

@@ -21,10 +21,10 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from cad2sim.errors import ExportError
-from cad2sim.io import files
-from cad2sim.text import inert
-from cad2sim.user_cache import secret_key
+from cad2sim.ground import files
+from cad2sim.ground.errors import ExportError
+from cad2sim.ground.text import inert
+from cad2sim.ground.user_cache import secret_key
 
 MANIFEST = ".cad2sim-manifest.json"
 

@@ -3,7 +3,7 @@
 Tessellating a CAD assembly takes seconds, so its results are kept, but never beside the model:
 a model folder may be read-only or come from a stranger (a planted symlink there must not make
 cad2sim write elsewhere).  The cache lives in the user's private ``shapes`` folder of
-:mod:`cad2sim.user_cache` (one another user could have written is not read), each entry
+:mod:`cad2sim.ground.user_cache` (one another user could have written is not read), each entry
 named by a SHA-256 of everything it depends on (the bytes of the CAD files a part's shapes come
 from, the shapes' names and placements, the tessellation tolerance and the unit), so a changed
 CAD file is a new entry and entries are never stale.  Entries are written atomically (a
@@ -23,8 +23,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from cad2sim.io import files
-from cad2sim.user_cache import UntrustedFolderError, private_folder
+from cad2sim.ground import files
+from cad2sim.ground.user_cache import UntrustedFolderError, private_folder
 
 if TYPE_CHECKING:
     import trimesh

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cad2sim.transforms import Array
+from cad2sim.ground.transforms import Array
 
 DEFLECTION = 0.05  # mm: tessellation's largest distance from the true surface
 
@@ -44,7 +44,7 @@ def interruptible() -> Iterator[None]:
     function, where no Python signal handler can run) ends at once on SIGTERM: the default
     action is restored for the block, in the main thread, while cad2sim has no staging folder
     to clean up (else the handler waits for the call and cleans up)."""
-    from cad2sim import staging
+    from cad2sim.ground import staging
 
     if threading.current_thread() is not threading.main_thread() or staging.busy():
         yield

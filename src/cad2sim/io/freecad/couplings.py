@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cad2sim.io.freecad_assembly import JOINT_TYPE, FcJoint, Pair
+from cad2sim.io.freecad.assembly import JOINT_TYPE, FcJoint, Pair
 
 
 def couplings_of(
