@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cad2sim import transforms as tf
+from cad2sim.ground import transforms as tf
 
 
 def test_quaternions_round_trip(rng):
