@@ -120,7 +120,7 @@ def main() -> None:
     limits = numpy_path.limits
     Q = rng.uniform(limits[:, 0], limits[:, 1], size=(1_000_000, numpy_path.dof))
     pinocchio = pinocchio_model(numpy_path)
-    lanes = compiled._kernel.lanes if compiled._kernel else 0
+    lanes = compiled.backend.lanes if compiled.backend else 0
     print(
         f"cad2sim {cad2sim.__version__}, numpy {np.__version__}, arm_7dof "
         f"({numpy_path.dof} DoF, {len(numpy_path.frames)} frames), "

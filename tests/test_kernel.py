@@ -53,7 +53,7 @@ def test_compiled_fk_jacobian_and_solve_match_numpy(example, rng):
     np.testing.assert_allclose(fast.solve(Q), reference.solve(Q), rtol=0, atol=loose)
     # closed forms give passive angles in [-pi, pi); Newton follows the branch as numpy does
     expected_full = reference.solve(Q) if example in NEWTON else wrapped(reference, Q)
-    np.testing.assert_allclose(fast._kernel.solve(Q)[1], expected_full, rtol=0, atol=loose)
+    np.testing.assert_allclose(fast.backend.solve(Q)[1], expected_full, rtol=0, atol=loose)
     jacobian_atol = NEWTON_JACOBIAN if example in NEWTON else 1e-12
     for frame in frames:
         np.testing.assert_allclose(
@@ -180,7 +180,7 @@ def test_a_plugin_solver_is_never_replaced_by_a_closed_form(tmp_path):
 
 def test_auto_compiles_after_a_second_of_numpy_and_loads_from_the_cache(monkeypatch, tmp_path):
     monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setattr(cad2sim.mechanism, "COMPILE_AFTER", 1e-12)
+    monkeypatch.setattr(cad2sim.mechanism.router, "COMPILE_AFTER", 1e-12)
     mech = cad2sim.load(EXAMPLES / "planar_2r", kernel="auto")
     mech.fk(np.zeros(2))  # looks in the (empty) cache, then runs numpy
     assert mech.kernel == "numpy"
@@ -188,7 +188,7 @@ def test_auto_compiles_after_a_second_of_numpy_and_loads_from_the_cache(monkeypa
     assert mech.kernel == "compiled"
     assert len(list((tmp_path / "cache" / "kernels").glob("*.so"))) == 1
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
-    monkeypatch.setattr(cad2sim.mechanism, "COMPILE_AFTER", 1e9)
+    monkeypatch.setattr(cad2sim.mechanism.router, "COMPILE_AFTER", 1e9)
     again = cad2sim.load(EXAMPLES / "planar_2r", kernel="auto")
     again.fk(np.zeros(2))  # found in the cache: no compiler needed
     assert again.kernel == "compiled"
@@ -197,8 +197,8 @@ def test_auto_compiles_after_a_second_of_numpy_and_loads_from_the_cache(monkeypa
 def test_without_a_compiler_numpy_answers_and_says_so_once(monkeypatch, tmp_path):
     monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
-    monkeypatch.setattr(cad2sim.mechanism, "COMPILE_AFTER", 0.0)
-    monkeypatch.setattr(cad2sim.mechanism, "_said_slow", set())
+    monkeypatch.setattr(cad2sim.mechanism.router, "COMPILE_AFTER", 0.0)
+    monkeypatch.setattr(cad2sim.mechanism.router, "_said_slow", set())
     reference = cad2sim.load(EXAMPLES / "scara", kernel="numpy")
     with pytest.raises(cad2sim.Cad2SimError, match=r"C compiler .* did not run"):
         Mechanism(reference.model, kernel="auto").compile()
@@ -217,7 +217,7 @@ def test_without_a_compiler_numpy_answers_and_says_so_once(monkeypatch, tmp_path
 def test_a_planted_symlink_in_the_cache_is_replaced_not_loaded(monkeypatch, tmp_path):
     monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
     fast, reference = pair("planar_2r")
-    library = fast._kernel.library
+    library = fast.backend.library
     target = tmp_path / "elsewhere.so"
     shutil.copy(library, target)
     library.unlink()
@@ -254,7 +254,7 @@ def test_a_library_planted_in_a_shared_cache_is_never_loaded(monkeypatch, tmp_pa
     monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(cache))
     monkeypatch.setenv("PLANTED_MARKER", str(tmp_path / "ran"))
     fast, reference = pair("planar_2r")  # the name the kernel of this model has
-    name = fast._kernel.library.name
+    name = fast.backend.library.name
     shutil.rmtree(cache / "kernels")
     planted = tmp_path / "theirs" if how == "symlink" else cache / "kernels"
     planted.mkdir()
@@ -282,7 +282,7 @@ def test_a_cached_library_whose_digest_differs_is_built_again(monkeypatch, tmp_p
     monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("PLANTED_MARKER", str(tmp_path / "ran"))
     fast, reference = pair("planar_2r")
-    library = fast._kernel.library
+    library = fast.backend.library
     digest = library.with_suffix(".sha256").read_text()
     library.unlink()
     if entry == "planted in our folder":
@@ -324,7 +324,7 @@ SIMD_HERE = sys.platform == "linux" and platform.machine() == "x86_64"
 def test_every_compiled_example_gets_simd_batches_and_the_lean_call(example):
     """A generator bug must not hide behind the fallback to scalar batches."""
     fast, _ = pair(example)
-    assert fast._kernel.lanes >= 2 and fast._kernel._module is not None
+    assert fast.backend.lanes >= 2 and fast.backend._module is not None
 
 
 @pytest.mark.parametrize("example", ["arm_7dof", "fourbar", "rssr", "gear_rack"])
@@ -414,7 +414,7 @@ def test_a_compiler_that_builds_only_plain_c_still_answers(monkeypatch, tmp_path
     monkeypatch.setenv("CAD2SIM_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setattr(compiler, "variants", lambda: [()])
     fast, reference = pair("fourbar")
-    assert fast._kernel.lanes == 0 and fast._kernel._module is None
+    assert fast.backend.lanes == 0 and fast.backend._module is None
     Q = reference.sample(11, rng)
     np.testing.assert_allclose(
         fast.fk(Q, frame="F_4_output"), reference.fk(Q)["F_4_output"], rtol=0, atol=1e-12
@@ -430,7 +430,7 @@ def test_compiled_dynamics_match_numpy_single_and_batched(example, rng):
     matrix (single calls through the lean entry, batches on the threads); Newton-loop models
     answer on numpy, the same numbers by construction."""
     fast, reference = pair(example)
-    assert fast._kernel.dynamics == (example not in NEWTON)
+    assert fast.backend.dynamics == (example not in NEWTON)
     Q = reference.sample(300, rng)
     Qd, Qdd = rng.normal(size=Q.shape), rng.normal(size=Q.shape)
     g = np.array([0.2, -0.4, -9.81])

@@ -25,7 +25,6 @@ solver of the user's is refused with its name.
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 
@@ -227,9 +226,8 @@ def header(kin: Kinematics, frames: list[str], name: str) -> str:
         )
         lines.append(f" *   q[{n}] {v.name} ({v.quantity}): {text}")
     lines.append(" * Frames: " + ", ".join(f"[{k}] {f}" for k, f in enumerate(frames)))
-    for path in model.sources:
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-        lines.append(f" * Source {path.name}: sha256 {digest}")
+    for path, digest in zip(model.sources, model.digests, strict=True):
+        lines.append(f" * Source {path.name}: sha256 {digest[:16]}")
     lines += [
         " */",
         f"#ifndef {upper}_KINEMATICS_H",

@@ -44,6 +44,7 @@ from cad2sim.codegen.compiler import KernelUnavailableError, build_library, inta
 from cad2sim.ground.errors import ExportError
 from cad2sim.ground.transforms import Array
 from cad2sim.ground.user_cache import UntrustedFolderError, private_folder
+from cad2sim.kinematics.backend import Answer, Poses
 from cad2sim.kinematics.backend import Q as Coordinates
 from cad2sim.kinematics.loops.registry import BUILTIN
 from cad2sim.version import __version__
@@ -121,7 +122,7 @@ class Kernel:
 
     def fk(
         self, q: Coordinates, frames: list[str] | None, out: Array | None = None
-    ) -> tuple[int, tuple[str, ...], Array, bool] | None:
+    ) -> Poses | None:
         """Status bits, the frame names and their poses for ``q`` (dof,) or (N, dof): (len,
         4, 4) for one configuration, (N, len, 4, 4) for a batch, and whether it was one; None
         when the kernel cannot answer (an unknown frame, a wrong shape: numpy explains).
@@ -130,7 +131,7 @@ class Kernel:
             k = self.index.get(frames[0])
             got = None if k is None else self._module.pose(q, k)
             if got is not None and not isinstance(got, int):  # one configuration, all well
-                return 0, (frames[0],), got[None], True
+                return Poses(0, (frames[0],), got[None], True)
         Q = _as_floats(q)
         if Q is None:
             return None
@@ -149,9 +150,9 @@ class Kernel:
                 w.selection, w.poses = sel, w.T[0, :count]
             status = self._single[0](w.address)
             if out is None:
-                return status, names, w.poses.copy(), True
+                return Poses(status, names, w.poses.copy(), True)
             out[0] = w.poses
-            return status, names, out[0], True
+            return Poses(status, names, out[0], True)
         if Q.ndim != 2 or Q.shape[1] != self.dof:
             return None
         Q = np.ascontiguousarray(Q)
@@ -164,9 +165,9 @@ class Kernel:
             scratch = np.empty(self._scratch if mode == SCRATCH else 1)
             return self._fk(begin, end, q_at, count, s, mode, t, _address(scratch))
 
-        return _run(rows, n), names, T, False
+        return Poses(_run(rows, n), names, T, False)
 
-    def pose(self, q: Coordinates, frame: str) -> tuple[int, Array] | None:
+    def pose(self, q: Coordinates, frame: str) -> Answer | None:
         """Status bits and the (4, 4) pose of ``frame`` for one configuration ``q``; None
         when the kernel cannot answer."""
         k = self.index.get(frame)
@@ -175,7 +176,7 @@ class Kernel:
         if self._module is not None:
             got = self._module.pose(q, k)  # the array, or the status bits, or None
             if got is not None and not isinstance(got, int):
-                return 0, got
+                return Answer(0, got, True)
         Q = _as_floats(q)
         if Q is None:
             return None
@@ -186,9 +187,9 @@ class Kernel:
         w.header[0], w.header[1], w.sel[0] = 1, EACH, k
         w.selection = None
         status = self._single[0](w.address)
-        return status, w.T[0, 0].copy()
+        return Answer(status, w.T[0, 0].copy(), True)
 
-    def jacobian(self, q: Coordinates, frame: str) -> tuple[int, Array, bool] | None:
+    def jacobian(self, q: Coordinates, frame: str) -> Answer | None:
         """Status bits, the Jacobians of ``frame`` at ``q`` (6, dof) or (N, 6, dof), and
         whether it was one configuration; None when the kernel cannot answer."""
         k = self.index.get(frame)
@@ -197,7 +198,7 @@ class Kernel:
         if self._module is not None:
             got = self._module.jacobian(q, k)  # the array, or the status bits, or None
             if got is not None and not isinstance(got, int):
-                return 0, got, True
+                return Answer(0, got, True)
         Q = _as_floats(q)
         if Q is None:
             return None
@@ -205,15 +206,15 @@ class Kernel:
             w = self._workspace()
             w.q[...] = Q
             w.header[2] = k
-            return self._single[1](w.address), w.J[0].copy(), True
+            return Answer(self._single[1](w.address), w.J[0].copy(), True)
         if Q.ndim != 2 or Q.shape[1] != self.dof:
             return None
         Q = np.ascontiguousarray(Q)
         J = np.empty((len(Q), 6, self.dof))
         q_at, j = _address(Q), _address(J)
-        return _run(lambda begin, end: self._jacobian(begin, end, q_at, k, j), len(Q)), J, False
+        return Answer(_run(lambda begin, end: self._jacobian(begin, end, q_at, k, j), len(Q)), J)
 
-    def solve(self, q: Coordinates) -> tuple[int, Array, bool] | None:
+    def solve(self, q: Coordinates) -> Answer | None:
         """Status bits, the full configuration vectors (variables,) or (N, variables), and
         whether it was one configuration; None when the kernel cannot answer."""
         Q = _as_floats(q)
@@ -222,17 +223,17 @@ class Kernel:
         if Q.shape == (self.dof,):
             w = self._workspace()
             w.q[...] = Q
-            return self._single[2](w.address), w.V[0].copy(), True
+            return Answer(self._single[2](w.address), w.V[0].copy(), True)
         if Q.ndim != 2 or Q.shape[1] != self.dof:
             return None
         Q = np.ascontiguousarray(Q)
         V = np.empty((len(Q), self.variables))
         q_at, v = _address(Q), _address(V)
-        return _run(lambda begin, end: self._solve(begin, end, q_at, v), len(Q)), V, False
+        return Answer(_run(lambda begin, end: self._solve(begin, end, q_at, v), len(Q)), V)
 
     def inverse_dynamics(
         self, q: Coordinates, qd: Coordinates, qdd: Coordinates, g: Array
-    ) -> tuple[int, Array, bool] | None:
+    ) -> Answer | None:
         """Status bits, the coordinates' forces (dof,) or (N, dof), and whether it was one
         configuration; None when the kernel cannot answer (no dynamics, unequal shapes)."""
         if not self.dynamics:
@@ -240,7 +241,7 @@ class Kernel:
         if self._module is not None:
             got = self._module.inverse_dynamics(q, qd, qdd, g)
             if got is not None and not isinstance(got, int):
-                return 0, got, True
+                return Answer(0, got, True)
         arrays = [_as_floats(x) for x in (q, qd, qdd)]
         G = _as_floats(g)
         if any(a is None for a in arrays) or G is None or G.shape != (3,):
@@ -255,9 +256,9 @@ class Kernel:
         tau = np.empty_like(Q)
         at = [_address(a) for a in (Q, Qd, Qdd, G, tau)]
         status = _run(lambda begin, end: self._inverse_dynamics(begin, end, *at), len(Q))
-        return status, tau[0] if single else tau, single
+        return Answer(status, tau[0] if single else tau, single)
 
-    def mass_matrix(self, q: Coordinates) -> tuple[int, Array, bool] | None:
+    def mass_matrix(self, q: Coordinates) -> Answer | None:
         """Status bits, the mass matrices (dof, dof) or (N, dof, dof), and whether it was one
         configuration; None when the kernel cannot answer."""
         if not self.dynamics:
@@ -265,7 +266,7 @@ class Kernel:
         if self._module is not None:
             got = self._module.mass_matrix(q)
             if got is not None and not isinstance(got, int):
-                return 0, got, True
+                return Answer(0, got, True)
         Q = _as_floats(q)
         if Q is None:
             return None
@@ -276,7 +277,7 @@ class Kernel:
         M = np.empty((len(Q), self.dof, self.dof))
         q_at, m = _address(Q), _address(M)
         status = _run(lambda begin, end: self._mass_matrix(begin, end, q_at, m), len(Q))
-        return status, M[0] if single else M, single
+        return Answer(status, M[0] if single else M, single)
 
     def reach_samples(
         self, T: Array, J: Array, voxel: float, rank: int, lookup: np.ndarray

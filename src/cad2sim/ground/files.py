@@ -9,6 +9,7 @@ checked again on the open descriptor (so a file swapped in between cannot slip t
 
 from __future__ import annotations
 
+import hashlib
 import os
 import stat
 from pathlib import Path
@@ -121,3 +122,9 @@ def read_text(
 ) -> str:
     """The text of a regular file (``UnicodeDecodeError`` when it is not in ``encoding``)."""
     return read_bytes(path, limit, inside).decode(encoding)
+
+
+def sha256(path: Path, limit: int = FILE_LIMIT) -> str:
+    """The SHA-256 of a regular file's bytes (hex), read through the same door as its reader."""
+    with open_regular(path, limit) as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()

@@ -12,7 +12,7 @@ numpy says why where the caller asked to raise).
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 from numpy.typing import NDArray
 
@@ -23,37 +23,53 @@ OUTSIDE, FAILED = 1, 2
 Q = Array | Iterable[float]
 
 
+class Answer(NamedTuple):
+    """A backend's answer: its status bits, the value (shaped for one configuration where
+    ``single``, else for the batch)."""
+
+    status: int
+    value: Array
+    single: bool = False
+
+
+class Poses(NamedTuple):
+    """A backend's poses: status bits, the frames' names, their poses — (len, 4, 4) for one
+    configuration (``single``), (N, len, 4, 4) for a batch."""
+
+    status: int
+    frames: tuple[str, ...]
+    poses: Array
+    single: bool
+
+
 class Backend(Protocol):
     """A model's kinematics, answered fast or not at all."""
 
     solves: bool  # whether solve() gives the joint variables as the model's own solvers do
 
-    def fk(
-        self, q: Q, frames: list[str] | None, out: Array | None = None
-    ) -> tuple[int, tuple[str, ...], Array, bool] | None:
-        """Status, frame names, poses (len, 4, 4) or (N, len, 4, 4), and whether ``q`` was one
-        configuration; ``out`` (N, len, 4, 4) is written instead of a new array."""
+    def fk(self, q: Q, frames: list[str] | None, out: Array | None = None) -> Poses | None:
+        """The poses of ``frames`` (all when None); ``out`` (N, len, 4, 4) is written instead
+        of a new array."""
         ...
 
-    def pose(self, q: Q, frame: str) -> tuple[int, Array] | None:
-        """Status and the (4, 4) pose of one frame for one configuration: the lean call."""
+    def pose(self, q: Q, frame: str) -> Answer | None:
+        """The (4, 4) pose of one frame for one configuration: the lean call."""
         ...
 
-    def jacobian(self, q: Q, frame: str) -> tuple[int, Array, bool] | None:
-        """Status, the Jacobians (6, dof) or (N, 6, dof), and whether it was one configuration."""
+    def jacobian(self, q: Q, frame: str) -> Answer | None:
+        """The Jacobians (6, dof) or (N, 6, dof)."""
         ...
 
-    def solve(self, q: Q) -> tuple[int, Array, bool] | None:
-        """Status, the full configuration vectors, and whether it was one configuration."""
+    def solve(self, q: Q) -> Answer | None:
+        """The full configuration vectors."""
         ...
 
-    def inverse_dynamics(self, q: Q, qd: Q, qdd: Q, g: Array) -> tuple[int, Array, bool] | None:
-        """Status, the coordinates' forces (dof,) or (N, dof), and whether it was one
-        configuration; ``g`` gravity (3,) m/s²."""
+    def inverse_dynamics(self, q: Q, qd: Q, qdd: Q, g: Array) -> Answer | None:
+        """The coordinates' forces (dof,) or (N, dof); ``g`` gravity (3,) m/s²."""
         ...
 
-    def mass_matrix(self, q: Q) -> tuple[int, Array, bool] | None:
-        """Status, the mass matrices (dof, dof) or (N, dof, dof), and whether it was one."""
+    def mass_matrix(self, q: Q) -> Answer | None:
+        """The mass matrices (dof, dof) or (N, dof, dof)."""
         ...
 
     def reach_samples(

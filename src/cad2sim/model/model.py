@@ -200,6 +200,7 @@ class Model:
     no_mesh: Mapping[int, str] = field(default_factory=dict)  # why a link's CAD parts gave none
     tolerances: Tolerances = field(default_factory=Tolerances)
     sources: tuple[Path, ...] = ()
+    digests: tuple[str, ...] = ()  # the SHA-256 of each source as it was read (hex)
     substructures: tuple[Substructure, ...] = ()
     end_effectors: tuple[EndEffector, ...] = ()
     folder: Path | None = None  # the model folder, where plugin solver modules are looked up

@@ -3,7 +3,6 @@ graph's layout.  Everything here is LaTeX-ready text; the template only arranges
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,8 +40,7 @@ def build_content(mech: Mechanism) -> Content:
     m = mech.model
     u = m.units
     c = Content(escape(m.name), f"{unit(u.length)}, {unit(u.angle)}, {unit(u.mass)}")
-    for path in m.sources:
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    for path, digest in zip(m.sources, m.digests, strict=True):
         c.sources.append([escape(path.name), r"\texttt{" + digest[:32] + "}"])
     c.has_dynamics = bool(m.inertials)
     zl, za = zero_length(m), zero_angle(m)

@@ -140,9 +140,18 @@ def load_model(folder: str | Path, trust: bool = False) -> Model:
         meshes=meshes,
         no_mesh=no_mesh,
         sources=tuple(sources),
+        digests=tuple(_digest(p) for p in sources),
         folder=folder,
         trust=trust or _spec_label(folder) == SPEC_PYTHON,
     )
+
+
+def _digest(path: Path) -> str:
+    """A source's SHA-256 as it was read ("" where it cannot be read now: its reader said why)."""
+    try:
+        return files.sha256(path)
+    except files.UnreadableFileError:
+        return ""
 
 
 def build_model(

@@ -1,10 +1,9 @@
-"""The user-facing mechanism: a validated model plus its kinematics."""
+"""The user-facing mechanism: a validated model plus its kinematics, a thin facade over the
+router (:mod:`cad2sim.mechanism.router`) that picks the backend answering each call."""
 
 from __future__ import annotations
 
 import os
-import time
-import warnings
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
@@ -12,29 +11,21 @@ from typing import Literal, overload
 
 import numpy as np
 
-from cad2sim.ground.errors import Cad2SimError, InputError, LimitWarning, SlowPathWarning
+from cad2sim.ground.errors import Cad2SimError, InputError
 from cad2sim.ground.text import shown
 from cad2sim.ground.transforms import Array
 from cad2sim.kinematics.assembly import ON_FAILURE, OnFailure
-from cad2sim.kinematics.backend import FAILED, OUTSIDE, Backend
+from cad2sim.kinematics.backend import Backend
 from cad2sim.kinematics.dynamics import GRAVITY, Dynamics, Payload
 from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.protocol import LoopSolver
 from cad2sim.kinematics.model_kinematics import Kinematics
-from cad2sim.kinematics.tree import as_batch
+from cad2sim.mechanism.router import Router
 from cad2sim.model.model import Model
 from cad2sim.model.placement import PairDeviation, pair_deviation
 from cad2sim.validation import load_model
 
-WARNINGS_PER_MECHANISM = 3  # limit warnings a Mechanism gives before it falls silent
-# Seconds of numpy kinematics after which a Mechanism compiles its kernel (the ski-rental rule:
-# compiling costs about as long, so neither a short script nor a long loop pays more than twice
-# what the better choice would have cost); a loop the auto solver solves costs a few seconds
-# more (tracing its branch, compiling Newton's method with its table: rssr 3.8 s, v4 5 s).
-COMPILE_AFTER = 1.0
-COMPILE_AFTER_PER_AUTO_LOOP = 3.0
 KernelChoice = Literal["auto", "numpy"]
-_said_slow: set[str] = set()  # why the compiled path is missing, said once per process
 
 
 class Mechanism:
@@ -57,11 +48,7 @@ class Mechanism:
             raise InputError(f"{given} must be 'auto' or 'numpy', found {shown(choice)}")
         self.model = model
         self.kinematics = Kinematics(model)  # numpy: the reference and the fallback
-        self._warned: set[str] = set()
-        self._kernel: Backend | None = None  # the compiled backend, once there is one
-        self._kernel_missing: str | None = "kept on numpy" if choice == "numpy" else None
-        self._kernel_looked_up = False
-        self._numpy_seconds = 0.0
+        self._route = Router(self.kinematics, numpy_only=choice == "numpy")
 
     def __repr__(self) -> str:
         return (
@@ -110,17 +97,12 @@ class Mechanism:
             InputError: ``q`` does not have the shape (dof,) or (N, dof).
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
-        kernel = self._kernel or self._compiled()
-        if kernel is not None and kernel.solves and on_failure in ON_FAILURE:
-            answer = kernel.solve(q)
-            if answer is not None and self._kernel_answered(answer[0], q, on_failure):
-                return answer[1]
-        Q, single = self._batch(q)
-        start = time.perf_counter()
-        self._warn_outside_limits(Q)
-        full = self.kinematics.solve(Q, on_failure)
-        self._numpy_seconds += time.perf_counter() - start
-        return full[0] if single else full
+        return self._route.answer(
+            lambda kernel: kernel.solve(q) if kernel.solves else None,
+            q,
+            on_failure,
+            lambda Q: self.kinematics.solve(Q, on_failure),
+        )
 
     @overload
     def fk(
@@ -175,37 +157,30 @@ class Mechanism:
             InputError: ``q`` or ``out`` has the wrong shape, or a frame is unknown.
             AssemblyError: a configuration cannot be assembled (with ``on_failure="raise"``).
         """
+        route = self._route
         if frame is not None:
             if frames is not None:
                 raise InputError("give frames or frame, not both")
-            kernel = self._kernel or self._compiled()
+            kernel = route.backend()
             if out is None and kernel is not None and on_failure in ON_FAILURE:
                 pose = kernel.pose(q, frame)  # the lean call: one configuration, one frame
-                if pose is not None and (
-                    not pose[0] or self._kernel_answered(pose[0], q, on_failure)
-                ):
-                    return pose[1]
+                if pose is not None and route.stands(pose.status, q, on_failure):
+                    return pose.value
             names: list[str] | None = [frame]
         else:
             names = None if frames is None else list(frames)
-        kernel = self._kernel or self._compiled()
+        kernel = route.backend()
         target = None if out is None else self._poses_out(out, q, names, frame is not None)
         answer = None
         if kernel is not None and on_failure in ON_FAILURE:
             answer = kernel.fk(q, names, target)
-        if answer is not None:
-            status, order, T, one = answer
-            if self._kernel_answered(status, q, on_failure):
-                if frame is not None:
-                    return T[0] if one else T[:, 0]
-                if len(order) == 1:
-                    return {order[0]: T[0] if one else T[:, 0]}
-                return {name: T[k] if one else T[:, k] for k, name in enumerate(order)}
-        Q, single = self._batch(q)
-        start = time.perf_counter()
-        self._warn_outside_limits(Q)
-        poses = self.kinematics.fk(Q, names, on_failure)
-        self._numpy_seconds += time.perf_counter() - start
+        if answer is not None and route.stands(answer.status, q, on_failure):
+            T, one = answer.poses, answer.single
+            if frame is not None:
+                return T[0] if one else T[:, 0]
+            return {name: T[k] if one else T[:, k] for k, name in enumerate(answer.frames)}
+        Q, single = route.batch(q)
+        poses = route.on_numpy(Q, lambda: self.kinematics.fk(Q, names, on_failure))
         if target is not None:
             for k, T in enumerate(poses.values()):
                 target[:, k] = T
@@ -252,16 +227,12 @@ class Mechanism:
             InputError: ``q`` has the wrong shape, or the frame is unknown.
             AssemblyError: a configuration cannot be assembled.
         """
-        kernel = self._kernel or self._compiled()
-        answer = None if kernel is None else kernel.jacobian(q, frame)
-        if answer is not None and self._kernel_answered(answer[0], q, "raise"):
-            return answer[1]
-        Q, single = self._batch(q)
-        start = time.perf_counter()
-        self._warn_outside_limits(Q)
-        J = self.kinematics.jacobian(Q, frame)
-        self._numpy_seconds += time.perf_counter() - start
-        return J[0] if single else J
+        return self._route.answer(
+            lambda kernel: kernel.jacobian(q, frame),
+            q,
+            "raise",
+            lambda Q: self.kinematics.jacobian(Q, frame),
+        )
 
     def mass_matrix(self, q: Array | Iterable[float], payload: Payload = None) -> Array:
         """Joint-space mass matrix (dof, dof), or (N, dof, dof), SI (kg, kg m, kg m²): the
@@ -272,16 +243,14 @@ class Mechanism:
             InputError: ``q`` has the wrong shape.
             AssemblyError: a loop cannot be assembled at ``q``.
         """
-        if payload is None:
-            kernel = self._kernel or self._compiled()
-            answer = None if kernel is None else kernel.mass_matrix(q)
-            if answer is not None and self._kernel_answered(answer[0], q, "raise"):
-                return answer[1]
-        Q, single = self._batch(q)
-        start = time.perf_counter()
-        M = self._dynamics.mass_matrix(Q, self._payload(payload))
-        self._numpy_seconds += time.perf_counter() - start
-        return M[0] if single else M
+        checked = self._payload(payload)
+        return self._route.answer(
+            (lambda kernel: kernel.mass_matrix(q)) if payload is None else None,
+            q,
+            "raise",
+            lambda Q: self._dynamics.mass_matrix(Q, checked),
+            limits=False,
+        )
 
     def inverse_dynamics(
         self,
@@ -302,17 +271,21 @@ class Mechanism:
             AssemblyError: a loop cannot be assembled at ``q``.
         """
         gravity = g if g is GRAVITY else self._gravity(g)
-        if payload is None:
-            kernel = self._kernel or self._compiled()
-            answer = None if kernel is None else kernel.inverse_dynamics(q, qd, qdd, gravity)
-            if answer is not None and self._kernel_answered(answer[0], q, "raise"):
-                return answer[1]
-        Q, single = self._batch(q)
-        Qd, Qdd = self._same_shape(Q, qd, "qd"), self._same_shape(Q, qdd, "qdd")
-        start = time.perf_counter()
-        tau = self._dynamics.inverse_dynamics(Q, Qd, Qdd, gravity, self._payload(payload))
-        self._numpy_seconds += time.perf_counter() - start
-        return tau[0] if single else tau
+        checked = self._payload(payload)
+
+        def numpy(Q: Array) -> Array:
+            Qd, Qdd = self._same_shape(Q, qd, "qd"), self._same_shape(Q, qdd, "qdd")
+            return self._dynamics.inverse_dynamics(Q, Qd, Qdd, gravity, checked)
+
+        return self._route.answer(
+            (lambda kernel: kernel.inverse_dynamics(q, qd, qdd, gravity))
+            if payload is None
+            else None,
+            q,
+            "raise",
+            numpy,
+            limits=False,
+        )
 
     def gravity(
         self,
@@ -400,23 +373,17 @@ class Mechanism:
             Cad2SimError: why this model cannot be compiled here (no C compiler, a loop with a
                 plugin solver, too many frames), and it stays on numpy.
         """
-        from cad2sim.codegen.kernel import KernelUnavailableError, build
-
-        try:
-            self._kernel = build(self.kinematics, self._bounds)
-        except KernelUnavailableError as error:
-            raise Cad2SimError(f"{self.name}: no compiled kinematics: {error}") from None
-        self._kernel_missing = None
+        self._route.compile()
 
     @property
     def backend(self) -> Backend | None:
         """The compiled kernel answering for this mechanism, if there is one now."""
-        return self._kernel
+        return self._route.kernel
 
     @property
     def kernel(self) -> str:
         """Which kinematics answer: ``"compiled"`` or ``"numpy"``."""
-        return "numpy" if self._kernel is None else "compiled"
+        return "numpy" if self._route.kernel is None else "compiled"
 
     def sample(self, n: int, rng: np.random.Generator | None = None) -> Array:
         """``n`` assemblable configurations (n, dof) within the limits (±π where a coordinate
@@ -458,91 +425,10 @@ class Mechanism:
     def outside_limits(self, q: Array | Iterable[float]) -> str | None:
         """Which coordinates of ``q`` (dof,) or (N, dof), SI, are outside their limits, said in
         the model's units (the farthest value of each); None when all are inside."""
-        Q, _ = self._batch(q)
-        lower, upper = self.limits.T
-        slack = 1e-12 * np.maximum(1.0, np.abs(self.limits))
-        below, above = lower - slack[:, 0] > Q, upper + slack[:, 1] < Q
-        outside = below | above
-        if not outside.any():
-            return None
-        u = self.model.units
-        parts = []
-        for column in np.flatnonzero(outside.any(axis=0)):
-            v = self.model.coordinates[column]
-            f, symbol = u.factor(v.quantity), u.symbol(v.quantity)
-            overshoot = np.where(below[:, column], lower[column] - Q[:, column], 0.0) + np.where(
-                above[:, column], Q[:, column] - upper[column], 0.0
-            )
-            worst = Q[int(np.argmax(overshoot)), column]
-            parts.append(
-                f"{v.name} = {worst / f:.6g} {symbol} (limits {lower[column] / f:.6g}.."
-                f"{upper[column] / f:.6g} {symbol})"
-            )
-        rows = int(outside.any(axis=1).sum())
-        where = f" in {rows} of {len(Q)} configurations" if len(Q) > 1 else ""
-        return f"outside the joint limits{where}: {', '.join(parts)}"
-
-    @cached_property
-    def _bounds(self) -> tuple[Array, Array]:
-        """The limits widened by round-off (1e-12 relative): what counts as outside."""
-        slack = 1e-12 * np.maximum(1.0, np.abs(self.limits))
-        return self.limits[:, 0] - slack[:, 0], self.limits[:, 1] + slack[:, 1]
-
-    def _warn_outside_limits(self, Q: Array, stacklevel: int = 3) -> None:
-        """Warn about coordinates outside their limits: once per call, and at most
-        ``WARNINGS_PER_MECHANISM`` times per Mechanism, so that a loop of calls is not flooded."""
-        message = self.outside_limits(Q)
-        if message is None or message in self._warned:
-            return
-        self._warned.add(message)
-        if len(self._warned) <= WARNINGS_PER_MECHANISM:
-            warnings.warn(LimitWarning(f"{self.name}: {message}"), stacklevel=stacklevel)
-
-    @cached_property
-    def _rent(self) -> float:
-        """Seconds of numpy worth spending before compiling: about what compiling costs."""
-        auto_loops = sum(sub.solver == "auto" for sub in self.model.substructures)
-        return COMPILE_AFTER * (1 + COMPILE_AFTER_PER_AUTO_LOOP * auto_loops)
-
-    def _compiled(self) -> Backend | None:
-        """The compiled kernel when it is there: looked up in the cache at the first call, and
-        compiled once numpy has taken :data:`COMPILE_AFTER` seconds; None where there is none."""
-        if self._kernel is not None or self._kernel_missing is not None:
-            return self._kernel
-        rented_enough = self._numpy_seconds >= self._rent
-        if self._kernel_looked_up and not rented_enough:
-            return None
-        from cad2sim.codegen.kernel import KernelUnavailableError, build
-
-        self._kernel_looked_up = True
-        try:
-            self._kernel = build(self.kinematics, self._bounds, compile_missing=rented_enough)
-        except KernelUnavailableError as error:
-            self._kernel_missing = str(error)
-            if rented_enough and self._kernel_missing not in _said_slow:
-                _said_slow.add(self._kernel_missing)
-                warnings.warn(
-                    SlowPathWarning(
-                        f"{self.name}: the kinematics run on the numpy path, 10-100x slower "
-                        f"per call than the compiled one: {error}"
-                    ),
-                    stacklevel=3,
-                )
-        return self._kernel
-
-    def _kernel_answered(
-        self, status: int, q: Array | Iterable[float], on_failure: OnFailure
-    ) -> bool:
-        """Whether the kernel's answer stands: its limit bit warns here; a configuration that
-        cannot be assembled goes to numpy to be explained when it must raise."""
-        if not status:
-            return True
-        if status & OUTSIDE:
-            self._warn_outside_limits(self._batch(q)[0], stacklevel=4)
-        return not (status & FAILED and on_failure == "raise")
+        return self._route.outside_limits(q)
 
     def _batch(self, q: Array | Iterable[float]) -> tuple[Array, bool]:
-        return as_batch(q, self.coordinates, "coordinates")
+        return self._route.batch(q)
 
 
 def load(folder: str | Path, trust: bool = False, kernel: KernelChoice | None = None) -> Mechanism:
