@@ -156,9 +156,17 @@ def test_examples_lists_and_copies_the_shipped_models(tmp_path):
         EXAMPLES / "scara" / "frames.csv"
     ).read_bytes()
     assert run("check", str(tmp_path / "scara")).exit_code == 0
-    again = run("examples", "scara", "-o", str(tmp_path))
-    assert again.exit_code == 1 and "exists and is not empty; give --force" in again.output
+    again = run("examples", "scara", "-o", str(tmp_path))  # every file there is cad2sim's
+    assert again.exit_code == 0, again.output
+    (tmp_path / "scara" / "frames.csv").write_text("mine\n")  # the user's edit is kept
+    (tmp_path / "scara" / "notes.txt").write_text("mine\n")  # and a file of their own
+    refused = run("examples", "scara", "-o", str(tmp_path))
+    assert refused.exit_code == 1 and "frames.csv was changed since cad2sim wrote it" in (
+        refused.output
+    )
+    assert (tmp_path / "scara" / "frames.csv").read_text() == "mine\n"
     assert run("examples", "scara", "-o", str(tmp_path), "--force").exit_code == 0
+    assert (tmp_path / "scara" / "notes.txt").read_text() == "mine\n"  # never the cad2sim's
     unknown = run("examples", "nope")
     assert unknown.exit_code == 1 and "no example 'nope'; the examples are arm_6r" in unknown.output
 

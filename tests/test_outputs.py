@@ -132,6 +132,28 @@ def test_a_manifest_cad2sim_did_not_sign_decides_nothing(tmp_path, signature):
     (tmp_path / staging.MANIFEST).write_text(
         json.dumps({"written by": "cad2sim", "files": ["a.urdf"], "signature": signature})
     )
-    assert staging._manifest(tmp_path) == set()
+    assert staging._manifest(tmp_path) == {}
+    (tmp_path / "a.urdf").write_text("<robot/>")
     staging._write_manifest(tmp_path, [Path("a.urdf")])
-    assert staging._manifest(tmp_path) == {Path("a.urdf")}  # what cad2sim signed itself
+    assert list(staging._manifest(tmp_path)) == [Path("a.urdf")]  # what cad2sim signed itself
+
+
+def test_a_file_cad2sim_wrote_and_the_user_changed_is_the_users(tmp_path):
+    """Re-running into a folder replaces cad2sim's own files, not the ones edited since (nor
+    removes them as stale): those need --force."""
+    for content in ("a", "b"):
+        with staging.staged(tmp_path, ".cad2sim-test-") as stage:
+            (stage / "spec.yaml").write_text(content)
+            (stage / "old.txt").write_text(content)
+            staging.install(stage, tmp_path / "out")
+    (tmp_path / "out" / "spec.yaml").write_text("the user's edit")
+    (tmp_path / "out" / "old.txt").write_text("the user's edit too")
+    with staging.staged(tmp_path, ".cad2sim-test-") as stage:
+        (stage / "spec.yaml").write_text("c")
+        with pytest.raises(ExportError, match=r"spec.yaml was changed since cad2sim wrote it"):
+            staging.install(stage, tmp_path / "out")
+    assert (tmp_path / "out" / "spec.yaml").read_text() == "the user's edit"
+    with staging.staged(tmp_path, ".cad2sim-test-") as stage:
+        (stage / "spec.yaml").write_text("c")
+        staging.install(stage, tmp_path / "out", force=True)
+    assert (tmp_path / "out" / "spec.yaml").read_text() == "c"

@@ -12,7 +12,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from cad2sim.ground.errors import Cad2SimError, ExportError
+from cad2sim.ground.errors import Cad2SimError
 from cad2sim.ground.staging import install, staged
 from cad2sim.ground.text import inert
 
@@ -59,15 +59,14 @@ def copy_example(name: str, output: Path, force: bool = False) -> Path:
             f"no example {inert(name)!r}; the examples are {', '.join(known) or 'none'}"
         )
     target = Path(output) / name
-    if target.exists() and not force and any(target.iterdir()):
-        raise ExportError(f"{target} exists and is not empty; give --force to replace it")
     with staged(Path(output), ".cad2sim-example-") as staging:
         shutil.copytree(
             known[name].folder,
             staging / name,
             ignore=shutil.ignore_patterns("__pycache__", "*.pyc", ".cad2sim-*"),
         )
-        install(staging / name, target, force=True)  # its own folder: its own manifest
+        # its own folder, its own manifest: a copy made before is replaced, a user's file is not
+        install(staging / name, target, force)
     return target
 
 

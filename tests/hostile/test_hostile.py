@@ -28,7 +28,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 ASM4 = ROOT / "tests" / "data" / "freecad-assembly4" / "Asm4_Example1"
-TIME_LIMIT = 60  # s
+TIME_LIMIT = 60  # s a case may take, unless it says otherwise (loaded machines: generous)
 MEMORY_LIMIT = 6 << 30  # bytes of address space (OpenCASCADE maps a lot)
 
 
@@ -41,6 +41,7 @@ class Case:
     output: str | None = None  # the folder (relative) the command may write into
     check: Callable[[Path, str], None] | None = None  # more assertions on the folder and output
     env: dict[str, str] | None = None  # more environment variables
+    seconds: float = TIME_LIMIT  # this case's own budget: one slow case fails alone
 
 
 def example(folder: Path, name: str = "planar_2r") -> Path:
@@ -215,6 +216,62 @@ def export_into(model_relative: str, prepare: Callable[[Path], None] | None = No
         return ["export", str(model), "-o", str(folder / model_relative), *flags]
 
     return build
+
+
+def planted_example_link(target: str) -> Callable[[Path], list[str]]:
+    """``out/scara`` planted as a symlink to ``target`` (a user's folder, or nothing)."""
+
+    def build(folder: Path) -> list[str]:
+        victim = folder / "victim"
+        victim.mkdir()
+        (victim / "frames.csv").write_text("the user's own")
+        (folder / "out").mkdir()
+        (folder / "out" / "scara").symlink_to(folder / target)
+        return ["examples", "scara", "-o", str(folder / "out"), "--force"]
+
+    return build
+
+
+def manifest_key(mode: int, key: bytes) -> Callable[[Path], None]:
+    """The signing key made readable by others (or emptied), and a manifest forged with it
+    listing a user's file as one cad2sim wrote (so that it would be removed as stale)."""
+
+    def prepare(folder: Path) -> None:
+        import hmac
+
+        keys = folder.parent / "cache" / "keys"
+        keys.mkdir(parents=True, mode=0o700)
+        (keys / "manifest.key").write_bytes(key)
+        (keys / "manifest.key").chmod(mode)
+        out = folder / "out"
+        out.mkdir()
+        (out / "notes.txt").write_text("the user's notes")
+        listed = {"notes.txt": hashlib.sha256(b"the user's notes").hexdigest()}
+        message = json.dumps(listed, separators=(",", ":"), sort_keys=True).encode()
+        signature = hmac.new(key, message, hashlib.sha256).hexdigest()
+        (out / ".cad2sim-manifest.json").write_text(
+            json.dumps({"written by": "cad2sim", "files": listed, "signature": signature})
+        )
+
+    return prepare
+
+
+def notes_kept(folder: Path, _: str) -> None:
+    assert (folder / "out" / "notes.txt").read_text() == "the user's notes"
+
+
+def nested_manifest(folder: Path) -> None:
+    (folder / "out").mkdir()
+    (folder / "out" / ".cad2sim-manifest.json").write_text("[" * 500_000 + "]" * 500_000)
+
+
+def utf16_urdf(folder: Path) -> list[str]:
+    text = (
+        '<?xml version="1.0" encoding="UTF-16"?><!DOCTYPE r [<!ENTITY a "b">]>'
+        '<robot name="r"><link name="a"/></robot>'
+    )
+    (folder / "r.urdf").write_bytes(text.encode("utf-16"))
+    return ["import-urdf", str(folder / "r.urdf"), "-o", str(folder / "m")]
 
 
 def users_urdf(folder: Path) -> None:
@@ -1042,6 +1099,44 @@ CASES = [
         1,
         "unknown format 'foo'",
     ),
+    Case(
+        "examples through a planted symlink to a user's folder",
+        planted_example_link("victim"),
+        1,
+        "is a symlink, not a folder",
+    ),
+    Case(
+        "examples through a planted dangling symlink",
+        planted_example_link("nothing"),
+        1,
+        "is a symlink, not a folder",
+        check=lambda folder, _: (
+            None if not (folder / "nothing").exists() else pytest.fail("written through")
+        ),
+    ),
+    Case(
+        "a manifest key readable by others is replaced, its forged manifest decides nothing",
+        export_into("out", manifest_key(0o644, b"k" * 32)),
+        0,
+        "is readable by other users",
+        output="out",
+        check=notes_kept,
+    ),
+    Case(
+        "an empty manifest key is replaced and said",
+        export_into("out", manifest_key(0o600, b"")),
+        0,
+        "holds 0 bytes, not 32",
+        output="out",
+        check=notes_kept,
+    ),
+    Case(
+        "a nested-JSON manifest is no manifest",
+        export_into("out", nested_manifest),
+        0,
+        output="out",
+    ),
+    Case("a UTF-16 URDF hides no DOCTYPE", utf16_urdf, 2, "declares a document type"),
     Case("fk json is plain", fk("--json"), 0, check=valid_json),
     Case("fk outside the limits warns", fk("--q", "170 0"), 0, "outside the joint limits"),
 ]
@@ -1079,16 +1174,21 @@ def attack(case: Case, folder: Path) -> Outcome:
     before = snapshot(work, case.output)
     environment = {**os.environ, "CAD2SIM_CACHE_DIR": str(folder / "cache"), "COLUMNS": "200"}
     environment.update(case.env or {})
-    run = subprocess.run(
-        [sys.executable, "-m", "cad2sim", *arguments],
-        capture_output=True,
-        text=True,
-        errors="backslashreplace",
-        timeout=TIME_LIMIT,
-        preexec_fn=limits,
-        env=environment,
-        cwd=work,
-    )
+    command = [sys.executable, "-m", "cad2sim", *arguments]
+    try:
+        run = subprocess.run(
+            command,
+            capture_output=True,
+            text=True,
+            errors="backslashreplace",
+            timeout=case.seconds,
+            preexec_fn=limits,
+            env=environment,
+            cwd=work,
+        )
+    except subprocess.TimeoutExpired:  # this case fails, the others still run and are judged
+        said = f"the command ran past its budget of {case.seconds:g} s and was stopped"
+        run = subprocess.CompletedProcess(command, -9, "", said)
     return Outcome(work, before, run)
 
 

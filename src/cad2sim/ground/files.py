@@ -111,7 +111,10 @@ def read_bytes(path: Path, limit: int = FILE_LIMIT, inside: Path | None = None) 
     """The bytes of a regular file of at most ``limit`` bytes (it cannot grow past it while
     read)."""
     with open_regular(path, limit, inside) as handle:
-        data = handle.read(limit + 1)
+        size = os.fstat(handle.fileno()).st_size  # read() reserves what it is asked for
+        data = handle.read(min(size, limit) + 1)
+        if len(data) > size:  # grew while read: read on, still bounded
+            data += handle.read(limit + 1 - len(data))
     if len(data) > limit:
         raise UnreadableFileError(f"grew past {quantity_bytes(limit)} while it was read")
     return data

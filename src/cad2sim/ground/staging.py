@@ -92,6 +92,12 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
     Raises:
         ExportError: a target is a folder, or a file cad2sim did not write (without ``force``).
     """
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        what = "a symlink" if folder.is_symlink() else "a file"
+        raise ExportError(
+            f"not writing into {inert(str(folder))}: it is {what}, not a folder (a symlink is "
+            "not followed: give the folder it points to, if that is meant)"
+        )
     new = sorted(p.relative_to(staging) for p in staging.rglob("*") if p.is_file())
     previous = _manifest(folder)
     problems = []
@@ -109,13 +115,19 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
             problems.append(f"{inert(str(target))} is a folder where a file is meant")
         elif (target.exists() or target.is_symlink()) and relative not in previous and not force:
             problems.append(f"{inert(str(target))} exists and was not written by cad2sim")
+        elif relative in previous and not force and _changed(folder, relative, previous[relative]):
+            problems.append(f"{inert(str(target))} was changed since cad2sim wrote it")
     if problems:
         raise ExportError(
             f"not writing into {inert(str(folder))}: {'; '.join(sorted(set(problems)))} "
             f"(use --force to replace files cad2sim did not write)"
         )
     written = set(new)
-    stale = [p for p in previous if p not in written and _reachable(folder, p)]
+    stale = [  # files of the last run this one does not write: removed, unless changed since
+        p
+        for p, digest in previous.items()
+        if p not in written and _reachable(folder, p) and (force or not _changed(folder, p, digest))
+    ]
     folder.mkdir(parents=True, exist_ok=True)
     global _installing
     _installing = True
@@ -149,28 +161,44 @@ def install(staging: Path, folder: Path, force: bool = False) -> list[Path]:
     return [folder / relative for relative in new]
 
 
-def _manifest(folder: Path) -> set[Path]:
-    """The files an earlier cad2sim run of this user's wrote into ``folder``: none when there is
-    no manifest, it cannot be read, or its signature is not this user's key's (a manifest that
-    came with a folder from elsewhere decides nothing)."""
+def _manifest(folder: Path) -> dict[Path, str]:
+    """The files an earlier cad2sim run of this user's wrote into ``folder``, with the SHA-256
+    each had then: none when there is no manifest, it cannot be read, or its signature is not
+    this user's key's (a manifest that came with a folder from elsewhere decides nothing)."""
     path = folder / MANIFEST
     try:
-        data = json.loads(files.read_text(path, limit=64 << 20))
+        data = json.loads(files.read_text(path, limit=1 << 20))
         listed, signature = data["files"], data["signature"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return set()
-    if not (isinstance(listed, list) and all(isinstance(item, str) for item in listed)):
-        return set()
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):  # nested: a bomb
+        return {}
+    if not (
+        isinstance(listed, dict)
+        and all(isinstance(k, str) and isinstance(v, str) for k, v in listed.items())
+    ):
+        return {}
     if not isinstance(signature, str) or not hmac.compare_digest(
         signature.encode("utf-8", "surrogateescape"), _sign(listed).encode()
     ):
-        return set()
-    out = set()
-    for item in listed:
+        return {}
+    out = {}
+    for item, digest in listed.items():
         relative = Path(item)
         if not relative.is_absolute() and ".." not in relative.parts:  # only inside the folder
-            out.add(relative)
+            out[relative] = digest
     return out
+
+
+def _changed(folder: Path, relative: Path, digest: str) -> bool:
+    """Whether a file cad2sim wrote has been changed since (then it is the user's too)."""
+    target = folder / relative
+    if target.is_symlink() or not target.is_file():
+        return False
+    return _digest(target) != digest
+
+
+def _digest(path: Path) -> str:
+    with open(path, "rb") as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()
 
 
 def _reachable(folder: Path, relative: Path) -> bool:
@@ -186,13 +214,13 @@ def _reachable(folder: Path, relative: Path) -> bool:
     return target.is_symlink() or target.is_file()
 
 
-def _sign(listed: list[str]) -> str:
-    message = json.dumps(listed, separators=(",", ":")).encode()
+def _sign(listed: dict[str, str]) -> str:
+    message = json.dumps(listed, separators=(",", ":"), sort_keys=True).encode()
     return hmac.new(secret_key(), message, hashlib.sha256).hexdigest()
 
 
 def _write_manifest(folder: Path, written: list[Path]) -> None:
-    listed = [p.as_posix() for p in written]
+    listed = {p.as_posix(): _digest(folder / p) for p in written}
     handle, tmp = tempfile.mkstemp(dir=folder, prefix=".cad2sim-manifest-")
     with os.fdopen(handle, "w") as stream:
         json.dump({"written by": "cad2sim", "files": listed, "signature": _sign(listed)}, stream)

@@ -66,26 +66,88 @@ def owned_file(path: Path) -> bool:
     return stat.S_ISREG(status.st_mode) and _refusal(status, folder=False) is None
 
 
+KEY_BYTES = 32
+
+
 def secret_key() -> bytes:
-    """This user's key for signing what cad2sim writes (output manifests), made once; a key
-    for this process alone when the cache cannot hold one."""
+    """This user's key for signing what cad2sim writes (output manifests), made once.
+
+    It is trusted only as the kernel cache is: a regular file of this user's in a private
+    folder, readable by nobody else, of the right size.  Any other key (readable by others, so
+    anyone could forge a manifest with it; empty; a symlink) is replaced by a new one, and said
+    (:class:`~cad2sim.ground.errors.Cad2SimWarning`); where the cache cannot hold a key, one for
+    this process alone is used, and said.
+    """
     try:
         path = private_folder("keys") / "manifest.key"
-        if not owned_file(path):
-            descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
-            with os.fdopen(descriptor, "wb") as handle:
-                handle.write(secrets.token_bytes(32))
+    except UntrustedFolderError as error:
+        return _process_key(f"no key kept: {error}")
+    problem = _key_problem(path)
+    if problem is None:
+        with contextlib.suppress(OSError):
+            return path.read_bytes()
+    try:
+        _new_key(path)
         key = path.read_bytes()
-        if len(key) == 32:
-            return key
-    except OSError:
-        pass
-    return _process_key()
+    except OSError as error:
+        return _process_key(f"the key {path} cannot be written: {error.strerror or error}")
+    if problem != "missing":
+        _say(
+            f"the manifest key {path} {problem}: made a new one (outputs signed with the old key "
+            "are no longer taken as cad2sim's; re-run with --force to replace them)"
+        )
+    return key
+
+
+def _key_problem(path: Path) -> str | None:
+    """Why the key at ``path`` is not to be trusted; None for a good key."""
+    try:
+        status = os.lstat(path)
+    except FileNotFoundError:
+        return "missing"
+    except OSError as error:
+        return f"cannot be read ({error.strerror or error})"
+    if not stat.S_ISREG(status.st_mode):
+        return "is not a regular file"
+    refusal = _refusal(status, folder=False)
+    if refusal is not None:
+        return refusal
+    if status.st_mode & 0o077:
+        return f"is readable by other users (mode {stat.S_IMODE(status.st_mode):o})"
+    if status.st_size != KEY_BYTES:
+        return f"holds {status.st_size} bytes, not {KEY_BYTES}"
+    return None
+
+
+def _new_key(path: Path) -> None:
+    """A new key written whole beside ``path`` (mode 600), then renamed over it."""
+    fresh = path.with_name(f".{path.name}.{os.getpid()}.new")
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(fresh)
+    descriptor = os.open(fresh, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+    with os.fdopen(descriptor, "wb") as handle:
+        handle.write(secrets.token_bytes(KEY_BYTES))
+    os.replace(fresh, path)
+
+
+def _say(message: str) -> None:
+    import warnings
+
+    from cad2sim.ground.errors import Cad2SimWarning
+
+    warnings.warn(Cad2SimWarning(message), stacklevel=3)
+
+
+def _process_key(why: str) -> bytes:
+    """The key of this process alone, and why: its outputs are not taken as cad2sim's by a
+    later run."""
+    _say(f"{why}; outputs are signed for this run alone (a later run asks for --force)")
+    return _one_process_key()
 
 
 @functools.cache
-def _process_key() -> bytes:
-    return secrets.token_bytes(32)
+def _one_process_key() -> bytes:
+    return secrets.token_bytes(KEY_BYTES)
 
 
 def _refusal(status: os.stat_result, folder: bool = True) -> str | None:

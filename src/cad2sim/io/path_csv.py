@@ -45,6 +45,10 @@ class MotionPath:
     time: Array | None = None
 
 
+MAX_ROWS = 1_000_000  # configurations of one path (16 min at 1 kHz): bounded memory
+PATH_BYTES = 128 << 20  # a path file's size: a million rows of a dozen coordinates
+
+
 def read_path(file: Path, model: Model) -> MotionPath:
     """The path in ``file`` for ``model``'s coordinates (see the module's description).
 
@@ -54,13 +58,19 @@ def read_path(file: Path, model: Model) -> MotionPath:
     """
     where = inert(str(file))
     try:
-        text = files.read_text(file)
+        # a BOM allowed as frames.csv allows it; bounded so that its rows fit in memory
+        text = files.read_text(file, PATH_BYTES, encoding="utf-8-sig")
     except files.UnreadableFileError as error:
         raise InputError(f"{where}: {error}") from None
     except (OSError, UnicodeDecodeError) as error:
         raise InputError(f"{where}: cannot be read ({error})") from None
     lines = [(n, line.strip()) for n, line in enumerate(text.splitlines(), start=1)]
     lines = [(n, line) for n, line in lines if line and not line.startswith("#")]
+    if len(lines) > MAX_ROWS + 1:
+        raise InputError(
+            f"{where}: {len(lines) - 1} rows, more than the {MAX_ROWS} configurations a path "
+            "may hold: split it, or sample it more coarsely"
+        )
     names = [v.name for v in model.coordinates]
     if lines and not _numeric(lines[0][1].split(",")[0]):
         columns = _columns(lines.pop(0)[1].split(","), model, where)

@@ -33,7 +33,15 @@ if TYPE_CHECKING:
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 GEOMETRY = ("mesh", "box", "cylinder", "sphere")
 HELD = {"link", "joint", "material"}  # top-level elements a model folder holds
-DOCTYPE = re.compile(rb"<!DOCTYPE|<!ENTITY", re.I)
+DOCTYPE = re.compile(r"<!DOCTYPE|<!ENTITY", re.I)
+DECLARED = re.compile(r"""(<\?xml[^>]*encoding\s*=\s*["'])[^"']*(["'])""")
+BOMS = (  # longest first: a UTF-32 mark begins like a UTF-16 one
+    (b"\x00\x00\xfe\xff", "utf-32-be"),
+    (b"\xff\xfe\x00\x00", "utf-32-le"),
+    (b"\xef\xbb\xbf", "utf-8-sig"),
+    (b"\xfe\xff", "utf-16-be"),
+    (b"\xff\xfe", "utf-16-le"),
+)
 
 
 @dataclass(frozen=True)
@@ -142,9 +150,10 @@ def read_urdf(path: Path) -> UrdfRobot:
 
 
 def read_markup(path: Path) -> bytes:
-    """A robot description's bytes (URDF, MJCF, SDFormat): a regular file of a bounded size,
-    declaring no document type or entities (robot descriptions need none; entity expansion is
-    how an XML bomb works).
+    """A robot description's bytes (URDF, MJCF, SDFormat) as UTF-8: a regular file of a
+    bounded size, declaring no document type or entities (robot descriptions need none; entity
+    expansion is how an XML bomb works) — looked for in the decoded text, so that no encoding
+    (UTF-16, UTF-32) hides one.
 
     Raises:
         ModelError: it is not such a file.
@@ -153,11 +162,37 @@ def read_markup(path: Path) -> bytes:
         data = files.read_bytes(path, files.TEXT_LIMIT)
     except files.UnreadableFileError as error:
         raise ModelError([Problem(path.name, "", str(error))]) from None
-    if DOCTYPE.search(data):
+    encoding = next((name for bom, name in BOMS if data.startswith(bom)), None)
+    if encoding is None and b"\x00" in data[:4096]:
+        raise ModelError(
+            [
+                Problem(
+                    path.name,
+                    "",
+                    "is not UTF-8 text (NUL bytes, no byte order mark): save it as UTF-8",
+                )
+            ]
+        )
+    try:
+        text = data.decode(encoding or "utf-8")
+    except UnicodeDecodeError as error:
+        raise ModelError(
+            [
+                Problem(
+                    path.name,
+                    "",
+                    f"is not {encoding or 'UTF-8'} text: {error.reason} at byte {error.start}",
+                )
+            ]
+        ) from None
+    if DOCTYPE.search(text):
         raise ModelError(
             [Problem(path.name, "", "declares a document type or entities: refused (none needed)")]
         )
-    return data
+    if encoding is None:
+        return data
+    # re-encoded as UTF-8: its declaration says so too
+    return DECLARED.sub(r"\1utf-8\2", text.lstrip("\ufeff"), count=1).encode("utf-8")
 
 
 class _Reader:

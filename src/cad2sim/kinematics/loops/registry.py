@@ -23,7 +23,9 @@ from cad2sim.kinematics.loops.closure import LoopClosure
 from cad2sim.kinematics.loops.numeric import AutoSolver
 from cad2sim.kinematics.loops.protocol import LoopSetupError, LoopSolver
 
-BUILTIN: dict[str, type] = {"auto": AutoSolver} | {cls.name: cls for cls in CLOSED_FORMS}
+BUILTIN: dict[str, type] = {"auto": AutoSolver} | {
+    cls.name: cls for cls in sorted(CLOSED_FORMS, key=lambda cls: cls.name)
+}
 ENTRY_POINTS = "cad2sim.loop_solvers"
 
 
