@@ -274,6 +274,48 @@ def utf16_urdf(folder: Path) -> list[str]:
     return ["import-urdf", str(folder / "r.urdf"), "-o", str(folder / "m")]
 
 
+def mjcf_case(
+    body: str, extra: Callable[[Path], None] | None = None
+) -> Callable[[Path], list[str]]:
+    """An MJCF model (``body`` inside <mujoco>) beside whatever ``extra`` plants."""
+
+    def build(folder: Path) -> list[str]:
+        (folder / "model.xml").write_text(f"<mujoco>{body}</mujoco>")
+        if extra:
+            extra(folder)
+        return ["import-mjcf", str(folder / "model.xml"), "-o", str(folder / "m")]
+
+    return build
+
+
+def urdf_with_mesh(filename: str, plant: Callable[[Path], None] | None = None):
+    """A URDF whose one link's mesh is ``filename`` (a package:// reference, say)."""
+
+    def build(folder: Path) -> list[str]:
+        robot = folder / "robot" / "urdf"
+        robot.mkdir(parents=True)
+        (robot / "r.urdf").write_text(
+            "<robot name='r'><link name='base'/><link name='a'><visual><geometry>"
+            f"<mesh filename='{filename}'/></geometry></visual></link><joint name='j' "
+            "type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
+        )
+        if plant:
+            plant(folder)
+        return ["import-urdf", str(robot / "r.urdf"), "-o", str(folder / "m")]
+
+    return build
+
+
+def secret_outside(folder: Path) -> None:
+    (folder / "secret").mkdir()
+    (folder / "secret" / "key.stl").write_text("solid secret\nendsolid secret\n")
+
+
+def symlinked_package(folder: Path) -> None:
+    secret_outside(folder)
+    (folder / "robot" / "pkg").symlink_to(folder / "secret")
+
+
 def users_urdf(folder: Path) -> None:
     (folder / "out").mkdir()
     (folder / "out" / "scara.urdf").write_text("the user's own")
@@ -1137,6 +1179,54 @@ CASES = [
         output="out",
     ),
     Case("a UTF-16 URDF hides no DOCTYPE", utf16_urdf, 2, "declares a document type"),
+    Case(
+        "MJCF mesh at an absolute path",
+        mjcf_case("<asset><mesh name='m' file='/etc/hostname'/></asset>"),
+        2,
+        "an absolute path: refused",
+    ),
+    Case(
+        "MJCF include of a FIFO",
+        mjcf_case("<include file='pipe.xml'/>", fifo("pipe.xml")),
+        2,
+        "is a FIFO",
+    ),
+    Case(
+        "MJCF that includes itself",
+        mjcf_case("<include file='model.xml'/><worldbody/>"),
+        2,
+        "an include cycle",
+    ),
+    Case(
+        "MJCF replicate bomb",
+        mjcf_case(
+            "<worldbody><replicate count='100' offset='0 0 1'><replicate count='100' "
+            "offset='0 1 0'><replicate count='100' offset='1 0 0'><body><geom size='.1'/>"
+            "</body></replicate></replicate></replicate></worldbody>"
+        ),
+        2,
+        "makes 1000000 bodies",
+    ),
+    Case(
+        "MJCF mesh outside its folder",
+        mjcf_case("<asset><mesh name='m' file='../secret/key.stl'/></asset>", secret_outside),
+        2,
+        "leaves the model's folder",
+    ),
+    Case(
+        "URDF package:// through an ancestor that merely holds a folder of that name",
+        urdf_with_mesh("package://secret/key.stl", secret_outside),
+        0,
+        "package secret not found",
+        output="m",
+    ),
+    Case(
+        "URDF package folder planted as a symlink beside the robot",
+        urdf_with_mesh("package://pkg/key.stl", symlinked_package),
+        0,
+        "package pkg not found",
+        output="m",
+    ),
     Case("fk json is plain", fk("--json"), 0, check=valid_json),
     Case("fk outside the limits warns", fk("--q", "170 0"), 0, "outside the joint limits"),
 ]

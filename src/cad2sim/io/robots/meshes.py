@@ -6,7 +6,10 @@ robot format."""
 from __future__ import annotations
 
 import io
+import os
+import re
 from functools import lru_cache
+from itertools import islice
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -21,24 +24,28 @@ REFUSED = "outside the robot's folder and the package folders: refused"
 
 
 def resolve(filename: str, source: Path, package_dirs: tuple[Path, ...]) -> Path | str:
-    """The file a mesh reference names: ``package://pkg/...`` in a ``--package-dir`` or an
-    ancestor folder named ``pkg`` (or holding it), ``file://`` or a path beside ``source``.
-    A string says why there is none: missing (a note), or — for a file that is there — one that
-    leaves the package (or the description's and the packages' folders) through ``../``, a
-    symlink or an absolute path: refused."""
+    """The file a mesh reference names: ``package://pkg/...`` in the package ``pkg``
+    (:func:`package_roots`), ``file://`` or a path beside ``source``.  A string says why there
+    is none: missing (a note, naming the file and where it was looked for), or — for a file
+    that is there — one that leaves the package (or the description's and the packages'
+    folders) through ``../``, a symlink or an absolute path: refused."""
     base = source.resolve().parent
     if filename.startswith("package://"):
-        package, _, rest = filename[len("package://") :].partition("/")
-        roots = [d / package for d in package_dirs] + [d for d in package_dirs if d.name == package]
-        for ancestor in (base, *base.parents):
-            roots += [ancestor] if ancestor.name == package else [ancestor / package]
+        # package:///pkg/... (an extra slash, as some real files have) names pkg too
+        package, _, rest = filename[len("package://") :].lstrip("/").partition("/")
+        roots = package_roots(package, base, package_dirs)
         for root in roots:
             raw = root / rest
             if not raw.exists():
                 continue
             candidate = raw.resolve()
             return candidate if candidate.is_relative_to(root.resolve()) else REFUSED
-        return f"package {shown_name(package)} not found (give its folder with --package-dir)"
+        if roots:
+            return f"{shown_name(rest)} is not in package {shown_name(package)} ({roots[0]})"
+        return (
+            f"package {shown_name(package)} not found beside the file or in a --package-dir "
+            "(a folder of that name, or whose package.xml names it)"
+        )
     raw = Path(filename[len("file://") :]) if filename.startswith("file://") else base / filename
     if not raw.exists():
         return "no such file"
@@ -46,7 +53,51 @@ def resolve(filename: str, source: Path, package_dirs: tuple[Path, ...]) -> Path
     allowed = [base, *(d.resolve() for d in package_dirs)]
     if not any(candidate.is_relative_to(root) for root in allowed):
         return REFUSED
-    return candidate  # io.files says whether it is a regular file
+    return candidate  # ground.files says whether it is a regular file
+
+
+def package_roots(package: str, base: Path, package_dirs: tuple[Path, ...]) -> list[Path]:
+    """The folders that are ROS package ``package``, as ROS finds them: a ``--package-dir``
+    that is it or holds it, else the description's own folder or an ancestor that is it, or a
+    sibling of one.  A folder is the package when its ``package.xml`` names it (a repository
+    checkout named otherwise, ``ur_description-main``, included) or, given by the user, when it
+    has the package's name.  A folder found beside the file must hold a package.xml and be no
+    symlink: ``/`` holds ``tmp``, and a folder shipped beside a robot may point anywhere."""
+    found: list[Path] = []
+    for folder in package_dirs:  # the user's word: followed as given
+        inside = [folder, *_subfolders(folder)]
+        found += [d for d in inside if d.name == package or declared_name(d) == package]
+    for ancestor in (base, *base.parents):
+        if declared_name(ancestor) == package or (
+            ancestor.name == package and (ancestor / "package.xml").is_file()
+        ):
+            found.append(ancestor)
+        sibling = ancestor / package
+        if sibling.is_dir() and not sibling.is_symlink() and declared_name(sibling) == package:
+            found.append(sibling)
+    return list(dict.fromkeys(found))
+
+
+def declared_name(folder: Path) -> str | None:
+    """The ``<name>`` a folder's package.xml gives it, if it has a readable one."""
+    manifest = folder / "package.xml"
+    if not manifest.is_file() or manifest.is_symlink():
+        return None
+    try:
+        text = files.read_text(manifest, limit=1 << 20)
+    except (OSError, UnicodeDecodeError):
+        return None
+    match = re.search(r"<name>\s*([^<\s]+)\s*</name>", text)
+    return match.group(1) if match else None
+
+
+def _subfolders(folder: Path, most: int = 1000) -> list[Path]:
+    """A --package-dir's folders (a workspace's src/), at most ``most``, in name order."""
+    try:
+        entries = sorted(islice(os.scandir(folder), 10 * most), key=lambda e: e.name)[:most]
+    except OSError:
+        return []
+    return [Path(e.path) for e in entries if e.is_dir()]
 
 
 def refusal(filename: str, source: Path, package_dirs: tuple[Path, ...]) -> str | None:

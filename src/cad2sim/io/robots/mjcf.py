@@ -16,14 +16,18 @@ key.
 
 from __future__ import annotations
 
+import tempfile
+import xml.etree.ElementTree as ET
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cad2sim.ground import files
 from cad2sim.ground.errors import ModelError, Problem
-from cad2sim.ground.text import shown_name
+from cad2sim.ground.staging import staged
+from cad2sim.ground.text import inert, shown, shown_name
 from cad2sim.ground.transforms import from_rt
 from cad2sim.io.robots.record import RobotFrame, RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
@@ -36,6 +40,10 @@ FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3  # mjtJoint
 KIND = {SLIDE: "prismatic", HINGE: "revolute", BALL: "spherical"}
 TAG = {SLIDE: "slide", HINGE: "hinge", BALL: "ball"}
 INSTALL = "pip install mujoco (or 'cad2sim[verify]')"
+ASSET_TAGS = ("mesh", "skin", "texture", "hfield")
+ASSET_FILES = ("file", "fileright", "fileleft", "fileup", "filedown", "filefront", "fileback")
+MAX_FILES = 1000  # documents an MJCF may include
+MAX_BODIES = 100_000  # bodies, replicated: the largest real models have a few thousand
 
 
 def compiled(path: Path) -> mujoco.MjModel:
@@ -49,11 +57,122 @@ def compiled(path: Path) -> mujoco.MjModel:
         import mujoco
     except ImportError:
         raise ModelError([Problem(label, "", f"reading MJCF needs MuJoCo: {INSTALL}")]) from None
-    read_markup(path)  # a regular file, bounded, no entities: then the engine reads it
-    try:
-        return mujoco.MjModel.from_xml_path(str(path))
-    except ValueError as error:
-        raise ModelError([Problem(label, "", f"MuJoCo cannot read it: {error}")]) from None
+    with staged(Path(tempfile.gettempdir()), ".cad2sim-mjcf-") as copy:
+        top = vetted_copy(path, copy)  # MuJoCo opens only what the gate let through
+        try:
+            return mujoco.MjModel.from_xml_path(str(top))
+        except ValueError as error:
+            message = inert(str(error).replace(str(copy), "."))
+            raise ModelError([Problem(label, "", f"MuJoCo cannot read it: {message}")]) from None
+
+
+def vetted_copy(path: Path, into: Path) -> Path:
+    """The MJCF file at ``path`` and every file it names — includes, meshes, textures, height
+    fields, skins — read through the one door for files and copied into ``into`` with the same
+    layout, so that the engine opens nothing the gate did not pass; returns the top file's copy.
+
+    Raises:
+        ModelError: a reference that is absolute, leaves the model's folder (``../``, a
+            symlink) or is no regular file; an include cycle; more than :data:`MAX_FILES`
+            files; more bodies than :data:`MAX_BODIES` once replicated (every problem at once).
+    """
+    label, top = path.name, path.resolve().parent
+    problems: list[Problem] = []
+    documents: dict[Path, ET.Element] = {}
+    copies: dict[Path, bytes] = {}
+    queue = [path.resolve()]
+    while queue and len(documents) < MAX_FILES:
+        file = queue.pop()
+        data = read_markup(file)
+        try:
+            root = ET.fromstring(data)
+        except ET.ParseError as error:
+            where = "" if file == path.resolve() else f"<include file={file.name}>"
+            problems.append(Problem(label, where, f"malformed XML: {error}"))
+            continue
+        documents[file] = root
+        copies[file] = data
+        for node in root.iter("include"):
+            target, why = _inside(top, node.get("file", ""), top)
+            if why:
+                problems.append(Problem(label, f"<include file={shown(node.get('file'))}>", why))
+            elif target in documents or target in queue:
+                problems.append(
+                    Problem(label, f"<include file={shown(node.get('file'))}>", "an include cycle")
+                )
+            else:
+                queue.append(target)
+    folders = {"meshdir": top, "texturedir": top}
+    for root in documents.values():
+        for compiler in root.iter("compiler"):
+            for key in ("assetdir", "meshdir", "texturedir"):
+                if compiler.get(key) is not None:
+                    folder, why = _inside(top, compiler.get(key, ""), top, folder=True)
+                    if why:
+                        where = f"<compiler {key}={shown(compiler.get(key))}>"
+                        problems.append(Problem(label, where, why))
+                        continue
+                    for name in ("meshdir", "texturedir") if key == "assetdir" else (key,):
+                        folders[name] = folder
+    for root in documents.values():
+        for node in root.iter():
+            base = folders["meshdir" if node.tag in ("mesh", "skin") else "texturedir"]
+            for attribute in ASSET_FILES if node.tag in ASSET_TAGS else ():
+                reference = node.get(attribute)
+                if reference is None:
+                    continue
+                target, why = _inside(base, reference, top)
+                where = f"<{node.tag} {attribute}={shown(reference)}>"
+                if why:
+                    problems.append(Problem(label, where, why))
+                    continue
+                try:
+                    copies[target] = files.read_bytes(target)
+                except files.UnreadableFileError as error:
+                    problems.append(Problem(label, where, str(error)))
+    if queue:
+        problems.append(Problem(label, "", f"includes more than {MAX_FILES} files: refused"))
+    bodies = sum(_replicated_bodies(root) for root in documents.values())
+    if bodies > MAX_BODIES:
+        problems.append(
+            Problem(label, "<replicate>", f"makes {bodies} bodies, more than {MAX_BODIES}: refused")
+        )
+    if problems:
+        raise ModelError(problems)
+    for file, data in copies.items():
+        target = into / file.relative_to(top)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    return into / path.resolve().relative_to(top)
+
+
+def _inside(base: Path, reference: str, top: Path, folder: bool = False) -> tuple[Path, str | None]:
+    """``reference`` (relative to ``base``) resolved, or why it is refused: absolute, outside
+    the model's folder ``top``, or not a regular file (a folder, for ``folder``)."""
+    if not reference:
+        return base, "names no file"
+    if Path(reference).is_absolute():
+        return base, "an absolute path: refused (a model's files stay in its folder)"
+    target = (base / reference).resolve()
+    if not target.is_relative_to(top):
+        return target, "leaves the model's folder (../ or a symlink): refused"
+    if folder:
+        return target, None if target.is_dir() else "is not a folder"
+    return target, files.problem(target)
+
+
+def _replicated_bodies(root: ET.Element) -> int:
+    """How many bodies the document makes once every ``<replicate count>`` is applied (walked
+    without recursion: a stranger's file may nest deeply)."""
+    total, stack = 0, [(root, 1)]
+    while stack:
+        node, factor = stack.pop()
+        if node.tag == "replicate":
+            count = node.get("count", "1")
+            factor *= max(int(count), 0) if count.strip().isdigit() else 1
+        total += factor if node.tag == "body" else 0
+        stack += [(child, factor) for child in node]
+    return total
 
 
 def mjcf_record(path: Path) -> RobotRecord:
