@@ -131,6 +131,46 @@ def test_a_local_dask_cluster_gives_the_same_maps_even_when_a_worker_is_killed(t
             np.testing.assert_array_equal(getattr(other, name), getattr(here, name), err_msg=name)
 
 
+def test_a_local_cluster_speaks_tls_and_turns_strangers_away():
+    """--workers: the cluster's traffic is TLS with credentials made for the run, so another
+    local user can neither send it work nor read it; the maps are the same as here."""
+    pytest.importorskip("distributed")
+    from distributed import Client, default_client
+
+    mech = cad2sim.load(EXAMPLES / "arm_7dof")
+    settings = dict(samples=40_000, voxel=0.05, orientations=8, seed=3, chunk=8192)
+    seen: list[str] = []
+
+    def probe(done, total):
+        if seen:
+            return
+        address = default_client().scheduler.address
+        seen.append(address)
+        for stranger in (address, address.replace("tls://", "tcp://")):  # no credentials
+            with pytest.raises((OSError, TimeoutError, TypeError)):  # TLS needs a context
+                Client(stranger, timeout="3s")
+
+    on_cluster = workspace(mech, "F_8_tcp", **settings, workers=2, progress=probe)
+    assert seen and seen[0].startswith("tls://127.0.0.1:"), seen
+    here = workspace(mech, "F_8_tcp", **settings)
+    np.testing.assert_array_equal(on_cluster.count, here.count)
+
+
+def test_a_scheduler_that_accepts_and_never_answers_is_given_up_on():
+    """A port that takes the connection and says nothing: a located error after the connect
+    budget (the handshake included), not a wait for ever."""
+    import socket
+
+    pytest.importorskip("distributed")
+    mech = cad2sim.load(EXAMPLES / "planar_2r")
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(8)
+        address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
+        with pytest.raises(cad2sim.Cad2SimError, match="cannot use the Dask scheduler"):
+            workspace(mech, "F_3_tcp", samples=1000, voxel=0.05, scheduler=address)
+
+
 def test_memory_stays_bounded_by_the_grid_not_the_samples():
     mech = cad2sim.load(EXAMPLES / "planar_2r")
     peaks = []

@@ -316,6 +316,23 @@ def symlinked_package(folder: Path) -> None:
     (folder / "robot" / "pkg").symlink_to(folder / "secret")
 
 
+def workspace_with(*flags: str) -> Callable[[Path], list[str]]:
+    def build(folder: Path) -> list[str]:
+        model = example(folder, "planar_2r")
+        return [
+            "workspace",
+            str(model),
+            "F_3_tcp",
+            "--samples",
+            "1000",
+            *flags,
+            "-o",
+            str(folder / "ws"),
+        ]
+
+    return build
+
+
 def users_urdf(folder: Path) -> None:
     (folder / "out").mkdir()
     (folder / "out" / "scara.urdf").write_text("the user's own")
@@ -1123,6 +1140,7 @@ CASES = [
         ],
         0,
         output="gen",
+        seconds=300,  # 17 s and 2 GB idle: its own budget, for a loaded machine
     ),
     # --- command-line arguments ---
     Case("verify negative n", lambda f: ["verify", str(example(f)), "--n", "-5"], 2, "--n"),
@@ -1226,6 +1244,41 @@ CASES = [
         0,
         "package pkg not found",
         output="m",
+    ),
+    Case(
+        "workspace --samples inf",
+        workspace_with("--samples", "inf"),
+        1,
+        "samples must be a whole number",
+    ),
+    Case(
+        "workspace --samples nan",
+        workspace_with("--samples", "nan"),
+        1,
+        "samples must be a whole number",
+    ),
+    Case("workspace --seed -1", workspace_with("--seed", "-1"), 1, "seed must be a whole number"),
+    Case(
+        "workspace --threshold nan",
+        workspace_with("--threshold", "nan"),
+        1,
+        "threshold must be a relative value",
+    ),
+    Case("workspace --workers 0", workspace_with("--workers", "0"), 1, "workers must be 1.."),
+    Case(
+        "workspace --workers 10000", workspace_with("--workers", "10000"), 1, "workers must be 1.."
+    ),
+    Case(
+        "workspace --scheduler garbage",
+        workspace_with("--scheduler", "garbage"),
+        1,
+        "scheduler must be a Dask address",
+    ),
+    Case(
+        "workspace --scheduler http",
+        workspace_with("--scheduler", "http://localhost:8786"),
+        1,
+        "scheduler must be a Dask address",
     ),
     Case("fk json is plain", fk("--json"), 0, check=valid_json),
     Case("fk outside the limits warns", fk("--q", "170 0"), 0, "outside the joint limits"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Annotated
@@ -43,6 +44,15 @@ def workspace(
         int | None,
         typer.Option("--workers", help="Run on a local Dask cluster of this many processes."),
     ] = None,
+    tls: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--tls",
+            metavar="CA CERT KEY",
+            help="For a tls:// scheduler: its CA file, then this client's certificate and key "
+            "(give --tls three times). Connecting to a scheduler means trusting it.",
+        ),
+    ] = None,
     trust: TrustOption = False,
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")] = Path(
         "workspace"
@@ -53,9 +63,12 @@ def workspace(
     from cad2sim.reach import workspace as run
     from cad2sim.reach.output import write_workspace
 
+    if tls is not None and len(tls) != 3:
+        err.print(f"[bold red]error:[/] --tls takes the CA, certificate and key: found {len(tls)}")
+        raise typer.Exit(1)
     mech = load_model(model, trust)
     units = mech.model.units
-    count = int(samples) if samples == int(samples) else samples
+    count = int(samples) if math.isfinite(samples) and samples == int(samples) else samples
     start = time.perf_counter()
     columns = (
         TextColumn("{task.description}"),
@@ -64,7 +77,9 @@ def workspace(
         TimeRemainingColumn(),
     )
     with Progress(*columns, console=err, transient=True) as progress:
-        task = progress.add_task("sampling", total=max(int(samples), 1), rate="")
+        task = progress.add_task(
+            "sampling", total=max(count, 1) if isinstance(count, int) else 1, rate=""
+        )
 
         def advance(done: int, total: int) -> None:
             rate = done / max(time.perf_counter() - start, 1e-9)
@@ -81,6 +96,7 @@ def workspace(
                 threshold=threshold,
                 scheduler=scheduler,
                 workers=workers,
+                tls=None if tls is None else (tls[0], tls[1], tls[2]),
                 trust=trust,
                 progress=advance,
             )

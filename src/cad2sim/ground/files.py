@@ -129,5 +129,8 @@ def read_text(
 
 def sha256(path: Path, limit: int = FILE_LIMIT) -> str:
     """The SHA-256 of a regular file's bytes (hex), read through the same door as its reader."""
+    digest = hashlib.sha256()
     with open_regular(path, limit) as handle:
-        return hashlib.file_digest(handle, "sha256").hexdigest()
+        while block := handle.read(1 << 20):
+            digest.update(block)
+    return digest.hexdigest()

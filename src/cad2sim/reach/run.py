@@ -7,13 +7,17 @@ from __future__ import annotations
 
 import contextlib
 import math
+import re
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
+from typing import Any, TypeVar
 
 from cad2sim.codegen.kernel import CORES
 from cad2sim.ground.errors import Cad2SimError, InputError
+from cad2sim.ground.text import inert, shown
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.reach.maps import (
     Partial,
@@ -27,6 +31,10 @@ from cad2sim.reach.maps import (
 )
 from cad2sim.reach.result import Workspace, finish
 
+SCHEDULER = re.compile(r"(tcp|tls)://[A-Za-z0-9.\-\[\]:]+:\d{1,5}")
+MAX_WORKERS = max(8 * CORES, 64)  # local processes: each holds a few files and a model
+T = TypeVar("T")
+CONNECT_SECONDS = 10  # to reach a scheduler, shake hands, and find a worker
 CHUNK = 65536  # samples per chunk: large enough for the kernel's threads, small in memory
 MERGE_EVERY = 16  # chunks held before they are merged into the running map
 Progress = Callable[[int, int], None]
@@ -44,6 +52,7 @@ def workspace(
     chunk: int = CHUNK,
     scheduler: str | None = None,
     workers: int | None = None,
+    tls: tuple[Path, Path, Path] | None = None,
     trust: bool = False,
     progress: Progress | None = None,
 ) -> Workspace:
@@ -52,8 +61,11 @@ def workspace(
     its z axis), how well (manipulability, inverse condition number) and, with loops, where
     they cannot be assembled or are near a singularity (``threshold``, relative).
 
-    ``scheduler`` (``tcp://host:8786``) runs the chunks on that Dask cluster, ``workers`` on a
-    local cluster of that many processes; otherwise on this process (every core through the
+    ``scheduler`` (``tcp://host:8786``, ``tls://host:8786`` with ``tls`` = the CA, this
+    client's certificate and key files) runs the chunks on that Dask cluster — connecting to a
+    scheduler means trusting it, as loading a Python spec does (docs/trust.md) — ``workers``
+    on a local cluster of that many processes, its traffic encrypted with credentials made for
+    this run alone; otherwise on this process (every core through the
     compiled kernel); its workers load the model from its folder, with ``trust`` as it was
     loaded.  The result is the same for the same seed and settings either way.  ``progress``
     is called with (samples done, samples) after every chunk.
@@ -73,6 +85,20 @@ def workspace(
         problems.append(f"orientations must be 1..4096 bins, found {orientations!r}")
     if not (isinstance(chunk, int) and chunk >= 1):
         problems.append(f"chunk must be >= 1, found {chunk!r}")
+    if not (isinstance(seed, int) and 0 <= seed < 2**63):
+        problems.append(f"seed must be a whole number >= 0, found {seed!r}")
+    if not (math.isfinite(threshold) and 0 < threshold < 1):
+        problems.append(f"threshold must be a relative value in (0, 1), found {threshold!r}")
+    if workers is not None and not (isinstance(workers, int) and 1 <= workers <= MAX_WORKERS):
+        problems.append(
+            f"workers must be 1..{MAX_WORKERS} local processes ({CORES} cores here), "
+            f"found {workers!r}"
+        )
+    if scheduler is not None and not SCHEDULER.fullmatch(scheduler):
+        problems.append(
+            f"scheduler must be a Dask address tcp://HOST:PORT or tls://HOST:PORT, found "
+            f"{shown(scheduler)}"
+        )
     if problems:
         raise InputError("; ".join(problems))
     lower, upper = sampling_box(mech)
@@ -88,8 +114,10 @@ def workspace(
         tuple(float(v) for v in lower),
         tuple(float(v) for v in upper),
     )
+    if tls is not None and not (scheduler or "").startswith("tls://"):
+        raise InputError("TLS files are for a tls:// scheduler; give --scheduler tls://HOST:PORT")
     if scheduler is not None or workers is not None:
-        partial = _on_dask(mech, settings, scheduler, workers, trust, progress)
+        partial = _on_dask(mech, settings, scheduler, workers, trust, progress, tls)
     else:
         partial = _here(mech, settings, progress)
     return finish(mech.name, settings, partial, mech.dof)
@@ -137,6 +165,7 @@ def _on_dask(
     workers: int | None,
     trust: bool,
     progress: Progress | None,
+    tls: tuple[Path, Path, Path] | None = None,
 ) -> Partial:
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -148,17 +177,41 @@ def _on_dask(
     folder = mech.model.folder
     if folder is None:
         raise InputError("a Dask run loads the model on its workers: load it from a folder")
+    import dask
+    from distributed.security import Security
+
+    security = None
+    if tls is not None:
+        ca, cert, key = (str(p) for p in tls)
+        security = Security(
+            tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key, require_encryption=True
+        )
     cluster = None
+    timeouts = {"distributed.comm.timeouts.connect": f"{CONNECT_SECONDS}s"}  # handshake too
     try:
-        if scheduler is not None:
-            client = Client(scheduler, timeout="10s")
-        else:
-            cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-            )
-            client = Client(cluster)
-    except OSError as error:
-        raise Cad2SimError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
+        with dask.config.set(timeouts):
+            if scheduler is not None:
+                # a scheduler is trusted (docs/trust.md): its answers are unpickled here
+                client = _within(
+                    lambda: Client(scheduler, timeout=f"{CONNECT_SECONDS}s", security=security),
+                    2 * CONNECT_SECONDS,
+                )
+                client.wait_for_workers(1, timeout=CONNECT_SECONDS)
+            else:
+                # TLS with credentials made for this run alone: no other local user can send
+                # the cluster work (a run_function message) or read its results
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    security=True,
+                    host="127.0.0.1",
+                )
+                client = Client(cluster)
+    except Exception as error:  # whatever a stranger's server makes the client raise
+        said = inert(f"{type(error).__name__}: {error}".strip())[:300]
+        raise Cad2SimError(f"cannot use the Dask scheduler {shown(scheduler)}: {said}") from None
     try:
         path = str(Path(folder).resolve())
         in_flight = 4 * max(1, len(client.scheduler_info()["workers"]))
@@ -195,3 +248,25 @@ def _on_dask(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _within(make: Callable[[], T], seconds: float) -> T:
+    """``make()``, or TimeoutError when it has not returned after ``seconds``: Dask's client
+    waits for ever on a port that accepts and never shakes hands.  The waiting thread is left
+    to the process's end (a daemon)."""
+    box: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            box["value"] = make()
+        except BaseException as error:  # handed to the caller
+            box["error"] = error
+
+    thread = threading.Thread(target=run, name="cad2sim-dask-connect", daemon=True)
+    thread.start()
+    thread.join(seconds)
+    if thread.is_alive():
+        raise TimeoutError(f"no handshake within {seconds:g} s (is a Dask scheduler there?)")
+    if "error" in box:
+        raise box["error"]
+    return box["value"]

@@ -40,6 +40,7 @@ class _Roles:
 class PlanarLoop:
     """A single planar loop of four links (revolute joints, at most one prismatic) at zero."""
 
+    name: str  # as a spec's solver: names it
     kinds: tuple[str, ...] = ("revolute",)
 
     def __init__(self, loop: LoopView):
