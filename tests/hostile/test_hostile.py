@@ -1264,6 +1264,7 @@ CASES = [
         1,
         "threshold must be a relative value",
     ),
+    Case("workspace --voxel 1e-9", workspace_with("--voxel", "1e-9"), 1, "more than 4 GiB"),
     Case("workspace --workers 0", workspace_with("--workers", "0"), 1, "workers must be 1.."),
     Case(
         "workspace --workers 10000", workspace_with("--workers", "10000"), 1, "workers must be 1.."

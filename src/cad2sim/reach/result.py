@@ -4,11 +4,13 @@ file (``.npz``) anyone reads with ``numpy.load``."""
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cad2sim.ground.errors import InputError
 from cad2sim.ground.transforms import Array
 from cad2sim.reach.maps import Partial, Settings, Values, cells_of
 
@@ -92,6 +94,32 @@ class Workspace:
         return file
 
 
+GRID_BYTES = 4 << 30  # the dense maps of one workspace at most: far above any useful map
+
+
+def grid_bytes(shape: tuple[int, ...], width: int) -> int:
+    """Bytes of the dense maps over a box of ``shape`` voxels (six scalar grids of 8 bytes and
+    ``width`` 64-bit words of direction bits per voxel)."""
+    return math.prod(shape) * 8 * (6 + width)
+
+
+def check_grid(shape: tuple[int, ...], width: int, voxel: float) -> None:
+    """Refuse maps whose dense grids would not fit in memory, saying what voxel would.
+
+    Raises:
+        InputError: the grid's voxels times their bytes exceed :data:`GRID_BYTES`.
+    """
+    needed = grid_bytes(shape, width)
+    if needed <= GRID_BYTES:
+        return
+    bigger = voxel * (needed / GRID_BYTES) ** (1 / 3) * 1.05
+    raise InputError(
+        f"voxels of {voxel:g} m make a grid of {math.prod(shape):,} voxels "
+        f"({needed / 2**30:.3g} GiB), more than {GRID_BYTES / 2**30:g} GiB: choose a voxel of "
+        f"at least {bigger:.3g} m"
+    )
+
+
 def finish(model: str, settings: Settings, partial: Partial, dof: int) -> Workspace:
     """Dense grids over the bounding box of the partial's voxels."""
     width = partial.directions.shape[1]
@@ -103,6 +131,7 @@ def finish(model: str, settings: Settings, partial: Partial, dof: int) -> Worksp
         cells = cells_of(partial.ids)
         low = cells.min(axis=0)
         shape = tuple(int(v) for v in cells.max(axis=0) - low + 1)
+        check_grid(shape, width, settings.voxel)
     at = tuple((cells - low).T)
 
     def grid(values: Values, fill: float | int, dtype: type) -> Values:

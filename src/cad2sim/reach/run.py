@@ -9,15 +9,19 @@ import contextlib
 import math
 import re
 import threading
+import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
+
 from cad2sim.codegen.kernel import CORES
-from cad2sim.ground.errors import Cad2SimError, InputError
+from cad2sim.ground.errors import Cad2SimError, Cad2SimWarning, InputError
 from cad2sim.ground.text import inert, shown
+from cad2sim.ground.transforms import Array
 from cad2sim.mechanism import Mechanism, load
 from cad2sim.reach.maps import (
     Partial,
@@ -29,7 +33,7 @@ from cad2sim.reach.maps import (
     sampling_box,
     words,
 )
-from cad2sim.reach.result import Workspace, finish
+from cad2sim.reach.result import Workspace, check_grid, finish
 
 SCHEDULER = re.compile(r"(tcp|tls)://[A-Za-z0-9.\-\[\]:]+:\d{1,5}")
 MAX_WORKERS = max(8 * CORES, 64)  # local processes: each holds a few files and a model
@@ -102,6 +106,7 @@ def workspace(
     if problems:
         raise InputError("; ".join(problems))
     lower, upper = sampling_box(mech)
+    _check_reach(mech, frame, lower, upper, float(voxel), words(orientations))
     settings = Settings(
         frame,
         samples,
@@ -270,3 +275,19 @@ def _within(make: Callable[[], T], seconds: float) -> T:
     if "error" in box:
         raise box["error"]
     return box["value"]
+
+
+def _check_reach(
+    mech: Mechanism, frame: str, lower: Array, upper: Array, voxel: float, width: int
+) -> None:
+    """Refuse, before sampling, a voxel so small that the maps over where a pilot sample of the
+    frame goes would not fit in memory (:func:`~cad2sim.reach.result.check_grid`)."""
+    rng = np.random.default_rng(2718)
+    Q = rng.uniform(lower, upper, size=(1000, mech.dof))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", Cad2SimWarning)
+        p = mech.fk(Q, frame=frame, on_failure="nan")[:, :3, 3]
+    p = p[np.isfinite(p).all(axis=1)]
+    if len(p):
+        extent = p.max(axis=0) - p.min(axis=0)
+        check_grid(tuple(int(v) for v in np.ceil(extent / voxel) + 1), width, voxel)
