@@ -224,3 +224,25 @@ def test_all_formats_into_one_folder_transform_each_mesh_once(tmp_path, monkeypa
     checks = verify(mech, "all", n=5)
     assert all(c.passed for c in checks if c.status != "skipped")
     assert sorted(calls) == sorted(mech.model.meshes)  # verify shares one plan too
+
+
+def test_a_milligram_link_keeps_its_inertia_in_every_format(tmp_path):
+    """Round-off dust is judged against the quantity's own scale: a 1 mg link's 1e-13 kg m²
+    (which check accepts) is written, and MuJoCo loads it as given."""
+    mujoco = pytest.importorskip("mujoco")
+    urdf = tmp_path / "tiny.urdf"
+    urdf.write_text(
+        "<robot name='tiny'><link name='base'/><link name='pin'><inertial><mass value='1e-6'/>"
+        "<inertia ixx='1e-13' iyy='2e-13' izz='3e-13' ixy='1e-14' ixz='0' iyz='0'/></inertial>"
+        "</link><joint name='j' type='revolute'><parent link='base'/><child link='pin'/>"
+        "<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>"
+    )
+    mech = cad2sim.import_urdf(urdf).mechanism
+    written = export(mech, ["urdf", "mjcf", "sdf", "openrave"], tmp_path / "out").main
+    for fmt in ("urdf", "sdf", "openrave"):
+        assert "1e-14" in written[fmt].read_text(), fmt
+    model = mujoco.MjModel.from_xml_path(str(written["mjcf"]))
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "pin")
+    principal = np.sort(model.body_inertia[body])
+    expected = np.sort(np.linalg.eigvalsh([[1e-13, 1e-14, 0], [1e-14, 2e-13, 0], [0, 0, 3e-13]]))
+    np.testing.assert_allclose(principal, expected, rtol=1e-6)

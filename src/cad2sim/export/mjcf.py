@@ -18,7 +18,7 @@ import numpy as np
 
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, Structure
-from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.export.xml import element, number, numbers, own_scale, write
 from cad2sim.ground.errors import InexpressibleError
 from cad2sim.ground.transforms import Array, matrix_to_quat
 
@@ -66,8 +66,10 @@ def write_mjcf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
             node,
             "inertial",
             pos=numbers(inertial.com),
-            mass=number(inertial.mass),
-            fullinertia=numbers([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]),
+            mass=number(inertial.mass, inertial.mass),
+            fullinertia=numbers(
+                [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]], own_scale(I.ravel())
+            ),
         )
         for joint in chain:
             if joint.kind == "fixed":

@@ -24,7 +24,7 @@ import numpy as np
 from cad2sim.export.assets import LinkInertial, placeholder
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import EngineJoint, engine_joint_names
-from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.export.xml import element, number, numbers, own_scale, write
 from cad2sim.ground.transforms import Array
 
 if TYPE_CHECKING:
@@ -148,6 +148,7 @@ def _pose(node: ET.Element, T: Array) -> None:
 
 def _mass(node: ET.Element, inertial: LinkInertial) -> None:
     mass = element(node, "Mass", type="custom")
-    element(mass, "total", number(inertial.mass))
+    element(mass, "total", number(inertial.mass, inertial.mass))
     element(mass, "com", numbers(inertial.com))
-    element(mass, "inertia", numbers(np.asarray(inertial.inertia).ravel()))
+    tensor = np.asarray(inertial.inertia).ravel()
+    element(mass, "inertia", numbers(tensor, own_scale(tensor)))

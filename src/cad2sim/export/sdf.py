@@ -21,7 +21,7 @@ import numpy as np
 from cad2sim.export.assets import LinkInertial
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import UNLIMITED_SLIDE
-from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.export.xml import element, number, numbers, own_scale, write
 from cad2sim.ground.transforms import Array, invert, rpy
 
 if TYPE_CHECKING:
@@ -120,8 +120,9 @@ def _cut_joint(
 def _inertial(link: ET.Element, inertial: LinkInertial) -> None:
     node = element(link, "inertial")
     element(node, "pose", numbers([*inertial.com, 0, 0, 0]))
-    element(node, "mass", number(inertial.mass))
+    element(node, "mass", number(inertial.mass, inertial.mass))
     I = inertial.inertia
+    scale = own_scale(I.ravel())
     tensor = element(node, "inertia")
     for tag, value in (
         ("ixx", I[0, 0]),
@@ -131,7 +132,7 @@ def _inertial(link: ET.Element, inertial: LinkInertial) -> None:
         ("iyz", I[1, 2]),
         ("izz", I[2, 2]),
     ):
-        element(tensor, tag, number(value))
+        element(tensor, tag, number(value, scale))
 
 
 def _pose(T: Array) -> str:

@@ -20,7 +20,7 @@ import numpy as np
 from cad2sim.export.loops_sidecar import write_sidecar
 from cad2sim.export.notes import Notes
 from cad2sim.export.structure import UNLIMITED_SLIDE, EngineJoint, Structure
-from cad2sim.export.xml import element, number, numbers, write
+from cad2sim.export.xml import element, number, numbers, own_scale, write
 from cad2sim.ground.transforms import Array, rpy
 
 if TYPE_CHECKING:
@@ -38,17 +38,18 @@ def write_urdf(plan: ExportPlan, folder: Path, notes: Notes) -> Path:
         inertial = assets.inertial
         node = element(link, "inertial")
         _origin(node, _translation(inertial.com))
-        element(node, "mass", value=number(inertial.mass))
+        element(node, "mass", value=number(inertial.mass, inertial.mass))
         I = inertial.inertia
+        scale = own_scale(I.ravel())
         element(
             node,
             "inertia",
-            ixx=number(I[0, 0]),
-            ixy=number(I[0, 1]),
-            ixz=number(I[0, 2]),
-            iyy=number(I[1, 1]),
-            iyz=number(I[1, 2]),
-            izz=number(I[2, 2]),
+            ixx=number(I[0, 0], scale),
+            ixy=number(I[0, 1], scale),
+            ixz=number(I[0, 2], scale),
+            iyy=number(I[1, 1], scale),
+            iyz=number(I[1, 2], scale),
+            izz=number(I[2, 2], scale),
         )
         if assets.mesh is not None:
             for tag in ("visual", "collision"):

@@ -8,20 +8,27 @@ from collections.abc import Iterable
 from pathlib import Path
 
 DIGITS = 12  # significant digits: 1e-12 relative, far below every verification tolerance
-ZERO = 1e-12  # smaller magnitudes are written as 0 (no -0, no 1e-17 round-off dust)
+ZERO = 1e-12  # relative to the quantity's scale: below it, 0 (no -0, no 1e-17 round-off dust)
 
 
-def number(value: float) -> str:
-    """A float as written to every file: 12 significant digits, no -0, no round-off dust."""
+def number(value: float, scale: float = 1.0) -> str:
+    """A float as written to every file: 12 significant digits, no -0, no round-off dust —
+    dust being what is below 1e-12 of ``scale`` (1 for lengths in m and angles; a mass or an
+    inertia tensor is its own scale, so a 1 mg link keeps its 1e-13 kg m²)."""
     value = float(value)
-    if abs(value) < ZERO:
+    if abs(value) < ZERO * scale or value == 0:
         return "0"
-    text = f"{value:.{DIGITS}g}"
-    return text
+    return f"{value:.{DIGITS}g}"
 
 
-def numbers(values: Iterable[float]) -> str:
-    return " ".join(number(v) for v in values)
+def numbers(values: Iterable[float], scale: float = 1.0) -> str:
+    return " ".join(number(v, scale) for v in values)
+
+
+def own_scale(values: Iterable[float]) -> float:
+    """The scale of a quantity that is its own (a mass, an inertia tensor): its largest
+    magnitude."""
+    return max((abs(float(v)) for v in values), default=0.0)
 
 
 def element(
