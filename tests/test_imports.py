@@ -156,3 +156,27 @@ def test_what_a_model_folder_cannot_hold_is_listed_not_dropped(tmp_path):
     result = cad2sim.import_(xml)
     assert "1 equality element(s) not imported" in result.draft.decide["mjcf equality"]
     assert result.mechanism.model.draft  # check repeats it
+
+
+@pytest.mark.parametrize(
+    ("mimics", "said"),
+    [({"b": "b"}, "b -> b"), ({"a": "b", "b": "a"}, "a -> b -> a")],
+    ids=["self", "round"],
+)
+def test_mimics_that_go_round_are_the_files_and_said_so(tmp_path, mimics, said):
+    """A joint that mimics itself, or mimics that go round: no coupling (none leads), the
+    joints left free, and the draft names the file's joints — its own check passes."""
+    joints = ""
+    for k, name in enumerate(("a", "b")):
+        mimic = f"<mimic joint='{mimics[name]}'/>" if name in mimics else ""
+        joints += (
+            f"<joint name='{name}' type='revolute'><parent link='l{k}'/><child link='l{k + 1}'/>"
+            f"<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/>{mimic}"
+            "</joint>"
+        )
+    links = "".join(f"<link name='l{k}'/>" for k in range(3))
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(f"<robot name='r'>{links}{joints}</robot>")
+    result = cad2sim.import_urdf(urdf, tmp_path / "m")
+    assert not result.mechanism.model.couplings
+    assert any(said in what for what in result.draft.decide.values()), result.draft.decide

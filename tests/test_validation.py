@@ -446,3 +446,20 @@ def test_an_exponent_mass_is_read_as_the_number_it_is(tmp_path):
     dynamics.write_text(dynamics.read_text().replace("mass: 4.8384", "mass: 48384E-4", 1))
     mech = cad2sim.load(model)
     assert mech.model.inertials[1].mass == pytest.approx(4.8384, rel=1e-15)
+
+
+def test_the_yaml_bound_measures_aliases_not_size(tmp_path):
+    """A large spec (an imported 10 000-joint robot's: 150 000 values written out) is read; a
+    small file that its aliases expand past the bound is refused."""
+    from cad2sim.io.spec.yaml_file import MAX_VALUES, read_yaml
+
+    big = tmp_path / "big.yaml"
+    big.write_text("values:\n" + "".join(f"  - [{k}, {k + 1}, {k + 2}]\n" for k in range(50_000)))
+    data, problems = read_yaml(big, "big.yaml")
+    assert not problems and len(data["values"]) == 50_000
+    bomb = tmp_path / "bomb.yaml"
+    levels = ["a0: &a0 [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]"]
+    levels += [f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 10)}]" for k in range(1, 6)]
+    bomb.write_text("\n".join(levels) + "\n")
+    data, problems = read_yaml(bomb, "bomb.yaml")
+    assert data is None and f"more than {MAX_VALUES} values through its aliases" in str(problems[0])

@@ -210,11 +210,18 @@ class _Planner:
             if joint.mimic is None or joint.name not in variables:
                 continue
             leader, factor, offset = joint.mimic
-            seen = {joint.name}
-            while leader in by_name and by_name[leader].mimic is not None and leader not in seen:
-                seen.add(leader)
+            chain = [joint.name]
+            while leader in by_name and by_name[leader].mimic is not None and leader not in chain:
+                chain.append(leader)
                 next_leader, f, o = by_name[leader].mimic  # type: ignore[misc]
                 leader, factor, offset = next_leader, factor * f, factor * o + offset
+            if leader in chain:  # a joint that mimics itself, or mimics that go round
+                cycle = " -> ".join(shown_name(n) for n in [*chain[chain.index(leader) :], leader])
+                self.decide[f"joints.{self.draft_.joint_keys[joint.name]}"] = (
+                    f"the file's mimic joints go round ({cycle}): none leads, so this one is "
+                    "left free"
+                )
+                continue
             if leader not in variables:
                 self.decide[f"joints.{self.draft_.joint_keys[joint.name]}"] = (
                     f"mimics {shown_name(leader)}, which is not a moving joint: left free"

@@ -22,7 +22,7 @@ from cad2sim.ground.errors import Problem
 from cad2sim.ground.text import shown
 
 MAX_DIGITS = 400  # of an integer: far beyond any float, far below Python's int() limit
-MAX_VALUES = 100_000  # values a YAML input may expand to: a spec has hundreds, an alias bomb 1e9
+MAX_VALUES = 100_000  # values a YAML input may expand to beyond its own size (an alias bomb: 1e9)
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -100,13 +100,17 @@ def read_yaml(path: Path, label: str) -> tuple[Any, list[Problem]]:
         return None, [Problem(label, "", f"malformed YAML: {shown(str(error))}")]
     if data is None:
         return None, [Problem(label, "", "is empty")]
-    if _expands_beyond(data, MAX_VALUES):
+    # the work a reader does, measured against the file's own size: every value takes at least
+    # a character of text unless an alias (&/*) repeats it, so a file of 10 000 joints is read
+    # and a 1 kB file that aliases itself into 1e9 values is not
+    limit = max(MAX_VALUES, len(text))
+    if _expands_beyond(data, limit):
         return None, [
             Problem(
                 label,
                 "",
-                f"expands to more than {MAX_VALUES} values through its aliases (&/*): not "
-                f"a mechanism spec (an alias bomb?)",
+                f"expands to more than {limit} values through its aliases (&/*), more than its "
+                f"{len(text)} characters hold: not a mechanism spec (an alias bomb?)",
             )
         ]
     return data, []
