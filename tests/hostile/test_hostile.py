@@ -322,6 +322,7 @@ def workspace_with(*flags: str) -> Callable[[Path], list[str]]:
         return [
             "workspace",
             str(model),
+            "--frame",
             "F_3_tcp",
             "--samples",
             "1000",
