@@ -165,3 +165,22 @@ def label(filename: str) -> str:
     """A mesh reference as a note shows it: its end, where the file's own name is."""
     text = inert(filename)
     return text if len(text) <= 100 else "..." + text[-97:]
+
+
+def inside_folder(
+    base: Path, reference: str, top: Path, folder: bool = False
+) -> tuple[Path, str | None]:
+    """The one rule for a file a model names that an engine will open (an MJCF include or
+    asset, an SDFormat include or mesh): ``reference`` (relative to ``base``) resolved, or why
+    it is refused — absolute, outside the model's folder ``top`` (``../``, a symlink), or not a
+    regular file (a folder, for ``folder``)."""
+    if not reference:
+        return base, "names no file"
+    if Path(reference).is_absolute():
+        return base, "an absolute path: refused (a model's files stay in its folder)"
+    target = (base / reference).resolve()
+    if not target.is_relative_to(top):
+        return target, "leaves the model's folder (../ or a symlink): refused"
+    if folder:
+        return target, None if target.is_dir() else "is not a folder"
+    return target, files.problem(target)

@@ -29,6 +29,7 @@ from cad2sim.ground.errors import ModelError, Problem
 from cad2sim.ground.staging import staged
 from cad2sim.ground.text import inert, shown, shown_name
 from cad2sim.ground.transforms import from_rt
+from cad2sim.io.robots.meshes import inside_folder
 from cad2sim.io.robots.record import RobotFrame, RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
 
@@ -93,7 +94,7 @@ def vetted_copy(path: Path, into: Path) -> Path:
         documents[file] = root
         copies[file] = data
         for node in root.iter("include"):
-            target, why = _inside(top, node.get("file", ""), top)
+            target, why = inside_folder(top, node.get("file", ""), top)
             if why:
                 problems.append(Problem(label, f"<include file={shown(node.get('file'))}>", why))
             elif target in documents or target in queue:
@@ -107,7 +108,7 @@ def vetted_copy(path: Path, into: Path) -> Path:
         for compiler in root.iter("compiler"):
             for key in ("assetdir", "meshdir", "texturedir"):
                 if compiler.get(key) is not None:
-                    folder, why = _inside(top, compiler.get(key, ""), top, folder=True)
+                    folder, why = inside_folder(top, compiler.get(key, ""), top, folder=True)
                     if why:
                         where = f"<compiler {key}={shown(compiler.get(key))}>"
                         problems.append(Problem(label, where, why))
@@ -121,7 +122,7 @@ def vetted_copy(path: Path, into: Path) -> Path:
                 reference = node.get(attribute)
                 if reference is None:
                     continue
-                target, why = _inside(base, reference, top)
+                target, why = inside_folder(base, reference, top)
                 where = f"<{node.tag} {attribute}={shown(reference)}>"
                 if why:
                     problems.append(Problem(label, where, why))
@@ -144,21 +145,6 @@ def vetted_copy(path: Path, into: Path) -> Path:
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(data)
     return into / path.resolve().relative_to(top)
-
-
-def _inside(base: Path, reference: str, top: Path, folder: bool = False) -> tuple[Path, str | None]:
-    """``reference`` (relative to ``base``) resolved, or why it is refused: absolute, outside
-    the model's folder ``top``, or not a regular file (a folder, for ``folder``)."""
-    if not reference:
-        return base, "names no file"
-    if Path(reference).is_absolute():
-        return base, "an absolute path: refused (a model's files stay in its folder)"
-    target = (base / reference).resolve()
-    if not target.is_relative_to(top):
-        return target, "leaves the model's folder (../ or a symlink): refused"
-    if folder:
-        return target, None if target.is_dir() else "is not a folder"
-    return target, files.problem(target)
 
 
 def _replicated_bodies(root: ET.Element) -> int:

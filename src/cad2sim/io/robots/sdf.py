@@ -10,15 +10,20 @@ yet (``draft:`` says so).
 
 from __future__ import annotations
 
+import tempfile
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cad2sim.ground import files
 from cad2sim.ground.errors import ModelError, Problem
-from cad2sim.ground.text import inert
+from cad2sim.ground.staging import staged
+from cad2sim.ground.text import inert, shown
 from cad2sim.ground.transforms import Array
 from cad2sim.io.cad_names import identifier
+from cad2sim.io.robots.meshes import inside_folder
 from cad2sim.io.robots.record import RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
 
@@ -27,6 +32,7 @@ if TYPE_CHECKING:
 
 INSTALL = "pip install drake (or 'cad2sim[verify]')"
 KIND = {"revolute": "revolute", "prismatic": "prismatic", "weld": "fixed"}
+MAX_FILES = 1000  # documents and meshes an SDFormat file may name
 
 
 def parsed(path: Path) -> tuple[MultibodyPlant, Any]:
@@ -41,15 +47,107 @@ def parsed(path: Path) -> tuple[MultibodyPlant, Any]:
         from pydrake.multibody.plant import MultibodyPlant
     except ImportError:
         raise ModelError([Problem(label, "", f"reading SDFormat needs Drake: {INSTALL}")]) from None
-    read_markup(path)  # a regular file, bounded, no entities: then the engine reads it
     plant = MultibodyPlant(0.0)
-    try:
-        Parser(plant).AddModels(path)
-        plant.Finalize()
-    except RuntimeError as error:
-        message = inert(str(error).strip().splitlines()[0] if str(error).strip() else "error")
-        raise ModelError([Problem(label, "", f"Drake cannot read it: {message}")]) from None
+    with staged(Path(tempfile.gettempdir()), ".cad2sim-sdf-") as copy:
+        top = vetted_copy(path, copy)  # Drake opens only what the gate let through
+        try:
+            Parser(plant).AddModels(top)
+            plant.Finalize()
+        except RuntimeError as error:
+            text = str(error).strip().replace(str(copy), ".")
+            message = inert(text.splitlines()[0] if text else "error")
+            raise ModelError([Problem(label, "", f"Drake cannot read it: {message}")]) from None
     return plant, plant.CreateDefaultContext()
+
+
+def vetted_copy(path: Path, into: Path) -> Path:
+    """The SDFormat file at ``path`` and every file it names by a relative or ``file://`` URI —
+    included models (a file, or a folder with its model.config and model file) and meshes —
+    read through the one door for files and copied into ``into`` with the same layout, so that
+    Drake opens nothing the gate did not pass; returns the top file's copy.  ``package://`` and
+    ``model://`` URIs are Drake's to resolve (its package map holds only what the user set up).
+
+    Raises:
+        ModelError: a URI that is absolute, leaves the model's folder, is no regular file, or
+            names the network; an include cycle; more than :data:`MAX_FILES` files.
+    """
+    label, top = path.name, path.resolve().parent
+    problems: list[Problem] = []
+    copies: dict[Path, bytes] = {}
+    queue, documents = [path.resolve()], set[Path]()
+    while queue and len(documents) < MAX_FILES:
+        file = queue.pop()
+        documents.add(file)
+        copies[file] = data = read_markup(file)
+        try:
+            root = ET.fromstring(data)
+        except ET.ParseError as error:
+            problems.append(Problem(label, _where(file, path), f"malformed XML: {error}"))
+            continue
+        for parent in root.iter():
+            for node in parent:
+                if node.tag != "uri":
+                    continue
+                uri = (node.text or "").strip()
+                scheme, _, rest = uri.partition("://") if "://" in uri else ("", "", uri)
+                where = f"<{parent.tag}><uri>{shown(uri)}</uri>"
+                if scheme in ("http", "https"):
+                    problems.append(Problem(label, where, "names the network: refused"))
+                    continue
+                if scheme not in ("", "file"):
+                    continue
+                is_include = parent.tag == "include"
+                target, why = inside_folder(file.parent, rest, top, folder=is_include)
+                if is_include and why == "is not a folder":
+                    target, why = inside_folder(file.parent, rest, top)
+                if why:
+                    problems.append(Problem(label, where, why))
+                    continue
+                if not is_include:
+                    copies[target] = _read(target, label, where, problems)
+                    continue
+                model = target
+                if target.is_dir():
+                    config = target / "model.config"
+                    copies[config] = _read(config, label, where, problems)
+                    model = target / _model_file(copies[config])
+                if model in documents or model in queue:
+                    problems.append(Problem(label, where, "an include cycle"))
+                elif model.is_file():
+                    queue.append(model)
+                else:
+                    problems.append(Problem(label, where, f"no model file {model.name}"))
+    if queue:
+        problems.append(Problem(label, "", f"includes more than {MAX_FILES} files: refused"))
+    if problems:
+        raise ModelError(problems)
+    for file, data in copies.items():
+        target = into / file.relative_to(top)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    return into / path.resolve().relative_to(top)
+
+
+def _read(path: Path, label: str, where: str, problems: list[Problem]) -> bytes:
+    try:
+        return files.read_bytes(path)
+    except files.UnreadableFileError as error:
+        problems.append(Problem(label, where, str(error)))
+        return b""
+
+
+def _model_file(config: bytes) -> str:
+    """The model file a model.config names (its first ``<sdf>``), else model.sdf."""
+    try:
+        found = ET.fromstring(config).find(".//sdf")
+    except ET.ParseError:
+        return "model.sdf"
+    name = (found.text or "").strip() if found is not None else ""
+    return name if name and "/" not in name and name not in (".", "..") else "model.sdf"
+
+
+def _where(file: Path, main: Path) -> str:
+    return "" if file == main.resolve() else f"included {shown(file.name)}"
 
 
 def sdf_record(path: Path) -> RobotRecord:
