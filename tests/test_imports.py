@@ -180,3 +180,33 @@ def test_mimics_that_go_round_are_the_files_and_said_so(tmp_path, mimics, said):
     result = cad2sim.import_urdf(urdf, tmp_path / "m")
     assert not result.mechanism.model.couplings
     assert any(said in what for what in result.draft.decide.values()), result.draft.decide
+
+
+def test_values_no_robot_has_are_located_problems_and_huge_limits_mean_none(tmp_path):
+    """1e308 origins, masses and inertias: one located line each, whatever the format (they
+    would be inf and NaN downstream); ±1e308 limits, as files write 'unlimited', are none."""
+    urdf = tmp_path / "h.urdf"
+    body = (
+        "<link name='a'/><link name='b'><inertial><mass value='{mass}'/><inertia ixx='{I}' "
+        "iyy='1' izz='1' ixy='0' ixz='0' iyz='0'/></inertial></link><joint name='j' "
+        "type='revolute'><parent link='a'/><child link='b'/><origin xyz='{x} 0 0'/>"
+        "<axis xyz='{axis} 0 0'/><limit lower='-{limit}' upper='{limit}' effort='1' "
+        "velocity='1'/></joint>"
+    )
+    urdf.write_text(
+        "<robot name='h'>"
+        + body.format(mass=1e308, I=1.7e308, x=1e308, axis=1, limit=1)
+        + "</robot>"
+    )
+    with pytest.raises(cad2sim.ModelError) as raised:
+        cad2sim.import_urdf(urdf)
+    said = [str(p) for p in raised.value.problems]
+    assert any("link b: mass 1e+308 kg" in p for p in said), said
+    assert any("link b: inertia 1.7e+308" in p for p in said), said
+    assert any("joint j: placed at 1e+308 m" in p for p in said), said
+    urdf.write_text(
+        "<robot name='h'>" + body.format(mass=1, I=1, x=0.1, axis=1e308, limit=1e308) + "</robot>"
+    )
+    result = cad2sim.import_urdf(urdf)  # an axis of 1e308 is x; the limits are none
+    assert np.isinf(result.mechanism.limits).all()
+    assert "imported as unlimited" in result.draft.decide["joints.1-2"]

@@ -32,6 +32,10 @@ from cad2sim.io.robots.record import RobotJoint, RobotRecord
 MASSLESS = 1e-9  # kg: below this a link carries no mass (a frame's link)
 POINT_RADIUS = 1e-6  # m: the ball a point mass is given the inertia of
 SI = {"length": "m", "angle": "rad", "mass": "kg"}
+MAX_LENGTH = 1e6  # m (and rad for limits): 1000 km, the bound CAD placements have too
+MAX_MASS = 1e9  # kg
+MAX_INERTIA = 1e12  # kg m^2
+MAX_RATE = 1e12  # velocity and effort limits, SI
 
 
 def plan_robot(record: RobotRecord) -> Draft:
@@ -43,7 +47,7 @@ def plan_robot(record: RobotRecord) -> Draft:
     label = record.label
     children: dict[str, list[RobotJoint]] = {}
     entering: dict[str, RobotJoint] = {}
-    problems = []
+    problems = _out_of_bounds(record)
     for joint in record.joints:
         children.setdefault(joint.parent, []).append(joint)
         if joint.child in entering:
@@ -168,8 +172,16 @@ class _Planner:
         pose = joint.frame @ turn
         self.frames[f"F_{i}_{j}_{i}"] = self.frames[f"F_{i}_{j}_{j}"] = pose
         body: dict[str, object] = {"type": joint.type}
-        if joint.limits is not None and joint.type in ("revolute", "prismatic"):
-            body["limits"] = [float(x) for x in joint.limits]
+        limits = joint.limits if joint.type in ("revolute", "prismatic") else None
+        if limits is not None and not max(abs(x) for x in limits) <= MAX_LENGTH:
+            # ±1e308 or FLT_MAX: how some exporters write "no limit"
+            self.decide[f"joints.{i}-{j}"] = (
+                f"limits {limits[0]:.3g}..{limits[1]:.3g} (beyond ±{MAX_LENGTH:g}, as files "
+                "write 'unlimited'): imported as unlimited"
+            )
+            limits = None
+        if limits is not None:
+            body["limits"] = [float(x) for x in limits]
         if joint.type != "fixed":
             if joint.velocity:
                 body["velocity"] = float(joint.velocity)
@@ -324,6 +336,40 @@ class _Planner:
                 entry.remarks["idle"] = "PROPOSED: spins that move nothing, held at zero"
             solver = entry.value.pop("solver")
             entry.value["solver"] = solver
+
+
+def _out_of_bounds(record: RobotRecord) -> list[Problem]:
+    """Values no real robot has, which would turn into inf and NaN downstream (a 1e308 origin,
+    mass or limit): one located problem each, whatever the format."""
+    out = []
+
+    def check(where: str, what: str, values: object, bound: float, unit: str) -> None:
+        array = np.abs(np.asarray(values, dtype=float))
+        if array.size and not (np.isfinite(array).all() and array.max() <= bound):
+            out.append(
+                Problem(
+                    record.label,
+                    where,
+                    f"{what} {array.max():.3g} {unit}: beyond {bound:g} {unit}, which no robot has",
+                )
+            )
+
+    for link in record.links.values():
+        where = f"link {shown_name(link.name)}"
+        if link.pose is not None:
+            check(where, "placed at", link.pose[:3, 3], MAX_LENGTH, "m")
+        check(where, "mass", link.mass, MAX_MASS, "kg")
+        if link.inertia is not None:
+            check(where, "inertia", link.inertia, MAX_INERTIA, "kg*m^2")
+        if link.com is not None:
+            check(where, "centre of mass at", link.com, MAX_LENGTH, "m")
+    for joint in [*record.joints, *record.cuts]:
+        where = f"joint {shown_name(joint.name or joint.child)}"
+        check(where, "placed at", joint.frame[:3, 3], MAX_LENGTH, "m")
+        for name, value in (("velocity", joint.velocity), ("effort", joint.effort)):
+            if value is not None:
+                check(where, name, value, MAX_RATE, "SI")
+    return out
 
 
 def _is_frame(

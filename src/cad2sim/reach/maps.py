@@ -107,6 +107,13 @@ def sampling_box(mech: Mechanism) -> tuple[Array, Array]:
             lower[k], upper[k] = -math.pi, math.pi
         else:
             problems.append(mech.coordinates[k])
+    with np.errstate(over="ignore"):
+        too_wide = [mech.coordinates[k] for k in np.flatnonzero(~np.isfinite(upper - lower))]
+    if too_wide:
+        raise InputError(
+            f"{mech.name}: the limits of {', '.join(too_wide)} are too far apart to sample "
+            "(their difference overflows): give the range the joint has"
+        )
     if problems:
         raise InputError(
             f"{mech.name}: the prismatic coordinate(s) {', '.join(problems)} have no limits, so "

@@ -298,6 +298,8 @@ class _Reader:
                 (1.0, 0.0, 0.0),
             )
         )
+        largest = float(np.abs(axis).max())
+        axis = axis / largest if largest > 0 else axis  # 1e308 components: no overflow
         norm = float(np.linalg.norm(axis))
         if norm < 1e-9:  # a fixed joint's axis means nothing; a moving one's must be given
             if kind not in ("fixed", "floating"):
