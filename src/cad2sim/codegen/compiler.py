@@ -9,6 +9,7 @@ kinematics stay on numpy.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import platform
@@ -152,7 +153,12 @@ def _run(command: list[str], arguments: list[str]) -> str | None:
 
 def intact(library: Path) -> bool:
     """Whether ``library`` is a regular file of this user's, writable by nobody else, whose
-    SHA-256 is the one recorded when cad2sim built it (else it is built again)."""
+    SHA-256 is the one recorded when cad2sim built it (else it is built again).  A symlink
+    planted in its place (or its digest's) is removed, never followed."""
+    for path in (library, digest_file(library)):
+        if path.is_symlink():
+            with contextlib.suppress(OSError):
+                path.unlink()
     if not (owned_file(library) and owned_file(digest_file(library))):
         return False
     try:
