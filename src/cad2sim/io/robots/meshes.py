@@ -184,3 +184,14 @@ def inside_folder(
     if folder:
         return target, None if target.is_dir() else "is not a folder"
     return target, files.problem(target)
+
+
+def vetted_tree(copies: dict[Path, bytes], top: Path, into: Path, main: Path) -> Path:
+    """The files a gate let through (resolved path -> the bytes it read), written into
+    ``into`` in their layout under the model's folder ``top``, for an engine to open instead of
+    the originals; returns the copy of ``main``."""
+    for file, data in copies.items():
+        target = into / file.relative_to(top)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    return into / main.resolve().relative_to(top)

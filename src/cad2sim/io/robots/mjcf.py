@@ -29,7 +29,7 @@ from cad2sim.ground.errors import ModelError, Problem
 from cad2sim.ground.staging import staged
 from cad2sim.ground.text import inert, shown, shown_name
 from cad2sim.ground.transforms import from_rt
-from cad2sim.io.robots.meshes import inside_folder
+from cad2sim.io.robots.meshes import inside_folder, vetted_tree
 from cad2sim.io.robots.record import RobotFrame, RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
 
@@ -140,11 +140,7 @@ def vetted_copy(path: Path, into: Path) -> Path:
         )
     if problems:
         raise ModelError(problems)
-    for file, data in copies.items():
-        target = into / file.relative_to(top)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_bytes(data)
-    return into / path.resolve().relative_to(top)
+    return vetted_tree(copies, top, into, path)
 
 
 def _replicated_bodies(root: ET.Element) -> int:

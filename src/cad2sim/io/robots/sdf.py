@@ -23,7 +23,7 @@ from cad2sim.ground.staging import staged
 from cad2sim.ground.text import inert, shown
 from cad2sim.ground.transforms import Array
 from cad2sim.io.cad_names import identifier
-from cad2sim.io.robots.meshes import inside_folder
+from cad2sim.io.robots.meshes import inside_folder, vetted_tree
 from cad2sim.io.robots.record import RobotJoint, RobotLink, RobotRecord
 from cad2sim.io.robots.urdf import read_markup
 
@@ -121,11 +121,7 @@ def vetted_copy(path: Path, into: Path) -> Path:
         problems.append(Problem(label, "", f"includes more than {MAX_FILES} files: refused"))
     if problems:
         raise ModelError(problems)
-    for file, data in copies.items():
-        target = into / file.relative_to(top)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_bytes(data)
-    return into / path.resolve().relative_to(top)
+    return vetted_tree(copies, top, into, path)
 
 
 def _read(path: Path, label: str, where: str, problems: list[Problem]) -> bytes:
