@@ -180,3 +180,44 @@ def test_ball_joints_are_spherical_joints_with_mujocos_rotation(tmp_path):
         if frame != "F_world":
             np.testing.assert_allclose(poses[frame], expected[body], rtol=0, atol=1e-9)
     assert "cone limit (40 deg)" in (tmp_path / "m" / "mechanism.yaml").read_text()
+
+
+RSSR = """<mujoco><worldbody>
+  <body name="crank"><joint name="motor" type="hinge" axis="0 0 1"/>
+    <geom type="capsule" fromto="0 0 0 0.1 0 0" size="0.01"/>
+    <body name="rod" pos="0.1 0 0"><joint name="ball" type="ball"/>
+      <geom type="capsule" fromto="0 0 0 0.2 0.25 0.05" size="0.01"/></body></body>
+  <body name="rocker" pos="0.3 0.25 0"><joint name="pivot" type="hinge" axis="1 0 0"/>
+    <geom type="capsule" fromto="0 0 0 0 0 0.05" size="0.01"/></body>
+</worldbody>
+<equality><connect body1="rod" body2="rocker" anchor="0.2 0.25 0.05"/></equality>
+<actuator><motor joint="motor"/></actuator></mujoco>"""
+
+
+def test_a_loop_through_a_rod_on_balls_keeps_the_files_motor_and_idles_the_spin(tmp_path):
+    """A spatial RSSR closed by <connect> (a leg linkage's shape): the input is the joint the
+    file actuates, the rod's spin about itself is idle (not a second input, not a refusal), and
+    at every input the loop closes where MuJoCo's own connect says it does."""
+    xml = tmp_path / "rssr.xml"
+    xml.write_text(RSSR)
+    result = import_mjcf(xml, tmp_path / "m", meshes=False)
+    mech = result.mechanism
+    (sub,) = mech.model.substructures
+    motor = result.draft.joint_keys["motor"].replace("-", "_")
+    assert sub.inputs == (f"q_{motor}",) and len(sub.idle) == 1, (sub.inputs, sub.idle)
+    assert not any(k.startswith("substructures") for k in result.draft.decide)
+    Q = np.linspace(-0.4, 0.4, 9)[:, None]
+    full = mech.solve(Q)
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    data = mujoco.MjData(model)
+    columns = {
+        f"{j.key[0]}-{j.key[1]}": [mech.variables.index(v.name) for v in j.variables]
+        for j in mech.model.joints
+    }
+    for row in full:
+        set_qpos(model, data, row, result.draft.joint_keys, columns)
+        mujoco.mj_kinematics(model, data)
+        b1, b2 = model.eq_obj1id[0], model.eq_obj2id[0]
+        p1 = data.xpos[b1] + data.xmat[b1].reshape(3, 3) @ model.eq_data[0, :3]
+        p2 = data.xpos[b2] + data.xmat[b2].reshape(3, 3) @ model.eq_data[0, 3:6]
+        assert np.linalg.norm(p1 - p2) < 1e-9

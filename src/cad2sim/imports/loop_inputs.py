@@ -9,7 +9,7 @@ fully; then slides, then cylinders); what is left
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from cad2sim.ground.transforms import Array
@@ -19,9 +19,15 @@ from cad2sim.model.joints import JOINT_TYPES
 from cad2sim.validation import build_model
 
 
-def propose_inputs(spec: Mapping[str, Any], frames: Mapping[str, Array]) -> dict[str, Choice]:
+def propose_inputs(
+    spec: Mapping[str, Any],
+    frames: Mapping[str, Array],
+    prefer: Mapping[str, Sequence[str]] | None = None,
+) -> dict[str, Choice]:
     """Substructure name -> its proposed inputs and idle variables, for a draft's spec (its
-    substructures with any inputs) and frames (spec units)."""
+    substructures with any inputs) and frames (spec units); ``prefer`` names variables to take
+    first where they fit (the joints a robot file actuates), so the rest are completed, not
+    replaced."""
     model = build_model(spec, frames, resolve_loops=False)
     out = {}
     for sub in model.substructures:
@@ -32,7 +38,8 @@ def propose_inputs(spec: Mapping[str, Any], frames: Mapping[str, Array]) -> dict
             (j for j in tree if JOINT_TYPES[j.type].input_rank is not None),
             key=lambda j: (JOINT_TYPES[j.type].input_rank, j.key),
         )
-        candidates = [v.name for j in ranked for v in j.variables]
+        first = list((prefer or {}).get(sub.name, ()))
+        candidates = first + [v.name for j in ranked for v in j.variables if v.name not in first]
         spare = [v.name for j in model.joints if j.key in sub.joints for v in j.variables]
         spare = [v for v in spare if v not in candidates]
         spare.sort(key=lambda v: v not in {w.name for j in tree for w in j.variables})

@@ -321,21 +321,20 @@ class _Planner:
             ]
             sub = {"name": f"loop{n + 1}", "joints": [f"{i}-{j}" for i, j in keys]}
             draft.substructures.append(Entry(None, sub | {"inputs": inputs, "solver": "auto"}))
-        choices = propose_inputs(draft.spec(), self.frames)
+        actuated_of = {e.value["name"]: list(e.value["inputs"]) for e in draft.substructures}
+        choices = propose_inputs(draft.spec(), self.frames, prefer=actuated_of)
         for n, entry in enumerate(draft.substructures):
-            choice = choices[entry.value["name"]]
-            if len(entry.value["inputs"]) == choice.mobility:
-                continue
-            self.decide[f"substructures[{n}].inputs"] = (
-                f"PROPOSED {', '.join(choice.inputs)} (the file actuates "
-                f"{len(entry.value['inputs'])} of the loop's joints, it needs {choice.mobility})"
-            )
+            choice, given = choices[entry.value["name"]], actuated_of[entry.value["name"]]
+            if set(choice.inputs) != set(given):
+                self.decide[f"substructures[{n}].inputs"] = (
+                    f"PROPOSED {', '.join(choice.inputs)} (the file actuates {len(given)} of the "
+                    f"loop's joints; it needs {len(choice.inputs)} inputs)"
+                )
             entry.value["inputs"] = list(choice.inputs)
-            if choice.idle:
+            if choice.idle:  # a rod's spin between two balls: it moves nothing
                 entry.value["idle"] = list(choice.idle)
-                entry.remarks["idle"] = "PROPOSED: spins that move nothing, held at zero"
-            solver = entry.value.pop("solver")
-            entry.value["solver"] = solver
+                entry.remarks["idle"] = "spins that move nothing, held at zero"
+            entry.value["solver"] = entry.value.pop("solver")
 
 
 def _out_of_bounds(record: RobotRecord) -> list[Problem]:

@@ -48,18 +48,34 @@ def choose_inputs(
         s = np.linalg.svd(columns, compute_uv=False)
         return int((s > relative_tolerance * scale).sum()) == rank
 
+    def margin(taken: list[str]) -> float:
+        """How far the passive variables left are from losing their determination: the
+        smallest singular value of their columns, relative."""
+        kept = [k for k, name in enumerate(variables) if name not in taken]
+        s = np.linalg.svd(J[:, kept], compute_uv=False) if kept else np.zeros(0)
+        return float(s[rank - 1]) / scale if rank and len(s) >= rank else 0.0
+
     inputs: list[str] = []
+    for name in candidates:  # inputs in the order of preference
+        if len(inputs) == free:
+            break
+        if name in variables and name not in inputs and determined([*inputs, name]):
+            inputs.append(name)
     idle: list[str] = []
-    for pool, chosen in ((candidates, inputs), (spare, idle)):
-        for name in pool:
-            if len(inputs) + len(idle) == free:
-                break
-            if (
-                name in variables
-                and name not in inputs + idle
-                and determined([*inputs, *idle, name])
-            ):
-                chosen.append(name)
+    while len(inputs) + len(idle) < free:
+        # an idle motion (a rod's spin) is held by the spare variable that leaves the rest
+        # best determined, not the first that merely keeps the rank: holding the Euler angle
+        # nearest the spin loses assemblies a little away from the CAD pose
+        fits = [
+            name
+            for name in spare
+            if name in variables
+            and name not in inputs + idle
+            and determined([*inputs, *idle, name])
+        ]
+        if not fits:
+            break
+        idle.append(max(fits, key=lambda name: margin([*inputs, *idle, name])))
     return Choice(inputs, idle, free)
 
 
