@@ -20,6 +20,7 @@ from cad2sim.cli import app
 from cad2sim.ground.errors import ModelError
 from cad2sim.imports import import_urdf
 from cad2sim.io.robots.urdf import read_urdf
+from conftest import DATA
 from robot_collection import NO_MECHANISM, collection, configurations, round_trip
 
 SAMPLE = {
@@ -175,3 +176,34 @@ def test_a_device_and_a_fifo_as_meshes_are_refused_at_once_and_deep_nesting_is_r
     urdf.write_text(urdf.read_text().replace(meshes, box))  # the nesting alone: read, listed
     import_urdf(urdf, tmp_path / "m")
     assert "extra" in (tmp_path / "m" / "mechanism.yaml").read_text()
+
+
+def test_a_mesh_in_no_named_package_is_beside_the_file_and_never_outside(tmp_path):
+    """``package:///arm.stl`` (no package name, as onshape-to-robot writes it) is the URDF's
+    own folder; ``package:///etc/hostname`` does not reach the root."""
+    import trimesh
+
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    trimesh.creation.box(extents=(0.1, 0.1, 0.1)).export(robot / "arm.stl")
+    urdf = robot / "r.urdf"
+    for reference, found in (("package:///arm.stl", True), ("package:///etc/hostname", False)):
+        urdf.write_text(
+            "<robot name='r'><link name='base'/><link name='a'><visual><geometry>"
+            f"<mesh filename='{reference}'/></geometry></visual></link><joint name='j' "
+            "type='fixed'><parent link='base'/><child link='a'/></joint></robot>"
+        )
+        result = cad2sim.import_urdf(urdf, tmp_path / "m", force=True)
+        assert bool(result.mechanism.model.meshes) == found, result.notes
+
+
+def test_an_onshape_export_imports_with_its_meshes_without_edits(tmp_path):
+    """Gepetto's 5-bar linkage (onshape-to-robot, BSD-3, tests/data): its package:///x.stl
+    meshes are found beside the URDF and every link with a visual gets its mesh."""
+    urdf = DATA / "example-parallel-robots" / "5bar_linkage" / "robot.urdf"
+    result = cad2sim.import_urdf(urdf, tmp_path / "m")
+    assert not [n for n in result.notes if "not imported" in n], result.notes
+    with_visuals = {link for link, shapes in result.draft.meshes.items() if shapes}
+    assert with_visuals and set((tmp_path / "m" / "meshes").iterdir()) == {
+        tmp_path / "m" / "meshes" / f"{link}.stl" for link in with_visuals
+    }

@@ -31,9 +31,10 @@ def resolve(filename: str, source: Path, package_dirs: tuple[Path, ...]) -> Path
     folders) through ``../``, a symlink or an absolute path: refused."""
     base = source.resolve().parent
     if filename.startswith("package://"):
-        # package:///pkg/... (an extra slash, as some real files have) names pkg too
-        package, _, rest = filename[len("package://") :].lstrip("/").partition("/")
-        roots = package_roots(package, base, package_dirs)
+        package, _, rest = filename[len("package://") :].partition("/")
+        # package:///path (no package: onshape-to-robot writes it) is the file's own folder,
+        # or the package it lies in, or the folder holding that package (a ROS share/)
+        roots = _unnamed_roots(base) if not package else package_roots(package, base, package_dirs)
         for root in roots:
             raw = root / rest
             if not raw.exists():
@@ -76,6 +77,12 @@ def package_roots(package: str, base: Path, package_dirs: tuple[Path, ...]) -> l
         if sibling.is_dir() and not sibling.is_symlink() and declared_name(sibling) == package:
             found.append(sibling)
     return list(dict.fromkeys(found))
+
+
+def _unnamed_roots(base: Path) -> list[Path]:
+    """Where a ``package:///path`` with no package name is looked for."""
+    packages = [a for a in (base, *base.parents) if declared_name(a) is not None]
+    return list(dict.fromkeys([base, *packages, *(p.parent for p in packages)]))
 
 
 def declared_name(folder: Path) -> str | None:
